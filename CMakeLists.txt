@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.18)
+# C is enabled because PCL's config pulls VTK's MPI::MPI_C target (see ../shared/PLATFORM.md).
+project(hdr3d VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HDR3D_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HDR3D_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(HDR3D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HDR3D_WITH_PCL "Build the PCL-based PCD reader and the tools that need it" ON)
+
+if(HDR3D_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Warnings as errors on our own targets only (dependency headers are included as SYSTEM).
+set(HDR3D_WARNINGS -Wall -Wextra -Werror)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenEXR 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+if(HDR3D_WITH_PCL)
+  find_package(PCL 1.10 REQUIRED COMPONENTS common io)
+endif()
+
+configure_file(lib/hdr3d/core/version.h.in ${CMAKE_BINARY_DIR}/generated/hdr3d/core/version.h @ONLY)
+
+add_subdirectory(lib)
+add_subdirectory(tools)
+if(HDR3D_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(HDR3D_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

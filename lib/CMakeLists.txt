@@ -1,0 +1,33 @@
+# The hdr3d library: all algorithms and all file I/O. No tool logic, no printing.
+add_library(hdr3d STATIC
+  hdr3d/core/error.cc
+  hdr3d/camera/camera_model.cc
+  hdr3d/camera/rig.cc
+  hdr3d/photometric/response.cc
+  hdr3d/photometric/radiance_image.cc
+  hdr3d/depth/depth_model.cc
+  hdr3d/depth/depth_map.cc
+  hdr3d/cloud/point_cloud7.cc
+  hdr3d/io/atomic_file.cc
+  hdr3d/io/yaml_io.cc
+  hdr3d/io/exr_io.cc
+  hdr3d/io/ply_io.cc
+  hdr3d/io/image_io.cc
+)
+target_include_directories(hdr3d PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}
+  ${CMAKE_BINARY_DIR}/generated)
+target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
+target_link_libraries(hdr3d
+  PUBLIC Eigen3::Eigen opencv_core
+  PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)
+
+# PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
+# libraries, ~90 ms process start-up).
+if(HDR3D_WITH_PCL)
+  add_library(hdr3d_pcl STATIC hdr3d/io/pcd_io.cc)
+  target_compile_options(hdr3d_pcl PRIVATE ${HDR3D_WARNINGS})
+  target_include_directories(hdr3d_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(hdr3d_pcl PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(hdr3d_pcl PUBLIC hdr3d PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
+endif()

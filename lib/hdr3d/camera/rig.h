@@ -1,0 +1,45 @@
+#pragma once
+// A fixed array of RGB-D cameras (paper Table I) and virtual cameras to render from.
+
+#include <string>
+#include <vector>
+
+#include "hdr3d/camera/camera_model.h"
+#include "hdr3d/camera/pose.h"
+
+namespace hdr3d {
+
+// One RGB-D camera: a colour sensor and a depth (IR) sensor with their own models.
+// Frames: `depth` is the depth sensor's frame, `colour` the colour sensor's, `ref` the rig's
+// reference frame, which is the depth frame of camera 0 (paper: camera 1 is the world frame).
+struct RigCamera {
+  std::string name;
+  CameraModel colour;
+  CameraModel depth;
+  Pose colour_from_depth;  // paper [R_i t_i]: IR -> colour extrinsic
+  Pose ref_from_depth;     // paper [R_ji t_ji] for j = this camera, i = the reference camera
+
+  Pose ref_from_colour() const { return ref_from_depth * colour_from_depth.Inverse(); }
+};
+
+struct Rig {
+  std::vector<RigCamera> cameras;  // cameras[0] is the reference: its ref_from_depth is identity
+
+  // Throws InputError naming `source` and the offending field when the rig is unusable: no
+  // cameras, duplicate names, invalid sensor models, non-rigid rotations, a reference camera
+  // whose ref_from_depth is not the identity.
+  void Validate(const std::string& source) const;
+  // Index of the camera called `name`, or -1.
+  int Find(const std::string& name) const;
+};
+
+// A camera to render the scene from (paper §IV-D: e.g. the wearer's point of eye).
+struct VirtualCamera {
+  std::string name;
+  CameraModel model;
+  Pose ref_from_camera;
+
+  void Validate(const std::string& source) const;
+};
+
+}  // namespace hdr3d

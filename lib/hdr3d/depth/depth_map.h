@@ -1,0 +1,27 @@
+#pragma once
+// A depth map with per-pixel certainty.
+
+#include <opencv2/core/mat.hpp>
+#include <string>
+
+namespace hdr3d {
+
+// Z in metres in the depth sensor's frame, one value per depth pixel; 0 means no depth.
+// `certainty` has the same size: 0 exactly where depth is 0, > 0 elsewhere, in the units of the
+// depth model that produced it (see DepthModel; compare certainties only within one model).
+// `count` (optional, empty when unknown) is how many exposures contributed to each pixel.
+struct DepthMap {
+  cv::Mat1f depth_m;
+  cv::Mat1f certainty;
+  cv::Mat1b count;
+  std::string model;  // DepthModel::Describe() of the model that produced it, for provenance
+
+  int width() const { return depth_m.cols; }
+  int height() const { return depth_m.rows; }
+
+  // Throws InputError naming `source`: empty map, size mismatch between planes, non-finite or
+  // negative depth, non-finite or negative certainty, certainty > 0 where depth is 0.
+  void Validate(const std::string& source) const;
+};
+
+}  // namespace hdr3d

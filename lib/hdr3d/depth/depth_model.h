@@ -1,0 +1,60 @@
+#pragma once
+// The depth sensor's distance response and certainty (paper §III-B, eq. 6-7).
+
+#include <cstdint>
+#include <string>
+
+namespace hdr3d {
+
+// How raw depth codes become distances and how certain each distance is.
+//
+// Distances are the Z coordinate in the depth sensor's frame, in metres (what Kinect-style
+// sensors and TUM/OpenNI depth images report), not the Euclidean range along the ray.
+struct DepthModel {
+  enum class Encoding {
+    kDisparity,  // raw disparity d: r = 1 / (alpha * d + beta)  (eq. 6)
+    kMetric,     // raw code / units_per_metre = r (1000: OpenNI millimetres, 5000: TUM)
+  };
+  enum class CertaintyModel {
+    kPaper,            // c(r) = -1 / (alpha * r^2) = |dg/dr|, g the distance->disparity map (eq. 7)
+    kInverseVariance,  // c(r) = 1 / sigma(r)^2 with sigma(r) = sigma_at_1m_m * r^2 (quadratic noise)
+  };
+
+  Encoding encoding = Encoding::kDisparity;
+  CertaintyModel certainty_model = CertaintyModel::kPaper;
+  double alpha = -0.0030711016;  // 1/(m * code), disparity only; a per-camera calibration result
+  double beta = 3.3309495161;    // 1/m, disparity only
+  double units_per_metre = 1000;  // metric only
+  uint32_t invalid_code = 2047;   // raw code meaning "no depth" (Kinect 2047; metric sensors 0)
+  double r_min_m = 0.3;           // eq. 7: certainty is 0 outside [r_min, r_max]
+  double r_max_m = 5.3;
+  double sigma_at_1m_m = 0.0015;  // inverse-variance model: noise standard deviation at 1 m
+
+  // The paper's Kinect model: alpha, beta of eq. 6, r in [0.3, 5.3] m, certainty eq. 7.
+  static DepthModel KinectDisparity();
+  // 16-bit depth in millimetres (OpenNI, Kinect through libfreenect2, RealSense at 1 mm units).
+  static DepthModel MetricMillimetres();
+  // TUM RGB-D: 16-bit depth, 5000 codes per metre.
+  static DepthModel MetricTum();
+
+  // Raw code -> Z in metres, or 0 when the code is invalid, behind the model's pole, or outside
+  // [r_min_m, r_max_m].
+  float DistanceM(uint32_t raw) const;
+  // Certainty of a distance (eq. 7 or inverse variance); 0 for r outside [r_min_m, r_max_m].
+  float Certainty(float r_m) const;
+  // Distance -> raw disparity code (eq. 6 inverted: g(r) = (1/r - beta) / alpha), real-valued.
+  double DisparityForDistance(double r_m) const { return (1.0 / r_m - beta) / alpha; }
+
+  // One-line human description, e.g. "disparity alpha=-0.0030711 beta=3.33095 certainty=paper".
+  std::string Describe() const;
+
+  // Throws InputError naming `source`: non-finite values; alpha >= 0 with the paper certainty
+  // (eq. 7 needs alpha < 0 for a positive certainty); units_per_metre <= 0; r_min_m < 0 or
+  // r_min_m >= r_max_m; sigma_at_1m_m <= 0 with the inverse-variance certainty.
+  void Validate(const std::string& source) const;
+};
+
+const char* ToString(DepthModel::Encoding encoding);
+const char* ToString(DepthModel::CertaintyModel model);
+
+}  // namespace hdr3d

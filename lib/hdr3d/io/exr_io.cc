@@ -1,0 +1,287 @@
+#include "hdr3d/io/exr_io.h"
+
+#include <OpenEXR/IexBaseExc.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
+
+#include <cstring>
+#include <memory>
+#include <opencv2/core.hpp>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+
+namespace hdr3d {
+namespace {
+
+constexpr const char* kFormatAttribute = "hdr3d_format";
+constexpr const char* kVersionAttribute = "hdr3d_version";
+constexpr const char* kModelAttribute = "hdr3d_depth_model";
+
+// Reads an EXR held in memory (the file readers load the bytes first so that the same code path
+// serves files, fuzzers and tests).
+class MemoryIStream : public Imf::IStream {
+ public:
+  MemoryIStream(const std::string& bytes, const std::string& name)
+      : Imf::IStream(name.c_str()), bytes_(bytes) {}
+  bool read(char c[], int n) override {
+    if (n < 0 || position_ + static_cast<uint64_t>(n) > bytes_.size()) {
+      throw IEX_NAMESPACE::InputExc("unexpected end of file");
+    }
+    std::memcpy(c, bytes_.data() + position_, static_cast<size_t>(n));
+    position_ += static_cast<uint64_t>(n);
+    return position_ < bytes_.size();
+  }
+  uint64_t tellg() override { return position_; }
+  void seekg(uint64_t position) override { position_ = position; }
+  void clear() override {}
+
+ private:
+  const std::string& bytes_;
+  uint64_t position_ = 0;
+};
+
+Imf::Header MakeHeader(int width, int height, const char* format) {
+  Imf::Header header(width, height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  header.insert(kFormatAttribute, Imf::StringAttribute(format));
+  header.insert(kVersionAttribute, Imf::IntAttribute(kExrFormatVersion));
+  return header;
+}
+
+void WriteExr(const std::string& path, const Imf::Header& header, const Imf::FrameBuffer& fb,
+              int height) {
+  AtomicOutput out(path);
+  try {
+    Imf::OutputFile file(out.temp_path().c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    throw RuntimeError(path, std::string("cannot write EXR: ") + e.what());
+  }
+  out.Commit();
+}
+
+// Opens an EXR from memory, checks size limits and the hdr3d format attribute (when present).
+struct OpenedExr {
+  std::unique_ptr<MemoryIStream> stream;
+  std::unique_ptr<Imf::InputFile> file;
+  int width = 0, height = 0, min_x = 0, min_y = 0;
+};
+
+OpenedExr OpenExr(const std::string& bytes, const std::string& source, const char* format) {
+  if (bytes.size() < 4 || static_cast<unsigned char>(bytes[0]) != 0x76 ||
+      static_cast<unsigned char>(bytes[1]) != 0x2f || static_cast<unsigned char>(bytes[2]) != 0x31 ||
+      static_cast<unsigned char>(bytes[3]) != 0x01) {
+    throw InputError(source, "not an OpenEXR file (wrong magic number)");
+  }
+  OpenedExr exr;
+  exr.stream = std::make_unique<MemoryIStream>(bytes, source);
+  try {
+    exr.file = std::make_unique<Imf::InputFile>(*exr.stream);
+  } catch (const std::exception& e) {
+    throw InputError(source, std::string("malformed EXR: ") + e.what());
+  }
+  const Imf::Header& header = exr.file->header();
+  const Imath::Box2i& window = header.dataWindow();
+  const long long width = static_cast<long long>(window.max.x) - window.min.x + 1;
+  const long long height = static_cast<long long>(window.max.y) - window.min.y + 1;
+  if (width <= 0 || height <= 0 || width > 65536 || height > 65536 ||
+      width * height > kMaxExrPixels) {
+    throw InputError(source, "dataWindow",
+                     "image size " + std::to_string(width) + "x" + std::to_string(height) +
+                         " is empty or too large");
+  }
+  if (header.dataWindow() != header.displayWindow()) {
+    throw InputError(source, "dataWindow", "must equal displayWindow (cropped EXR not supported)");
+  }
+  exr.width = static_cast<int>(width);
+  exr.height = static_cast<int>(height);
+  exr.min_x = window.min.x;
+  exr.min_y = window.min.y;
+  if (const auto* f = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute)) {
+    if (f->value() != format) {
+      throw InputError(source, kFormatAttribute,
+                       "is '" + f->value() + "', expected '" + std::string(format) + "'");
+    }
+    const auto* v = header.findTypedAttribute<Imf::IntAttribute>(kVersionAttribute);
+    if (v == nullptr || v->value() != kExrFormatVersion) {
+      throw InputError(source, kVersionAttribute,
+                       "unknown format version (this build reads " +
+                           std::to_string(kExrFormatVersion) + ")");
+    }
+  }
+  return exr;
+}
+
+bool HasChannel(const OpenedExr& exr, const char* name, bool float_like) {
+  const Imf::Channel* c = exr.file->header().channels().findChannel(name);
+  if (c == nullptr) return false;
+  if (c->xSampling != 1 || c->ySampling != 1) return false;
+  if (float_like) return c->type == Imf::FLOAT || c->type == Imf::HALF;
+  return true;
+}
+
+// Slice whose (min_x, min_y) sample lands at `base`.
+Imf::Slice SliceAt(const OpenedExr& exr, Imf::PixelType type, char* base, size_t x_stride,
+                   size_t y_stride) {
+  char* origin = base - static_cast<ptrdiff_t>(exr.min_x) * static_cast<ptrdiff_t>(x_stride) -
+                 static_cast<ptrdiff_t>(exr.min_y) * static_cast<ptrdiff_t>(y_stride);
+  return Imf::Slice(type, origin, x_stride, y_stride);
+}
+
+void ReadPixels(OpenedExr& exr, const Imf::FrameBuffer& fb, const std::string& source) {
+  try {
+    exr.file->setFrameBuffer(fb);
+    exr.file->readPixels(exr.min_y, exr.min_y + exr.height - 1);
+  } catch (const std::exception& e) {
+    throw InputError(source, std::string("malformed or truncated EXR: ") + e.what());
+  }
+}
+
+}  // namespace
+
+void WriteDepthExr(const std::string& path, const DepthMap& depth) {
+  depth.Validate(path);
+  Imf::Header header = MakeHeader(depth.width(), depth.height(), "depth");
+  header.insert(kModelAttribute, Imf::StringAttribute(depth.model));
+  header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+  header.channels().insert("certainty", Imf::Channel(Imf::FLOAT));
+  cv::Mat1f z = depth.depth_m.isContinuous() ? depth.depth_m : depth.depth_m.clone();
+  cv::Mat1f c = depth.certainty.isContinuous() ? depth.certainty : depth.certainty.clone();
+  Imf::FrameBuffer fb;
+  fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.ptr<float>()), sizeof(float),
+                            sizeof(float) * z.cols));
+  fb.insert("certainty", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(c.ptr<float>()),
+                                    sizeof(float), sizeof(float) * c.cols));
+  cv::Mat count32;
+  if (!depth.count.empty()) {
+    header.channels().insert("count", Imf::Channel(Imf::UINT));
+    depth.count.convertTo(count32, CV_32S);
+    fb.insert("count", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(count32.ptr<int32_t>()),
+                                  sizeof(uint32_t), sizeof(uint32_t) * count32.cols));
+  }
+  WriteExr(path, header, fb, depth.height());
+}
+
+DepthMap ParseDepthExr(const std::string& bytes, const std::string& source) {
+  OpenedExr exr = OpenExr(bytes, source, "depth");
+  if (!HasChannel(exr, "Z", true)) {
+    throw InputError(source, "Z", "missing FLOAT or HALF channel 'Z' (depth in metres)");
+  }
+  const bool has_certainty = HasChannel(exr, "certainty", true);
+  const bool has_count = HasChannel(exr, "count", false);
+  DepthMap depth;
+  depth.depth_m.create(exr.height, exr.width);
+  depth.certainty.create(exr.height, exr.width);
+  Imf::FrameBuffer fb;
+  const size_t row = sizeof(float) * exr.width;
+  fb.insert("Z", SliceAt(exr, Imf::FLOAT, reinterpret_cast<char*>(depth.depth_m.ptr<float>()),
+                         sizeof(float), row));
+  if (has_certainty) {
+    fb.insert("certainty",
+              SliceAt(exr, Imf::FLOAT, reinterpret_cast<char*>(depth.certainty.ptr<float>()),
+                      sizeof(float), row));
+  }
+  cv::Mat1i count32;
+  if (has_count) {
+    count32.create(exr.height, exr.width);
+    fb.insert("count", SliceAt(exr, Imf::UINT, reinterpret_cast<char*>(count32.ptr<int32_t>()),
+                               sizeof(uint32_t), sizeof(uint32_t) * exr.width));
+  }
+  ReadPixels(exr, fb, source);
+  if (!has_certainty) {
+    // A foreign depth EXR (no certainty channel): every valid depth is equally certain.
+    cv::Mat valid = depth.depth_m > 0;
+    valid.convertTo(depth.certainty, CV_32F, 1.0 / 255.0);
+  }
+  if (has_count) {
+    double lo, hi;
+    cv::minMaxLoc(count32, &lo, &hi);
+    if (lo < 0 || hi > 255) throw InputError(source, "count", "values must be 0..255");
+    count32.convertTo(depth.count, CV_8U);
+  }
+  const Imf::Header& header = exr.file->header();
+  if (const auto* m = header.findTypedAttribute<Imf::StringAttribute>(kModelAttribute)) {
+    depth.model = m->value();
+  }
+  depth.Validate(source);
+  return depth;
+}
+
+DepthMap ReadDepthExr(const std::string& path) {
+  return ParseDepthExr(ReadFileBytes(path), path);
+}
+
+void WriteRadianceExr(const std::string& path, const RadianceImage& radiance) {
+  radiance.Validate(path);
+  const int w = radiance.light.cols, h = radiance.light.rows;
+  Imf::Header header = MakeHeader(w, h, "radiance");
+  cv::Mat light = radiance.light.isContinuous() ? radiance.light : radiance.light.clone();
+  cv::Mat1f c = radiance.certainty.isContinuous() ? radiance.certainty : radiance.certainty.clone();
+  Imf::FrameBuffer fb;
+  char* base = reinterpret_cast<char*>(light.ptr<float>());
+  const size_t px = sizeof(float) * light.channels();
+  if (light.channels() == 3) {
+    // OpenCV's memory order is B, G, R.
+    const char* names[] = {"B", "G", "R"};
+    for (int i = 0; i < 3; ++i) {
+      header.channels().insert(names[i], Imf::Channel(Imf::FLOAT));
+      fb.insert(names[i], Imf::Slice(Imf::FLOAT, base + i * sizeof(float), px, px * w));
+    }
+  } else {
+    header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+    fb.insert("Y", Imf::Slice(Imf::FLOAT, base, px, px * w));
+  }
+  header.channels().insert("certainty", Imf::Channel(Imf::FLOAT));
+  fb.insert("certainty", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(c.ptr<float>()),
+                                    sizeof(float), sizeof(float) * w));
+  WriteExr(path, header, fb, h);
+}
+
+RadianceImage ParseRadianceExr(const std::string& bytes, const std::string& source) {
+  OpenedExr exr = OpenExr(bytes, source, "radiance");
+  const bool rgb = HasChannel(exr, "R", true) && HasChannel(exr, "G", true) &&
+                   HasChannel(exr, "B", true);
+  const bool grey = HasChannel(exr, "Y", true);
+  if (!rgb && !grey) {
+    throw InputError(source, "R/G/B", "missing FLOAT or HALF channels 'R' 'G' 'B' (or 'Y')");
+  }
+  RadianceImage radiance;
+  radiance.light.create(exr.height, exr.width, rgb ? CV_32FC3 : CV_32FC1);
+  radiance.certainty.create(exr.height, exr.width);
+  const int channels = radiance.light.channels();
+  const size_t px = sizeof(float) * channels;
+  char* base = reinterpret_cast<char*>(radiance.light.ptr<float>());
+  Imf::FrameBuffer fb;
+  if (rgb) {
+    const char* names[] = {"B", "G", "R"};
+    for (int i = 0; i < 3; ++i) {
+      fb.insert(names[i], SliceAt(exr, Imf::FLOAT, base + i * sizeof(float), px, px * exr.width));
+    }
+  } else {
+    fb.insert("Y", SliceAt(exr, Imf::FLOAT, base, px, px * exr.width));
+  }
+  const bool has_certainty = HasChannel(exr, "certainty", true);
+  if (has_certainty) {
+    fb.insert("certainty",
+              SliceAt(exr, Imf::FLOAT, reinterpret_cast<char*>(radiance.certainty.ptr<float>()),
+                      sizeof(float), sizeof(float) * exr.width));
+  }
+  ReadPixels(exr, fb, source);
+  if (!has_certainty) radiance.certainty.setTo(1.0f);  // a foreign HDR image: uniform certainty
+  radiance.Validate(source);
+  return radiance;
+}
+
+RadianceImage ReadRadianceExr(const std::string& path) {
+  return ParseRadianceExr(ReadFileBytes(path), path);
+}
+
+}  // namespace hdr3d

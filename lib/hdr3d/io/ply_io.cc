@@ -1,0 +1,439 @@
+#include "hdr3d/io/ply_io.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+
+namespace hdr3d {
+namespace {
+
+constexpr int kPlyFormatVersion = 1;
+// Bytes of one binary record as written (see FormatPly): 9 floats, 1 ushort, 3 uchar.
+constexpr size_t kRecordBytes = 9 * 4 + 2 + 3;
+
+std::string Header(size_t count, PlyEncoding encoding) {
+  std::ostringstream h;
+  h << "ply\n"
+    << "format " << (encoding == PlyEncoding::kAscii ? "ascii" : "binary_little_endian")
+    << " 1.0\n"
+    << "comment hdr3d point cloud, format version " << kPlyFormatVersion << "\n"
+    << "comment frame: rig reference (camera 0 depth sensor), x right, y down, z forward, metres\n"
+    << "comment light_*: linear light q = f^-1(p)/k; red green blue: display colour only\n"
+    << "element vertex " << count << "\n"
+    << "property float x\nproperty float y\nproperty float z\n"
+    << "property float light_r\nproperty float light_g\nproperty float light_b\n"
+    << "property float exposure\nproperty float certainty\nproperty float light_certainty\n"
+    << "property ushort camera\n"
+    << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+    << "end_header\n";
+  return h.str();
+}
+
+template <typename T>
+char* Put(char* out, T value) {
+  std::memcpy(out, &value, sizeof(T));  // hosts are little-endian (checked below)
+  return out + sizeof(T);
+}
+
+void AppendFloat(std::string* s, float v) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof(buf), v);  // shortest exact round-trip form
+  s->append(buf, r.ptr);
+}
+
+enum class Type { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+
+bool ParseType(const std::string& name, Type* type) {
+  static const struct {
+    const char* name;
+    Type type;
+  } kTypes[] = {{"char", Type::kInt8},     {"int8", Type::kInt8},      {"uchar", Type::kUint8},
+                {"uint8", Type::kUint8},   {"short", Type::kInt16},    {"int16", Type::kInt16},
+                {"ushort", Type::kUint16}, {"uint16", Type::kUint16},  {"int", Type::kInt32},
+                {"int32", Type::kInt32},   {"uint", Type::kUint32},    {"uint32", Type::kUint32},
+                {"float", Type::kFloat32}, {"float32", Type::kFloat32}, {"double", Type::kFloat64},
+                {"float64", Type::kFloat64}};
+  for (const auto& t : kTypes) {
+    if (name == t.name) {
+      *type = t.type;
+      return true;
+    }
+  }
+  return false;
+}
+
+size_t SizeOf(Type t) {
+  switch (t) {
+    case Type::kInt8:
+    case Type::kUint8:
+      return 1;
+    case Type::kInt16:
+    case Type::kUint16:
+      return 2;
+    case Type::kInt32:
+    case Type::kUint32:
+    case Type::kFloat32:
+      return 4;
+    case Type::kFloat64:
+      return 8;
+  }
+  return 0;
+}
+
+bool IsInteger(Type t) { return t != Type::kFloat32 && t != Type::kFloat64; }
+
+struct Property {
+  std::string name;
+  Type type = Type::kFloat32;
+  bool is_list = false;
+  Type count_type = Type::kUint8;
+};
+
+struct Element {
+  std::string name;
+  uint64_t count = 0;
+  std::vector<Property> properties;
+};
+
+enum class Format { kAscii, kBinaryLittle, kBinaryBig };
+
+// Decodes values of the body, binary or ASCII, with bounds checks on every read.
+class BodyReader {
+ public:
+  BodyReader(const std::string& bytes, size_t offset, Format format, const std::string& source)
+      : bytes_(bytes), pos_(offset), format_(format), source_(source) {}
+
+  size_t remaining() const { return bytes_.size() - pos_; }
+
+  double Read(Type type, const std::string& what) {
+    if (format_ == Format::kAscii) return ReadAscii(type, what);
+    const size_t n = SizeOf(type);
+    if (remaining() < n) throw InputError(source_, "file is truncated (in " + what + ")");
+    unsigned char raw[8];
+    std::memcpy(raw, bytes_.data() + pos_, n);
+    pos_ += n;
+    if (format_ == Format::kBinaryBig) {
+      for (size_t i = 0; i < n / 2; ++i) std::swap(raw[i], raw[n - 1 - i]);
+    }
+    switch (type) {
+      case Type::kInt8: return static_cast<int8_t>(raw[0]);
+      case Type::kUint8: return raw[0];
+      case Type::kInt16: { int16_t v; std::memcpy(&v, raw, 2); return v; }
+      case Type::kUint16: { uint16_t v; std::memcpy(&v, raw, 2); return v; }
+      case Type::kInt32: { int32_t v; std::memcpy(&v, raw, 4); return v; }
+      case Type::kUint32: { uint32_t v; std::memcpy(&v, raw, 4); return v; }
+      case Type::kFloat32: { float v; std::memcpy(&v, raw, 4); return v; }
+      case Type::kFloat64: { double v; std::memcpy(&v, raw, 8); return v; }
+    }
+    return 0;
+  }
+
+  void Skip(const Property& p, const std::string& what) {
+    if (!p.is_list) {
+      if (format_ == Format::kAscii) {
+        Read(p.type, what);
+      } else {
+        Advance(SizeOf(p.type), what);
+      }
+      return;
+    }
+    const double n = Read(p.count_type, what);
+    if (!(n >= 0) || n != std::floor(n)) throw InputError(source_, what, "bad list length");
+    if (format_ == Format::kAscii) {
+      for (uint64_t i = 0; i < static_cast<uint64_t>(n); ++i) Read(p.type, what);
+    } else {
+      Advance(static_cast<size_t>(n) * SizeOf(p.type), what);
+    }
+  }
+
+ private:
+  void Advance(size_t n, const std::string& what) {
+    if (remaining() < n) throw InputError(source_, "file is truncated (in " + what + ")");
+    pos_ += n;
+  }
+
+  double ReadAscii(Type type, const std::string& what) {
+    while (pos_ < bytes_.size() && std::isspace(static_cast<unsigned char>(bytes_[pos_]))) ++pos_;
+    if (pos_ >= bytes_.size()) throw InputError(source_, "file is truncated (in " + what + ")");
+    const char* begin = bytes_.data() + pos_;
+    const char* end = bytes_.data() + bytes_.size();
+    const char* token_end = begin;
+    while (token_end < end && !std::isspace(static_cast<unsigned char>(*token_end))) ++token_end;
+    double v = 0;
+    bool ok;
+    if (IsInteger(type)) {
+      long long i = 0;
+      auto r = std::from_chars(begin, token_end, i);
+      ok = r.ec == std::errc() && r.ptr == token_end;
+      v = static_cast<double>(i);
+    } else {
+      // std::from_chars for double is not in GCC 12's libstdc++ for all inputs; strtod on a copy.
+      std::string token(begin, token_end);
+      char* parsed_end = nullptr;
+      v = std::strtod(token.c_str(), &parsed_end);
+      ok = parsed_end == token.c_str() + token.size();
+    }
+    if (!ok) {
+      throw InputError(source_, what, "'" + std::string(begin, token_end) + "' is not a number");
+    }
+    pos_ = static_cast<size_t>(token_end - bytes_.data());
+    return v;
+  }
+
+  const std::string& bytes_;
+  size_t pos_;
+  Format format_;
+  const std::string& source_;
+};
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  std::istringstream s(line);
+  std::string word;
+  while (s >> word) out.push_back(word);
+  return out;
+}
+
+}  // namespace
+
+std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding) {
+  static_assert(sizeof(float) == 4, "PLY float is 32-bit");
+  const uint16_t probe = 1;
+  unsigned char first_byte;
+  std::memcpy(&first_byte, &probe, 1);
+  if (first_byte != 1) throw RuntimeError("", "big-endian hosts are not supported");
+
+  std::string out = Header(cloud.size(), encoding);
+  if (encoding == PlyEncoding::kBinaryLittleEndian) {
+    const size_t header_size = out.size();
+    out.resize(header_size + cloud.size() * kRecordBytes);
+    char* w = out.data() + header_size;
+    for (const Point7& p : cloud.points) {
+      w = Put(w, p.x);
+      w = Put(w, p.y);
+      w = Put(w, p.z);
+      w = Put(w, p.light_r);
+      w = Put(w, p.light_g);
+      w = Put(w, p.light_b);
+      w = Put(w, p.exposure_k);
+      w = Put(w, p.certainty);
+      w = Put(w, p.light_certainty);
+      w = Put(w, p.camera_id);
+      w = Put(w, p.red);
+      w = Put(w, p.green);
+      w = Put(w, p.blue);
+    }
+  } else {
+    out.reserve(out.size() + cloud.size() * 100);
+    for (const Point7& p : cloud.points) {
+      for (float v : {p.x, p.y, p.z, p.light_r, p.light_g, p.light_b, p.exposure_k, p.certainty,
+                      p.light_certainty}) {
+        AppendFloat(&out, v);
+        out += ' ';
+      }
+      out += std::to_string(p.camera_id) + ' ' + std::to_string(p.red) + ' ' +
+             std::to_string(p.green) + ' ' + std::to_string(p.blue) + '\n';
+    }
+  }
+  return out;
+}
+
+void WritePly(const std::string& path, const PointCloud7& cloud, PlyEncoding encoding) {
+  cloud.Validate(path);
+  WriteFileAtomically(path, FormatPly(cloud, encoding));
+}
+
+PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
+  // --- header ---
+  size_t pos = 0;
+  auto next_line = [&](std::string* line) {
+    if (pos >= bytes.size()) return false;
+    size_t end = bytes.find('\n', pos);
+    if (end == std::string::npos) return false;  // the header must end with a newline
+    *line = bytes.substr(pos, end - pos);
+    if (!line->empty() && line->back() == '\r') line->pop_back();
+    pos = end + 1;
+    return true;
+  };
+  std::string line;
+  if (bytes.compare(0, 3, "ply") != 0 || !next_line(&line) || line != "ply") {
+    throw InputError(source, "not a PLY file (first line must be 'ply')");
+  }
+  Format format = Format::kAscii;
+  bool have_format = false, have_end = false;
+  std::vector<Element> elements;
+  int line_number = 1;
+  while (next_line(&line)) {
+    ++line_number;
+    if (line.size() > 4096) throw InputError(source, "header line too long");
+    const std::vector<std::string> w = Split(line);
+    const std::string where = "header line " + std::to_string(line_number);
+    if (w.empty()) continue;
+    if (w[0] == "comment" || w[0] == "obj_info") continue;
+    if (w[0] == "end_header") {
+      have_end = true;
+      break;
+    }
+    if (w[0] == "format") {
+      if (w.size() != 3 || w[2] != "1.0") throw InputError(source, where, "bad format line");
+      if (w[1] == "ascii") {
+        format = Format::kAscii;
+      } else if (w[1] == "binary_little_endian") {
+        format = Format::kBinaryLittle;
+      } else if (w[1] == "binary_big_endian") {
+        format = Format::kBinaryBig;
+      } else {
+        throw InputError(source, where, "unknown format '" + w[1] + "'");
+      }
+      have_format = true;
+    } else if (w[0] == "element") {
+      if (w.size() != 3) throw InputError(source, where, "expected 'element NAME COUNT'");
+      Element e;
+      e.name = w[1];
+      auto r = std::from_chars(w[2].data(), w[2].data() + w[2].size(), e.count);
+      if (r.ec != std::errc() || r.ptr != w[2].data() + w[2].size() || e.count > (1ull << 32)) {
+        throw InputError(source, where, "bad element count '" + w[2] + "'");
+      }
+      elements.push_back(e);
+    } else if (w[0] == "property") {
+      if (elements.empty()) throw InputError(source, where, "property before any element");
+      Property p;
+      if (w.size() == 5 && w[1] == "list") {
+        p.is_list = true;
+        if (!ParseType(w[2], &p.count_type) || !ParseType(w[3], &p.type) ||
+            !IsInteger(p.count_type)) {
+          throw InputError(source, where, "bad list property types");
+        }
+        p.name = w[4];
+      } else if (w.size() == 3) {
+        if (!ParseType(w[1], &p.type)) {
+          throw InputError(source, where, "unknown property type '" + w[1] + "'");
+        }
+        p.name = w[2];
+      } else {
+        throw InputError(source, where, "malformed property line");
+      }
+      elements.back().properties.push_back(p);
+    } else {
+      throw InputError(source, where, "unknown header keyword '" + w[0] + "'");
+    }
+  }
+  if (!have_end) throw InputError(source, "header has no end_header line (truncated?)");
+  if (!have_format) throw InputError(source, "header has no format line");
+
+  int vertex_index = -1;
+  for (size_t i = 0; i < elements.size(); ++i) {
+    if (elements[i].name == "vertex") vertex_index = static_cast<int>(i);
+  }
+  if (vertex_index < 0) throw InputError(source, "vertex", "no vertex element");
+  const Element& vertex = elements[vertex_index];
+
+  // Map property names to Point7 slots.
+  enum Slot { kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert, kCam, kRed, kGreen, kBlue, kNone };
+  static const char* kNames[] = {"x", "y", "z", "light_r", "light_g", "light_b", "exposure",
+                                 "certainty", "light_certainty", "camera", "red", "green", "blue"};
+  std::vector<Slot> slots;
+  bool present[kNone] = {};
+  size_t record_bytes = 0;
+  bool fixed_size = true;
+  for (const Property& p : vertex.properties) {
+    Slot s = kNone;
+    for (int i = 0; i < kNone; ++i) {
+      if (p.name == kNames[i]) s = static_cast<Slot>(i);
+    }
+    if (s != kNone && p.is_list) throw InputError(source, p.name, "must not be a list");
+    if (s != kNone && present[s]) throw InputError(source, p.name, "property appears twice");
+    if (s != kNone) present[s] = true;
+    slots.push_back(s);
+    if (p.is_list) fixed_size = false;
+    record_bytes += SizeOf(p.type);
+  }
+  if (!present[kX] || !present[kY] || !present[kZ]) {
+    throw InputError(source, "x/y/z", "vertex element lacks x, y or z");
+  }
+
+  // --- body ---
+  BodyReader body(bytes, pos, format, source);
+  PointCloud7 cloud;
+  for (size_t ei = 0; ei < elements.size(); ++ei) {
+    const Element& e = elements[ei];
+    if (static_cast<int>(ei) != vertex_index) {
+      for (uint64_t i = 0; i < e.count; ++i) {
+        for (const Property& p : e.properties) body.Skip(p, e.name + "." + p.name);
+      }
+      continue;
+    }
+    // Refuse a declared size the file cannot hold before allocating for it.
+    const uint64_t min_bytes_per_record =
+        format == Format::kAscii ? 2 * e.properties.size() : (fixed_size ? record_bytes : 1);
+    if (min_bytes_per_record > 0 && e.count > body.remaining() / min_bytes_per_record) {
+      throw InputError(source, "vertex",
+                       "header declares " + std::to_string(e.count) +
+                           " points but the file is too short to hold them (truncated?)");
+    }
+    cloud.points.resize(e.count);
+    double v[kNone];
+    for (uint64_t i = 0; i < e.count; ++i) {
+      v[kLr] = v[kLg] = v[kLb] = 0;
+      v[kExp] = 1;
+      v[kCert] = 1;
+      v[kLCert] = 1;
+      v[kCam] = 0;
+      v[kRed] = v[kGreen] = v[kBlue] = 0;
+      for (size_t j = 0; j < e.properties.size(); ++j) {
+        const Property& p = e.properties[j];
+        if (slots[j] == kNone) {
+          body.Skip(p, "vertex." + p.name);
+        } else {
+          v[slots[j]] = body.Read(p.type, "vertex." + p.name);
+        }
+      }
+      Point7& pt = cloud.points[i];
+      for (int s : {kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert}) {
+        if (!std::isfinite(v[s]) || std::abs(v[s]) > 3.0e38) {
+          throw InputError(source, kNames[s],
+                           "point " + std::to_string(i) + " is not a finite float");
+        }
+      }
+      if (v[kCam] < 0 || v[kCam] > 65535 || v[kCam] != std::floor(v[kCam])) {
+        throw InputError(source, "camera", "point " + std::to_string(i) + " is not 0..65535");
+      }
+      for (int s : {kRed, kGreen, kBlue}) {
+        if (v[s] < 0 || v[s] > 255 || v[s] != std::floor(v[s])) {
+          throw InputError(source, kNames[s], "point " + std::to_string(i) + " is not 0..255");
+        }
+      }
+      pt.x = static_cast<float>(v[kX]);
+      pt.y = static_cast<float>(v[kY]);
+      pt.z = static_cast<float>(v[kZ]);
+      pt.red = static_cast<uint8_t>(v[kRed]);
+      pt.green = static_cast<uint8_t>(v[kGreen]);
+      pt.blue = static_cast<uint8_t>(v[kBlue]);
+      if (!present[kLr] && !present[kLg] && !present[kLb] && present[kRed]) {
+        // A plain coloured cloud from another tool: its display colour is the only light known.
+        pt.light_r = pt.red / 255.0f;
+        pt.light_g = pt.green / 255.0f;
+        pt.light_b = pt.blue / 255.0f;
+      } else {
+        pt.light_r = static_cast<float>(v[kLr]);
+        pt.light_g = static_cast<float>(v[kLg]);
+        pt.light_b = static_cast<float>(v[kLb]);
+      }
+      pt.exposure_k = static_cast<float>(v[kExp]);
+      pt.certainty = static_cast<float>(v[kCert]);
+      pt.light_certainty =
+          present[kLr] || present[kRed] ? static_cast<float>(v[kLCert]) : 0.0f;
+      pt.camera_id = static_cast<uint16_t>(v[kCam]);
+    }
+  }
+  cloud.Validate(source);
+  return cloud;
+}
+
+PointCloud7 ReadPly(const std::string& path) { return ParsePly(ReadFileBytes(path), path); }
+
+}  // namespace hdr3d

@@ -1,0 +1,509 @@
+#include "hdr3d/io/yaml_io.h"
+
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <set>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+
+namespace hdr3d {
+namespace {
+
+constexpr size_t kMaxYamlBytes = size_t{64} << 20;  // a 16-bit response table is ~4 MB
+
+// Typed access to FileStorage nodes with errors that name the file and the full field path.
+class NodeReader {
+ public:
+  explicit NodeReader(std::string source) : source_(std::move(source)) {}
+  const std::string& source() const { return source_; }
+
+  cv::FileNode Child(const cv::FileNode& node, const std::string& key,
+                     const std::string& path) const {
+    if (!node.isMap()) throw InputError(source_, path, "expected a mapping");
+    cv::FileNode child = node[key];
+    if (child.empty() || child.isNone()) {
+      throw InputError(source_, Join(path, key), "missing required field");
+    }
+    return child;
+  }
+
+  double Real(const cv::FileNode& node, const std::string& key, const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    if (!n.isInt() && !n.isReal()) throw InputError(source_, Join(path, key), "expected a number");
+    const double v = static_cast<double>(n);
+    if (!std::isfinite(v)) throw InputError(source_, Join(path, key), "must be finite");
+    return v;
+  }
+
+  double OptionalReal(const cv::FileNode& node, const std::string& key, const std::string& path,
+                      double fallback) const {
+    cv::FileNode n = node[key];
+    if (n.empty() || n.isNone()) return fallback;
+    return Real(node, key, path);
+  }
+
+  int Int(const cv::FileNode& node, const std::string& key, const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    if (!n.isInt()) throw InputError(source_, Join(path, key), "expected an integer");
+    return static_cast<int>(n);
+  }
+
+  std::string String(const cv::FileNode& node, const std::string& key,
+                     const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    if (!n.isString()) throw InputError(source_, Join(path, key), "expected a string");
+    return static_cast<std::string>(n);
+  }
+
+  // A matrix stored as !!opencv-matrix (or a plain sequence of rows*cols numbers).
+  cv::Mat1d Matrix(const cv::FileNode& node, const std::string& key, const std::string& path,
+                   int rows, int cols) const {
+    cv::FileNode n = Child(node, key, path);
+    const std::string field = Join(path, key);
+    cv::Mat m;
+    if (n.isSeq()) {
+      if (static_cast<int>(n.size()) != rows * cols) {
+        throw InputError(source_, field,
+                         "expected " + std::to_string(rows * cols) + " numbers, got " +
+                             std::to_string(n.size()));
+      }
+      m = cv::Mat1d(rows, cols);
+      int i = 0;
+      for (const cv::FileNode& e : n) {
+        if (!e.isInt() && !e.isReal()) throw InputError(source_, field, "expected numbers");
+        m.at<double>(i / cols, i % cols) = static_cast<double>(e);
+        ++i;
+      }
+    } else if (n.isMap()) {
+      try {
+        n >> m;
+      } catch (const cv::Exception&) {
+        throw InputError(source_, field, "malformed !!opencv-matrix");
+      }
+      if (m.empty() || m.channels() != 1) {
+        throw InputError(source_, field, "malformed !!opencv-matrix");
+      }
+      if (m.rows != rows || m.cols != cols) {
+        throw InputError(source_, field,
+                         "expected a " + std::to_string(rows) + "x" + std::to_string(cols) +
+                             " matrix, got " + std::to_string(m.rows) + "x" +
+                             std::to_string(m.cols));
+      }
+      m.convertTo(m, CV_64F);
+    } else {
+      throw InputError(source_, field, "expected a matrix");
+    }
+    if (!cv::checkRange(m)) throw InputError(source_, field, "contains NaN or Inf");
+    return m;
+  }
+
+  // A vector stored as a 1xN or Nx1 !!opencv-matrix, or a plain sequence of numbers.
+  std::vector<double> Numbers(const cv::FileNode& node, const std::string& key,
+                              const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    const std::string field = Join(path, key);
+    std::vector<double> out;
+    if (n.isSeq()) {
+      for (const cv::FileNode& e : n) {
+        if (!e.isInt() && !e.isReal()) throw InputError(source_, field, "expected numbers");
+        out.push_back(static_cast<double>(e));
+      }
+    } else if (n.isMap()) {
+      cv::Mat m;
+      try {
+        n >> m;
+      } catch (const cv::Exception&) {
+        throw InputError(source_, field, "malformed !!opencv-matrix");
+      }
+      if (m.empty() || m.channels() != 1 || (m.rows != 1 && m.cols != 1)) {
+        throw InputError(source_, field, "expected a 1xN or Nx1 matrix");
+      }
+      m.convertTo(m, CV_64F);
+      out.assign(m.ptr<double>(), m.ptr<double>() + m.total());
+    } else {
+      throw InputError(source_, field, "expected a list of numbers");
+    }
+    for (double v : out) {
+      if (!std::isfinite(v)) throw InputError(source_, field, "contains NaN or Inf");
+    }
+    return out;
+  }
+
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+ private:
+  std::string source_;
+};
+
+cv::FileStorage OpenForReading(const std::string& text, const std::string& source) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                           cv::FileStorage::FORMAT_YAML)) {
+      throw InputError(source, "not a readable YAML file");
+    }
+  } catch (const cv::Exception& e) {
+    throw InputError(source, "malformed YAML (" + e.err + ")");
+  }
+  return fs;
+}
+
+cv::FileNode CheckHeader(const cv::FileStorage& fs, const NodeReader& r,
+                         const std::string& expected_format) {
+  cv::FileNode root = fs.root();
+  if (!root.isMap()) throw InputError(r.source(), "not a hdr3d YAML file (no top-level mapping)");
+  cv::FileNode format = root["format"];
+  if (format.empty() || !format.isString()) {
+    throw InputError(r.source(), "format",
+                     "missing; expected 'format: " + expected_format + "' (is this a hdr3d file?)");
+  }
+  if (static_cast<std::string>(format) != expected_format) {
+    throw InputError(r.source(), "format",
+                     "is '" + static_cast<std::string>(format) + "', expected '" +
+                         expected_format + "'");
+  }
+  const int version = r.Int(root, "version", "");
+  if (version != kYamlFormatVersion) {
+    throw InputError(r.source(), "version",
+                     "unknown format version " + std::to_string(version) + " (this build reads " +
+                         std::to_string(kYamlFormatVersion) + ")");
+  }
+  return root;
+}
+
+template <typename T, typename Parse>
+T ReadYamlFile(const std::string& path, Parse parse) {
+  return parse(ReadFileBytes(path, kMaxYamlBytes), path);
+}
+
+std::string Release(cv::FileStorage& fs) {
+  try {
+    return fs.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    throw RuntimeError("", "cannot format YAML: " + e.err);
+  }
+}
+
+cv::FileStorage OpenForWriting(const std::string& format) {
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
+                                  cv::FileStorage::FORMAT_YAML);
+  fs << "format" << format;
+  fs << "version" << kYamlFormatVersion;
+  return fs;
+}
+
+// --- camera models and poses -----------------------------------------------------------------
+
+void WriteCameraModel(cv::FileStorage& fs, const std::string& key, const CameraModel& model) {
+  const Intrinsics& k = model.intrinsics();
+  const Distortion& d = model.distortion();
+  fs << key << "{";
+  fs << "width" << k.width << "height" << k.height;
+  cv::Mat1d a = (cv::Mat1d(3, 3) << k.fx, k.skew, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  fs << "camera_matrix" << a;
+  cv::Mat1d dist = (cv::Mat1d(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3);
+  fs << "distortion_coefficients" << dist;
+  fs << "}";
+}
+
+CameraModel ReadCameraModel(const NodeReader& r, const cv::FileNode& parent,
+                            const std::string& key, const std::string& path) {
+  const std::string field = NodeReader::Join(path, key);
+  cv::FileNode node = r.Child(parent, key, path);
+  Intrinsics k;
+  k.width = r.Int(node, "width", field);
+  k.height = r.Int(node, "height", field);
+  cv::Mat1d a = r.Matrix(node, "camera_matrix", field, 3, 3);
+  if (a(1, 0) != 0 || a(2, 0) != 0 || a(2, 1) != 0 || a(2, 2) != 1) {
+    throw InputError(r.source(), field + ".camera_matrix",
+                     "must have the form [fx skew cx; 0 fy cy; 0 0 1]");
+  }
+  k.fx = a(0, 0);
+  k.skew = a(0, 1);
+  k.cx = a(0, 2);
+  k.fy = a(1, 1);
+  k.cy = a(1, 2);
+  Distortion d;
+  // Accept 4 (k1 k2 p1 p2) or 5 coefficients as a row, a column or a plain list, as OpenCV does.
+  const std::vector<double> dm = r.Numbers(node, "distortion_coefficients", field);
+  const int n = static_cast<int>(dm.size());
+  if (n != 4 && n != 5) {
+    throw InputError(r.source(), field + ".distortion_coefficients",
+                     "expected 4 or 5 coefficients (k1 k2 p1 p2 [k3]), got " + std::to_string(n));
+  }
+  d.k1 = dm[0];
+  d.k2 = dm[1];
+  d.p1 = dm[2];
+  d.p2 = dm[3];
+  d.k3 = n == 5 ? dm[4] : 0.0;
+  CameraModel model(k, d);
+  try {
+    model.Validate("");
+  } catch (const Error& e) {
+    throw InputError(r.source(), field + "." + e.field(), e.reason());
+  }
+  return model;
+}
+
+void WritePose(cv::FileStorage& fs, const std::string& key, const Pose& pose) {
+  fs << key << "{";
+  cv::Mat1d rot(3, 3), t(3, 1);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) rot(i, j) = pose.rotation(i, j);
+    t(i) = pose.translation(i);
+  }
+  fs << "rotation" << rot << "translation_m" << t;
+  fs << "}";
+}
+
+Pose ReadPose(const NodeReader& r, const cv::FileNode& parent, const std::string& key,
+              const std::string& path) {
+  const std::string field = NodeReader::Join(path, key);
+  cv::FileNode node = r.Child(parent, key, path);
+  cv::Mat1d rot = r.Matrix(node, "rotation", field, 3, 3);
+  cv::Mat1d t = r.Matrix(node, "translation_m", field, 3, 1);
+  Pose pose;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) pose.rotation(i, j) = rot(i, j);
+    pose.translation(i) = t(i);
+  }
+  // Stored rotations carry ~1e-16 rounding; 1e-6 catches a wrong matrix, not rounding.
+  if (!pose.HasValidRotation(1e-6)) {
+    throw InputError(r.source(), field + ".rotation",
+                     "is not a rotation (orthonormal, determinant +1)");
+  }
+  return pose;
+}
+
+}  // namespace
+
+// --- rig -------------------------------------------------------------------------------------
+
+std::string FormatRigYaml(const Rig& rig) {
+  rig.Validate("rig");
+  cv::FileStorage fs = OpenForWriting("hdr3d-rig");
+  fs << "reference" << rig.cameras[0].name;
+  fs << "cameras" << "[";
+  for (const RigCamera& c : rig.cameras) {
+    fs << "{";
+    fs << "name" << c.name;
+    WriteCameraModel(fs, "colour", c.colour);
+    WriteCameraModel(fs, "depth", c.depth);
+    WritePose(fs, "colour_from_depth", c.colour_from_depth);
+    WritePose(fs, "ref_from_depth", c.ref_from_depth);
+    fs << "}";
+  }
+  fs << "]";
+  return Release(fs);
+}
+
+Rig ParseRigYaml(const std::string& text, const std::string& source) {
+  cv::FileStorage fs = OpenForReading(text, source);
+  NodeReader r(source);
+  cv::FileNode root = CheckHeader(fs, r, "hdr3d-rig");
+  cv::FileNode cams = r.Child(root, "cameras", "");
+  if (!cams.isSeq() || cams.size() == 0) {
+    throw InputError(source, "cameras", "expected a non-empty list of cameras");
+  }
+  if (cams.size() > 64) throw InputError(source, "cameras", "more than 64 cameras");
+  Rig rig;
+  int i = 0;
+  for (const cv::FileNode& node : cams) {
+    const std::string path = "cameras[" + std::to_string(i++) + "]";
+    RigCamera c;
+    c.name = r.String(node, "name", path);
+    c.colour = ReadCameraModel(r, node, "colour", path);
+    c.depth = ReadCameraModel(r, node, "depth", path);
+    c.colour_from_depth = ReadPose(r, node, "colour_from_depth", path);
+    c.ref_from_depth = ReadPose(r, node, "ref_from_depth", path);
+    rig.cameras.push_back(std::move(c));
+  }
+  cv::FileNode reference = root["reference"];
+  if (!reference.empty() && !reference.isNone()) {
+    if (!reference.isString() || static_cast<std::string>(reference) != rig.cameras[0].name) {
+      throw InputError(source, "reference", "must name the first camera");
+    }
+  }
+  rig.Validate(source);
+  return rig;
+}
+
+Rig ReadRigYaml(const std::string& path) { return ReadYamlFile<Rig>(path, ParseRigYaml); }
+
+void WriteRigYaml(const std::string& path, const Rig& rig) {
+  WriteFileAtomically(path, FormatRigYaml(rig));
+}
+
+// --- response --------------------------------------------------------------------------------
+
+std::string FormatResponseYaml(const Response& response) {
+  response.Validate("response");
+  cv::FileStorage fs = OpenForWriting("hdr3d-response");
+  fs << "bits" << response.bits;
+  fs << "channels" << (response.channels() == 3 ? "RGB" : "Y");
+  fs << "method" << response.method;
+  cv::Mat1f inverse(response.channels(), response.levels());
+  cv::Mat1f certainty(response.channels(), response.levels());
+  for (int c = 0; c < response.channels(); ++c) {
+    for (int p = 0; p < response.levels(); ++p) {
+      inverse(c, p) = response.inverse[c][p];
+      certainty(c, p) = response.certainty[c][p];
+    }
+  }
+  fs << "inverse" << inverse << "certainty" << certainty;
+  return Release(fs);
+}
+
+Response ParseResponseYaml(const std::string& text, const std::string& source) {
+  cv::FileStorage fs = OpenForReading(text, source);
+  NodeReader r(source);
+  cv::FileNode root = CheckHeader(fs, r, "hdr3d-response");
+  Response response;
+  response.bits = r.Int(root, "bits", "");
+  if (response.bits < 1 || response.bits > 16) throw InputError(source, "bits", "must be 1..16");
+  const std::string channels = r.String(root, "channels", "");
+  int n = 0;
+  if (channels == "RGB") {
+    n = 3;
+  } else if (channels == "Y") {
+    n = 1;
+  } else {
+    throw InputError(source, "channels", "must be 'RGB' or 'Y', got '" + channels + "'");
+  }
+  response.method = r.String(root, "method", "");
+  cv::Mat1d inverse = r.Matrix(root, "inverse", "", n, response.levels());
+  cv::Mat1d certainty = r.Matrix(root, "certainty", "", n, response.levels());
+  response.inverse.assign(n, std::vector<float>(response.levels()));
+  response.certainty.assign(n, std::vector<float>(response.levels()));
+  for (int c = 0; c < n; ++c) {
+    for (int p = 0; p < response.levels(); ++p) {
+      response.inverse[c][p] = static_cast<float>(inverse(c, p));
+      response.certainty[c][p] = static_cast<float>(certainty(c, p));
+    }
+  }
+  response.Validate(source);
+  return response;
+}
+
+Response ReadResponseYaml(const std::string& path) {
+  return ReadYamlFile<Response>(path, ParseResponseYaml);
+}
+
+void WriteResponseYaml(const std::string& path, const Response& response) {
+  WriteFileAtomically(path, FormatResponseYaml(response));
+}
+
+// --- depth model -----------------------------------------------------------------------------
+
+std::string FormatDepthModelYaml(const DepthModel& m) {
+  m.Validate("depth model");
+  cv::FileStorage fs = OpenForWriting("hdr3d-depth-model");
+  fs << "encoding" << ToString(m.encoding);
+  if (m.encoding == DepthModel::Encoding::kDisparity) {
+    fs << "alpha" << m.alpha << "beta" << m.beta;
+  } else {
+    fs << "units_per_metre" << m.units_per_metre;
+  }
+  fs << "invalid_code" << static_cast<int>(m.invalid_code);
+  fs << "r_min_m" << m.r_min_m << "r_max_m" << m.r_max_m;
+  fs << "certainty" << ToString(m.certainty_model);
+  if (m.certainty_model == DepthModel::CertaintyModel::kInverseVariance) {
+    fs << "sigma_at_1m_m" << m.sigma_at_1m_m;
+  }
+  return Release(fs);
+}
+
+DepthModel ParseDepthModelYaml(const std::string& text, const std::string& source) {
+  cv::FileStorage fs = OpenForReading(text, source);
+  NodeReader r(source);
+  cv::FileNode root = CheckHeader(fs, r, "hdr3d-depth-model");
+  DepthModel m;
+  const std::string encoding = r.String(root, "encoding", "");
+  if (encoding == "disparity") {
+    m.encoding = DepthModel::Encoding::kDisparity;
+    m.alpha = r.Real(root, "alpha", "");
+    m.beta = r.Real(root, "beta", "");
+  } else if (encoding == "metric") {
+    m.encoding = DepthModel::Encoding::kMetric;
+    m.units_per_metre = r.Real(root, "units_per_metre", "");
+  } else {
+    throw InputError(source, "encoding", "must be 'disparity' or 'metric', got '" + encoding + "'");
+  }
+  const int invalid = r.Int(root, "invalid_code", "");
+  if (invalid < 0 || invalid > 65535) throw InputError(source, "invalid_code", "must be 0..65535");
+  m.invalid_code = static_cast<uint32_t>(invalid);
+  m.r_min_m = r.Real(root, "r_min_m", "");
+  m.r_max_m = r.Real(root, "r_max_m", "");
+  const std::string certainty = r.String(root, "certainty", "");
+  if (certainty == "paper") {
+    m.certainty_model = DepthModel::CertaintyModel::kPaper;
+  } else if (certainty == "inverse_variance") {
+    m.certainty_model = DepthModel::CertaintyModel::kInverseVariance;
+    m.sigma_at_1m_m = r.Real(root, "sigma_at_1m_m", "");
+  } else {
+    throw InputError(source, "certainty",
+                     "must be 'paper' or 'inverse_variance', got '" + certainty + "'");
+  }
+  m.Validate(source);
+  return m;
+}
+
+DepthModel ReadDepthModelYaml(const std::string& path) {
+  return ReadYamlFile<DepthModel>(path, ParseDepthModelYaml);
+}
+
+void WriteDepthModelYaml(const std::string& path, const DepthModel& model) {
+  WriteFileAtomically(path, FormatDepthModelYaml(model));
+}
+
+// --- virtual camera --------------------------------------------------------------------------
+
+std::string FormatVirtualCameraYaml(const VirtualCamera& camera) {
+  camera.Validate("virtual camera");
+  cv::FileStorage fs = OpenForWriting("hdr3d-virtual-camera");
+  fs << "name" << camera.name;
+  WriteCameraModel(fs, "camera", camera.model);
+  WritePose(fs, "ref_from_camera", camera.ref_from_camera);
+  return Release(fs);
+}
+
+VirtualCamera ParseVirtualCameraYaml(const std::string& text, const std::string& source) {
+  cv::FileStorage fs = OpenForReading(text, source);
+  NodeReader r(source);
+  cv::FileNode root = CheckHeader(fs, r, "hdr3d-virtual-camera");
+  VirtualCamera camera;
+  camera.name = r.String(root, "name", "");
+  camera.model = ReadCameraModel(r, root, "camera", "");
+  camera.ref_from_camera = ReadPose(r, root, "ref_from_camera", "");
+  camera.Validate(source);
+  return camera;
+}
+
+VirtualCamera ReadVirtualCameraYaml(const std::string& path) {
+  return ReadYamlFile<VirtualCamera>(path, ParseVirtualCameraYaml);
+}
+
+void WriteVirtualCameraYaml(const std::string& path, const VirtualCamera& camera) {
+  WriteFileAtomically(path, FormatVirtualCameraYaml(camera));
+}
+
+std::string SniffYamlFormat(const std::string& text) {
+  try {
+    cv::FileStorage fs;
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                           cv::FileStorage::FORMAT_YAML)) {
+      return "";
+    }
+    cv::FileNode root = fs.root();
+    if (!root.isMap()) return "";
+    cv::FileNode format = root["format"];
+    return format.isString() ? static_cast<std::string>(format) : "";
+  } catch (...) {
+    return "";
+  }
+}
+
+}  // namespace hdr3d
