@@ -284,4 +284,22 @@ RadianceImage ReadRadianceExr(const std::string& path) {
   return ParseRadianceExr(ReadFileBytes(path), path);
 }
 
+std::string SniffExrKind(const std::string& bytes) {
+  try {
+    MemoryIStream stream(bytes, "");
+    Imf::InputFile file(stream);
+    const Imf::Header& header = file.header();
+    if (const auto* f = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute)) {
+      return f->value() == "depth" || f->value() == "radiance" ? f->value() : "";
+    }
+    if (header.channels().findChannel("Z") != nullptr) return "depth";
+    if (header.channels().findChannel("R") != nullptr ||
+        header.channels().findChannel("Y") != nullptr) {
+      return "radiance";
+    }
+  } catch (...) {
+  }
+  return "";
+}
+
 }  // namespace hdr3d

@@ -22,4 +22,8 @@ void WriteRadianceExr(const std::string& path, const RadianceImage& radiance);
 RadianceImage ReadRadianceExr(const std::string& path);
 RadianceImage ParseRadianceExr(const std::string& bytes, const std::string& source);
 
+// "depth" or "radiance" for an EXR hdr3d would read as such (by its hdr3d_format attribute, else
+// by its channels), "" otherwise (not an EXR, or neither). Never throws.
+std::string SniffExrKind(const std::string& bytes);
+
 }  // namespace hdr3d

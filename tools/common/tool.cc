@@ -1,0 +1,175 @@
+#include "common/tool.h"
+
+#include <glob.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <new>
+#include <opencv2/core/utility.hpp>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/core/version.h"
+#include "hdr3d/io/atomic_file.h"
+
+namespace hdr3d::tool {
+namespace fs = std::filesystem;
+
+Tool::Tool(std::string name, std::string description)
+    : name_(std::move(name)), app_(std::move(description), name_) {
+  app_.set_version_flag("--version", name_ + " (hdr3d) " + std::string(kVersion));
+  app_.add_option("--threads", threads_,
+                  "Worker threads for parallel stages; 0 = all cores. Results do not depend on it.")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  app_.add_flag("-q,--quiet", quiet_, "Print nothing but errors (no warnings, no progress)");
+  app_.add_flag("-v,--verbose", verbose_, "Print what is being done and the elapsed time");
+  app_.add_option("--report", report_path_,
+                  "Write a JSON summary (inputs, parameters, results, timings in seconds) here");
+  app_.get_formatter()->column_width(34);
+}
+
+void Tool::Warn(const std::string& message) const {
+  if (!quiet_) std::cerr << name_ << ": warning: " << message << "\n";
+}
+
+void Tool::Info(const std::string& message) const {
+  if (verbose_ && !quiet_) std::cerr << name_ << ": " << message << "\n";
+}
+
+void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs) {
+  inputs_ = std::move(inputs);
+  outputs_ = std::move(outputs);
+  std::vector<std::string> all_outputs = outputs_;
+  if (!report_path_.empty()) all_outputs.push_back(report_path_);
+  CheckOutputsDistinct(inputs_, all_outputs);
+}
+
+void Tool::Time(const std::string& stage, double seconds) { report_["timings_s"][stage] = seconds; }
+
+int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
+  try {
+    app_.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app_.exit(e);  // --help, --version
+    std::cerr << name_ << ": usage error: " << e.what() << " (see " << name_ << " --help)\n";
+    return 2;
+  }
+  if (quiet_ && verbose_) {
+    std::cerr << name_ << ": usage error: --quiet and --verbose exclude each other\n";
+    return 2;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    cv::setNumThreads(threads_ == 0 ? -1 : threads_);
+    report_["tool"] = name_;
+    report_["version"] = kVersion;
+    work();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    Time("total", elapsed);
+    if (!report_path_.empty()) {
+      report_["inputs"] = inputs_;
+      report_["outputs"] = outputs_;
+      WriteFileAtomically(report_path_, report_.dump(2) + "\n");
+    }
+    Info("done in " + std::to_string(elapsed) + " s");
+    return 0;
+  } catch (const Error& e) {
+    std::cerr << name_ << ": error: " << e.what() << "\n";
+    return e.kind() == Error::Kind::kInput ? 2 : 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << name_ << ": error: out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << name_ << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+Progress::Progress(const Tool& tool, std::string label, size_t total)
+    : enabled_(!tool.quiet() && isatty(STDERR_FILENO) && total > 1),
+      label_(std::move(label)),
+      total_(total) {}
+
+Progress::~Progress() {
+  if (enabled_ && last_percent_ >= 0) std::cerr << "\n";
+}
+
+void Progress::Step(size_t done) {
+  if (!enabled_) return;
+  const int percent = static_cast<int>(100 * done / total_);
+  if (percent == last_percent_) return;
+  last_percent_ = percent;
+  const int width = 30;
+  const int filled = percent * width / 100;
+  std::cerr << "\r" << label_ << " [" << std::string(filled, '#') << std::string(width - filled, ' ')
+            << "] " << done << "/" << total_ << std::flush;
+}
+
+namespace {
+
+bool HasExtension(const fs::path& p, const std::vector<std::string>& extensions) {
+  if (extensions.empty()) return true;
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  return std::find(extensions.begin(), extensions.end(), ext) != extensions.end();
+}
+
+}  // namespace
+
+std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
+                                      const std::vector<std::string>& extensions) {
+  std::vector<std::string> out;
+  for (const std::string& arg : args) {
+    std::error_code ec;
+    if (!arg.empty() && arg[0] == '@') {
+      const std::string list = arg.substr(1);
+      std::ifstream in(list);
+      if (!in) throw InputError(list, "cannot read input list");
+      const fs::path base = fs::path(list).parent_path();
+      std::string line;
+      size_t before = out.size();
+      while (std::getline(in, line)) {
+        while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+        if (line.empty() || line[0] == '#') continue;
+        const fs::path p(line);
+        out.push_back(p.is_absolute() || base.empty() ? p.string() : (base / p).string());
+      }
+      if (out.size() == before) throw InputError(list, "input list names no files");
+    } else if (fs::is_directory(arg, ec)) {
+      std::vector<std::string> files;
+      for (const auto& entry : fs::directory_iterator(arg, ec)) {
+        if (entry.is_regular_file() && HasExtension(entry.path(), extensions)) {
+          files.push_back(entry.path().string());
+        }
+      }
+      if (files.empty()) throw InputError(arg, "directory holds no input files");
+      std::sort(files.begin(), files.end());
+      out.insert(out.end(), files.begin(), files.end());
+    } else if (!fs::exists(arg, ec) && arg.find_first_of("*?[") != std::string::npos) {
+      glob_t g{};
+      const int rc = glob(arg.c_str(), 0, nullptr, &g);
+      if (rc != 0 || g.gl_pathc == 0) {
+        globfree(&g);
+        throw InputError(arg, "pattern matches no files");
+      }
+      std::vector<std::string> files(g.gl_pathv, g.gl_pathv + g.gl_pathc);
+      globfree(&g);
+      std::sort(files.begin(), files.end());
+      out.insert(out.end(), files.begin(), files.end());
+    } else {
+      out.push_back(arg);
+    }
+  }
+  return out;
+}
+
+std::string OutputInDir(const std::string& out_dir, const std::string& input,
+                        const std::string& new_extension) {
+  return (fs::path(out_dir) / (fs::path(input).stem().string() + new_extension)).string();
+}
+
+}  // namespace hdr3d::tool

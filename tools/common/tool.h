@@ -1,0 +1,83 @@
+#pragma once
+// The command-line conventions every hdr3d tool shares (docs/tools.md): --help, --version,
+// --threads, --quiet, --verbose, --report FILE.json, exit codes 0 / 1 (runtime) / 2 (usage or
+// bad input), one-line errors, progress on stderr. Only tools include this (CLI11 and
+// nlohmann/json are slow to compile; the library never sees them).
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace hdr3d::tool {
+
+class Tool {
+ public:
+  Tool(std::string name, std::string description);
+
+  CLI::App& app() { return app_; }
+  const std::string& name() const { return name_; }
+  bool quiet() const { return quiet_; }
+  bool verbose() const { return verbose_; }
+  int threads() const { return threads_; }
+
+  // The --report document: {"tool", "version", "inputs", "parameters", "results", "timings_s"}.
+  // Tools fill "inputs", "parameters" and "results"; Run() adds the rest.
+  nlohmann::json& report() { return report_; }
+  const std::string& report_path() const { return report_path_; }
+
+  // Parses argv, applies --threads, runs `work`, writes the report, returns the exit code.
+  // `work` throws hdr3d::Error (or anything else) to fail; Run() never lets an exception escape.
+  int Run(int argc, char** argv, const std::function<void()>& work);
+
+  // Records the wall time of a named stage in the report ("timings_s").
+  void Time(const std::string& stage, double seconds);
+
+  // Messages on stderr: Warn unless --quiet, Info only with --verbose.
+  void Warn(const std::string& message) const;
+  void Info(const std::string& message) const;
+
+  // Declares what the tool reads and writes before it writes anything: throws InputError when
+  // an output (or the --report file) names an input or another output. Listed in the report.
+  void DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs);
+
+ private:
+  std::string name_;
+  CLI::App app_;
+  int threads_ = 0;
+  bool quiet_ = false;
+  bool verbose_ = false;
+  std::string report_path_;
+  nlohmann::json report_;
+  std::vector<std::string> inputs_, outputs_;
+};
+
+// A progress bar on stderr, drawn only when stderr is a terminal and not --quiet.
+class Progress {
+ public:
+  Progress(const Tool& tool, std::string label, size_t total);
+  ~Progress();
+  void Step(size_t done);
+
+ private:
+  bool enabled_;
+  std::string label_;
+  size_t total_;
+  int last_percent_ = -1;
+};
+
+// Expands input arguments: a directory -> its regular files whose extension is in `extensions`
+// (all files when empty), sorted; a glob pattern -> its sorted matches; "@list.txt" -> the paths
+// listed one per line (relative to the list's folder; blank lines and '#' comments skipped);
+// anything else is taken as a path. Throws InputError when a directory, glob or list yields
+// nothing, or a list cannot be read.
+std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
+                                      const std::vector<std::string>& extensions);
+
+// The output path for `input` inside `out_dir`: out_dir / (stem of input + new_extension).
+std::string OutputInDir(const std::string& out_dir, const std::string& input,
+                        const std::string& new_extension);
+
+}  // namespace hdr3d::tool

@@ -1,0 +1,107 @@
+// hdr3d-convert-depth: raw depth images from cameras and datasets -> hdr3d depth EXR
+// (Z in metres + certainty), through a depth model (paper eq. 6-7).
+
+#include <algorithm>
+#include <filesystem>
+
+#include "common/tool.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/yaml_io.h"
+
+int main(int argc, char** argv) {
+  using namespace hdr3d;
+  tool::Tool t("hdr3d-convert-depth",
+               "Decode raw depth images (OpenNI/Kinect millimetre PNG, TUM x5000 PNG, Kinect raw "
+               "11-bit disparity PGM as in NYU Depth v2, SUN RGB-D) into hdr3d depth EXR files: "
+               "channel Z in metres (0 = no depth) and the certainty of each depth.");
+  std::vector<std::string> args;
+  std::string format_name = "png16", model_path, preset, out, out_dir;
+  CLI::App& app = t.app();
+  app.add_option("inputs", args, "Depth images, folders of them, glob patterns or @list.txt")
+      ->required();
+  app.add_option("--format", format_name,
+                 "How the image stores raw codes: png16 (16-bit codes as stored), kinect-pgm-le "
+                 "(11-bit disparity, little-endian PGM: NYU), kinect-pgm (big-endian PGM), "
+                 "sun-rgbd (bit-rotated millimetres)")
+      ->capture_default_str();
+  auto* model_opt = app.add_option("--depth-model", model_path,
+                                   "Depth model YAML (hdr3d-depth-model) turning codes into metres "
+                                   "and certainty");
+  app.add_option("--preset", preset,
+                 "Built-in depth model instead of --depth-model: kinect (paper eq. 6, "
+                 "alpha=-0.0030711016 1/(m code), beta=3.3309495161 1/m, 0.3-5.3 m, certainty "
+                 "eq. 7), mm (1000 codes/m, 0.3-10 m, inverse-variance certainty, sigma 1.5 mm at "
+                 "1 m), tum (as mm but 5000 codes/m). Default: kinect for the kinect formats, mm "
+                 "otherwise")
+      ->check(CLI::IsMember({"kinect", "mm", "tum"}))
+      ->excludes(model_opt);
+  auto* out_opt = app.add_option("-o,--out", out, "Output EXR (only with exactly one input)");
+  app.add_option("--out-dir", out_dir, "Output folder: one <input stem>.exr per input")
+      ->excludes(out_opt);
+
+  return t.Run(argc, argv, [&] {
+    const DepthImageFormat format = ParseDepthImageFormat(format_name, "--format");
+    const bool kinect =
+        format == DepthImageFormat::kKinectPgm || format == DepthImageFormat::kKinectPgmLE;
+    DepthModel model;
+    if (!model_path.empty()) {
+      model = ReadDepthModelYaml(model_path);
+    } else {
+      if (preset.empty()) preset = kinect ? "kinect" : "mm";
+      model = preset == "kinect" ? DepthModel::KinectDisparity()
+              : preset == "tum"  ? DepthModel::MetricTum()
+                                 : DepthModel::MetricMillimetres();
+    }
+    if (kinect && model.encoding != DepthModel::Encoding::kDisparity) {
+      throw InputError("--format", "Kinect raw disparity needs a disparity depth model");
+    }
+    const std::vector<std::string> inputs =
+        tool::ExpandInputs(args, {".png", ".pgm", ".tif", ".tiff"});
+    if (out.empty() && out_dir.empty()) throw InputError("--out", "give --out or --out-dir");
+    if (!out.empty() && inputs.size() != 1) {
+      throw InputError("--out", "takes exactly one input; use --out-dir for " +
+                                    std::to_string(inputs.size()) + " inputs");
+    }
+    if (!out_dir.empty() && !std::filesystem::is_directory(out_dir)) {
+      throw RuntimeError(out_dir, "output folder does not exist");
+    }
+    std::vector<std::string> outputs;
+    for (const std::string& in : inputs) {
+      outputs.push_back(out.empty() ? tool::OutputInDir(out_dir, in, ".exr") : out);
+    }
+    std::vector<std::string> declared = inputs;
+    if (!model_path.empty()) declared.push_back(model_path);
+    t.DeclareIO(declared, outputs);
+    t.report()["parameters"] = {{"format", ToString(format)}, {"depth_model", model.Describe()}};
+
+    tool::Progress progress(t, "converting", inputs.size());
+    nlohmann::json frames = nlohmann::json::array();
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      const cv::Mat1w raw = ReadRawDepthImage(inputs[i], format);
+      const DepthMap depth = DecodeDepth(raw, model);
+      WriteDepthExr(outputs[i], depth);
+      std::vector<float> valid;
+      valid.reserve(depth.depth_m.total());
+      for (float z : depth.depth_m) {
+        if (z > 0) valid.push_back(z);
+      }
+      nlohmann::json frame = {{"input", inputs[i]},
+                              {"output", outputs[i]},
+                              {"width", depth.width()},
+                              {"height", depth.height()},
+                              {"valid_fraction", double(valid.size()) / depth.depth_m.total()}};
+      if (!valid.empty()) {
+        std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
+        frame["median_m"] = valid[valid.size() / 2];
+        frame["min_m"] = *std::min_element(valid.begin(), valid.end());
+        frame["max_m"] = *std::max_element(valid.begin(), valid.end());
+      }
+      t.Info(inputs[i] + " -> " + outputs[i]);
+      frames.push_back(frame);
+      progress.Step(i + 1);
+    }
+    t.report()["results"]["frames"] = frames;
+  });
+}
