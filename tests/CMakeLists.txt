@@ -1,1 +1,30 @@
+include(GoogleTest)
 
+set(HDR3D_DEV_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/dev" CACHE PATH
+    "Folder of real data sets the tests read when present (skipped cleanly when absent)")
+
+function(hdr3d_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_compile_options(${name} PRIVATE ${HDR3D_WARNINGS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    HDR3D_DEV_DATA_DIR="${HDR3D_DEV_DATA_DIR}"
+    HDR3D_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools")
+  target_link_libraries(${name} PRIVATE hdr3d GTest::gtest_main ${T_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+hdr3d_add_test(camera_test SOURCES camera/camera_model_test.cc
+               LIBS opencv_calib3d)
+hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc)
+hdr3d_add_test(io_test
+               SOURCES io/yaml_io_test.cc io/exr_io_test.cc io/image_io_test.cc
+                       io/atomic_file_test.cc
+               LIBS OpenEXR::OpenEXR opencv_imgcodecs)
+if(HDR3D_WITH_PCL)
+  hdr3d_add_test(ply_test SOURCES io/ply_io_test.cc LIBS ${PCL_IO_LIBRARIES})
+  target_include_directories(ply_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  hdr3d_add_test(tools_test SOURCES tools/tools_test.cc LIBS opencv_imgcodecs)
+  add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud)
+endif()

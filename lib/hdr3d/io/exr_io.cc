@@ -81,15 +81,20 @@ OpenedExr OpenExr(const std::string& bytes, const std::string& source, const cha
       static_cast<unsigned char>(bytes[3]) != 0x01) {
     throw InputError(source, "not an OpenEXR file (wrong magic number)");
   }
-  OpenedExr exr;
-  exr.stream = std::make_unique<MemoryIStream>(bytes, source);
+  // Read the header alone first: Imf::InputFile allocates a chunk offset table sized by the
+  // declared data window, so an absurd window must be refused before it is constructed.
+  Imath::Box2i window;
   try {
-    exr.file = std::make_unique<Imf::InputFile>(*exr.stream);
+    MemoryIStream header_stream(bytes, source);
+    header_stream.seekg(8);  // past the magic number and the version field
+    int version = 0;
+    std::memcpy(&version, bytes.data() + 4, sizeof(version));
+    Imf::Header probe;
+    probe.readFrom(header_stream, version);
+    window = probe.dataWindow();
   } catch (const std::exception& e) {
-    throw InputError(source, std::string("malformed EXR: ") + e.what());
+    throw InputError(source, std::string("malformed EXR header: ") + e.what());
   }
-  const Imf::Header& header = exr.file->header();
-  const Imath::Box2i& window = header.dataWindow();
   const long long width = static_cast<long long>(window.max.x) - window.min.x + 1;
   const long long height = static_cast<long long>(window.max.y) - window.min.y + 1;
   if (width <= 0 || height <= 0 || width > 65536 || height > 65536 ||
@@ -98,6 +103,15 @@ OpenedExr OpenExr(const std::string& bytes, const std::string& source, const cha
                      "image size " + std::to_string(width) + "x" + std::to_string(height) +
                          " is empty or too large");
   }
+  OpenedExr exr;
+  exr.stream = std::make_unique<MemoryIStream>(bytes, source);
+  try {
+    exr.file = std::make_unique<Imf::InputFile>(*exr.stream);
+  } catch (const std::exception& e) {
+    throw InputError(source, std::string("malformed EXR: ") + e.what());
+  }
+  const Imf::Header& header = exr.file->header();
+  if (header.dataWindow() != window) throw InputError(source, "dataWindow", "inconsistent header");
   if (header.dataWindow() != header.displayWindow()) {
     throw InputError(source, "dataWindow", "must equal displayWindow (cropped EXR not supported)");
   }

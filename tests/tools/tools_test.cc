@@ -1,0 +1,162 @@
+// The tools as a user meets them: --help, --version, exit codes, one-line errors, no partial
+// outputs, inputs never modified.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "test_objects.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+struct Result {
+  int exit_code;
+  std::string out, err;
+};
+
+Result RunTool(const test::ScratchDir& dir, const std::string& args) {
+  const std::string out = dir / ".stdout", err = dir / ".stderr";
+  const std::string cmd =
+      std::string(HDR3D_TOOLS_DIR) + "/" + args + " >" + out + " 2>" + err + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::ReadText(out), test::ReadText(err)};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info",
+                                         "hdr3d-convert-cloud"};
+
+TEST(Tools, HelpAndVersion) {
+  test::ScratchDir dir;
+  for (const std::string& tool : kTools) {
+    Result help = RunTool(dir, tool + " --help");
+    EXPECT_EQ(help.exit_code, 0) << tool;
+    EXPECT_NE(help.out.find("--threads"), std::string::npos) << tool;
+    EXPECT_NE(help.out.find("--report"), std::string::npos) << tool;
+    Result version = RunTool(dir, tool + " --version");
+    EXPECT_EQ(version.exit_code, 0) << tool;
+    EXPECT_NE(version.out.find(tool + " (hdr3d) "), std::string::npos) << version.out;
+    Result bad_flag = RunTool(dir, tool + " --no-such-flag x");
+    EXPECT_EQ(bad_flag.exit_code, 2) << tool;
+    EXPECT_EQ(Lines(bad_flag.err), 1) << bad_flag.err;
+    EXPECT_NE(bad_flag.err.find(tool + ": usage error"), std::string::npos) << bad_flag.err;
+  }
+}
+
+TEST(ConvertDepth, ConvertsABatchAndWritesAReport) {
+  test::ScratchDir dir;
+  std::filesystem::create_directories(dir / "in");
+  std::filesystem::create_directories(dir / "out");
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat1w mm(48, 64, static_cast<uint16_t>(1000 + 500 * i));
+    mm(0, 0) = 0;
+    cv::imwrite(dir / ("in/frame" + std::to_string(i) + ".png"), mm);
+  }
+  Result r = RunTool(dir, "hdr3d-convert-depth " + dir / "in" + " --out-dir " + dir / "out" +
+                              " --report " + dir / "report.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");  // quiet on success
+  EXPECT_EQ(r.out, "");
+  for (int i = 0; i < 3; ++i) {
+    const DepthMap d = ReadDepthExr(dir / ("out/frame" + std::to_string(i) + ".exr"));
+    EXPECT_FLOAT_EQ(d.depth_m(5, 5), 1.0f + 0.5f * i);
+    EXPECT_EQ(d.depth_m(0, 0), 0.0f);
+    EXPECT_GT(d.certainty(5, 5), 0.0f);
+  }
+  const std::string report = test::ReadText(dir / "report.json");
+  EXPECT_NE(report.find("\"valid_fraction\""), std::string::npos);
+  EXPECT_NE(report.find("\"timings_s\""), std::string::npos);
+}
+
+TEST(ConvertDepth, BadInputsExitTwoWithOneLineAndNoOutput) {
+  test::ScratchDir dir;
+  cv::imwrite(dir / "ok.png", cv::Mat1w(8, 8, 1500));
+  cv::imwrite(dir / "eight.png", cv::Mat1b(8, 8, 15));
+  test::WriteText(dir / "empty.png", "");
+  test::WriteText(dir / "bad-model.yaml", "%YAML:1.0\n---\nformat: hdr3d-depth-model\nversion: 9\n");
+  const std::string ok_bytes = test::ReadText(dir / "ok.png");
+  struct Case {
+    std::string args, fragment;
+  };
+  const std::vector<Case> cases = {
+      {dir / "missing.png -o " + dir / "o.exr", "no such file"},
+      {dir / "empty.png -o " + dir / "o.exr", "empty"},
+      {dir / "eight.png -o " + dir / "o.exr", "16-bit"},
+      {dir / "ok.png -o " + dir / "ok.png", "overwrite an input"},
+      {dir / "ok.png --depth-model " + dir / "bad-model.yaml -o " + dir / "o.exr",
+       "unknown format version 9"},
+      {dir / "ok.png --format tiff16 -o " + dir / "o.exr", "unknown depth image format"},
+      {dir / "ok.png " + dir / "ok.png -o " + dir / "o.exr", "exactly one input"},
+      {dir / "ok.png", "--out"},
+      {dir.path().string() + "/*.nomatch -o " + dir / "o.exr", "matches no files"},
+  };
+  for (const Case& c : cases) {
+    Result r = RunTool(dir, "hdr3d-convert-depth " + c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.exr")) << c.args;
+  }
+  Result missing_dir = RunTool(dir, "hdr3d-convert-depth " + dir / "ok.png" + " -o " +
+                                        dir / "no/such/dir/o.exr");
+  EXPECT_EQ(missing_dir.exit_code, 1) << missing_dir.err;  // a runtime failure, not bad input
+  EXPECT_EQ(test::ReadText(dir / "ok.png"), ok_bytes);     // input untouched throughout
+  EXPECT_EQ(dir.Count(), 4u);                              // nothing new left behind
+}
+
+TEST(Info, SummarisesValidFilesAndFlagsInvalidOnes) {
+  test::ScratchDir dir;
+  WriteRigYaml(dir / "rig.yaml", test::TwoKinectRig());
+  WriteDepthModelYaml(dir / "kinect.yaml", DepthModel::KinectDisparity());
+  PointCloud7 cloud;
+  cloud.points.resize(4);
+  for (auto& p : cloud.points) p.z = 1;
+  WritePly(dir / "c.ply", cloud);
+  test::WriteText(dir / "broken.ply", "ply\nformat ascii 1.0\n");
+  Result good = RunTool(dir, "hdr3d-info " + dir / "rig.yaml" + " " + dir / "kinect.yaml" +
+                                 " " + dir / "c.ply");
+  EXPECT_EQ(good.exit_code, 0) << good.err;
+  EXPECT_EQ(Lines(good.out), 3);
+  EXPECT_NE(good.out.find("hdr3d-rig v1, 2 camera(s)"), std::string::npos) << good.out;
+  EXPECT_NE(good.out.find("4 points"), std::string::npos) << good.out;
+  Result bad = RunTool(dir, "hdr3d-info " + dir / "c.ply" + " " + dir / "broken.ply");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(Lines(bad.out), 1);
+  EXPECT_EQ(Lines(bad.err), 1);
+  EXPECT_NE(bad.err.find(dir / "broken.ply"), std::string::npos) << bad.err;
+}
+
+TEST(ConvertCloud, PlyToAsciiPlyKeepsValues) {
+  test::ScratchDir dir;
+  PointCloud7 cloud;
+  for (int i = 0; i < 10; ++i) {
+    Point7 p;
+    p.x = 0.1f * i;
+    p.z = 2.0f;
+    p.light_r = 3.5f * i;
+    p.certainty = 1;
+    cloud.points.push_back(p);
+  }
+  WritePly(dir / "in.ply", cloud);
+  Result r = RunTool(dir, "hdr3d-convert-cloud " + dir / "in.ply" + " -o " + dir / "out.ply" +
+                              " --ascii");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud7 back = ReadPly(dir / "out.ply");
+  ASSERT_EQ(back.size(), 10u);
+  EXPECT_EQ(back.points[7].x, cloud.points[7].x);
+  EXPECT_EQ(back.points[7].light_r, cloud.points[7].light_r);
+  EXPECT_EQ(test::ReadText(dir / "out.ply").find("format ascii 1.0"), 4u);
+}
+
+}  // namespace
+}  // namespace hdr3d
