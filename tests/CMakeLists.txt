@@ -10,7 +10,8 @@ function(hdr3d_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     HDR3D_DEV_DATA_DIR="${HDR3D_DEV_DATA_DIR}"
-    HDR3D_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools")
+    HDR3D_TOOLS_DIR="${PROJECT_BINARY_DIR}/tools"
+    HDR3D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(${name} PRIVATE hdr3d GTest::gtest_main ${T_LIBS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cstring>
+#include <iostream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "hdr3d/io/exr_io.h"
@@ -156,6 +158,87 @@ TEST(ConvertCloud, PlyToAsciiPlyKeepsValues) {
   EXPECT_EQ(back.points[7].x, cloud.points[7].x);
   EXPECT_EQ(back.points[7].light_r, cloud.points[7].light_r);
   EXPECT_EQ(test::ReadText(dir / "out.ply").find("format ascii 1.0"), 4u);
+}
+
+}  // namespace
+}  // namespace hdr3d
+
+namespace hdr3d {
+namespace {
+
+// The files hdr3d writes, read by the programs users open them in (cv2, Open3D).
+TEST(PeerReaders, OpenCvAndOpen3dReadWhatWeWrite) {
+  if (!std::filesystem::exists("/usr/bin/python3")) GTEST_SKIP() << "no /usr/bin/python3";
+  test::ScratchDir dir;
+  const Rig rig = test::TwoKinectRig();
+  WriteRigYaml(dir / "rig.yaml", rig);
+  std::string json = "{\"cameras\": [";
+  auto list = [](const auto& values) {
+    std::string s = "[";
+    char buf[64];
+    for (size_t i = 0; i < values.size(); ++i) {
+      std::snprintf(buf, sizeof(buf), "%.17g", static_cast<double>(values[i]));
+      s += (i ? ", " : "") + std::string(buf);
+    }
+    return s + "]";
+  };
+  for (size_t i = 0; i < rig.cameras.size(); ++i) {
+    const RigCamera& c = rig.cameras[i];
+    const Eigen::Matrix3d k = c.colour.intrinsics().Matrix();
+    std::vector<double> kv, rv, tv;
+    for (int r = 0; r < 3; ++r) {
+      for (int col = 0; col < 3; ++col) {
+        kv.push_back(k(r, col));
+        rv.push_back(c.ref_from_depth.rotation(r, col));
+      }
+      tv.push_back(c.ref_from_depth.translation(r));
+    }
+    const auto d = c.colour.distortion().AsArray();
+    json += std::string(i ? ", " : "") + "{\"name\": \"" + c.name + "\", \"colour_K\": " +
+            list(kv) + ", \"colour_dist\": " + list(std::vector<double>(d.begin(), d.end())) +
+            ", \"ref_R\": " + list(rv) + ", \"ref_t\": " + list(tv) + "}";
+  }
+  json += "]";
+  RadianceImage radiance;
+  radiance.light.create(2, 3, CV_32FC3);
+  std::vector<float> bgr;
+  for (int i = 0; i < 18; ++i) bgr.push_back(0.001f * static_cast<float>(i * i * i) + 0.5f);
+  std::memcpy(radiance.light.ptr<float>(), bgr.data(), bgr.size() * sizeof(float));
+  radiance.certainty = cv::Mat1f(2, 3, 1.0f);
+  WriteRadianceExr(dir / "radiance.exr", radiance);
+  json += ", \"radiance_bgr\": " + list(bgr);
+  PointCloud7 cloud;
+  std::vector<float> xyz;
+  std::vector<int> rgb;
+  for (int i = 0; i < 50; ++i) {
+    Point7 p;
+    p.x = 0.01f * i;
+    p.y = -0.02f * i;
+    p.z = 1.0f + 0.003f * i;
+    p.light_r = 1.0f * i;
+    p.light_g = 0.5f;
+    p.light_b = 0.1f;
+    p.light_certainty = 1;
+    p.certainty = 1;
+    cloud.points.push_back(p);
+  }
+  AssignDisplayColours(&cloud);
+  for (const Point7& p : cloud.points) {
+    xyz.insert(xyz.end(), {p.x, p.y, p.z});
+    rgb.insert(rgb.end(), {p.red, p.green, p.blue});
+  }
+  WritePly(dir / "cloud.ply", cloud);
+  json += ", \"xyz\": " + list(xyz) + ", \"rgb\": " + list(rgb) + "}";
+  test::WriteText(dir / "expected.json", json);
+  const std::string cmd = "/usr/bin/python3 " + std::string(HDR3D_SOURCE_DIR) +
+                          "/tests/peers/read_with_peers.py " + dir.path().string() + " > " +
+                          dir / "peers.log" + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const std::string log = test::ReadText(dir / "peers.log");
+  if (code == 77) GTEST_SKIP() << log;
+  EXPECT_EQ(code, 0) << log;
+  std::cout << log;
 }
 
 }  // namespace

@@ -47,15 +47,9 @@ AtomicOutput::~AtomicOutput() {
 }
 
 void AtomicOutput::Commit() {
-  const int fd = ::open(temp_path_.c_str(), O_RDONLY);
-  if (fd < 0) throw RuntimeError(target_, "temporary output vanished: " + ErrnoText());
-  const int sync_result = ::fsync(fd);
-  const int sync_errno = errno;
-  ::close(fd);
-  if (sync_result != 0) {
-    errno = sync_errno;
-    throw RuntimeError(target_, "cannot flush output: " + ErrnoText());
-  }
+  // No fsync: the rename makes the output appear whole or not at all to every process (the
+  // guarantee an interrupted batch run needs); durability across a power cut is left to the
+  // file system, as fsync per frame costs tens of milliseconds here.
   if (std::rename(temp_path_.c_str(), target_.c_str()) != 0) {
     throw RuntimeError(target_, "cannot rename temporary output into place: " + ErrnoText());
   }

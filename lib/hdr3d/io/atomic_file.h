@@ -19,7 +19,7 @@ class AtomicOutput {
 
   const std::string& temp_path() const { return temp_path_; }
   const std::string& target() const { return target_; }
-  // Flushes the temporary to disk and renames it onto the target. Throws RuntimeError on failure.
+  // Renames the temporary onto the target. Throws RuntimeError on failure.
   void Commit();
 
  private:

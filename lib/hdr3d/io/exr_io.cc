@@ -49,7 +49,10 @@ class MemoryIStream : public Imf::IStream {
 
 Imf::Header MakeHeader(int width, int height, const char* format) {
   Imf::Header header(width, height);
+  // Lossless ZIP at zlib level 1 (read by every EXR reader). On a Kinect-like VGA depth frame
+  // (bench/foundation_bench.cc): 30 ms to write, 0.9 MB; PIZ 21 ms, 1.1 MB; none 5 ms, 2.5 MB.
   header.compression() = Imf::ZIP_COMPRESSION;
+  header.zipCompressionLevel() = 1;
   header.insert(kFormatAttribute, Imf::StringAttribute(format));
   header.insert(kVersionAttribute, Imf::IntAttribute(kExrFormatVersion));
   return header;

@@ -132,6 +132,12 @@ class BodyReader {
     return 0;
   }
 
+  // The next `n` bytes of a binary body.
+  const char* Take(size_t n, const std::string& what) {
+    Advance(n, what);
+    return bytes_.data() + pos_ - n;
+  }
+
   void Skip(const Property& p, const std::string& what) {
     if (!p.is_list) {
       if (format_ == Format::kAscii) {
@@ -189,6 +195,19 @@ class BodyReader {
   Format format_;
   const std::string& source_;
 };
+
+// True when `e` has exactly the properties FormatPly writes, in its order and types.
+bool IsOwnLayout(const Element& e) {
+  static const char* kNames[] = {"x", "y", "z", "light_r", "light_g", "light_b", "exposure",
+                                 "certainty", "light_certainty", "camera", "red", "green", "blue"};
+  if (e.properties.size() != 13) return false;
+  for (size_t i = 0; i < 13; ++i) {
+    const Property& p = e.properties[i];
+    const Type want = i < 9 ? Type::kFloat32 : i == 9 ? Type::kUint16 : Type::kUint8;
+    if (p.is_list || p.name != kNames[i] || p.type != want) return false;
+  }
+  return true;
+}
 
 std::vector<std::string> Split(const std::string& line) {
   std::vector<std::string> out;
@@ -376,6 +395,27 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
                            " points but the file is too short to hold them (truncated?)");
     }
     cloud.points.resize(e.count);
+    if (format == Format::kBinaryLittle && IsOwnLayout(e)) {
+      // Fast path for the layout FormatPly writes: fixed offsets, no per-value dispatch.
+      const char* r = body.Take(e.count * kRecordBytes, "vertex");
+      for (uint64_t i = 0; i < e.count; ++i, r += kRecordBytes) {
+        Point7& pt = cloud.points[i];
+        std::memcpy(&pt.x, r, 4);
+        std::memcpy(&pt.y, r + 4, 4);
+        std::memcpy(&pt.z, r + 8, 4);
+        std::memcpy(&pt.light_r, r + 12, 4);
+        std::memcpy(&pt.light_g, r + 16, 4);
+        std::memcpy(&pt.light_b, r + 20, 4);
+        std::memcpy(&pt.exposure_k, r + 24, 4);
+        std::memcpy(&pt.certainty, r + 28, 4);
+        std::memcpy(&pt.light_certainty, r + 32, 4);
+        std::memcpy(&pt.camera_id, r + 36, 2);
+        pt.red = static_cast<uint8_t>(r[38]);
+        pt.green = static_cast<uint8_t>(r[39]);
+        pt.blue = static_cast<uint8_t>(r[40]);
+      }
+      continue;
+    }
     double v[kNone];
     for (uint64_t i = 0; i < e.count; ++i) {
       v[kLr] = v[kLg] = v[kLb] = 0;
