@@ -62,7 +62,8 @@ cv::Mat1w RandomDisparity() {
   for (int y = 0; y < 480; ++y) {
     for (int x = 0; x < 640; ++x) {
       const int code = y > 300 ? 700 + (y - 300) : 650 + x / 8;
-      raw(y, x) = rng.uniform(0.0, 1.0) < 0.05 ? 2047 : static_cast<uint16_t>(code + rng.uniform(-1, 2));
+      raw(y, x) =
+          rng.uniform(0.0, 1.0) < 0.05 ? 2047 : static_cast<uint16_t>(code + rng.uniform(-1, 2));
     }
   }
   return raw;

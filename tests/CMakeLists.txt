@@ -29,3 +29,9 @@ if(HDR3D_WITH_PCL)
   hdr3d_add_test(tools_test SOURCES tools/tools_test.cc LIBS opencv_imgcodecs)
   add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud)
 endif()
+
+# The shipped example files must stay valid for the current readers.
+if(HDR3D_WITH_PCL)
+  file(GLOB HDR3D_EXAMPLE_YAML ${PROJECT_SOURCE_DIR}/examples/*.yaml)
+  add_test(NAME examples_are_valid COMMAND hdr3d-info ${HDR3D_EXAMPLE_YAML})
+endif()

@@ -53,8 +53,7 @@ inline VirtualCamera EyeCamera() {
   VirtualCamera v;
   v.name = "point-of-eye";
   v.model = CameraModel({600, 600, 0, 399.5, 299.5, 800, 600}, {});
-  v.ref_from_camera.rotation =
-      Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  v.ref_from_camera.rotation = Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY()).toRotationMatrix();
   v.ref_from_camera.translation = {0.03, -0.08, -0.02};
   return v;
 }

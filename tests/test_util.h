@@ -2,11 +2,11 @@
 // Helpers shared by the tests: data locations and scratch folders.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace hdr3d::test {
 
@@ -52,11 +52,11 @@ inline std::string ReadText(const std::string& path) {
 
 }  // namespace hdr3d::test
 
-#define HDR3D_REQUIRE_DEV_DATA(subdir)                                                    \
-  do {                                                                                    \
-    if (::hdr3d::test::DevDataDir().empty() ||                                            \
-        !std::filesystem::is_directory(::hdr3d::test::DevDataDir() + "/" + (subdir))) {   \
-      GTEST_SKIP() << "../shared/data/dev/" << (subdir)                                   \
-                   << " is absent (a clone outside the hdr3d workplace): skipping";      \
-    }                                                                                     \
+#define HDR3D_REQUIRE_DEV_DATA(subdir)                                                  \
+  do {                                                                                  \
+    if (::hdr3d::test::DevDataDir().empty() ||                                          \
+        !std::filesystem::is_directory(::hdr3d::test::DevDataDir() + "/" + (subdir))) { \
+      GTEST_SKIP() << "../shared/data/dev/" << (subdir)                                 \
+                   << " is absent (a clone outside the hdr3d workplace): skipping";     \
+    }                                                                                   \
   } while (0)

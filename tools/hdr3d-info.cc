@@ -27,8 +27,8 @@ std::string Model(const hdr3d::CameraModel& m) {
   std::ostringstream s;
   s.precision(6);
   const auto& k = m.intrinsics();
-  s << k.width << "x" << k.height << " f=(" << k.fx << "," << k.fy << ") c=(" << k.cx << ","
-    << k.cy << ")";
+  s << k.width << "x" << k.height << " f=(" << k.fx << "," << k.fy << ") c=(" << k.cx << "," << k.cy
+    << ")";
   return s.str();
 }
 

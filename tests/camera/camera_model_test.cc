@@ -63,10 +63,9 @@ TEST(CameraModel, UnprojectRoundTripsEveryPixelAndMatchesCvUndistortPoints) {
     }
     pixels.emplace_back(model.width() - 1, model.height() - 1);  // the far corner
     std::vector<cv::Point2d> reference;
-    cv::undistortPoints(pixels, reference, CameraMatrix(model), DistCoeffs(model), cv::noArray(),
-                        cv::noArray(),
-                        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200,
-                                         1e-15));
+    cv::undistortPoints(
+        pixels, reference, CameraMatrix(model), DistCoeffs(model), cv::noArray(), cv::noArray(),
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-15));
     double worst_round_trip = 0, worst_vs_opencv = 0;
     for (size_t i = 0; i < pixels.size(); ++i) {
       Eigen::Vector3d ray;
@@ -74,7 +73,8 @@ TEST(CameraModel, UnprojectRoundTripsEveryPixelAndMatchesCvUndistortPoints) {
       EXPECT_EQ(ray.z(), 1.0);
       Eigen::Vector2d back;
       ASSERT_TRUE(model.Project(2.5 * ray, &back));
-      worst_round_trip = std::max(worst_round_trip, (back - Eigen::Vector2d(pixels[i].x, pixels[i].y)).norm());
+      worst_round_trip =
+          std::max(worst_round_trip, (back - Eigen::Vector2d(pixels[i].x, pixels[i].y)).norm());
       // Compare in pixels: scale the normalised difference by the focal length.
       const double dx = (ray.x() - reference[i].x) * model.intrinsics().fx;
       const double dy = (ray.y() - reference[i].y) * model.intrinsics().fy;
@@ -152,7 +152,8 @@ TEST(CameraModel, ValidateNamesTheBadField) {
 
 TEST(Pose, ComposeAndInvert) {
   Pose b_from_a;
-  b_from_a.rotation = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  b_from_a.rotation =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   b_from_a.translation = {0.05, -0.02, 0.1};
   Pose c_from_b;
   c_from_b.rotation = Eigen::AngleAxisd(-1.1, Eigen::Vector3d(0, 1, 0)).toRotationMatrix();
@@ -192,10 +193,11 @@ TEST(Rig, ValidateCatchesStructuralErrors) {
   // ref_from_colour composes through the depth frame.
   const Eigen::Vector3d p_colour(0.1, 0.2, 1.5);
   const Pose ref_from_colour = rig.cameras[1].ref_from_colour();
-  EXPECT_LT((ref_from_colour * p_colour -
-             rig.cameras[1].ref_from_depth * (rig.cameras[1].colour_from_depth.Inverse() * p_colour))
-                .norm(),
-            1e-12);
+  EXPECT_LT(
+      (ref_from_colour * p_colour -
+       rig.cameras[1].ref_from_depth * (rig.cameras[1].colour_from_depth.Inverse() * p_colour))
+          .norm(),
+      1e-12);
   EXPECT_EQ(rig.Find("kinect1"), 1);
   EXPECT_EQ(rig.Find("nope"), -1);
 }

@@ -27,7 +27,8 @@ TEST(DepthModel, KinectDisparityFollowsEquation6) {
   EXPECT_EQ(m.DistanceM(1085), 0.0f);
   EXPECT_EQ(m.DistanceM(1500), 0.0f);
   // Inverse map g(r) = (1/r - beta)/alpha.
-  EXPECT_NEAR(m.DistanceM(static_cast<uint32_t>(std::lround(m.DisparityForDistance(2.0)))), 2.0, 0.02);
+  EXPECT_NEAR(m.DistanceM(static_cast<uint32_t>(std::lround(m.DisparityForDistance(2.0)))), 2.0,
+              0.02);
 }
 
 TEST(DepthModel, PaperCertaintyIsTheSlopeOfTheDisparityResponse) {
@@ -35,7 +36,8 @@ TEST(DepthModel, PaperCertaintyIsTheSlopeOfTheDisparityResponse) {
   for (double r : {0.5, 1.0, 2.0, 4.0}) {
     // eq. 7: c(r) = dg/dr = -1/(alpha r^2); check against a numerical derivative of g.
     const double h = 1e-5;
-    const double slope = std::abs(m.DisparityForDistance(r + h) - m.DisparityForDistance(r - h)) / (2 * h);
+    const double slope =
+        std::abs(m.DisparityForDistance(r + h) - m.DisparityForDistance(r - h)) / (2 * h);
     EXPECT_NEAR(m.Certainty(static_cast<float>(r)), slope, 1e-3 * slope);
     EXPECT_NEAR(m.Certainty(static_cast<float>(r)), -1.0 / (-0.0030711016 * r * r), 1e-3);
   }

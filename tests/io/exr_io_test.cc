@@ -9,7 +9,6 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 

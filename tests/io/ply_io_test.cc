@@ -187,16 +187,19 @@ TEST(Ply, BadInputsGiveNamedErrors) {
   std::string no_xyz = good;
   no_xyz.replace(no_xyz.find("property float x"), 16, "property float w");
   expect_error(no_xyz, "lacks x");
-  expect_error("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-               "property float z\nend_header\n0 nan 1\n",
-               "not a finite");
-  expect_error("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-               "property float z\nend_header\n0 abc 1\n",
-               "not a number");
+  expect_error(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0 nan 1\n",
+      "not a finite");
+  expect_error(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0 abc 1\n",
+      "not a number");
   expect_error("ply\nformat ascii 2.0\nelement vertex 0\nend_header\n", "format");
-  expect_error("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-               "property float z\nproperty int red\nend_header\n0 0 1 300\n",
-               "0..255");
+  expect_error(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nproperty int red\nend_header\n0 0 1 300\n",
+      "0..255");
 }
 
 TEST(Ply, WriterRefusesInvalidCloudsAndLeavesNothing) {

@@ -34,7 +34,8 @@ TEST(RigYaml, RoundTripsExactly) {
     EXPECT_EQ(back.cameras[i].name, rig.cameras[i].name);
     ExpectSameModel(back.cameras[i].colour, rig.cameras[i].colour);
     ExpectSameModel(back.cameras[i].depth, rig.cameras[i].depth);
-    EXPECT_EQ(back.cameras[i].colour_from_depth.Matrix(), rig.cameras[i].colour_from_depth.Matrix());
+    EXPECT_EQ(back.cameras[i].colour_from_depth.Matrix(),
+              rig.cameras[i].colour_from_depth.Matrix());
     EXPECT_EQ(back.cameras[i].ref_from_depth.Matrix(), rig.cameras[i].ref_from_depth.Matrix());
   }
   EXPECT_EQ(dir.Count(), 1u);  // no temporary left behind
@@ -130,9 +131,9 @@ TEST(YamlReaders, RejectEmptyMalformedAndMissingFiles) {
   EXPECT_THROW(ParseRigYaml("", "empty.yaml"), InputError);
   EXPECT_THROW(ParseRigYaml("%YAML:1.0\n---\ncameras: [ {", "broken.yaml"), InputError);
   EXPECT_THROW(ParseRigYaml("just a string", "str.yaml"), InputError);
-  EXPECT_THROW(ParseDepthModelYaml("%YAML:1.0\n---\nformat: hdr3d-depth-model\nversion: 1\n",
-                                   "m.yaml"),
-               InputError);
+  EXPECT_THROW(
+      ParseDepthModelYaml("%YAML:1.0\n---\nformat: hdr3d-depth-model\nversion: 1\n", "m.yaml"),
+      InputError);
   EXPECT_THROW(ReadRigYaml(dir / "absent.yaml"), InputError);
   EXPECT_THROW(ReadRigYaml(dir.path().string()), InputError);  // a directory
   try {
@@ -149,18 +150,19 @@ TEST(ResponseYaml, RejectsNonMonotonicAndWrongLength) {
   EXPECT_THROW(FormatResponseYaml(r), InputError);
   const std::string short_table = std::regex_replace(text, std::regex("bits: 8"), "bits: 9");
   EXPECT_THROW(ParseResponseYaml(short_table, "r.yaml"), InputError);
-  const std::string bad_channels = std::regex_replace(text, std::regex("channels: RGB"), "channels: CMYK");
+  const std::string bad_channels =
+      std::regex_replace(text, std::regex("channels: RGB"), "channels: CMYK");
   EXPECT_THROW(ParseResponseYaml(bad_channels, "r.yaml"), InputError);
 }
 
 TEST(DepthModelYaml, RejectsBadValues) {
   const std::string text = FormatDepthModelYaml(DepthModel::KinectDisparity());
-  for (const auto& [pattern, replacement] :
-       std::vector<std::pair<std::string, std::string>>{{"alpha: -", "alpha: "},
-                                                        {"encoding: disparity", "encoding: tof"},
-                                                        {"certainty: paper", "certainty: magic"},
-                                                        {"r_max_m: [^\\n]+", "r_max_m: 0.1"},
-                                                        {"invalid_code: 2047", "invalid_code: -1"}}) {
+  for (const auto& [pattern, replacement] : std::vector<std::pair<std::string, std::string>>{
+           {"alpha: -", "alpha: "},
+           {"encoding: disparity", "encoding: tof"},
+           {"certainty: paper", "certainty: magic"},
+           {"r_max_m: [^\\n]+", "r_max_m: 0.1"},
+           {"invalid_code: 2047", "invalid_code: -1"}}) {
     const std::string bad = std::regex_replace(text, std::regex(pattern), replacement);
     ASSERT_NE(bad, text) << pattern;
     EXPECT_THROW(ParseDepthModelYaml(bad, "m.yaml"), InputError) << pattern;

@@ -85,7 +85,8 @@ TEST(ConvertDepth, BadInputsExitTwoWithOneLineAndNoOutput) {
   cv::imwrite(dir / "ok.png", cv::Mat1w(8, 8, 1500));
   cv::imwrite(dir / "eight.png", cv::Mat1b(8, 8, 15));
   test::WriteText(dir / "empty.png", "");
-  test::WriteText(dir / "bad-model.yaml", "%YAML:1.0\n---\nformat: hdr3d-depth-model\nversion: 9\n");
+  test::WriteText(dir / "bad-model.yaml",
+                  "%YAML:1.0\n---\nformat: hdr3d-depth-model\nversion: 9\n");
   const std::string ok_bytes = test::ReadText(dir / "ok.png");
   struct Case {
     std::string args, fragment;
@@ -109,8 +110,8 @@ TEST(ConvertDepth, BadInputsExitTwoWithOneLineAndNoOutput) {
     EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.args << "\n" << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "o.exr")) << c.args;
   }
-  Result missing_dir = RunTool(dir, "hdr3d-convert-depth " + dir / "ok.png" + " -o " +
-                                        dir / "no/such/dir/o.exr");
+  Result missing_dir =
+      RunTool(dir, "hdr3d-convert-depth " + dir / "ok.png" + " -o " + dir / "no/such/dir/o.exr");
   EXPECT_EQ(missing_dir.exit_code, 1) << missing_dir.err;  // a runtime failure, not bad input
   EXPECT_EQ(test::ReadText(dir / "ok.png"), ok_bytes);     // input untouched throughout
   EXPECT_EQ(dir.Count(), 4u);                              // nothing new left behind
@@ -125,8 +126,8 @@ TEST(Info, SummarisesValidFilesAndFlagsInvalidOnes) {
   for (auto& p : cloud.points) p.z = 1;
   WritePly(dir / "c.ply", cloud);
   test::WriteText(dir / "broken.ply", "ply\nformat ascii 1.0\n");
-  Result good = RunTool(dir, "hdr3d-info " + dir / "rig.yaml" + " " + dir / "kinect.yaml" +
-                                 " " + dir / "c.ply");
+  Result good = RunTool(
+      dir, "hdr3d-info " + dir / "rig.yaml" + " " + dir / "kinect.yaml" + " " + dir / "c.ply");
   EXPECT_EQ(good.exit_code, 0) << good.err;
   EXPECT_EQ(Lines(good.out), 3);
   EXPECT_NE(good.out.find("hdr3d-rig v1, 2 camera(s)"), std::string::npos) << good.out;
@@ -150,8 +151,8 @@ TEST(ConvertCloud, PlyToAsciiPlyKeepsValues) {
     cloud.points.push_back(p);
   }
   WritePly(dir / "in.ply", cloud);
-  Result r = RunTool(dir, "hdr3d-convert-cloud " + dir / "in.ply" + " -o " + dir / "out.ply" +
-                              " --ascii");
+  Result r =
+      RunTool(dir, "hdr3d-convert-cloud " + dir / "in.ply" + " -o " + dir / "out.ply" + " --ascii");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const PointCloud7 back = ReadPly(dir / "out.ply");
   ASSERT_EQ(back.size(), 10u);
@@ -194,8 +195,9 @@ TEST(PeerReaders, OpenCvAndOpen3dReadWhatWeWrite) {
       tv.push_back(c.ref_from_depth.translation(r));
     }
     const auto d = c.colour.distortion().AsArray();
-    json += std::string(i ? ", " : "") + "{\"name\": \"" + c.name + "\", \"colour_K\": " +
-            list(kv) + ", \"colour_dist\": " + list(std::vector<double>(d.begin(), d.end())) +
+    json += std::string(i ? ", " : "") + "{\"name\": \"" + c.name +
+            "\", \"colour_K\": " + list(kv) +
+            ", \"colour_dist\": " + list(std::vector<double>(d.begin(), d.end())) +
             ", \"ref_R\": " + list(rv) + ", \"ref_t\": " + list(tv) + "}";
   }
   json += "]";

@@ -105,8 +105,8 @@ void Progress::Step(size_t done) {
   last_percent_ = percent;
   const int width = 30;
   const int filled = percent * width / 100;
-  std::cerr << "\r" << label_ << " [" << std::string(filled, '#') << std::string(width - filled, ' ')
-            << "] " << done << "/" << total_ << std::flush;
+  std::cerr << "\r" << label_ << " [" << std::string(filled, '#')
+            << std::string(width - filled, ' ') << "] " << done << "/" << total_ << std::flush;
 }
 
 namespace {

@@ -3,8 +3,7 @@
 namespace hdr3d {
 namespace {
 
-std::string Format(const std::string& source, const std::string& field,
-                   const std::string& reason) {
+std::string Format(const std::string& source, const std::string& field, const std::string& reason) {
   std::string out;
   if (!source.empty()) out += source + ": ";
   if (!field.empty()) out += "field '" + field + "': ";

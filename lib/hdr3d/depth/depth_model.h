@@ -17,13 +17,14 @@ struct DepthModel {
   };
   enum class CertaintyModel {
     kPaper,            // c(r) = -1 / (alpha * r^2) = |dg/dr|, g the distance->disparity map (eq. 7)
-    kInverseVariance,  // c(r) = 1 / sigma(r)^2 with sigma(r) = sigma_at_1m_m * r^2 (quadratic noise)
+    kInverseVariance,  // c(r) = 1 / sigma(r)^2 with sigma(r) = sigma_at_1m_m * r^2 (quadratic
+                       // noise)
   };
 
   Encoding encoding = Encoding::kDisparity;
   CertaintyModel certainty_model = CertaintyModel::kPaper;
-  double alpha = -0.0030711016;  // 1/(m * code), disparity only; a per-camera calibration result
-  double beta = 3.3309495161;    // 1/m, disparity only
+  double alpha = -0.0030711016;   // 1/(m * code), disparity only; a per-camera calibration result
+  double beta = 3.3309495161;     // 1/m, disparity only
   double units_per_metre = 1000;  // metric only
   uint32_t invalid_code = 2047;   // raw code meaning "no depth" (Kinect 2047; metric sensors 0)
   double r_min_m = 0.3;           // eq. 7: certainty is 0 outside [r_min, r_max]

@@ -80,7 +80,8 @@ struct OpenedExr {
 
 OpenedExr OpenExr(const std::string& bytes, const std::string& source, const char* format) {
   if (bytes.size() < 4 || static_cast<unsigned char>(bytes[0]) != 0x76 ||
-      static_cast<unsigned char>(bytes[1]) != 0x2f || static_cast<unsigned char>(bytes[2]) != 0x31 ||
+      static_cast<unsigned char>(bytes[1]) != 0x2f ||
+      static_cast<unsigned char>(bytes[2]) != 0x31 ||
       static_cast<unsigned char>(bytes[3]) != 0x01) {
     throw InputError(source, "not an OpenEXR file (wrong magic number)");
   }
@@ -129,9 +130,9 @@ OpenedExr OpenExr(const std::string& bytes, const std::string& source, const cha
     }
     const auto* v = header.findTypedAttribute<Imf::IntAttribute>(kVersionAttribute);
     if (v == nullptr || v->value() != kExrFormatVersion) {
-      throw InputError(source, kVersionAttribute,
-                       "unknown format version (this build reads " +
-                           std::to_string(kExrFormatVersion) + ")");
+      throw InputError(
+          source, kVersionAttribute,
+          "unknown format version (this build reads " + std::to_string(kExrFormatVersion) + ")");
     }
   }
   return exr;
@@ -232,9 +233,7 @@ DepthMap ParseDepthExr(const std::string& bytes, const std::string& source) {
   return depth;
 }
 
-DepthMap ReadDepthExr(const std::string& path) {
-  return ParseDepthExr(ReadFileBytes(path), path);
-}
+DepthMap ReadDepthExr(const std::string& path) { return ParseDepthExr(ReadFileBytes(path), path); }
 
 void WriteRadianceExr(const std::string& path, const RadianceImage& radiance) {
   radiance.Validate(path);
@@ -264,8 +263,8 @@ void WriteRadianceExr(const std::string& path, const RadianceImage& radiance) {
 
 RadianceImage ParseRadianceExr(const std::string& bytes, const std::string& source) {
   OpenedExr exr = OpenExr(bytes, source, "radiance");
-  const bool rgb = HasChannel(exr, "R", true) && HasChannel(exr, "G", true) &&
-                   HasChannel(exr, "B", true);
+  const bool rgb =
+      HasChannel(exr, "R", true) && HasChannel(exr, "G", true) && HasChannel(exr, "B", true);
   const bool grey = HasChannel(exr, "Y", true);
   if (!rgb && !grey) {
     throw InputError(source, "R/G/B", "missing FLOAT or HALF channels 'R' 'G' 'B' (or 'Y')");

@@ -21,10 +21,14 @@ DepthImageFormat ParseDepthImageFormat(const std::string& name, const std::strin
 
 const char* ToString(DepthImageFormat format) {
   switch (format) {
-    case DepthImageFormat::kPng16: return "png16";
-    case DepthImageFormat::kKinectPgmLE: return "kinect-pgm-le";
-    case DepthImageFormat::kKinectPgm: return "kinect-pgm";
-    case DepthImageFormat::kSunRgbd: return "sun-rgbd";
+    case DepthImageFormat::kPng16:
+      return "png16";
+    case DepthImageFormat::kKinectPgmLE:
+      return "kinect-pgm-le";
+    case DepthImageFormat::kKinectPgm:
+      return "kinect-pgm";
+    case DepthImageFormat::kSunRgbd:
+      return "sun-rgbd";
   }
   return "?";
 }
@@ -35,9 +39,8 @@ cv::Mat Decode(const std::string& bytes, int flags, const std::string& source) {
   if (bytes.empty()) throw InputError(source, "file is empty");
   cv::Mat image;
   try {
-    image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
-                                 const_cast<char*>(bytes.data())),
-                         flags);
+    image = cv::imdecode(
+        cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), flags);
   } catch (const cv::Exception& e) {
     throw InputError(source, "cannot decode image: " + e.err);
   }
@@ -81,7 +84,8 @@ cv::Mat1w DecodeRawDepthImage(const std::string& bytes, DepthImageFormat format,
         // OpenCV decodes 16-bit PGM as big-endian (the PGM standard); NYU wrote little-endian.
         for (int y = 0; y < raw.rows; ++y) {
           uint16_t* row = raw[y];
-          for (int x = 0; x < raw.cols; ++x) row[x] = static_cast<uint16_t>((row[x] << 8) | (row[x] >> 8));
+          for (int x = 0; x < raw.cols; ++x)
+            row[x] = static_cast<uint16_t>((row[x] << 8) | (row[x] >> 8));
         }
       }
       double lo, hi;
@@ -96,7 +100,8 @@ cv::Mat1w DecodeRawDepthImage(const std::string& bytes, DepthImageFormat format,
     case DepthImageFormat::kSunRgbd:
       for (int y = 0; y < raw.rows; ++y) {
         uint16_t* row = raw[y];
-        for (int x = 0; x < raw.cols; ++x) row[x] = static_cast<uint16_t>((row[x] >> 3) | (row[x] << 13));
+        for (int x = 0; x < raw.cols; ++x)
+          row[x] = static_cast<uint16_t>((row[x] >> 3) | (row[x] << 13));
       }
       break;
   }

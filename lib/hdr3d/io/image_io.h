@@ -11,10 +11,10 @@ namespace hdr3d {
 
 // How a depth image stores its raw codes.
 enum class DepthImageFormat {
-  kPng16,              // 16-bit PNG/TIFF/PGM of codes as stored (OpenNI mm, TUM x5000, ...)
-  kKinectPgmLE,        // Kinect v1 raw 11-bit disparity in a P5 PGM, little-endian (NYU Depth v2)
-  kKinectPgm,          // Kinect v1 raw 11-bit disparity in a standard (big-endian) 16-bit PGM
-  kSunRgbd,            // SUN RGB-D: 16-bit with bits rotated, mm = (v >> 3) | (v << 13)
+  kPng16,        // 16-bit PNG/TIFF/PGM of codes as stored (OpenNI mm, TUM x5000, ...)
+  kKinectPgmLE,  // Kinect v1 raw 11-bit disparity in a P5 PGM, little-endian (NYU Depth v2)
+  kKinectPgm,    // Kinect v1 raw 11-bit disparity in a standard (big-endian) 16-bit PGM
+  kSunRgbd,      // SUN RGB-D: 16-bit with bits rotated, mm = (v >> 3) | (v << 13)
 };
 
 // Parses a format name as used on command lines: png16, kinect-pgm-le, kinect-pgm, sun-rgbd.

@@ -22,9 +22,18 @@ const pcl::PCLPointField* FindField(const pcl::PCLPointCloud2& cloud, const std:
 
 double ReadScalar(const uint8_t* p, uint8_t datatype) {
   switch (datatype) {
-    case pcl::PCLPointField::FLOAT32: { float v; std::memcpy(&v, p, 4); return v; }
-    case pcl::PCLPointField::FLOAT64: { double v; std::memcpy(&v, p, 8); return v; }
-    default: return std::nan("");
+    case pcl::PCLPointField::FLOAT32: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case pcl::PCLPointField::FLOAT64: {
+      double v;
+      std::memcpy(&v, p, 8);
+      return v;
+    }
+    default:
+      return std::nan("");
   }
 }
 
@@ -69,8 +78,8 @@ PointCloud7 ReadPcd(const std::string& path) {
   if (!frgb) frgb = FindField(cloud, "rgba");
   for (const pcl::PCLPointField* f : {fx, fy, fz, frgb}) {
     if (f == nullptr) continue;
-    const bool is_float = f->datatype == pcl::PCLPointField::FLOAT32 ||
-                          f->datatype == pcl::PCLPointField::FLOAT64;
+    const bool is_float =
+        f->datatype == pcl::PCLPointField::FLOAT32 || f->datatype == pcl::PCLPointField::FLOAT64;
     const uint32_t size = f->datatype == pcl::PCLPointField::FLOAT64 ? 8 : 4;
     if (f != frgb && !is_float) throw InputError(path, f->name, "must be float or double");
     if (f == frgb && size != 4) throw InputError(path, f->name, "must be a 4-byte packed colour");

@@ -18,8 +18,7 @@ constexpr size_t kRecordBytes = 9 * 4 + 2 + 3;
 std::string Header(size_t count, PlyEncoding encoding) {
   std::ostringstream h;
   h << "ply\n"
-    << "format " << (encoding == PlyEncoding::kAscii ? "ascii" : "binary_little_endian")
-    << " 1.0\n"
+    << "format " << (encoding == PlyEncoding::kAscii ? "ascii" : "binary_little_endian") << " 1.0\n"
     << "comment hdr3d point cloud, format version " << kPlyFormatVersion << "\n"
     << "comment frame: rig reference (camera 0 depth sensor), x right, y down, z forward, metres\n"
     << "comment light_*: linear light q = f^-1(p)/k; red green blue: display colour only\n"
@@ -51,11 +50,11 @@ bool ParseType(const std::string& name, Type* type) {
   static const struct {
     const char* name;
     Type type;
-  } kTypes[] = {{"char", Type::kInt8},     {"int8", Type::kInt8},      {"uchar", Type::kUint8},
-                {"uint8", Type::kUint8},   {"short", Type::kInt16},    {"int16", Type::kInt16},
-                {"ushort", Type::kUint16}, {"uint16", Type::kUint16},  {"int", Type::kInt32},
-                {"int32", Type::kInt32},   {"uint", Type::kUint32},    {"uint32", Type::kUint32},
-                {"float", Type::kFloat32}, {"float32", Type::kFloat32}, {"double", Type::kFloat64},
+  } kTypes[] = {{"char", Type::kInt8},      {"int8", Type::kInt8},       {"uchar", Type::kUint8},
+                {"uint8", Type::kUint8},    {"short", Type::kInt16},     {"int16", Type::kInt16},
+                {"ushort", Type::kUint16},  {"uint16", Type::kUint16},   {"int", Type::kInt32},
+                {"int32", Type::kInt32},    {"uint", Type::kUint32},     {"uint32", Type::kUint32},
+                {"float", Type::kFloat32},  {"float32", Type::kFloat32}, {"double", Type::kFloat64},
                 {"float64", Type::kFloat64}};
   for (const auto& t : kTypes) {
     if (name == t.name) {
@@ -120,14 +119,40 @@ class BodyReader {
       for (size_t i = 0; i < n / 2; ++i) std::swap(raw[i], raw[n - 1 - i]);
     }
     switch (type) {
-      case Type::kInt8: return static_cast<int8_t>(raw[0]);
-      case Type::kUint8: return raw[0];
-      case Type::kInt16: { int16_t v; std::memcpy(&v, raw, 2); return v; }
-      case Type::kUint16: { uint16_t v; std::memcpy(&v, raw, 2); return v; }
-      case Type::kInt32: { int32_t v; std::memcpy(&v, raw, 4); return v; }
-      case Type::kUint32: { uint32_t v; std::memcpy(&v, raw, 4); return v; }
-      case Type::kFloat32: { float v; std::memcpy(&v, raw, 4); return v; }
-      case Type::kFloat64: { double v; std::memcpy(&v, raw, 8); return v; }
+      case Type::kInt8:
+        return static_cast<int8_t>(raw[0]);
+      case Type::kUint8:
+        return raw[0];
+      case Type::kInt16: {
+        int16_t v;
+        std::memcpy(&v, raw, 2);
+        return v;
+      }
+      case Type::kUint16: {
+        uint16_t v;
+        std::memcpy(&v, raw, 2);
+        return v;
+      }
+      case Type::kInt32: {
+        int32_t v;
+        std::memcpy(&v, raw, 4);
+        return v;
+      }
+      case Type::kUint32: {
+        uint32_t v;
+        std::memcpy(&v, raw, 4);
+        return v;
+      }
+      case Type::kFloat32: {
+        float v;
+        std::memcpy(&v, raw, 4);
+        return v;
+      }
+      case Type::kFloat64: {
+        double v;
+        std::memcpy(&v, raw, 8);
+        return v;
+      }
     }
     return 0;
   }
@@ -198,8 +223,9 @@ class BodyReader {
 
 // True when `e` has exactly the properties FormatPly writes, in its order and types.
 bool IsOwnLayout(const Element& e) {
-  static const char* kNames[] = {"x", "y", "z", "light_r", "light_g", "light_b", "exposure",
-                                 "certainty", "light_certainty", "camera", "red", "green", "blue"};
+  static const char* kNames[] = {"x",       "y",        "z",         "light_r",         "light_g",
+                                 "light_b", "exposure", "certainty", "light_certainty", "camera",
+                                 "red",     "green",    "blue"};
   if (e.properties.size() != 13) return false;
   for (size_t i = 0; i < 13; ++i) {
     const Property& p = e.properties[i];
@@ -353,8 +379,9 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
 
   // Map property names to Point7 slots.
   enum Slot { kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert, kCam, kRed, kGreen, kBlue, kNone };
-  static const char* kNames[] = {"x", "y", "z", "light_r", "light_g", "light_b", "exposure",
-                                 "certainty", "light_certainty", "camera", "red", "green", "blue"};
+  static const char* kNames[] = {"x",       "y",        "z",         "light_r",         "light_g",
+                                 "light_b", "exposure", "certainty", "light_certainty", "camera",
+                                 "red",     "green",    "blue"};
   std::vector<Slot> slots;
   bool present[kNone] = {};
   size_t record_bytes = 0;
@@ -465,8 +492,7 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       }
       pt.exposure_k = static_cast<float>(v[kExp]);
       pt.certainty = static_cast<float>(v[kCert]);
-      pt.light_certainty =
-          present[kLr] || present[kRed] ? static_cast<float>(v[kLCert]) : 0.0f;
+      pt.light_certainty = present[kLr] || present[kRed] ? static_cast<float>(v[kLCert]) : 0.0f;
       pt.camera_id = static_cast<uint16_t>(v[kCam]);
     }
   }

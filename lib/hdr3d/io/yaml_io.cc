@@ -141,8 +141,8 @@ class NodeReader {
 cv::FileStorage OpenForReading(const std::string& text, const std::string& source) {
   cv::FileStorage fs;
   try {
-    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
-                           cv::FileStorage::FORMAT_YAML)) {
+    if (!fs.open(text,
+                 cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML)) {
       throw InputError(source, "not a readable YAML file");
     }
   } catch (const cv::Exception& e) {
@@ -161,9 +161,9 @@ cv::FileNode CheckHeader(const cv::FileStorage& fs, const NodeReader& r,
                      "missing; expected 'format: " + expected_format + "' (is this a hdr3d file?)");
   }
   if (static_cast<std::string>(format) != expected_format) {
-    throw InputError(r.source(), "format",
-                     "is '" + static_cast<std::string>(format) + "', expected '" +
-                         expected_format + "'");
+    throw InputError(
+        r.source(), "format",
+        "is '" + static_cast<std::string>(format) + "', expected '" + expected_format + "'");
   }
   const int version = r.Int(root, "version", "");
   if (version != kYamlFormatVersion) {
@@ -188,8 +188,8 @@ std::string Release(cv::FileStorage& fs) {
 }
 
 cv::FileStorage OpenForWriting(const std::string& format) {
-  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
-                                  cv::FileStorage::FORMAT_YAML);
+  cv::FileStorage fs(
+      ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   fs << "format" << format;
   fs << "version" << kYamlFormatVersion;
   return fs;
@@ -209,8 +209,8 @@ void WriteCameraModel(cv::FileStorage& fs, const std::string& key, const CameraM
   fs << "}";
 }
 
-CameraModel ReadCameraModel(const NodeReader& r, const cv::FileNode& parent,
-                            const std::string& key, const std::string& path) {
+CameraModel ReadCameraModel(const NodeReader& r, const cv::FileNode& parent, const std::string& key,
+                            const std::string& path) {
   const std::string field = NodeReader::Join(path, key);
   cv::FileNode node = r.Child(parent, key, path);
   Intrinsics k;
@@ -286,7 +286,8 @@ std::string FormatRigYaml(const Rig& rig) {
   rig.Validate("rig");
   cv::FileStorage fs = OpenForWriting("hdr3d-rig");
   fs << "reference" << rig.cameras[0].name;
-  fs << "cameras" << "[";
+  fs << "cameras"
+     << "[";
   for (const RigCamera& c : rig.cameras) {
     fs << "{";
     fs << "name" << c.name;
@@ -493,8 +494,8 @@ void WriteVirtualCameraYaml(const std::string& path, const VirtualCamera& camera
 std::string SniffYamlFormat(const std::string& text) {
   try {
     cv::FileStorage fs;
-    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY |
-                           cv::FileStorage::FORMAT_YAML)) {
+    if (!fs.open(text,
+                 cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML)) {
       return "";
     }
     cv::FileNode root = fs.root();

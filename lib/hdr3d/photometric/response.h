@@ -14,7 +14,7 @@ namespace hdr3d {
 // Channels are 1 (grey, IR) or 3, in the order R, G, B (note: OpenCV images are B, G, R in
 // memory; use ChannelForBgrIndex() when indexing with an OpenCV channel).
 struct Response {
-  int bits = 8;  // code values 0 .. 2^bits - 1
+  int bits = 8;                               // code values 0 .. 2^bits - 1
   std::vector<std::vector<float>> inverse;    // [channel][code]: f^-1(code), relative units
   std::vector<std::vector<float>> certainty;  // [channel][code]: >= 0, relative units
   std::string method;                         // how it was obtained (provenance)
