@@ -136,7 +136,9 @@ TEST(Ply, ReadsForeignCloudsWithFacesAndOtherOrders) {
   EXPECT_FLOAT_EQ(a.points[0].x, 0.1f);
   EXPECT_FLOAT_EQ(a.points[0].z, 1.5f);
   EXPECT_EQ(a.points[0].red, 255);
-  EXPECT_FLOAT_EQ(a.points[0].light_g, 128 / 255.0f);  // display colour taken as light
+  // The display colour is taken as light with the sRGB curve undone: 128 -> 0.2158.
+  EXPECT_NEAR(a.points[0].light_g, 0.21586, 1e-4);
+  EXPECT_EQ(a.points[0].light_r, 1.0f);
   EXPECT_EQ(a.points[2].blue, 30);
   EXPECT_EQ(a.points[1].exposure_k, 1.0f);
 
@@ -160,6 +162,15 @@ TEST(Ply, ReadsForeignCloudsWithFacesAndOtherOrders) {
   EXPECT_EQ(b.points[1].y, -2.0f);
   EXPECT_EQ(b.points[1].camera_id, 5);
   EXPECT_EQ(b.points[1].light_certainty, 0.0f);  // no colour at all
+}
+
+TEST(Ply, AsciiWithOneCharacterValuesAndNoFinalNewline) {
+  const PointCloud7 c = ParsePly(
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n1 2 3\n4 5 6",
+      "tiny.ply");
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.points[1].z, 6.0f);
 }
 
 TEST(Ply, BadInputsGiveNamedErrors) {

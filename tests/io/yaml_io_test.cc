@@ -169,6 +169,18 @@ TEST(DepthModelYaml, RejectsBadValues) {
   }
 }
 
+TEST(RigYaml, RefusesNamesOpenCvCannotStore) {
+  // FileStorage writes a string starting with '[' as a structure: refuse it at write time.
+  for (const std::string name : {"[a]", "{b}", "two\nlines", ""}) {
+    Rig rig = test::TwoKinectRig();
+    rig.cameras[1].name = name;
+    EXPECT_THROW(FormatRigYaml(rig), InputError) << name;
+  }
+  Rig rig = test::TwoKinectRig();
+  rig.cameras[1].name = "kinect with ND 0.9";
+  EXPECT_EQ(ParseRigYaml(FormatRigYaml(rig), "r.yaml").cameras[1].name, rig.cameras[1].name);
+}
+
 TEST(YamlSniff, NamesTheFormat) {
   EXPECT_EQ(SniffYamlFormat(FormatRigYaml(test::TwoKinectRig())), "hdr3d-rig");
   EXPECT_EQ(SniffYamlFormat(FormatDepthModelYaml(DepthModel::KinectDisparity())),

@@ -39,6 +39,11 @@ uint8_t SrgbByte(double linear) {
 
 }  // namespace
 
+float SrgbByteToLinear(uint8_t value) {
+  const double v = value / 255.0;
+  return static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+}
+
 void AssignDisplayColours(PointCloud7* cloud) {
   std::vector<float> luminance;
   luminance.reserve(cloud->points.size());

@@ -16,7 +16,7 @@ struct Point7 {
   float x = 0, y = 0, z = 0;
   float light_r = 0, light_g = 0, light_b = 0;
   float exposure_k = 1;
-  float certainty = 0;        // certainty of the position (depth model units); > 0
+  float certainty = 0;        // certainty of the position (depth model units); >= 0
   float light_certainty = 0;  // certainty of the light; 0 = no colour sample (off-image, occluded)
   uint16_t camera_id = 0;     // rig camera index the point came from (for fused points: the more
                               // certain one)
@@ -32,6 +32,10 @@ struct PointCloud7 {
   // or light / exposure / certainty are negative.
   void Validate(const std::string& source) const;
 };
+
+// Linear light of an 8-bit sRGB-encoded display value (inverse of the curve that
+// AssignDisplayColours applies), in [0, 1].
+float SrgbByteToLinear(uint8_t value);
 
 // Fills red/green/blue of every point from its light by one deterministic global operator:
 // scale so that the 99th percentile of luminance maps to 1, clip, then the sRGB transfer curve.

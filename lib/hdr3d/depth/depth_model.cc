@@ -50,7 +50,7 @@ float DepthModel::Certainty(float r_m) const {
 
 std::string DepthModel::Describe() const {
   std::ostringstream s;
-  s.precision(10);
+  s.precision(12);
   s << ToString(encoding);
   if (encoding == Encoding::kDisparity) {
     s << " alpha=" << alpha << " beta=" << beta;
@@ -70,6 +70,7 @@ void DepthModel::Validate(const std::string& source) const {
   finite(r_min_m, "r_min_m");
   finite(r_max_m, "r_max_m");
   if (r_min_m < 0) throw InputError(source, "r_min_m", "must be >= 0");
+  if (invalid_code > 65535) throw InputError(source, "invalid_code", "must be 0..65535");
   if (!(r_min_m < r_max_m)) throw InputError(source, "r_max_m", "must be greater than r_min_m");
   if (encoding == Encoding::kDisparity) {
     finite(alpha, "alpha");

@@ -46,7 +46,8 @@ struct DepthModel {
   // Distance -> raw disparity code (eq. 6 inverted: g(r) = (1/r - beta) / alpha), real-valued.
   double DisparityForDistance(double r_m) const { return (1.0 / r_m - beta) / alpha; }
 
-  // One-line human description, e.g. "disparity alpha=-0.0030711 beta=3.33095 certainty=paper".
+  // One-line description for provenance, e.g. "disparity alpha=-0.0030711016 beta=3.3309495161
+  // invalid=2047 r=[0.3,5.3]m certainty=paper".
   std::string Describe() const;
 
   // Throws InputError naming `source`: non-finite values; alpha >= 0 with the paper certainty

@@ -31,7 +31,8 @@ class MemoryIStream : public Imf::IStream {
   MemoryIStream(const std::string& bytes, const std::string& name)
       : Imf::IStream(name.c_str()), bytes_(bytes) {}
   bool read(char c[], int n) override {
-    if (n < 0 || position_ + static_cast<uint64_t>(n) > bytes_.size()) {
+    if (n < 0 || position_ > bytes_.size() ||
+        static_cast<uint64_t>(n) > bytes_.size() - position_) {
       throw IEX_NAMESPACE::InputExc("unexpected end of file");
     }
     std::memcpy(c, bytes_.data() + position_, static_cast<size_t>(n));

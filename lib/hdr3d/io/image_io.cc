@@ -51,7 +51,9 @@ cv::Mat Decode(const std::string& bytes, int flags, const std::string& source) {
 }  // namespace
 
 cv::Mat DecodeColourImage(const std::string& bytes, const std::string& source) {
-  cv::Mat image = Decode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR, source);
+  // EXIF orientation is ignored: a calibrated camera's pixels must stay where the sensor put them.
+  cv::Mat image = Decode(
+      bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR | cv::IMREAD_IGNORE_ORIENTATION, source);
   if (image.depth() != CV_8U && image.depth() != CV_16U) {
     throw InputError(source, "colour images must be 8- or 16-bit integer");
   }

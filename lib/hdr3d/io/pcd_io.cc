@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "hdr3d/cloud/point_cloud7.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
@@ -58,6 +59,9 @@ PointCloud7 ReadPcd(const std::string& path) {
     throw InputError(path, "not a readable PCD file (malformed header)");
   }
   const uint64_t points = static_cast<uint64_t>(header.width) * header.height;
+  if (points > (uint64_t{1} << 32) || header.point_step > (1u << 16)) {
+    throw InputError(path, "header declares an implausibly large cloud");
+  }
   const uint64_t available = file_size > data_index ? file_size - data_index : 0;
   if (data_type == 1 && points * header.point_step > available) {  // binary
     throw InputError(path, "header declares " + std::to_string(points) +
@@ -82,7 +86,10 @@ PointCloud7 ReadPcd(const std::string& path) {
         f->datatype == pcl::PCLPointField::FLOAT32 || f->datatype == pcl::PCLPointField::FLOAT64;
     const uint32_t size = f->datatype == pcl::PCLPointField::FLOAT64 ? 8 : 4;
     if (f != frgb && !is_float) throw InputError(path, f->name, "must be float or double");
-    if (f == frgb && size != 4) throw InputError(path, f->name, "must be a 4-byte packed colour");
+    if (f == frgb && f->datatype != pcl::PCLPointField::FLOAT32 &&
+        f->datatype != pcl::PCLPointField::UINT32 && f->datatype != pcl::PCLPointField::INT32) {
+      throw InputError(path, f->name, "must be a 4-byte packed colour");
+    }
     if (static_cast<uint64_t>(f->offset) + size > cloud.point_step) {
       throw InputError(path, f->name, "field lies outside the point record");
     }
@@ -109,9 +116,9 @@ PointCloud7 ReadPcd(const std::string& path) {
       p.red = static_cast<uint8_t>((packed >> 16) & 0xff);
       p.green = static_cast<uint8_t>((packed >> 8) & 0xff);
       p.blue = static_cast<uint8_t>(packed & 0xff);
-      p.light_r = p.red / 255.0f;
-      p.light_g = p.green / 255.0f;
-      p.light_b = p.blue / 255.0f;
+      p.light_r = SrgbByteToLinear(p.red);
+      p.light_g = SrgbByteToLinear(p.green);
+      p.light_b = SrgbByteToLinear(p.blue);
       p.light_certainty = 1;
     }
     out.points.push_back(p);

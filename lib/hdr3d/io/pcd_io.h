@@ -9,10 +9,10 @@
 namespace hdr3d {
 
 // Reads x y z (float or double) and, when present, rgb/rgba (PCL's packed colour) as display
-// colour and light (colour / 255, light_certainty 1); certainty 1, exposure 1, camera 0. Points
-// with a non-finite position (PCL's NaN for "no point" in organised clouds) are dropped. Throws
-// InputError naming the file on any problem; a declared size larger than the file is refused
-// before PCL allocates for it.
+// colour and light (the colour with the sRGB curve undone, light_certainty 1); certainty 1,
+// exposure 1, camera 0. Points with a non-finite position (PCL's NaN for "no point" in organised
+// clouds) are dropped. Throws InputError naming the file on any problem; a declared size larger
+// than the file is refused before PCL allocates for it.
 PointCloud7 ReadPcd(const std::string& path);
 
 }  // namespace hdr3d

@@ -414,9 +414,11 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       continue;
     }
     // Refuse a declared size the file cannot hold before allocating for it.
+    // ASCII: every value takes at least one character and one separator (but the last).
     const uint64_t min_bytes_per_record =
         format == Format::kAscii ? 2 * e.properties.size() : (fixed_size ? record_bytes : 1);
-    if (min_bytes_per_record > 0 && e.count > body.remaining() / min_bytes_per_record) {
+    const uint64_t slack = format == Format::kAscii ? 1 : 0;
+    if (min_bytes_per_record > 0 && e.count > (body.remaining() + slack) / min_bytes_per_record) {
       throw InputError(source, "vertex",
                        "header declares " + std::to_string(e.count) +
                            " points but the file is too short to hold them (truncated?)");
@@ -482,9 +484,9 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       pt.blue = static_cast<uint8_t>(v[kBlue]);
       if (!present[kLr] && !present[kLg] && !present[kLb] && present[kRed]) {
         // A plain coloured cloud from another tool: its display colour is the only light known.
-        pt.light_r = pt.red / 255.0f;
-        pt.light_g = pt.green / 255.0f;
-        pt.light_b = pt.blue / 255.0f;
+        pt.light_r = SrgbByteToLinear(pt.red);
+        pt.light_g = SrgbByteToLinear(pt.green);
+        pt.light_b = SrgbByteToLinear(pt.blue);
       } else {
         pt.light_r = static_cast<float>(v[kLr]);
         pt.light_g = static_cast<float>(v[kLg]);
@@ -492,7 +494,8 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       }
       pt.exposure_k = static_cast<float>(v[kExp]);
       pt.certainty = static_cast<float>(v[kCert]);
-      pt.light_certainty = present[kLr] || present[kRed] ? static_cast<float>(v[kLCert]) : 0.0f;
+      const bool has_light = present[kLr] || present[kLg] || present[kLb] || present[kRed];
+      pt.light_certainty = has_light ? static_cast<float>(v[kLCert]) : 0.0f;
       pt.camera_id = static_cast<uint16_t>(v[kCam]);
     }
   }

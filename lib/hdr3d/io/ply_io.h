@@ -18,9 +18,10 @@ std::string FormatPly(const PointCloud7& cloud,
 
 // Reads ASCII, binary little- and big-endian PLY with any property order and types. Needs x y z;
 // missing hdr3d properties get defaults (see docs/formats.md: a plain coloured PLY from another
-// tool is read with its display colour as light). Faces and other elements are skipped. Throws
-// InputError naming the file: bad magic, malformed header, unknown types, a declared size larger
-// than the file (checked before allocating), truncated data, NaN/Inf or out-of-range values.
+// tool is read with its display colour, sRGB curve undone, as light). Faces and other elements are
+// skipped. Throws InputError naming the file: bad magic, malformed header, unknown types, a
+// declared size larger than the file (checked before allocating), truncated data, NaN/Inf or
+// out-of-range values.
 PointCloud7 ReadPly(const std::string& path);
 PointCloud7 ParsePly(const std::string& bytes, const std::string& source);
 

@@ -187,6 +187,19 @@ std::string Release(cv::FileStorage& fs) {
   }
 }
 
+// OpenCV's YAML writer turns a string starting with '[' or '{' into a structure, and a newline
+// would break the line-oriented layout: refuse such strings rather than write an unreadable file.
+const std::string& SafeString(const std::string& value, const std::string& field) {
+  if (value.empty() || value.find_first_of("\n\r") != std::string::npos || value.front() == '[' ||
+      value.front() == '{' || value.front() == ' ' || value.back() == ' ') {
+    throw InputError("", field,
+                     "'" + value +
+                         "' cannot be stored: empty, multi-line, padded, or starts with "
+                         "'[' or '{'");
+  }
+  return value;
+}
+
 cv::FileStorage OpenForWriting(const std::string& format) {
   cv::FileStorage fs(
       ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
@@ -264,11 +277,14 @@ Pose ReadPose(const NodeReader& r, const cv::FileNode& parent, const std::string
   const std::string field = NodeReader::Join(path, key);
   cv::FileNode node = r.Child(parent, key, path);
   cv::Mat1d rot = r.Matrix(node, "rotation", field, 3, 3);
-  cv::Mat1d t = r.Matrix(node, "translation_m", field, 3, 1);
+  const std::vector<double> t = r.Numbers(node, "translation_m", field);
+  if (t.size() != 3) {
+    throw InputError(r.source(), field + ".translation_m", "expected 3 numbers (metres)");
+  }
   Pose pose;
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) pose.rotation(i, j) = rot(i, j);
-    pose.translation(i) = t(i);
+    pose.translation(i) = t[i];
   }
   // Stored rotations carry ~1e-16 rounding; 1e-6 catches a wrong matrix, not rounding.
   if (!pose.HasValidRotation(1e-6)) {
@@ -285,12 +301,12 @@ Pose ReadPose(const NodeReader& r, const cv::FileNode& parent, const std::string
 std::string FormatRigYaml(const Rig& rig) {
   rig.Validate("rig");
   cv::FileStorage fs = OpenForWriting("hdr3d-rig");
-  fs << "reference" << rig.cameras[0].name;
+  fs << "reference" << SafeString(rig.cameras[0].name, "reference");
   fs << "cameras"
      << "[";
   for (const RigCamera& c : rig.cameras) {
     fs << "{";
-    fs << "name" << c.name;
+    fs << "name" << SafeString(c.name, "cameras.name");
     WriteCameraModel(fs, "colour", c.colour);
     WriteCameraModel(fs, "depth", c.depth);
     WritePose(fs, "colour_from_depth", c.colour_from_depth);
@@ -345,7 +361,7 @@ std::string FormatResponseYaml(const Response& response) {
   cv::FileStorage fs = OpenForWriting("hdr3d-response");
   fs << "bits" << response.bits;
   fs << "channels" << (response.channels() == 3 ? "RGB" : "Y");
-  fs << "method" << response.method;
+  fs << "method" << SafeString(response.method, "method");
   cv::Mat1f inverse(response.channels(), response.levels());
   cv::Mat1f certainty(response.channels(), response.levels());
   for (int c = 0; c < response.channels(); ++c) {
@@ -465,7 +481,7 @@ void WriteDepthModelYaml(const std::string& path, const DepthModel& model) {
 std::string FormatVirtualCameraYaml(const VirtualCamera& camera) {
   camera.Validate("virtual camera");
   cv::FileStorage fs = OpenForWriting("hdr3d-virtual-camera");
-  fs << "name" << camera.name;
+  fs << "name" << SafeString(camera.name, "name");
   WriteCameraModel(fs, "camera", camera.model);
   WritePose(fs, "ref_from_camera", camera.ref_from_camera);
   return Release(fs);
