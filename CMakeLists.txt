@@ -21,6 +21,11 @@ endif()
 
 # Warnings as errors on our own targets only (dependency headers are included as SYSTEM).
 set(HDR3D_WARNINGS -Wall -Wextra -Werror)
+if(HDR3D_SANITIZE)
+  # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++ (std::regex, std::function)
+  # when instrumenting for ASan.
+  list(APPEND HDR3D_WARNINGS -Wno-maybe-uninitialized)
+endif()
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
