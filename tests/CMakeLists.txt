@@ -24,7 +24,8 @@ hdr3d_add_test(io_test
                        io/atomic_file_test.cc
                LIBS OpenEXR::OpenEXR opencv_imgcodecs)
 if(HDR3D_WITH_PCL)
-  hdr3d_add_test(ply_test SOURCES io/ply_io_test.cc LIBS ${PCL_IO_LIBRARIES})
+  hdr3d_add_test(ply_test SOURCES io/ply_io_test.cc io/pcd_io_test.cc
+                 LIBS hdr3d_pcl ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
   target_include_directories(ply_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   hdr3d_add_test(tools_test SOURCES tools/tools_test.cc LIBS opencv_imgcodecs)
   add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud)

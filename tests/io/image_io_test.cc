@@ -110,6 +110,18 @@ TEST(ColourDecoders, ReadDatasetColourImages) {
   }
 }
 
+TEST(ColourDecoders, SixteenBitTiffAndPngKeepTheirValues) {
+  test::ScratchDir dir;
+  cv::Mat colour(5, 7, CV_16UC3);
+  cv::randu(colour, 0, 65535);
+  for (const char* name : {"c.tif", "c.png"}) {
+    ASSERT_TRUE(cv::imwrite(dir / name, colour));
+    const cv::Mat back = ReadColourImage(dir / name);
+    ASSERT_EQ(back.type(), CV_16UC3) << name;
+    EXPECT_EQ(cv::norm(back, colour, cv::NORM_INF), 0) << name;
+  }
+}
+
 TEST(Decoders, BadImagesAreRefusedWithTheFileName) {
   test::ScratchDir dir;
   auto expect_error = [](const std::function<void()>& f, const std::string& path,

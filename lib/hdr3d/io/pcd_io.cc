@@ -58,6 +58,10 @@ PointCloud7 ReadPcd(const std::string& path) {
   if (reader.readHeader(path, header, origin, orientation, version, data_type, data_index) < 0) {
     throw InputError(path, "not a readable PCD file (malformed header)");
   }
+  // PCL's reader trusts the header; it crashes on a file that declares no fields.
+  if (header.fields.empty() || header.point_step == 0) {
+    throw InputError(path, "not a PCD file (no FIELDS/SIZE/TYPE declared)");
+  }
   const uint64_t points = static_cast<uint64_t>(header.width) * header.height;
   if (points > (uint64_t{1} << 32) || header.point_step > (1u << 16)) {
     throw InputError(path, "header declares an implausibly large cloud");
