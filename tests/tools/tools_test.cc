@@ -80,6 +80,19 @@ TEST(ConvertDepth, ConvertsABatchAndWritesAReport) {
   EXPECT_NE(report.find("\"timings_s\""), std::string::npos);
 }
 
+TEST(ConvertDepth, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
+  test::ScratchDir dir;
+  cv::Mat1w raw(120, 160);
+  cv::randu(raw, 400, 1100);
+  cv::imwrite(dir / "raw.pgm", raw);
+  for (const char* threads : {"1", "2"}) {
+    Result r = RunTool(dir, std::string("hdr3d-convert-depth --format kinect-pgm --threads ") +
+                                threads + " " + dir / "raw.pgm" + " -o " + dir / threads + ".exr");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  EXPECT_EQ(test::ReadText(dir / "1.exr"), test::ReadText(dir / "2.exr"));
+}
+
 TEST(ConvertDepth, BadInputsExitTwoWithOneLineAndNoOutput) {
   test::ScratchDir dir;
   cv::imwrite(dir / "ok.png", cv::Mat1w(8, 8, 1500));
