@@ -126,6 +126,8 @@ TEST(DepthExr, BadInputsAreRefusedWithTheFileName) {
   };
   test::WriteText(dir / "empty.exr", "");
   expect_error(dir / "empty.exr", "wrong magic");
+  test::WriteText(dir / "magic-only.exr", std::string("\x76\x2f\x31\x01", 4));
+  expect_error(dir / "magic-only.exr", "wrong magic");  // too short to hold a version field
   test::WriteText(dir / "text.exr", "this is not an EXR file at all");
   expect_error(dir / "text.exr", "wrong magic");
   expect_error(dir / "missing.exr", "no such file");

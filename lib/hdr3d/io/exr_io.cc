@@ -80,7 +80,7 @@ struct OpenedExr {
 };
 
 OpenedExr OpenExr(const std::string& bytes, const std::string& source, const char* format) {
-  if (bytes.size() < 4 || static_cast<unsigned char>(bytes[0]) != 0x76 ||
+  if (bytes.size() < 8 || static_cast<unsigned char>(bytes[0]) != 0x76 ||
       static_cast<unsigned char>(bytes[1]) != 0x2f ||
       static_cast<unsigned char>(bytes[2]) != 0x31 ||
       static_cast<unsigned char>(bytes[3]) != 0x01) {
