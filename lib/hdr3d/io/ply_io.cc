@@ -14,6 +14,10 @@ namespace {
 constexpr int kPlyFormatVersion = 1;
 // Bytes of one binary record as written (see FormatPly): 9 floats, 1 ushort, 3 uchar.
 constexpr size_t kRecordBytes = 9 * 4 + 2 + 3;
+// The vertex properties FormatPly writes, in order (Header() spells the same list).
+constexpr const char* kNames[] = {"x",       "y",        "z",         "light_r",         "light_g",
+                                  "light_b", "exposure", "certainty", "light_certainty", "camera",
+                                  "red",     "green",    "blue"};
 
 std::string Header(size_t count, PlyEncoding encoding) {
   std::ostringstream h;
@@ -223,9 +227,6 @@ class BodyReader {
 
 // True when `e` has exactly the properties FormatPly writes, in its order and types.
 bool IsOwnLayout(const Element& e) {
-  static const char* kNames[] = {"x",       "y",        "z",         "light_r",         "light_g",
-                                 "light_b", "exposure", "certainty", "light_certainty", "camera",
-                                 "red",     "green",    "blue"};
   if (e.properties.size() != 13) return false;
   for (size_t i = 0; i < 13; ++i) {
     const Property& p = e.properties[i];
@@ -379,9 +380,6 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
 
   // Map property names to Point7 slots.
   enum Slot { kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert, kCam, kRed, kGreen, kBlue, kNone };
-  static const char* kNames[] = {"x",       "y",        "z",         "light_r",         "light_g",
-                                 "light_b", "exposure", "certainty", "light_certainty", "camera",
-                                 "red",     "green",    "blue"};
   std::vector<Slot> slots;
   bool present[kNone] = {};
   size_t record_bytes = 0;
