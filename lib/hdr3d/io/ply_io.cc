@@ -14,10 +14,19 @@ namespace {
 constexpr int kPlyFormatVersion = 1;
 // Bytes of one binary record as written (see FormatPly): 9 floats, 1 ushort, 3 uchar.
 constexpr size_t kRecordBytes = 9 * 4 + 2 + 3;
-// The vertex properties FormatPly writes, in order (Header() spells the same list).
-constexpr const char* kNames[] = {"x",       "y",        "z",         "light_r",         "light_g",
-                                  "light_b", "exposure", "certainty", "light_certainty", "camera",
-                                  "red",     "green",    "blue"};
+// The vertex properties FormatPly writes, in order, with their PLY types. Header() writes them
+// and IsOwnLayout() recognises them; FormatPly's record packing must follow the same order.
+struct OwnProperty {
+  const char* name;
+  const char* type;
+};
+constexpr OwnProperty kOwnProperties[] = {
+    {"x", "float"},        {"y", "float"},         {"z", "float"},
+    {"light_r", "float"},  {"light_g", "float"},   {"light_b", "float"},
+    {"exposure", "float"}, {"certainty", "float"}, {"light_certainty", "float"},
+    {"camera", "ushort"},  {"red", "uchar"},       {"green", "uchar"},
+    {"blue", "uchar"}};
+constexpr size_t kOwnPropertyCount = sizeof(kOwnProperties) / sizeof(kOwnProperties[0]);
 
 std::string Header(size_t count, PlyEncoding encoding) {
   std::ostringstream h;
@@ -26,13 +35,9 @@ std::string Header(size_t count, PlyEncoding encoding) {
     << "comment hdr3d point cloud, format version " << kPlyFormatVersion << "\n"
     << "comment frame: rig reference (camera 0 depth sensor), x right, y down, z forward, metres\n"
     << "comment light_*: linear light q = f^-1(p)/k; red green blue: display colour only\n"
-    << "element vertex " << count << "\n"
-    << "property float x\nproperty float y\nproperty float z\n"
-    << "property float light_r\nproperty float light_g\nproperty float light_b\n"
-    << "property float exposure\nproperty float certainty\nproperty float light_certainty\n"
-    << "property ushort camera\n"
-    << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-    << "end_header\n";
+    << "element vertex " << count << "\n";
+  for (const OwnProperty& p : kOwnProperties) h << "property " << p.type << " " << p.name << "\n";
+  h << "end_header\n";
   return h.str();
 }
 
@@ -227,11 +232,12 @@ class BodyReader {
 
 // True when `e` has exactly the properties FormatPly writes, in its order and types.
 bool IsOwnLayout(const Element& e) {
-  if (e.properties.size() != 13) return false;
-  for (size_t i = 0; i < 13; ++i) {
+  if (e.properties.size() != kOwnPropertyCount) return false;
+  for (size_t i = 0; i < kOwnPropertyCount; ++i) {
     const Property& p = e.properties[i];
-    const Type want = i < 9 ? Type::kFloat32 : i == 9 ? Type::kUint16 : Type::kUint8;
-    if (p.is_list || p.name != kNames[i] || p.type != want) return false;
+    Type want;
+    ParseType(kOwnProperties[i].type, &want);
+    if (p.is_list || p.name != kOwnProperties[i].name || p.type != want) return false;
   }
   return true;
 }
@@ -380,6 +386,7 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
 
   // Map property names to Point7 slots.
   enum Slot { kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert, kCam, kRed, kGreen, kBlue, kNone };
+  static_assert(kNone == kOwnPropertyCount, "slots follow kOwnProperties");
   std::vector<Slot> slots;
   bool present[kNone] = {};
   size_t record_bytes = 0;
@@ -387,7 +394,7 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
   for (const Property& p : vertex.properties) {
     Slot s = kNone;
     for (int i = 0; i < kNone; ++i) {
-      if (p.name == kNames[i]) s = static_cast<Slot>(i);
+      if (p.name == kOwnProperties[i].name) s = static_cast<Slot>(i);
     }
     if (s != kNone && p.is_list) throw InputError(source, p.name, "must not be a list");
     if (s != kNone && present[s]) throw InputError(source, p.name, "property appears twice");
@@ -462,7 +469,7 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       Point7& pt = cloud.points[i];
       for (int s : {kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert}) {
         if (!std::isfinite(v[s]) || std::abs(v[s]) > 3.0e38) {
-          throw InputError(source, kNames[s],
+          throw InputError(source, kOwnProperties[s].name,
                            "point " + std::to_string(i) + " is not a finite float");
         }
       }
@@ -471,7 +478,8 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       }
       for (int s : {kRed, kGreen, kBlue}) {
         if (v[s] < 0 || v[s] > 255 || v[s] != std::floor(v[s])) {
-          throw InputError(source, kNames[s], "point " + std::to_string(i) + " is not 0..255");
+          throw InputError(source, kOwnProperties[s].name,
+                           "point " + std::to_string(i) + " is not 0..255");
         }
       }
       pt.x = static_cast<float>(v[kX]);
