@@ -235,7 +235,7 @@ bool IsOwnLayout(const Element& e) {
   if (e.properties.size() != kOwnPropertyCount) return false;
   for (size_t i = 0; i < kOwnPropertyCount; ++i) {
     const Property& p = e.properties[i];
-    Type want;
+    Type want = Type::kFloat32;
     ParseType(kOwnProperties[i].type, &want);
     if (p.is_list || p.name != kOwnProperties[i].name || p.type != want) return false;
   }
