@@ -13,6 +13,12 @@ add_library(hdr3d STATIC
   hdr3d/io/exr_io.cc
   hdr3d/io/ply_io.cc
   hdr3d/io/image_io.cc
+  hdr3d/io/scene_io.cc
+  hdr3d/io/frame_io.cc
+  hdr3d/synth/scene.cc
+  hdr3d/synth/simulate.cc
+  hdr3d/synth/boards.cc
+  hdr3d/eval/score.cc
 )
 target_include_directories(hdr3d PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -21,6 +27,7 @@ target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
 target_link_libraries(hdr3d
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)
+target_link_libraries(hdr3d PRIVATE nanoflann::nanoflann)  # eval/score.cc KD-trees
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

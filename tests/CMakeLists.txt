@@ -19,6 +19,8 @@ endfunction()
 hdr3d_add_test(camera_test SOURCES camera/camera_model_test.cc
                LIBS opencv_calib3d)
 hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc)
+hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
+add_dependencies(eval_test hdr3d-score)
 hdr3d_add_test(io_test
                SOURCES io/yaml_io_test.cc io/exr_io_test.cc io/image_io_test.cc
                        io/atomic_file_test.cc

@@ -11,6 +11,8 @@ function(hdr3d_add_tool name)
 endfunction()
 
 hdr3d_add_tool(hdr3d-convert-depth)
+hdr3d_add_tool(hdr3d-synth)
+hdr3d_add_tool(hdr3d-score)
 if(HDR3D_WITH_PCL)
   hdr3d_add_tool(hdr3d-info hdr3d_pcl)
   hdr3d_add_tool(hdr3d-convert-cloud hdr3d_pcl)

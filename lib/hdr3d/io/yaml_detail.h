@@ -1,0 +1,363 @@
+#pragma once
+// Internal to lib/hdr3d/io: typed access to OpenCV FileStorage nodes with errors that name the
+// file and the field, and the blocks (camera model, pose) that several hdr3d YAML formats share.
+// Not part of the public API.
+
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "hdr3d/camera/camera_model.h"
+#include "hdr3d/camera/pose.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_model.h"
+#include "hdr3d/io/atomic_file.h"
+
+namespace hdr3d::yaml_detail {
+
+inline constexpr int kYamlVersion = 1;
+
+constexpr size_t kMaxYamlBytes = size_t{64} << 20;  // a 16-bit response table is ~4 MB
+
+// Typed access to FileStorage nodes with errors that name the file and the full field path.
+class NodeReader {
+ public:
+  explicit NodeReader(std::string source) : source_(std::move(source)) {}
+  const std::string& source() const { return source_; }
+
+  cv::FileNode Child(const cv::FileNode& node, const std::string& key,
+                     const std::string& path) const {
+    if (!node.isMap()) throw InputError(source_, path, "expected a mapping");
+    cv::FileNode child = node[key];
+    if (child.empty() || child.isNone()) {
+      throw InputError(source_, Join(path, key), "missing required field");
+    }
+    return child;
+  }
+
+  double Real(const cv::FileNode& node, const std::string& key, const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    if (!n.isInt() && !n.isReal()) throw InputError(source_, Join(path, key), "expected a number");
+    const double v = static_cast<double>(n);
+    if (!std::isfinite(v)) throw InputError(source_, Join(path, key), "must be finite");
+    return v;
+  }
+
+  double OptionalReal(const cv::FileNode& node, const std::string& key, const std::string& path,
+                      double fallback) const {
+    cv::FileNode n = node[key];
+    if (n.empty() || n.isNone()) return fallback;
+    return Real(node, key, path);
+  }
+
+  int Int(const cv::FileNode& node, const std::string& key, const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    if (!n.isInt()) throw InputError(source_, Join(path, key), "expected an integer");
+    return static_cast<int>(n);
+  }
+
+  std::string String(const cv::FileNode& node, const std::string& key,
+                     const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    if (!n.isString()) throw InputError(source_, Join(path, key), "expected a string");
+    return static_cast<std::string>(n);
+  }
+
+  // A matrix stored as !!opencv-matrix (or a plain sequence of rows*cols numbers).
+  cv::Mat1d Matrix(const cv::FileNode& node, const std::string& key, const std::string& path,
+                   int rows, int cols) const {
+    cv::FileNode n = Child(node, key, path);
+    const std::string field = Join(path, key);
+    cv::Mat m;
+    if (n.isSeq()) {
+      if (static_cast<int>(n.size()) != rows * cols) {
+        throw InputError(source_, field,
+                         "expected " + std::to_string(rows * cols) + " numbers, got " +
+                             std::to_string(n.size()));
+      }
+      m = cv::Mat1d(rows, cols);
+      int i = 0;
+      for (const cv::FileNode& e : n) {
+        if (!e.isInt() && !e.isReal()) throw InputError(source_, field, "expected numbers");
+        m.at<double>(i / cols, i % cols) = static_cast<double>(e);
+        ++i;
+      }
+    } else if (n.isMap()) {
+      try {
+        n >> m;
+      } catch (const cv::Exception&) {
+        throw InputError(source_, field, "malformed !!opencv-matrix");
+      }
+      if (m.empty() || m.channels() != 1) {
+        throw InputError(source_, field, "malformed !!opencv-matrix");
+      }
+      if (m.rows != rows || m.cols != cols) {
+        throw InputError(source_, field,
+                         "expected a " + std::to_string(rows) + "x" + std::to_string(cols) +
+                             " matrix, got " + std::to_string(m.rows) + "x" +
+                             std::to_string(m.cols));
+      }
+      m.convertTo(m, CV_64F);
+    } else {
+      throw InputError(source_, field, "expected a matrix");
+    }
+    if (!cv::checkRange(m)) throw InputError(source_, field, "contains NaN or Inf");
+    return m;
+  }
+
+  // A vector stored as a 1xN or Nx1 !!opencv-matrix, or a plain sequence of numbers.
+  std::vector<double> Numbers(const cv::FileNode& node, const std::string& key,
+                              const std::string& path) const {
+    cv::FileNode n = Child(node, key, path);
+    const std::string field = Join(path, key);
+    std::vector<double> out;
+    if (n.isSeq()) {
+      for (const cv::FileNode& e : n) {
+        if (!e.isInt() && !e.isReal()) throw InputError(source_, field, "expected numbers");
+        out.push_back(static_cast<double>(e));
+      }
+    } else if (n.isMap()) {
+      cv::Mat m;
+      try {
+        n >> m;
+      } catch (const cv::Exception&) {
+        throw InputError(source_, field, "malformed !!opencv-matrix");
+      }
+      if (m.empty() || m.channels() != 1 || (m.rows != 1 && m.cols != 1)) {
+        throw InputError(source_, field, "expected a 1xN or Nx1 matrix");
+      }
+      m.convertTo(m, CV_64F);
+      out.assign(m.ptr<double>(), m.ptr<double>() + m.total());
+    } else {
+      throw InputError(source_, field, "expected a list of numbers");
+    }
+    for (double v : out) {
+      if (!std::isfinite(v)) throw InputError(source_, field, "contains NaN or Inf");
+    }
+    return out;
+  }
+
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+ private:
+  std::string source_;
+};
+
+inline cv::FileStorage OpenForReading(const std::string& text, const std::string& source) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(text,
+                 cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML)) {
+      throw InputError(source, "not a readable YAML file");
+    }
+  } catch (const cv::Exception& e) {
+    throw InputError(source, "malformed YAML (" + e.err + ")");
+  }
+  return fs;
+}
+
+inline cv::FileNode CheckHeader(const cv::FileStorage& fs, const NodeReader& r,
+                                const std::string& expected_format) {
+  cv::FileNode root = fs.root();
+  if (!root.isMap()) throw InputError(r.source(), "not a hdr3d YAML file (no top-level mapping)");
+  cv::FileNode format = root["format"];
+  if (format.empty() || !format.isString()) {
+    throw InputError(r.source(), "format",
+                     "missing; expected 'format: " + expected_format + "' (is this a hdr3d file?)");
+  }
+  if (static_cast<std::string>(format) != expected_format) {
+    throw InputError(
+        r.source(), "format",
+        "is '" + static_cast<std::string>(format) + "', expected '" + expected_format + "'");
+  }
+  const int version = r.Int(root, "version", "");
+  if (version != kYamlVersion) {
+    throw InputError(r.source(), "version",
+                     "unknown format version " + std::to_string(version) + " (this build reads " +
+                         std::to_string(kYamlVersion) + ")");
+  }
+  return root;
+}
+
+template <typename T, typename Parse>
+inline T ReadYamlFile(const std::string& path, Parse parse) {
+  return parse(ReadFileBytes(path, kMaxYamlBytes), path);
+}
+
+inline std::string Release(cv::FileStorage& fs) {
+  try {
+    return fs.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    throw RuntimeError("", "cannot format YAML: " + e.err);
+  }
+}
+
+// OpenCV's YAML writer turns a string starting with '[' or '{' into a structure, and a newline
+// would break the line-oriented layout: refuse such strings rather than write an unreadable file.
+inline const std::string& SafeString(const std::string& value, const std::string& field) {
+  if (value.empty() || value.find_first_of("\n\r") != std::string::npos || value.front() == '[' ||
+      value.front() == '{' || value.front() == ' ' || value.back() == ' ') {
+    throw InputError("", field,
+                     "'" + value +
+                         "' cannot be stored: empty, multi-line, padded, or starts with "
+                         "'[' or '{'");
+  }
+  return value;
+}
+
+inline cv::FileStorage OpenForWriting(const std::string& format) {
+  cv::FileStorage fs(
+      ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  fs << "format" << format;
+  fs << "version" << kYamlVersion;
+  return fs;
+}
+
+// --- camera models and poses -----------------------------------------------------------------
+
+inline void WriteCameraModel(cv::FileStorage& fs, const std::string& key,
+                             const CameraModel& model) {
+  const Intrinsics& k = model.intrinsics();
+  const Distortion& d = model.distortion();
+  fs << key << "{";
+  fs << "width" << k.width << "height" << k.height;
+  cv::Mat1d a = (cv::Mat1d(3, 3) << k.fx, k.skew, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  fs << "camera_matrix" << a;
+  cv::Mat1d dist = (cv::Mat1d(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3);
+  fs << "distortion_coefficients" << dist;
+  fs << "}";
+}
+
+inline CameraModel ReadCameraModel(const NodeReader& r, const cv::FileNode& parent,
+                                   const std::string& key, const std::string& path) {
+  const std::string field = NodeReader::Join(path, key);
+  cv::FileNode node = r.Child(parent, key, path);
+  Intrinsics k;
+  k.width = r.Int(node, "width", field);
+  k.height = r.Int(node, "height", field);
+  cv::Mat1d a = r.Matrix(node, "camera_matrix", field, 3, 3);
+  if (a(1, 0) != 0 || a(2, 0) != 0 || a(2, 1) != 0 || a(2, 2) != 1) {
+    throw InputError(r.source(), field + ".camera_matrix",
+                     "must have the form [fx skew cx; 0 fy cy; 0 0 1]");
+  }
+  k.fx = a(0, 0);
+  k.skew = a(0, 1);
+  k.cx = a(0, 2);
+  k.fy = a(1, 1);
+  k.cy = a(1, 2);
+  Distortion d;
+  // Accept 4 (k1 k2 p1 p2) or 5 coefficients as a row, a column or a plain list, as OpenCV does.
+  const std::vector<double> dm = r.Numbers(node, "distortion_coefficients", field);
+  const int n = static_cast<int>(dm.size());
+  if (n != 4 && n != 5) {
+    throw InputError(r.source(), field + ".distortion_coefficients",
+                     "expected 4 or 5 coefficients (k1 k2 p1 p2 [k3]), got " + std::to_string(n));
+  }
+  d.k1 = dm[0];
+  d.k2 = dm[1];
+  d.p1 = dm[2];
+  d.p2 = dm[3];
+  d.k3 = n == 5 ? dm[4] : 0.0;
+  CameraModel model(k, d);
+  try {
+    model.Validate("");
+  } catch (const Error& e) {
+    throw InputError(r.source(), field + "." + e.field(), e.reason());
+  }
+  return model;
+}
+
+inline void WritePose(cv::FileStorage& fs, const std::string& key, const Pose& pose) {
+  fs << key << "{";
+  cv::Mat1d rot(3, 3), t(3, 1);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) rot(i, j) = pose.rotation(i, j);
+    t(i) = pose.translation(i);
+  }
+  fs << "rotation" << rot << "translation_m" << t;
+  fs << "}";
+}
+
+inline Pose ReadPose(const NodeReader& r, const cv::FileNode& parent, const std::string& key,
+                     const std::string& path) {
+  const std::string field = NodeReader::Join(path, key);
+  cv::FileNode node = r.Child(parent, key, path);
+  cv::Mat1d rot = r.Matrix(node, "rotation", field, 3, 3);
+  const std::vector<double> t = r.Numbers(node, "translation_m", field);
+  if (t.size() != 3) {
+    throw InputError(r.source(), field + ".translation_m", "expected 3 numbers (metres)");
+  }
+  Pose pose;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) pose.rotation(i, j) = rot(i, j);
+    pose.translation(i) = t[i];
+  }
+  // Stored rotations carry ~1e-16 rounding; 1e-6 catches a wrong matrix, not rounding.
+  if (!pose.HasValidRotation(1e-6)) {
+    throw InputError(r.source(), field + ".rotation",
+                     "is not a rotation (orthonormal, determinant +1)");
+  }
+  return pose;
+}
+
+// The fields of a depth model (the body of a hdr3d-depth-model file, or a nested map).
+inline void WriteDepthModelFields(cv::FileStorage& fs, const DepthModel& m) {
+  fs << "encoding" << ToString(m.encoding);
+  if (m.encoding == DepthModel::Encoding::kDisparity) {
+    fs << "alpha" << m.alpha << "beta" << m.beta;
+  } else {
+    fs << "units_per_metre" << m.units_per_metre;
+  }
+  fs << "invalid_code" << static_cast<int>(m.invalid_code);
+  fs << "r_min_m" << m.r_min_m << "r_max_m" << m.r_max_m;
+  fs << "certainty" << ToString(m.certainty_model);
+  if (m.certainty_model == DepthModel::CertaintyModel::kInverseVariance) {
+    fs << "sigma_at_1m_m" << m.sigma_at_1m_m;
+  }
+}
+
+inline DepthModel ReadDepthModelFields(const NodeReader& r, const cv::FileNode& node,
+                                       const std::string& path) {
+  auto field = [&](const char* key) { return NodeReader::Join(path, key); };
+  DepthModel m;
+  const std::string encoding = r.String(node, "encoding", path);
+  if (encoding == "disparity") {
+    m.encoding = DepthModel::Encoding::kDisparity;
+    m.alpha = r.Real(node, "alpha", path);
+    m.beta = r.Real(node, "beta", path);
+  } else if (encoding == "metric") {
+    m.encoding = DepthModel::Encoding::kMetric;
+    m.units_per_metre = r.Real(node, "units_per_metre", path);
+  } else {
+    throw InputError(r.source(), field("encoding"),
+                     "must be 'disparity' or 'metric', got '" + encoding + "'");
+  }
+  const int invalid = r.Int(node, "invalid_code", path);
+  if (invalid < 0 || invalid > 65535) {
+    throw InputError(r.source(), field("invalid_code"), "must be 0..65535");
+  }
+  m.invalid_code = static_cast<uint32_t>(invalid);
+  m.r_min_m = r.Real(node, "r_min_m", path);
+  m.r_max_m = r.Real(node, "r_max_m", path);
+  const std::string certainty = r.String(node, "certainty", path);
+  if (certainty == "paper") {
+    m.certainty_model = DepthModel::CertaintyModel::kPaper;
+  } else if (certainty == "inverse_variance") {
+    m.certainty_model = DepthModel::CertaintyModel::kInverseVariance;
+    m.sigma_at_1m_m = r.Real(node, "sigma_at_1m_m", path);
+  } else {
+    throw InputError(r.source(), field("certainty"),
+                     "must be 'paper' or 'inverse_variance', got '" + certainty + "'");
+  }
+  try {
+    m.Validate("");
+  } catch (const Error& e) {
+    throw InputError(r.source(), NodeReader::Join(path, e.field()), e.reason());
+  }
+  return m;
+}
+
+}  // namespace hdr3d::yaml_detail

@@ -1,0 +1,214 @@
+// hdr3d-score: scores an estimate (depth EXR, radiance EXR, rig YAML, response YAML, PLY cloud)
+// against its ground truth and prints one line per metric; every number goes to --report.
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "common/tool.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/eval/score.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/yaml_io.h"
+
+namespace {
+
+using nlohmann::json;
+
+// One "name value unit" summary line per metric, collected in order.
+class Summary {
+ public:
+  void Add(const std::string& name, double value, const std::string& unit = "") {
+    std::ostringstream s;
+    s.precision(6);
+    s << name << " ";
+    if (std::isnan(value)) {
+      s << "n/a";
+    } else {
+      s << value;
+      if (!unit.empty()) s << " " << unit;
+    }
+    lines_ += s.str() + "\n";
+  }
+  const std::string& text() const { return lines_; }
+
+ private:
+  std::string lines_;
+};
+
+// The score functions name "estimate", "truth", "outlier_m" or "threshold_m" as the source of an
+// input error; put the file name or the flag in their place.
+template <typename F>
+auto Relabel(const std::string& estimate, const std::string& truth, F&& score) {
+  try {
+    return score();
+  } catch (const hdr3d::Error& e) {
+    if (e.source() == "estimate") throw e.WithSource(estimate);
+    if (e.source() == "truth") throw e.WithSource(truth);
+    if (e.source() == "outlier_m") throw e.WithSource("--outlier-m");
+    if (e.source() == "threshold_m") throw e.WithSource("--threshold-m");
+    throw;
+  }
+}
+
+json SensorJson(const hdr3d::SensorScore& s, const std::string& prefix, Summary* summary) {
+  summary->Add(prefix + ".dfx", s.dfx_px, "px");
+  summary->Add(prefix + ".dfy", s.dfy_px, "px");
+  summary->Add(prefix + ".dcx", s.dcx_px, "px");
+  summary->Add(prefix + ".dcy", s.dcy_px, "px");
+  double max_dist = 0;
+  for (double d : s.ddistortion) max_dist = std::max(max_dist, d);
+  summary->Add(prefix + ".max_ddistortion", max_dist);
+  return {{"dfx_px", s.dfx_px},
+          {"dfy_px", s.dfy_px},
+          {"dcx_px", s.dcx_px},
+          {"dcy_px", s.dcy_px},
+          {"dskew_px", s.dskew_px},
+          {"ddistortion",
+           {{"k1", s.ddistortion[0]},
+            {"k2", s.ddistortion[1]},
+            {"p1", s.ddistortion[2]},
+            {"p2", s.ddistortion[3]},
+            {"k3", s.ddistortion[4]}}}};
+}
+
+json PoseJson(const hdr3d::PoseScore& s, const std::string& prefix, Summary* summary) {
+  summary->Add(prefix + ".rotation_error", s.rotation_error_deg, "deg");
+  summary->Add(prefix + ".translation_error", s.translation_error_m, "m");
+  return {{"rotation_error_deg", s.rotation_error_deg},
+          {"translation_error_m", s.translation_error_m}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hdr3d;
+  tool::Tool t("hdr3d-score",
+               "Score an estimate against its ground truth: depth EXR (coverage, errors in "
+               "metres), radiance EXR (log error after one global scale), rig YAML (intrinsic "
+               "errors in pixels, pose errors in degrees and metres), response YAML (relative "
+               "error of the inverse response up to scale) or PLY cloud (accuracy in metres, "
+               "completeness, precision). Prints one line per metric; --report has them all.");
+  std::string kind, estimate, truth;
+  double threshold_m = 0.01, outlier_m = 0.05;
+  CLI::App& app = t.app();
+  app.add_option("--kind", kind, "What is scored: depth, radiance, rig, response or cloud")
+      ->required()
+      ->check(CLI::IsMember({"depth", "radiance", "rig", "response", "cloud"}));
+  app.add_option("--estimate", estimate, "The estimate (EXR, YAML or PLY, as --kind says)")
+      ->required();
+  app.add_option("--truth", truth, "The ground truth, of the same kind")->required();
+  app.add_option("--threshold-m", threshold_m,
+                 "cloud: distance in metres within which a point counts as matched "
+                 "(completeness, precision)")
+      ->capture_default_str();
+  app.add_option("--outlier-m", outlier_m,
+                 "depth: |error| in metres above which a pixel is an outlier")
+      ->capture_default_str();
+
+  return t.Run(argc, argv, [&] {
+    t.DeclareIO({estimate, truth}, {});
+    json& params = t.report()["parameters"];
+    params["kind"] = kind;
+    json& results = t.report()["results"];
+    Summary summary;
+    if (kind == "depth") {
+      params["outlier_m"] = outlier_m;
+      const DepthMap e = ReadDepthExr(estimate), g = ReadDepthExr(truth);
+      const DepthScore s = Relabel(estimate, truth, [&] { return ScoreDepth(e, g, outlier_m); });
+      results = {{"truth_pixels", s.truth_pixels},
+                 {"joint_pixels", s.joint_pixels},
+                 {"spurious_pixels", s.spurious_pixels},
+                 {"coverage", s.coverage},
+                 {"mean_error_m", s.mean_error_m},
+                 {"mean_abs_error_m", s.mean_abs_error_m},
+                 {"median_abs_error_m", s.median_abs_error_m},
+                 {"rmse_m", s.rmse_m},
+                 {"p90_abs_error_m", s.p90_abs_error_m},
+                 {"outlier_fraction", s.outlier_fraction},
+                 {"outlier_m", s.outlier_m}};
+      summary.Add("coverage", s.coverage);
+      summary.Add("mean_error", s.mean_error_m, "m");
+      summary.Add("mean_abs_error", s.mean_abs_error_m, "m");
+      summary.Add("median_abs_error", s.median_abs_error_m, "m");
+      summary.Add("rmse", s.rmse_m, "m");
+      summary.Add("p90_abs_error", s.p90_abs_error_m, "m");
+      summary.Add("outlier_fraction", s.outlier_fraction);
+      summary.Add("spurious_pixels", static_cast<double>(s.spurious_pixels));
+    } else if (kind == "radiance") {
+      const RadianceImage e = ReadRadianceExr(estimate), g = ReadRadianceExr(truth);
+      const RadianceScore s = Relabel(estimate, truth, [&] { return ScoreRadiance(e, g); });
+      results = {{"scale", s.scale},
+                 {"log_rmse", s.log_rmse},
+                 {"median_abs_log_error", s.median_abs_log_error},
+                 {"pixels_used", s.pixels_used},
+                 {"samples_used", s.samples_used}};
+      summary.Add("scale", s.scale);
+      summary.Add("log_rmse", s.log_rmse);
+      summary.Add("median_abs_log_error", s.median_abs_log_error);
+      summary.Add("pixels_used", static_cast<double>(s.pixels_used));
+    } else if (kind == "rig") {
+      const Rig e = ReadRigYaml(estimate), g = ReadRigYaml(truth);
+      const RigScore s = Relabel(estimate, truth, [&] { return ScoreRig(e, g); });
+      json cameras = json::array();
+      for (const RigCameraScore& c : s.cameras) {
+        cameras.push_back(
+            {{"name", c.name},
+             {"colour", SensorJson(c.colour, c.name + ".colour", &summary)},
+             {"depth", SensorJson(c.depth, c.name + ".depth", &summary)},
+             {"colour_from_depth",
+              PoseJson(c.colour_from_depth, c.name + ".colour_from_depth", &summary)},
+             {"ref_from_depth", PoseJson(c.ref_from_depth, c.name + ".ref_from_depth", &summary)}});
+      }
+      results = {{"cameras", cameras},
+                 {"max_rotation_error_deg", s.max_rotation_error_deg},
+                 {"max_translation_error_m", s.max_translation_error_m}};
+      summary.Add("max_rotation_error", s.max_rotation_error_deg, "deg");
+      summary.Add("max_translation_error", s.max_translation_error_m, "m");
+    } else if (kind == "response") {
+      const Response e = ReadResponseYaml(estimate), g = ReadResponseYaml(truth);
+      const ResponseScore s = Relabel(estimate, truth, [&] { return ScoreResponse(e, g); });
+      const char* names[] = {"R", "G", "B"};
+      json channels = json::array();
+      for (size_t c = 0; c < s.channels.size(); ++c) {
+        const ResponseChannelScore& cs = s.channels[c];
+        const std::string name = s.channels.size() == 3 ? names[c] : "Y";
+        channels.push_back({{"channel", name},
+                            {"rms_relative_error", cs.rms_relative_error},
+                            {"max_relative_error", cs.max_relative_error},
+                            {"codes_used", cs.codes_used}});
+        summary.Add(name + ".rms_relative_error", cs.rms_relative_error);
+        summary.Add(name + ".max_relative_error", cs.max_relative_error);
+      }
+      results = {{"middle_code", s.middle_code},
+                 {"channels", channels},
+                 {"rms_relative_error", s.rms_relative_error},
+                 {"max_relative_error", s.max_relative_error},
+                 {"codes_used", s.codes_used}};
+      summary.Add("rms_relative_error", s.rms_relative_error);
+      summary.Add("max_relative_error", s.max_relative_error);
+    } else {
+      params["threshold_m"] = threshold_m;
+      const PointCloud7 e = ReadPly(estimate), g = ReadPly(truth);
+      const auto start = std::chrono::steady_clock::now();
+      const CloudScore s = Relabel(estimate, truth, [&] { return ScoreCloud(e, g, threshold_m); });
+      t.Time("score",
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      results = {{"estimate_points", s.estimate_points},
+                 {"truth_points", s.truth_points},
+                 {"threshold_m", s.threshold_m},
+                 {"accuracy_median_m", s.accuracy_median_m},
+                 {"accuracy_mean_m", s.accuracy_mean_m},
+                 {"completeness", s.completeness},
+                 {"precision", s.precision},
+                 {"f_score", s.f_score}};
+      summary.Add("accuracy_median", s.accuracy_median_m, "m");
+      summary.Add("accuracy_mean", s.accuracy_mean_m, "m");
+      summary.Add("completeness", s.completeness);
+      summary.Add("precision", s.precision);
+      summary.Add("f_score", s.f_score);
+    }
+    if (!t.quiet()) std::cout << summary.text() << std::flush;
+  });
+}
