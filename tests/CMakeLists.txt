@@ -19,6 +19,7 @@ endfunction()
 hdr3d_add_test(camera_test SOURCES camera/camera_model_test.cc
                LIBS opencv_calib3d)
 hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc)
+hdr3d_add_test(synth_test SOURCES synth/synth_test.cc LIBS opencv_calib3d opencv_imgproc)
 hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
 add_dependencies(eval_test hdr3d-score)
 hdr3d_add_test(io_test
@@ -30,7 +31,8 @@ if(HDR3D_WITH_PCL)
                  LIBS hdr3d_pcl ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
   target_include_directories(ply_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   hdr3d_add_test(tools_test SOURCES tools/tools_test.cc LIBS opencv_imgcodecs)
-  add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud)
+  add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud hdr3d-synth
+                   hdr3d-score)
 endif()
 
 # The shipped example files must stay valid for the current readers.

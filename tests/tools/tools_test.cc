@@ -6,9 +6,11 @@
 
 #include <cstring>
 #include <iostream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 
 #include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "test_objects.h"
@@ -35,8 +37,8 @@ Result RunTool(const test::ScratchDir& dir, const std::string& args) {
 
 int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
-const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info",
-                                         "hdr3d-convert-cloud"};
+const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info", "hdr3d-convert-cloud",
+                                         "hdr3d-synth", "hdr3d-score"};
 
 TEST(Tools, HelpAndVersion) {
   test::ScratchDir dir;
@@ -128,6 +130,71 @@ TEST(ConvertDepth, BadInputsExitTwoWithOneLineAndNoOutput) {
   EXPECT_EQ(missing_dir.exit_code, 1) << missing_dir.err;  // a runtime failure, not bad input
   EXPECT_EQ(test::ReadText(dir / "ok.png"), ok_bytes);     // input untouched throughout
   EXPECT_EQ(dir.Count(), 4u);                              // nothing new left behind
+}
+
+// Every file below `dir`, relative path -> bytes.
+std::map<std::string, std::string> Tree(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) {
+      files[std::filesystem::relative(e.path(), dir).string()] = test::ReadText(e.path().string());
+    }
+  }
+  return files;
+}
+
+TEST(Synth, SameSeedGivesByteIdenticalCapturesWhateverTheThreadCount) {
+  test::ScratchDir dir;
+  const std::string common = "hdr3d-synth --scene " + std::string(HDR3D_SOURCE_DIR) +
+                             "/examples/scenes/bulb-room.yaml --rig " + HDR3D_SOURCE_DIR +
+                             "/examples/rig-two-kinects.yaml --mode nd-pair --exposures 1 "
+                             "--nd-transmission 1,0.25 --ir";
+  Result a = RunTool(dir, common + " --threads 1 -o " + dir / "a");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  EXPECT_EQ(a.err, "");
+  Result b = RunTool(dir, common + " --threads 2 -o " + dir / "b");
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  Result c = RunTool(dir, common + " --seed 2 -o " + dir / "c");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const auto ta = Tree(dir.path() / "a"), tb = Tree(dir.path() / "b"), tc = Tree(dir.path() / "c");
+  ASSERT_EQ(ta.size(), tb.size());
+  for (const auto& [name, bytes] : ta) EXPECT_TRUE(tb.at(name) == bytes) << name;
+  EXPECT_FALSE(tc.at("kinect0/000000.colour.png") == ta.at("kinect0/000000.colour.png"));
+  EXPECT_TRUE(tc.at("gt/kinect0.depth.exr") == ta.at("gt/kinect0.depth.exr"));  // truth: no noise
+  // The layout: per camera frame YAML + images; gt with the truth.
+  for (const char* f :
+       {"rig.yaml", "depth-model.yaml", "kinect0/000000.yaml", "kinect0/000000.colour.png",
+        "kinect0/000000.depth.png", "kinect1/000000.ir.png", "gt/rig.yaml", "gt/response.yaml",
+        "gt/scene.yaml", "gt/points.ply", "gt/kinect1.radiance.exr", "gt/kinect1.measurable.png"}) {
+    EXPECT_EQ(ta.count(f), 1u) << f;
+  }
+  const FrameInfo f1 = ReadFrameYaml((dir.path() / "a/kinect1/000000.yaml").string());
+  EXPECT_EQ(f1.nd_transmission, 0.25);
+  EXPECT_EQ(f1.colour_exposure_k, 0.25);
+  // The captured raw depth decodes with the tool that reads cameras.
+  Result conv = RunTool(dir, "hdr3d-convert-depth --format png16 --preset kinect " +
+                                 dir / "a/kinect0/000000.depth.png" + " -o " + dir / "d.exr");
+  EXPECT_EQ(conv.exit_code, 0) << conv.err;
+}
+
+TEST(Synth, BadInputsExitTwo) {
+  test::ScratchDir dir;
+  const std::string rig = std::string(HDR3D_SOURCE_DIR) + "/examples/rig-two-kinects.yaml";
+  const std::string scene = std::string(HDR3D_SOURCE_DIR) + "/examples/scenes/bulb-room.yaml";
+  for (const std::string& args :
+       {"--rig " + rig + " -o " + dir / "o",                                        // no scene
+        "--rig " + rig + " --scene " + dir / "none.yaml -o " + dir / "o",           // missing
+        "--rig " + rig + " --scene " + scene + " --exposures 1,0 -o " + dir / "o",  // zero k
+        "--rig " + rig + " --scene " + scene + " --exposures 1,nan -o " + dir / "o",
+        "--rig " + rig + " --scene " + scene + " --mode nd-pair --nd-transmission 1 -o " +
+            dir / "o",
+        "--rig " + scene + " --scene " + scene + " -o " + dir / "o",  // a scene as the rig
+        "--rig " + rig + " --scene " + scene + " --camera 5 -o " + dir / "o"}) {
+    Result r = RunTool(dir, "hdr3d-synth " + args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o")) << args;
+  }
 }
 
 TEST(Info, SummarisesValidFilesAndFlagsInvalidOnes) {
