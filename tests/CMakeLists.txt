@@ -37,6 +37,7 @@ endif()
 
 # The shipped example files must stay valid for the current readers.
 if(HDR3D_WITH_PCL)
-  file(GLOB HDR3D_EXAMPLE_YAML ${PROJECT_SOURCE_DIR}/examples/*.yaml)
+  file(GLOB HDR3D_EXAMPLE_YAML ${PROJECT_SOURCE_DIR}/examples/*.yaml
+       ${PROJECT_SOURCE_DIR}/examples/scenes/*.yaml)
   add_test(NAME examples_are_valid COMMAND hdr3d-info ${HDR3D_EXAMPLE_YAML})
 endif()

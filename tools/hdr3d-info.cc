@@ -9,8 +9,10 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/pcd_io.h"
 #include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
 
 namespace {
@@ -63,10 +65,24 @@ std::string Describe(const std::string& path, json* info) {
     } else if (format == "hdr3d-virtual-camera") {
       const VirtualCamera v = ParseVirtualCameraYaml(text, path);
       s << "hdr3d-virtual-camera v1, " << v.name << " " << Model(v.model);
+    } else if (format == "hdr3d-scene") {
+      const synth::Scene scene = ParseSceneYaml(text, path);
+      s << "hdr3d-scene v1, " << scene.name << ": " << scene.objects.size() << " object(s), "
+        << scene.materials.size() << " material(s), " << scene.lights.size() << " light(s), "
+        << "depth " << scene.sensor.depth_model.Describe();
+    } else if (format == "hdr3d-frame") {
+      const FrameInfo f = ParseFrameYaml(text, path);
+      s << "hdr3d-frame v1, camera " << f.camera << " frame " << f.index << " t=" << f.timestamp_s
+        << " s, colour k=" << f.colour_exposure_k << ", ir k=" << f.ir_exposure_k;
+    } else if (format == "hdr3d-boards") {
+      const BoardViews b = ReadBoardsYaml(path);
+      s << "hdr3d-boards v1, " << b.board.cols << "x" << b.board.rows << " inner corners of "
+        << b.board.square_m << " m, " << b.ref_from_board.size() << " view(s)";
     } else {
       throw InputError(path, "format",
                        "not a hdr3d YAML file (need format: hdr3d-rig, hdr3d-response, "
-                       "hdr3d-depth-model or hdr3d-virtual-camera)");
+                       "hdr3d-depth-model, hdr3d-virtual-camera, hdr3d-scene, hdr3d-frame or "
+                       "hdr3d-boards)");
     }
   } else if (ext == ".exr") {
     const std::string bytes = ReadFileBytes(path);
