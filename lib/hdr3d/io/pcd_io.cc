@@ -4,9 +4,13 @@
 #include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
 
 #include "hdr3d/cloud/point_cloud7.h"
 #include "hdr3d/core/error.h"
@@ -38,6 +42,93 @@ double ReadScalar(const uint8_t* p, uint8_t datatype) {
   }
 }
 
+// Parses the PCD header (the lines up to and including DATA) and refuses what PCL would crash
+// on or over-allocate for: no fields, inconsistent SIZE/COUNT/WIDTH/HEIGHT/POINTS, or data the
+// file is too short to hold.
+void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "cannot open for reading");
+  std::string line, data;
+  uint64_t width = 0, height = 1, points = 0, header_bytes = 0;
+  bool have_points = false;
+  size_t fields = 0;
+  std::vector<uint64_t> sizes, counts;
+  while (header_bytes < 65536 && std::getline(in, line)) {
+    header_bytes += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key.empty() || key[0] == '#') continue;
+    std::vector<std::string> values;
+    for (std::string w; words >> w;) values.push_back(w);
+    auto number = [&](const std::string& w) {
+      uint64_t v = 0;
+      auto r = std::from_chars(w.data(), w.data() + w.size(), v);
+      if (r.ec != std::errc() || r.ptr != w.data() + w.size()) {
+        throw InputError(path, key, "'" + w + "' is not a whole number");
+      }
+      return v;
+    };
+    if (key == "FIELDS") {
+      fields = values.size();
+    } else if (key == "SIZE") {
+      for (const auto& w : values) sizes.push_back(number(w));
+    } else if (key == "COUNT") {
+      for (const auto& w : values) counts.push_back(number(w));
+    } else if (key == "WIDTH" && values.size() == 1) {
+      width = number(values[0]);
+    } else if (key == "HEIGHT" && values.size() == 1) {
+      height = number(values[0]);
+    } else if (key == "POINTS" && values.size() == 1) {
+      points = number(values[0]);
+      have_points = true;
+    } else if (key == "DATA") {
+      data = values.empty() ? "" : values[0];
+      break;
+    }
+  }
+  if (data.empty()) throw InputError(path, "not a PCD file (no DATA line in the header)");
+  if (fields == 0 || sizes.size() != fields || (!counts.empty() && counts.size() != fields)) {
+    throw InputError(path, "FIELDS", "FIELDS, SIZE and COUNT must list the same fields");
+  }
+  uint64_t step = 0;
+  for (size_t f = 0; f < fields; ++f) {
+    const uint64_t count = counts.empty() ? 1 : counts[f];
+    if (sizes[f] != 1 && sizes[f] != 2 && sizes[f] != 4 && sizes[f] != 8) {
+      throw InputError(path, "SIZE", "field sizes must be 1, 2, 4 or 8 bytes");
+    }
+    if (count == 0 || count > 65536) throw InputError(path, "COUNT", "must be 1..65536");
+    step += sizes[f] * count;
+  }
+  if (width > (uint64_t{1} << 32) || height > (uint64_t{1} << 32) ||
+      width * height > (uint64_t{1} << 32) || step > (uint64_t{1} << 20)) {
+    throw InputError(path, "WIDTH/HEIGHT", "header declares an implausibly large cloud");
+  }
+  if (!have_points) points = width * height;
+  if (points != width * height) throw InputError(path, "POINTS", "differs from WIDTH x HEIGHT");
+  const uint64_t available = file_size > header_bytes ? file_size - header_bytes : 0;
+  if (data == "binary" && points * step > available) {
+    throw InputError(path, "header declares " + std::to_string(points) +
+                               " points but the file is too short (truncated?)");
+  }
+  if (data == "ascii" && points * (2 * fields) > available + 1) {
+    throw InputError(path, "header declares " + std::to_string(points) +
+                               " points but the file is too short (truncated?)");
+  }
+  if (data == "binary_compressed") {
+    uint32_t sizes_in_file[2] = {0, 0};  // compressed, uncompressed
+    if (available < 8 || !in.read(reinterpret_cast<char*>(sizes_in_file), 8)) {
+      throw InputError(path, "compressed PCD data is truncated");
+    }
+    if (sizes_in_file[1] != points * step || sizes_in_file[0] > available - 8) {
+      throw InputError(path, "compressed PCD sizes disagree with the header or the file size");
+    }
+  } else if (data != "binary" && data != "ascii") {
+    throw InputError(path, "DATA", "must be ascii, binary or binary_compressed");
+  }
+}
+
 }  // namespace
 
 PointCloud7 ReadPcd(const std::string& path) {
@@ -49,33 +140,10 @@ PointCloud7 ReadPcd(const std::string& path) {
   if (ec) throw InputError(path, "cannot determine file size");
 
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // errors are reported by us
+  // PCL trusts the header: it segfaults on a header without fields and allocates whatever size
+  // the header declares. Check the header here first, against the file's real size.
+  CheckPcdHeader(path, file_size);
   pcl::PCDReader reader;
-  pcl::PCLPointCloud2 header;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
-  int version = 0, data_type = 0;
-  unsigned int data_index = 0;
-  if (reader.readHeader(path, header, origin, orientation, version, data_type, data_index) < 0) {
-    throw InputError(path, "not a readable PCD file (malformed header)");
-  }
-  // PCL's reader trusts the header; it crashes on a file that declares no fields.
-  if (header.fields.empty() || header.point_step == 0) {
-    throw InputError(path, "not a PCD file (no FIELDS/SIZE/TYPE declared)");
-  }
-  const uint64_t points = static_cast<uint64_t>(header.width) * header.height;
-  if (points > (uint64_t{1} << 32) || header.point_step > (1u << 16)) {
-    throw InputError(path, "header declares an implausibly large cloud");
-  }
-  const uint64_t available = file_size > data_index ? file_size - data_index : 0;
-  if (data_type == 1 && points * header.point_step > available) {  // binary
-    throw InputError(path, "header declares " + std::to_string(points) +
-                               " points but the file is too short (truncated?)");
-  }
-  if (data_type == 0 && points * 2 * std::max<size_t>(1, header.fields.size()) > available + 1) {
-    throw InputError(path, "header declares " + std::to_string(points) +
-                               " points but the file is too short (truncated?)");
-  }
-
   pcl::PCLPointCloud2 cloud;
   if (reader.read(path, cloud) < 0) throw InputError(path, "cannot read PCD data (corrupt?)");
   const pcl::PCLPointField* fx = FindField(cloud, "x");
