@@ -78,10 +78,12 @@ struct Writer {
       WriteImage((dir / info.ir_file).string(), frame.ir);
     }
     WriteFrameYaml((dir / (stem + ".yaml")).string(), info);
-    nlohmann::json f = {
-        {"camera", cam.name}, {"index", index}, {"colour_k", e.colour_k}, {"ir_k", e.ir_k}};
+    nlohmann::json f = {{"camera", cam.name},
+                        {"camera_index", camera_index},
+                        {"index", index},
+                        {"colour_k", e.colour_k},
+                        {"ir_k", e.ir_k}};
     if (with_depth) f["depth_valid_fraction"] = double(valid) / frame.depth_raw.total();
-    (void)camera_index;
     frames_report->push_back(f);
   }
 };
@@ -120,7 +122,10 @@ int main(int argc, char** argv) {
                  "Scene YAML (hdr3d-scene). Optional for --mode checkerboard (default: a grey "
                  "wall 3 m away)");
   app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig): the true geometry")->required();
-  app.add_option("-o,--out", out, "Output folder (created if missing; files in it are replaced)")
+  app.add_option(
+         "-o,--out", out,
+         "Output folder (created if missing). Files this run writes replace files of the same "
+         "name; other files already there are left as they are")
       ->required();
   app.add_option("--mode", mode,
                  "sequence: one camera alternating --exposures; nd-pair: every camera at once, "
@@ -208,17 +213,39 @@ int main(int argc, char** argv) {
     std::vector<std::string> inputs = {rig_path};
     if (!scene_path.empty()) inputs.push_back(scene_path);
     t.DeclareIO(inputs, {out});
+    // The output folder must not hold an input (it would be overwritten), and camera names
+    // become folder names: keep them inside OUT and away from gt/.
+    const fs::path out_abs = fs::weakly_canonical(fs::absolute(out));
+    for (const std::string& in : inputs) {
+      const fs::path in_abs = fs::weakly_canonical(fs::absolute(in));
+      const auto rel = in_abs.lexically_relative(out_abs);
+      if (!rel.empty() && *rel.begin() != "..") {
+        throw InputError(in, "lies inside the output folder " + out + ", which would overwrite it");
+      }
+    }
+    for (const RigCamera& c : rig.cameras) {
+      if (c.name == "gt" ||
+          c.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOP"
+                                   "QRSTUVWXYZ0123456789_-.") != std::string::npos ||
+          c.name[0] == '.') {
+        throw InputError(rig_path, "cameras.name",
+                         "'" + c.name +
+                             "' cannot name a capture folder (use letters, digits, "
+                             "'_', '-', '.'; not 'gt', not starting with '.')");
+      }
+    }
     std::error_code ec;
     fs::create_directories(out, ec);
     if (!fs::is_directory(out)) throw RuntimeError(out, "cannot create the output folder");
     const std::string gt = out + "/gt";
     if (!no_gt) fs::create_directories(gt);
 
-    t.report()["parameters"] = {{"mode", mode},
-                                {"exposures", exposures},
-                                {"seed", seed},
-                                {"supersampling", supersampling},
-                                {"scene", scene.name}};
+    t.report()["parameters"] = {
+        {"mode", mode},        {"exposures", exposures}, {"nd_transmission", nd},
+        {"frames", frames},    {"camera", camera},       {"views", views},
+        {"board", board_text}, {"square_m", square_m},   {"ir_lamp", ir_lamp},
+        {"fps", fps},          {"seed", seed},           {"supersampling", supersampling},
+        {"scene", scene.name}};
     nlohmann::json frames_report = nlohmann::json::array();
     Writer writer{out, &scene.sensor, fps, &frames_report};
     WriteRigYaml(out + "/rig.yaml", rig);

@@ -21,8 +21,9 @@ materials:
   - { name: bulb, emission: [ 260.0, 230.0, 170.0 ], ir_emission: 60.0 }
 objects:
   - { shape: box, material: wall, centre: [ 0.0, -0.2, 2.0 ], size_m: [ 5.0, 2.8, 6.0 ] }
+  # A floor's local x runs along -z and its y along +x (see docs/formats.md: normal).
   - { shape: rectangle, material: floor, centre: [ 0.0, 1.19, 2.0 ], normal: [ 0.0, -1.0, 0.0 ],
-      size_m: [ 4.98, 5.98 ] }
+      size_m: [ 5.98, 4.98 ] }
   - { shape: rectangle, material: poster, centre: [ -0.8, -0.3, 4.99 ], normal: [ 0.0, 0.0, -1.0 ],
       size_m: [ 1.2, 0.9 ] }
   - { shape: box, material: dark-cloth, centre: [ 1.3, 0.5, 3.9 ], size_m: [ 1.0, 1.4, 0.8 ] }

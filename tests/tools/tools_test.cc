@@ -189,7 +189,8 @@ TEST(Synth, BadInputsExitTwo) {
         "--rig " + rig + " --scene " + scene + " --mode nd-pair --nd-transmission 1 -o " +
             dir / "o",
         "--rig " + scene + " --scene " + scene + " -o " + dir / "o",  // a scene as the rig
-        "--rig " + rig + " --scene " + scene + " --camera 5 -o " + dir / "o"}) {
+        "--rig " + rig + " --scene " + scene + " --camera 5 -o " + dir / "o",
+        "--rig " + rig + " --scene " + scene + " -o " + std::string(HDR3D_SOURCE_DIR)}) {
     Result r = RunTool(dir, "hdr3d-synth " + args);
     EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
     EXPECT_EQ(Lines(r.err), 1) << r.err;

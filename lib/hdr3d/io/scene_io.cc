@@ -264,8 +264,7 @@ std::string FormatSceneYaml(const Scene& scene) {
     fs << "shape" << ShapeName(o.shape);
     fs << "material" << scene.materials[o.material].name;
     WriteVec(fs, "centre", o.centre);
-    // Exact rotation as Euler angles would round; store the rotation through its normal only
-    // for planes, and as degrees (R = Rz Ry Rx) otherwise.
+    // Every rotation is written as degrees (R = Rz Ry Rx); it reads back to ~1e-15.
     const Eigen::Vector3d zyx = o.rotation.eulerAngles(2, 1, 0) / kDegree;
     WriteVec(fs, "rotation_deg", {zyx[2], zyx[1], zyx[0]});
     if (o.shape == Object::Shape::kRectangle) {

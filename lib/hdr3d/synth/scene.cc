@@ -338,6 +338,18 @@ void Scene::Validate(const std::string& source) const {
       !(s.ir_read_noise_e >= 0)) {
     throw InputError(source, "sensor.full_well_e", "full wells must be > 0, read noise >= 0");
   }
+  if (!(s.ir_dark_threshold >= 0 && s.ir_dark_threshold < 1) ||
+      !(s.ir_min_contrast >= 0 && s.ir_min_contrast < 1)) {
+    throw InputError(source, "sensor.ir_dark_threshold",
+                     "ir_dark_threshold and ir_min_contrast must be in [0, 1)");
+  }
+  if (!(s.grazing_limit_deg > 0 && s.grazing_limit_deg <= 90)) {
+    throw InputError(source, "sensor.grazing_limit_deg", "must be in (0, 90]");
+  }
+  if (!(s.projector_power > 0) || !std::isfinite(s.projector_power) ||
+      !s.projector_offset_m.allFinite()) {
+    throw InputError(source, "sensor.projector_power", "must be > 0 (offset finite)");
+  }
   if (!(s.ir_glare >= 0) || !(s.ir_glare_sigma_px > 0) || !std::isfinite(s.ir_glare)) {
     throw InputError(source, "sensor.ir_glare", "must be >= 0 (sigma > 0)");
   }

@@ -128,6 +128,7 @@ CameraTruth RenderTruth(const Scene& scene, const Rig& rig, const RigRays& rays,
             } else {
               ray = SampleRay(rays.ColourCorners(camera), u, v, i, j, n);
             }
+            if (ray.z() <= 0) continue;  // outside the lens model's invertible region
             const Eigen::Vector3d dir = (ref_from_colour.rotation * ray).normalized();
             Hit hit;
             if (scene.Intersect(colour_origin, dir, 1e-6, 1e6, &hit)) {
@@ -258,7 +259,9 @@ Frame SimulateCapture(const SensorModel& sensor, const CameraTruth& truth, const
           if (disparity) {
             const double d =
                 std::round(model.DisparityForDistance(z) + sensor.disparity_noise * noise);
-            if (d >= 0 && d < 2047 && model.DistanceM(static_cast<uint32_t>(d)) > 0) {
+            // Kinect disparity is 11-bit: 2047 is its "no depth" code.
+            if (d >= 0 && d < 2047 && d != model.invalid_code &&
+                model.DistanceM(static_cast<uint32_t>(d)) > 0) {
               code = static_cast<uint16_t>(d);
             }
           } else {
@@ -281,6 +284,7 @@ PointCloud7 TruePoints(const Scene& scene, const Rig& rig, const RigRays& rays, 
   const Pose& ref_from_depth = cam.ref_from_depth;
   const Eigen::Vector3d origin = ref_from_depth.translation;
   const Eigen::Vector3d colour_origin = cam.ref_from_colour().translation;
+  const Pose colour_from_ref = cam.ref_from_colour().Inverse();
   const int h = cam.depth.height(), w = cam.depth.width();
   std::vector<std::vector<Point7>> rows(h);
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& r) {
@@ -294,6 +298,14 @@ PointCloud7 TruePoints(const Scene& scene, const Rig& rig, const RigRays& rays, 
           continue;
         }
         const Eigen::Vector3d q = scene.Radiance(hit, colour_origin);
+        // The light is known where the colour camera sees the point (in its image, unoccluded).
+        Eigen::Vector2d px;
+        const Eigen::Vector3d to_point = hit.point - colour_origin;
+        synth::Hit seen;
+        const bool visible =
+            cam.colour.Project(colour_from_ref * hit.point, &px) && cam.colour.InImage(px) &&
+            scene.Intersect(colour_origin, to_point.normalized(), 1e-6, 1e6, &seen) &&
+            seen.t >= to_point.norm() - 1e-4;
         Point7 p;
         p.x = static_cast<float>(hit.point.x());
         p.y = static_cast<float>(hit.point.y());
@@ -303,7 +315,7 @@ PointCloud7 TruePoints(const Scene& scene, const Rig& rig, const RigRays& rays, 
         p.light_b = static_cast<float>(q.z());
         p.exposure_k = 1;
         p.certainty = 1;
-        p.light_certainty = 1;
+        p.light_certainty = visible ? 1.0f : 0.0f;
         p.camera_id = static_cast<uint16_t>(camera);
         rows[v].push_back(p);
       }

@@ -66,7 +66,8 @@ Frame SimulateCapture(const SensorModel& sensor, const CameraTruth& truth, const
                       uint64_t seed);
 
 // The colour response the simulation applies: f^-1(p) = (p / (2^bits - 1))^gamma per channel,
-// certainty dp/d(ln q) normalised to 1 at its peak, 0 at code 0 and at the clipped top code.
+// certainty dp/d(ln q) = p / gamma, scaled to p / (2^bits - 1), and 0 at code 0 and at the
+// clipped top code.
 Response TrueResponse(const SensorModel& sensor);
 
 // True surface points seen by camera `camera`'s depth sensor (one per depth pixel with a

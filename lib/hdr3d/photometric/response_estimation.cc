@@ -1,0 +1,258 @@
+#include "hdr3d/photometric/response_estimation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <set>
+
+#include "hdr3d/core/error.h"
+
+namespace hdr3d {
+namespace {
+
+// One channel of every image as a plane of codes, masked pixels dropped.
+struct Planes {
+  int channels = 0;
+  size_t pixels = 0;
+  // codes[c][i * pixels + j]: code of kept pixel j in image i, channel c (R G B order).
+  std::vector<std::vector<uint16_t>> codes;
+};
+
+Planes Split(const WyckoffSet& set) {
+  Planes p;
+  const cv::Mat& first = set.images[0];
+  p.channels = first.channels();
+  std::vector<int> keep;
+  for (int y = 0; y < first.rows; ++y) {
+    for (int x = 0; x < first.cols; ++x) {
+      if (set.mask.empty() || set.mask(y, x)) keep.push_back(y * first.cols + x);
+    }
+  }
+  p.pixels = keep.size();
+  p.codes.assign(p.channels, std::vector<uint16_t>(set.images.size() * p.pixels));
+  for (size_t i = 0; i < set.images.size(); ++i) {
+    const cv::Mat& im = set.images[i];
+    const int n = p.channels;
+    for (size_t j = 0; j < keep.size(); ++j) {
+      const int idx = keep[j];
+      for (int c = 0; c < n; ++c) {
+        const int bgr = n == 3 ? 2 - c : 0;
+        const uint16_t v = im.depth() == CV_8U ? im.ptr<uint8_t>()[idx * n + bgr]
+                                               : im.ptr<uint16_t>()[idx * n + bgr];
+        p.codes[c][i * p.pixels + j] = v;
+      }
+    }
+  }
+  return p;
+}
+
+}  // namespace
+
+int WyckoffSet::Bits() const {
+  if (bits > 0) return bits;
+  return images.empty() || images[0].depth() == CV_8U ? 8 : 16;
+}
+
+void WyckoffSet::Validate() const {
+  if (images.size() < 2) throw InputError("images", "a Wyckoff set needs at least 2 images");
+  if (exposures.size() != images.size()) {
+    throw InputError("exposures", "need one exposure per image (" + std::to_string(images.size()) +
+                                      "), got " + std::to_string(exposures.size()));
+  }
+  const cv::Mat& first = images[0];
+  if (first.empty() || (first.depth() != CV_8U && first.depth() != CV_16U) ||
+      (first.channels() != 1 && first.channels() != 3)) {
+    throw InputError("images", "must be 8- or 16-bit with 1 or 3 channels");
+  }
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (images[i].size() != first.size() || images[i].type() != first.type()) {
+      throw InputError("images",
+                       "image " + std::to_string(i) + " differs in size or type from the first");
+    }
+    if (!images[i].isContinuous()) throw InputError("images", "must be continuous");
+    if (!std::isfinite(exposures[i]) || !(exposures[i] > 0)) {
+      throw InputError("exposures", "exposure " + std::to_string(i) + " must be finite and > 0");
+    }
+  }
+  std::set<double> distinct(exposures.begin(), exposures.end());
+  if (distinct.size() != exposures.size()) {
+    throw InputError("exposures", "two images have the same exposure");
+  }
+  if (!mask.empty() && mask.size() != first.size()) {
+    throw InputError("mask", "size differs from the images");
+  }
+  const int b = Bits();
+  if (b < 1 || b > 16 || (first.depth() == CV_8U && b > 8)) {
+    throw InputError("bits", "must be 1..8 for 8-bit images, 1..16 for 16-bit images");
+  }
+  for (size_t i = 0; i < images.size(); ++i) {
+    double hi;
+    cv::minMaxLoc(images[i].reshape(1), nullptr, &hi);
+    if (hi >= (1 << b)) {
+      throw InputError("images", "image " + std::to_string(i) + " has code " +
+                                     std::to_string(int(hi)) + " >= 2^bits (" +
+                                     std::to_string(1 << b) + ")");
+    }
+  }
+}
+
+void FinishResponse(const std::vector<std::vector<double>>& counts, Response* response,
+                    std::vector<std::vector<int>>* unobserved) {
+  const int levels = response->levels();
+  unobserved->assign(response->channels(), {});
+  response->certainty.assign(response->channels(), std::vector<float>(levels, 0.0f));
+  for (int c = 0; c < response->channels(); ++c) {
+    std::vector<double> f(response->inverse[c].begin(), response->inverse[c].end());
+    std::vector<double> w(levels);
+    std::vector<int> seen;
+    for (int p = 0; p < levels; ++p) {
+      w[p] = counts[c][p];
+      if (w[p] > 0 && std::isfinite(f[p])) {
+        seen.push_back(p);
+      } else {
+        (*unobserved)[c].push_back(p);
+      }
+    }
+    if (seen.empty()) throw InputError("images", "no usable pixel in channel " + std::to_string(c));
+    // Interpolate the gaps, hold the ends.
+    for (int p = 0; p < levels; ++p) {
+      if (w[p] > 0 && std::isfinite(f[p])) continue;
+      auto hi = std::lower_bound(seen.begin(), seen.end(), p);
+      if (hi == seen.begin()) {
+        f[p] = f[*hi];
+      } else if (hi == seen.end()) {
+        f[p] = f[seen.back()];
+      } else {
+        const int a = *(hi - 1), b = *hi;
+        f[p] = f[a] + (f[b] - f[a]) * (p - a) / double(b - a);
+      }
+      w[p] = 1e-6;  // barely counts in the monotonic fit
+    }
+    // Pool adjacent violators: the weighted least-squares non-decreasing fit.
+    std::vector<double> value, weight;
+    std::vector<int> length;
+    for (int p = 0; p < levels; ++p) {
+      value.push_back(f[p]);
+      weight.push_back(w[p]);
+      length.push_back(1);
+      while (value.size() > 1 && value[value.size() - 2] > value.back()) {
+        const double wt = weight[weight.size() - 2] + weight.back();
+        const double v =
+            (value[value.size() - 2] * weight[weight.size() - 2] + value.back() * weight.back()) /
+            wt;
+        const int len = length[length.size() - 2] + length.back();
+        value.pop_back();
+        weight.pop_back();
+        length.pop_back();
+        value.back() = v;
+        weight.back() = wt;
+        length.back() = len;
+      }
+    }
+    int p = 0;
+    for (size_t b = 0; b < value.size(); ++b) {
+      for (int k = 0; k < length[b]; ++k) f[p++] = std::max(0.0, value[b]);
+    }
+    for (int q = 0; q < levels; ++q) response->inverse[c][q] = static_cast<float>(f[q]);
+    // Certainty: dp / d(ln f^-1), from a central difference over a few codes.
+    const int h = std::max(1, levels / 128);
+    double peak = 0;
+    std::vector<double> cert(levels, 0.0);
+    for (int q = 1; q < levels - 1; ++q) {
+      const int a = std::max(0, q - h), b = std::min(levels - 1, q + h);
+      const double fa = f[a], fb = f[b];
+      if (fa > 0 && fb > fa) cert[q] = (b - a) / std::log(fb / fa);
+      peak = std::max(peak, cert[q]);
+    }
+    for (int q = 1; q < levels - 1; ++q) {
+      response->certainty[c][q] = peak > 0 ? static_cast<float>(cert[q] / peak) : 0.0f;
+    }
+  }
+}
+
+ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const RobertsonOptions& options) {
+  set.Validate();
+  const int bits = set.Bits();
+  const int levels = 1 << bits;
+  const Planes planes = Split(set);
+  const size_t n_images = set.images.size();
+  const size_t n = planes.pixels;
+  if (n == 0) throw InputError("mask", "masks every pixel");
+
+  // OpenCV's RobertsonWeights, generalised to `levels` codes.
+  std::vector<float> weight(levels);
+  {
+    const float q = (levels - 1) / 4.0f;
+    const float e4 = std::exp(4.f);
+    const float scale = e4 / (e4 - 1.f), shift = 1 / (1.f - e4);
+    for (int i = 0; i < levels; ++i) {
+      const float v = i / q - 2.0f;
+      weight[i] = scale * std::exp(-v * v) + shift;
+    }
+  }
+  std::vector<float> t(n_images);
+  for (size_t i = 0; i < n_images; ++i) t[i] = static_cast<float>(set.exposures[i]);
+
+  ResponseEstimate estimate;
+  Response& response = estimate.response;
+  response.bits = bits;
+  response.method = "robertson";
+  response.inverse.assign(planes.channels, std::vector<float>(levels));
+  std::vector<std::vector<double>> counts(planes.channels, std::vector<double>(levels, 0.0));
+
+  std::vector<float> radiance(n);
+  std::vector<double> sum(levels);
+  for (int c = 0; c < planes.channels; ++c) {
+    const std::vector<uint16_t>& codes = planes.codes[c];
+    for (uint16_t z : codes) counts[c][z] += 1;
+    std::vector<float> f(levels);
+    for (int i = 0; i < levels; ++i) f[i] = i / (levels / 2.0f);  // OpenCV's linear start
+    int iteration = 0;
+    double change = 0;
+    for (; iteration < options.max_iterations; ++iteration) {
+      // Radiance of every pixel: sum_i t_i w f / sum_i t_i^2 w (OpenCV's MergeRobertson).
+      for (size_t j = 0; j < n; ++j) {
+        float num = 0, den = 0;
+        for (size_t i = 0; i < n_images; ++i) {
+          const uint16_t z = codes[i * n + j];
+          const float tw = t[i] * weight[z];
+          num += tw * f[z];
+          den += tw * t[i];
+        }
+        radiance[j] = num / (den + static_cast<float>(DBL_EPSILON));
+      }
+      std::fill(sum.begin(), sum.end(), 0.0);
+      for (size_t i = 0; i < n_images; ++i) {
+        const uint16_t* z = &codes[i * n];
+        const float ti = t[i];
+        for (size_t j = 0; j < n; ++j) sum[z[j]] += ti * radiance[j];
+      }
+      std::vector<float> next(levels, 0.0f);
+      for (int p = 0; p < levels; ++p) {
+        next[p] = counts[c][p] > 0 ? static_cast<float>(sum[p] / counts[c][p]) : 0.0f;
+      }
+      const float middle = next[levels / 2];
+      if (!(middle > 0)) {
+        throw InputError("images", "the middle code is never observed in channel " +
+                                       std::to_string(c) + ": cannot normalise the response");
+      }
+      change = 0;
+      for (int p = 0; p < levels; ++p) {
+        next[p] /= middle;
+        change += std::abs(next[p] - f[p]);
+      }
+      f.swap(next);
+      if (change < options.threshold) {
+        ++iteration;
+        break;
+      }
+    }
+    response.inverse[c] = f;
+    estimate.iterations = std::max(estimate.iterations, iteration);
+    estimate.final_change = std::max(estimate.final_change, change);
+  }
+  FinishResponse(counts, &response, &estimate.unobserved);
+  return estimate;
+}
+
+}  // namespace hdr3d
