@@ -6,6 +6,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/response.cc
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
+  hdr3d/photometric/comparagram.cc
   hdr3d/depth/depth_model.cc
   hdr3d/depth/depth_map.cc
   hdr3d/cloud/point_cloud7.cc

@@ -14,17 +14,18 @@ namespace {
 struct Planes {
   int channels = 0;
   size_t pixels = 0;
-  // codes[c][i * pixels + j]: code of kept pixel j in image i, channel c (R G B order).
+  // codes[c][j * images + i]: code of kept pixel j in image i, channel c (R G B order); the
+  // codes of one pixel are contiguous, as the Robertson step reads them together.
   std::vector<std::vector<uint16_t>> codes;
 };
 
-Planes Split(const WyckoffSet& set) {
+Planes Split(const WyckoffSet& set, int stride) {
   Planes p;
   const cv::Mat& first = set.images[0];
   p.channels = first.channels();
   std::vector<int> keep;
-  for (int y = 0; y < first.rows; ++y) {
-    for (int x = 0; x < first.cols; ++x) {
+  for (int y = 0; y < first.rows; y += stride) {
+    for (int x = 0; x < first.cols; x += stride) {
       if (set.mask.empty() || set.mask(y, x)) keep.push_back(y * first.cols + x);
     }
   }
@@ -39,7 +40,7 @@ Planes Split(const WyckoffSet& set) {
         const int bgr = n == 3 ? 2 - c : 0;
         const uint16_t v = im.depth() == CV_8U ? im.ptr<uint8_t>()[idx * n + bgr]
                                                : im.ptr<uint16_t>()[idx * n + bgr];
-        p.codes[c][i * p.pixels + j] = v;
+        p.codes[c][j * set.images.size() + i] = v;
       }
     }
   }
@@ -128,6 +129,10 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
       }
       w[p] = 1e-6;  // barely counts in the monotonic fit
     }
+    // Codes 0 and top are clipped: their "value" is the mean light of everything at or beyond
+    // the clip, which must not pull the curve. Fit without them, then clamp them to it.
+    const double raw_bottom = f[0], raw_top = f[levels - 1];
+    w[0] = w[levels - 1] = 1e-9;
     // Pool adjacent violators: the weighted least-squares non-decreasing fit.
     std::vector<double> value, weight;
     std::vector<int> length;
@@ -153,6 +158,10 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
     for (size_t b = 0; b < value.size(); ++b) {
       for (int k = 0; k < length[b]; ++k) f[p++] = std::max(0.0, value[b]);
     }
+    if (levels > 2) {
+      f[0] = std::clamp(raw_bottom, 0.0, f[1]);
+      f[levels - 1] = std::max(raw_top, f[levels - 2]);
+    }
     for (int q = 0; q < levels; ++q) response->inverse[c][q] = static_cast<float>(f[q]);
     // Certainty: dp / d(ln f^-1), from a central difference over a few codes.
     const int h = std::max(1, levels / 128);
@@ -174,7 +183,8 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
   set.Validate();
   const int bits = set.Bits();
   const int levels = 1 << bits;
-  const Planes planes = Split(set);
+  if (options.sample_stride < 1) throw InputError("--sample-stride", "must be >= 1");
+  const Planes planes = Split(set, options.sample_stride);
   const size_t n_images = set.images.size();
   const size_t n = planes.pixels;
   if (n == 0) throw InputError("mask", "masks every pixel");
@@ -200,8 +210,9 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
   response.inverse.assign(planes.channels, std::vector<float>(levels));
   std::vector<std::vector<double>> counts(planes.channels, std::vector<double>(levels, 0.0));
 
-  std::vector<float> radiance(n);
-  std::vector<double> sum(levels);
+  // Four partial sums (by image index) so that repeated codes do not serialise the scatter.
+  std::vector<float> sum(4 * static_cast<size_t>(levels));
+  std::vector<float> twf(n_images * levels), tw2(n_images * levels);
   for (int c = 0; c < planes.channels; ++c) {
     const std::vector<uint16_t>& codes = planes.codes[c];
     for (uint16_t z : codes) counts[c][z] += 1;
@@ -210,26 +221,30 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
     int iteration = 0;
     double change = 0;
     for (; iteration < options.max_iterations; ++iteration) {
-      // Radiance of every pixel: sum_i t_i w f / sum_i t_i^2 w (OpenCV's MergeRobertson).
+      // Per image and code: t_i w(z) f(z) and t_i^2 w(z), so that one pixel's radiance
+      // (OpenCV's MergeRobertson: sum_i t_i w f / sum_i t_i^2 w) is two lookups per image.
+      for (size_t i = 0; i < n_images; ++i) {
+        for (int z = 0; z < levels; ++z) {
+          twf[i * levels + z] = t[i] * weight[z] * f[z];
+          tw2[i * levels + z] = t[i] * t[i] * weight[z];
+        }
+      }
+      std::fill(sum.begin(), sum.end(), 0.0f);
       for (size_t j = 0; j < n; ++j) {
+        const uint16_t* z = &codes[j * n_images];
         float num = 0, den = 0;
         for (size_t i = 0; i < n_images; ++i) {
-          const uint16_t z = codes[i * n + j];
-          const float tw = t[i] * weight[z];
-          num += tw * f[z];
-          den += tw * t[i];
+          num += twf[i * levels + z[i]];
+          den += tw2[i * levels + z[i]];
         }
-        radiance[j] = num / (den + static_cast<float>(DBL_EPSILON));
-      }
-      std::fill(sum.begin(), sum.end(), 0.0);
-      for (size_t i = 0; i < n_images; ++i) {
-        const uint16_t* z = &codes[i * n];
-        const float ti = t[i];
-        for (size_t j = 0; j < n; ++j) sum[z[j]] += ti * radiance[j];
+        const float radiance = num / (den + static_cast<float>(DBL_EPSILON));
+        for (size_t i = 0; i < n_images; ++i) sum[(i & 3) * levels + z[i]] += t[i] * radiance;
       }
       std::vector<float> next(levels, 0.0f);
       for (int p = 0; p < levels; ++p) {
-        next[p] = counts[c][p] > 0 ? static_cast<float>(sum[p] / counts[c][p]) : 0.0f;
+        const double total =
+            double(sum[p]) + sum[levels + p] + sum[2 * levels + p] + sum[3 * levels + p];
+        next[p] = counts[c][p] > 0 ? static_cast<float>(total / counts[c][p]) : 0.0f;
       }
       const float middle = next[levels / 2];
       if (!(middle > 0)) {
@@ -251,6 +266,7 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
     estimate.iterations = std::max(estimate.iterations, iteration);
     estimate.final_change = std::max(estimate.final_change, change);
   }
+  estimate.raw_inverse = response.inverse;
   FinishResponse(counts, &response, &estimate.unobserved);
   return estimate;
 }

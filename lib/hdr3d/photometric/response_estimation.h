@@ -24,7 +24,10 @@ struct WyckoffSet {
 };
 
 struct ResponseEstimate {
-  Response response;                         // f^-1 normalised to 1 at the middle code
+  Response response;  // f^-1 normalised to 1 at the middle code
+  // The method's own table before unobserved codes were filled and the curve made monotonic
+  // (0 at unobserved codes), per channel in R G B order: for diagnostics and comparisons.
+  std::vector<std::vector<float>> raw_inverse;
   std::vector<std::vector<int>> unobserved;  // per channel (R G B order), codes never seen
   int iterations = 0;                        // iterative methods
   double final_change = 0;                   // Robertson: mean |change| of f^-1 in the last step
@@ -32,7 +35,8 @@ struct ResponseEstimate {
 
 struct RobertsonOptions {
   int max_iterations = 30;  // OpenCV's defaults
-  double threshold = 0.01;
+  double threshold = 0.01;  // stop when the mean |change| of f^-1 per channel falls below this
+  int sample_stride = 1;    // use every n-th row and column (1 = every pixel, as OpenCV)
 };
 
 // Robertson, Borman & Stevenson (2003): alternate the maximum-likelihood radiance of every pixel

@@ -1,0 +1,200 @@
+#include "hdr3d/photometric/comparagram.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "hdr3d/core/error.h"
+
+namespace hdr3d {
+namespace {
+
+double Value(const cv::Mat& m, int idx) {
+  switch (m.depth()) {
+    case CV_8U:
+      return m.ptr<uint8_t>()[idx];
+    case CV_16U:
+      return m.ptr<uint16_t>()[idx];
+    default:
+      return m.ptr<float>()[idx];
+  }
+}
+
+void CheckPair(const cv::Mat& a, const cv::Mat& b, const cv::Mat1b& mask) {
+  if (a.empty() || b.empty()) throw InputError("images", "an image is empty");
+  if (a.size() != b.size() || a.type() != b.type()) {
+    throw InputError("images", "the two images differ in size or type");
+  }
+  if (a.depth() != CV_8U && a.depth() != CV_16U && a.depth() != CV_32F) {
+    throw InputError("images", "must be 8-bit, 16-bit or 32-bit float");
+  }
+  if (a.channels() != 1 && a.channels() != 3) throw InputError("images", "need 1 or 3 channels");
+  if (!mask.empty() && mask.size() != a.size()) throw InputError("mask", "size differs");
+}
+
+}  // namespace
+
+Comparagram ComputeComparagram(const cv::Mat& in1, const cv::Mat& in2, const cv::Mat1b& mask,
+                               const ComparagramOptions& options) {
+  CheckPair(in1, in2, mask);
+  const cv::Mat a = in1.isContinuous() ? in1 : in1.clone();
+  const cv::Mat b = in2.isContinuous() ? in2 : in2.clone();
+  Comparagram c;
+  const bool is_float = a.depth() == CV_32F;
+  c.bins = options.bins > 0 ? options.bins : (a.depth() == CV_8U ? 256 : 1024);
+  if (c.bins > 8192) throw InputError("--bins", "at most 8192");
+  if (options.max_value > 0) {
+    c.max_value = options.max_value;
+  } else if (!is_float) {
+    c.max_value = a.depth() == CV_8U ? 255 : 65535;
+  } else {
+    double hi1, hi2;
+    cv::minMaxLoc(a.reshape(1), nullptr, &hi1);
+    cv::minMaxLoc(b.reshape(1), nullptr, &hi2);
+    c.max_value = std::max({hi1, hi2, 1e-9});
+  }
+  const int n = a.channels();
+  const int pixels = a.rows * a.cols;
+  const double top =
+      is_float ? std::numeric_limits<double>::infinity() : (a.depth() == CV_8U ? 255.0 : 65535.0);
+  c.counts.assign(n, cv::Mat1d::zeros(c.bins, c.bins));
+  for (auto& m : c.counts) m = cv::Mat1d::zeros(c.bins, c.bins);
+  std::vector<std::vector<std::vector<float>>> column(n, std::vector<std::vector<float>>(c.bins));
+  auto bin_of = [&](double v) {
+    return std::clamp(static_cast<int>(v / c.max_value * c.bins), 0, c.bins - 1);
+  };
+  for (int p = 0; p < pixels; ++p) {
+    if (!mask.empty() && !mask.ptr<uint8_t>()[p]) continue;
+    bool fill = false;
+    if (options.use_fill_colour) {
+      for (const cv::Mat* m : {&a, &b}) {
+        bool same = true;
+        for (int ch = 0; ch < n; ++ch)
+          same = same && Value(*m, p * n + ch) == options.fill_colour[ch];
+        fill = fill || same;
+      }
+    }
+    if (fill) continue;
+    bool valid = true;
+    for (int ch = 0; ch < n && valid; ++ch) {
+      const double va = Value(a, p * n + ch), vb = Value(b, p * n + ch);
+      if (!std::isfinite(va) || !std::isfinite(vb)) valid = false;
+      if (options.exclude_zero && (va == 0 || vb == 0)) valid = false;
+      if (options.exclude_saturated && (va >= top || vb >= top)) valid = false;
+    }
+    if (!valid) continue;
+    ++c.pixels_used;
+    for (int ch = 0; ch < n; ++ch) {
+      const double va = Value(a, p * n + ch), vb = Value(b, p * n + ch);
+      const int out = n == 3 ? 2 - ch : 0;  // R G B order
+      c.counts[out](bin_of(vb), bin_of(va)) += 1;
+      column[out][bin_of(va)].push_back(static_cast<float>(vb));
+    }
+  }
+  if (c.pixels_used == 0) throw InputError("images", "no pixel is valid in both images");
+  c.ridge.assign(n, std::vector<double>(c.bins, std::nan("")));
+  for (int ch = 0; ch < n; ++ch) {
+    for (int bin = 0; bin < c.bins; ++bin) {
+      std::vector<float>& v = column[ch][bin];
+      if (static_cast<int>(v.size()) < options.min_count) continue;
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      c.ridge[ch][bin] = v[v.size() / 2];
+    }
+  }
+  return c;
+}
+
+RatioEstimate EstimateExposureRatio(const cv::Mat& in1, const cv::Mat& in2, const cv::Mat1b& mask,
+                                    const Response& response, double min_certainty) {
+  CheckPair(in1, in2, mask);
+  if (in1.depth() == CV_32F) throw InputError("images", "exposure ratios need integer codes");
+  const cv::Mat a = in1.isContinuous() ? in1 : in1.clone();
+  const cv::Mat b = in2.isContinuous() ? in2 : in2.clone();
+  const int n = a.channels();
+  if (response.channels() != n) {
+    throw InputError("--response", "has " + std::to_string(response.channels()) +
+                                       " channel(s), the images " + std::to_string(n));
+  }
+  std::vector<double> logs;
+  for (int p = 0; p < a.rows * a.cols; ++p) {
+    if (!mask.empty() && !mask.ptr<uint8_t>()[p]) continue;
+    for (int ch = 0; ch < n; ++ch) {
+      const int za = static_cast<int>(Value(a, p * n + ch)),
+                zb = static_cast<int>(Value(b, p * n + ch));
+      if (za >= response.levels() || zb >= response.levels()) {
+        throw InputError("--response",
+                         "codes exceed its " + std::to_string(response.bits) + " bits");
+      }
+      const int c = response.ChannelForBgrIndex(ch);
+      if (response.certainty[c][za] < min_certainty || response.certainty[c][zb] < min_certainty)
+        continue;
+      const double qa = response.inverse[c][za], qb = response.inverse[c][zb];
+      if (qa > 0 && qb > 0) logs.push_back(std::log(qb / qa));
+    }
+  }
+  RatioEstimate r;
+  r.pixels = static_cast<long long>(logs.size());
+  if (logs.empty()) throw InputError("images", "no pixel is well exposed in both images");
+  std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
+  const double median = logs[logs.size() / 2];
+  r.ratio = std::exp(median);
+  for (double& v : logs) v = std::abs(v - median);
+  std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
+  r.spread = logs[logs.size() / 2];
+  return r;
+}
+
+DepthAgreement CompareDepths(const cv::Mat1f& d1, const cv::Mat1f& d2, double tolerance_m,
+                             double relative_tolerance) {
+  if (d1.size() != d2.size() || d1.empty()) throw InputError("depth", "sizes differ or empty");
+  DepthAgreement r;
+  std::vector<float> diffs;
+  long long off = 0;
+  for (int y = 0; y < d1.rows; ++y) {
+    for (int x = 0; x < d1.cols; ++x) {
+      const float a = d1(y, x), b = d2(y, x);
+      if (!(a > 0) || !(b > 0)) continue;
+      const float diff = std::abs(a - b);
+      diffs.push_back(diff);
+      if (diff > tolerance_m + relative_tolerance * std::max(a, b)) ++off;
+    }
+  }
+  r.joint_pixels = static_cast<long long>(diffs.size());
+  if (diffs.empty()) return r;
+  r.off_diagonal_fraction = double(off) / diffs.size();
+  std::nth_element(diffs.begin(), diffs.begin() + diffs.size() / 2, diffs.end());
+  r.median_abs_difference_m = diffs[diffs.size() / 2];
+  return r;
+}
+
+cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<double>& curve) {
+  cv::Mat1d logc;
+  cv::log(c.counts[channel] + 1.0, logc);
+  double hi;
+  cv::minMaxLoc(logc, nullptr, &hi);
+  cv::Mat1b grey;
+  logc.convertTo(grey, CV_8U, hi > 0 ? 255.0 / hi : 1.0);
+  cv::flip(grey, grey, 0);  // image-2 values grow upwards
+  cv::Mat picture;
+  cv::cvtColor(grey, picture, cv::COLOR_GRAY2BGR);
+  const int size = std::max(512, c.bins);
+  cv::resize(picture, picture, {size, size}, 0, 0, cv::INTER_NEAREST);
+  const double s = double(size) / c.bins;
+  cv::Point previous(-1, -1);
+  for (int bin = 0; bin < c.bins && bin < static_cast<int>(curve.size()); ++bin) {
+    if (!std::isfinite(curve[bin])) {
+      previous = {-1, -1};
+      continue;
+    }
+    const cv::Point p(static_cast<int>((bin + 0.5) * s),
+                      static_cast<int>(size - curve[bin] / c.max_value * size));
+    if (previous.x >= 0) cv::line(picture, previous, p, {0, 0, 255}, 2, cv::LINE_AA);
+    previous = p;
+  }
+  // The diagonal g(f) = f, for reference.
+  cv::line(picture, {0, size - 1}, {size - 1, 0}, {0, 160, 0}, 1, cv::LINE_AA);
+  return picture;
+}
+
+}  // namespace hdr3d

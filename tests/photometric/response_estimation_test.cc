@@ -1,0 +1,219 @@
+// Response estimation against known answers: a synthetic Wyckoff set with the true response,
+// OpenCV's own CalibrateRobertson on Debevec's memorial set, and its reference table.
+
+#include "hdr3d/photometric/response_estimation.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/photo.hpp>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/eval/score.h"
+#include "hdr3d/io/scene_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/synth/simulate.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+const std::string kMemorial = "hdr_debevec_memorial";
+
+WyckoffSet Memorial() {
+  const std::string d = test::DevDataDir() + "/" + kMemorial + "/";
+  WyckoffSet set;
+  std::ifstream times(d + "shutter_times.txt");
+  std::string token;
+  for (int i = 0; i < 16 && times >> token; ++i) {
+    const size_t slash = token.find('/');
+    const double t = slash == std::string::npos
+                         ? std::stod(token)
+                         : std::stod(token.substr(0, slash)) / std::stod(token.substr(slash + 1));
+    char name[32];
+    std::snprintf(name, sizeof(name), "memorial%04d.png", 61 + i);
+    set.images.push_back(cv::imread(d + name));
+    set.exposures.push_back(t);
+  }
+  return set;
+}
+
+void ExpectMonotonicAndFinite(const Response& r) {
+  for (int c = 0; c < r.channels(); ++c) {
+    for (int p = 0; p < r.levels(); ++p) {
+      ASSERT_TRUE(std::isfinite(r.inverse[c][p])) << c << "," << p;
+      ASSERT_TRUE(std::isfinite(r.certainty[c][p]));
+      if (p > 0) {
+        ASSERT_GE(r.inverse[c][p], r.inverse[c][p - 1]) << c << "," << p;
+      }
+    }
+  }
+  EXPECT_NO_THROW(r.Validate("estimate"));
+}
+
+TEST(Robertson, MatchesOpenCvOnTheMemorialSetAndStaysMonotonic) {
+  HDR3D_REQUIRE_DEV_DATA(kMemorial);
+  const WyckoffSet set = Memorial();
+  ASSERT_EQ(set.images.size(), 16u);
+  const ResponseEstimate ours = EstimateResponseRobertson(set, {});
+  ExpectMonotonicAndFinite(ours.response);
+  std::vector<float> times(set.exposures.begin(), set.exposures.end());
+  cv::Mat reference;
+  cv::createCalibrateRobertson()->process(set.images, reference, times);
+  // Before our gap filling and monotonic fit, the table is OpenCV's wherever OpenCV's is finite.
+  double worst = 0;
+  int worst_code = 0;
+  for (int p = 1; p < 256; ++p) {
+    for (int bgr = 0; bgr < 3; ++bgr) {
+      const float theirs = reference.at<cv::Vec3f>(p)[bgr];
+      const float mine = ours.raw_inverse[2 - bgr][p];
+      if (!std::isfinite(theirs)) continue;
+      const double d = std::abs(mine - theirs) / std::max(1.0f, theirs);
+      if (d > worst) {
+        worst = d;
+        worst_code = p;
+      }
+    }
+  }
+  EXPECT_LT(worst, 1e-3) << "at code " << worst_code;
+  // The monotonic fit moves the well-observed codes (32..254) by little; the sparse dark codes
+  // (OpenCV leaves 9 of them NaN in red) are where it has to work.
+  double moved = 0;
+  int moved_code = 0;
+  for (int c = 0; c < 3; ++c) {
+    for (int p = 32; p < 255; ++p) {
+      const double m =
+          std::abs(ours.response.inverse[c][p] - ours.raw_inverse[c][p]) / ours.raw_inverse[c][p];
+      if (m > moved) {
+        moved = m;
+        moved_code = p;
+      }
+    }
+  }
+  std::cout << "memorial: max relative change by the monotonic fit over codes 32..254: " << moved
+            << " (code " << moved_code << ")\n";
+  EXPECT_LT(moved, 0.02);
+  // OpenCV leaves NaN at codes it never saw (OpenCV issue 18180); ours lists and fills them.
+  int nan_codes = 0;
+  for (int p = 0; p < 256; ++p) nan_codes += !std::isfinite(reference.at<cv::Vec3f>(p)[2]);
+  EXPECT_EQ(static_cast<int>(ours.unobserved[0].size()), nan_codes);
+  EXPECT_GT(nan_codes, 0);
+}
+
+TEST(Robertson, AgreesWithOpenCvsReferenceTable) {
+  HDR3D_REQUIRE_DEV_DATA(kMemorial);
+  const ResponseEstimate ours = EstimateResponseRobertson(Memorial(), {});
+  std::ifstream csv(test::DevDataDir() + "/" + kMemorial + "/opencv_ref/calibrate_robertson.csv");
+  std::string line;
+  double worst = 0;
+  for (int row = 0; std::getline(csv, line); ++row) {
+    float b, g, r;
+    if (std::sscanf(line.c_str(), "%f; %f; %f", &b, &g, &r) != 3 || row < 20 || row > 250) {
+      continue;
+    }
+    const float ref[3] = {r, g, b};
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, double(std::abs(ours.response.inverse[c][row] - ref[c])));
+  }
+  std::cout << "max |ours - calibrate_robertson.csv| over codes 20..250: " << worst << "\n";
+  // OpenCV's own test asks 0.1 against its newer test images; Debian's OpenCV 4.6 itself gives
+  // 0.226 on these files (PROVENANCE.txt). Ours equals OpenCV 4.6 (test above).
+  EXPECT_LT(worst, 0.25);
+}
+
+TEST(Robertson, RecoversTheTrueResponseOfASyntheticWyckoffSet) {
+  const std::string examples = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  // A Wyckoff chart: a wall lit by a lamp close to it, so that radiance varies smoothly over a
+  // range of ~200:1 and every code is linked to its neighbours through many pixels (a scene of
+  // a few flat plateaus leaves Robertson's iteration free to bend the curve between them).
+  synth::Scene scene = ReadSceneYaml(examples + "/scenes/bulb-room.yaml");
+  scene.objects.clear();
+  scene.lights.clear();
+  scene.materials[0].albedo = {0.8, 0.8, 0.8};
+  synth::Object wall;
+  wall.material = 0;
+  wall.centre = {0, 0, 2};
+  scene.objects.push_back(wall);
+  synth::PointLight lamp;
+  lamp.position = {0.2, 0.1, 1.8};
+  lamp.intensity = {0.5, 0.5, 0.5};
+  scene.lights.push_back(lamp);
+  scene.ambient = {0.01, 0.01, 0.01};
+  const Rig rig = ReadRigYaml(examples + "/rig-two-kinects.yaml");
+  const synth::RigRays rays(rig);
+  const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, 0, 1);
+  WyckoffSet set;
+  for (int i = 0; i < 8; ++i) {
+    synth::Exposure e;
+    e.colour_k = e.ir_k = std::pow(2.0, i - 5);  // 1/32 .. 4
+    set.images.push_back(synth::SimulateCapture(scene.sensor, truth, e, 100 + i).colour);
+    set.exposures.push_back(e.colour_k);
+  }
+  const ResponseEstimate ours = EstimateResponseRobertson(set, {});
+  ExpectMonotonicAndFinite(ours.response);
+  std::vector<bool> observed(256, true);
+  for (int p : ours.unobserved[1]) observed[p] = false;
+  const ResponseScore s =
+      ScoreResponse(ours.response, synth::TrueResponse(scene.sensor), &observed);
+  // Relative error per code explodes near code 0, where f^-1 ~ 0 and read noise dominates; the
+  // figure of merit is the error in units of f^-1 at the middle code (both normalised to 1
+  // there), RMS over the observed codes.
+  const Response truth_response = synth::TrueResponse(scene.sensor);
+  double sq = 0;
+  int n = 0;
+  for (int c = 0; c < 3; ++c) {
+    const double scale_est = ours.response.inverse[c][128],
+                 scale_true = truth_response.inverse[c][128];
+    for (int p = 1; p < 255; ++p) {
+      if (!observed[p]) continue;
+      const double e =
+          ours.response.inverse[c][p] / scale_est - truth_response.inverse[c][p] / scale_true;
+      sq += e * e;
+      ++n;
+    }
+  }
+  const double rms = std::sqrt(sq / n);
+  std::cout << "synthetic Wyckoff set (8 exposures, 1 stop apart): f^-1 RMS error " << rms
+            << " of f^-1(128) over " << n << " codes; relative per code: RMS "
+            << s.rms_relative_error << ", max " << s.max_relative_error << "\n";
+  EXPECT_LT(rms, 0.01);
+}
+
+TEST(FinishResponse, FillsGapsMonotonicallyAndListsThem) {
+  Response r;
+  r.bits = 4;
+  r.inverse = {{0, 0.1f, NAN, NAN, 0.5f, 0.45f, 0.7f, 0, 0, 1.0f, 1.2f, 1.1f, 1.5f, 2, 3, 4}};
+  std::vector<std::vector<double>> counts = {{5, 9, 0, 0, 9, 1, 9, 0, 0, 9, 9, 9, 9, 9, 9, 9}};
+  std::vector<std::vector<int>> unobserved;
+  FinishResponse(counts, &r, &unobserved);
+  EXPECT_EQ(unobserved[0], (std::vector<int>{2, 3, 7, 8}));
+  ExpectMonotonicAndFinite(r);
+  EXPECT_NEAR(r.inverse[0][2], 0.1 + 0.4 / 3, 1e-6);  // interpolated between codes 1 and 4
+  EXPECT_GE(r.inverse[0][5], r.inverse[0][4]);        // the violation is pooled
+  EXPECT_LE(r.inverse[0][5], 0.5f);
+  EXPECT_EQ(r.certainty[0][0], 0.0f);
+  EXPECT_EQ(r.certainty[0][15], 0.0f);
+}
+
+TEST(WyckoffSet, RefusesBadSets) {
+  WyckoffSet set;
+  set.images = {cv::Mat3b(4, 4, cv::Vec3b(1, 2, 3))};
+  set.exposures = {1};
+  EXPECT_THROW(set.Validate(), InputError);  // one image
+  set.images.push_back(cv::Mat3b(4, 5));
+  set.exposures.push_back(2);
+  EXPECT_THROW(set.Validate(), InputError);  // size mismatch
+  set.images[1] = cv::Mat3b(4, 4, cv::Vec3b(9, 9, 9));
+  set.exposures[1] = 1;
+  EXPECT_THROW(set.Validate(), InputError);  // duplicate exposure
+  set.exposures[1] = NAN;
+  EXPECT_THROW(set.Validate(), InputError);
+  set.exposures[1] = 2;
+  EXPECT_NO_THROW(set.Validate());
+  set.bits = 3;
+  EXPECT_THROW(set.Validate(), InputError);  // code 9 >= 2^3
+}
+
+}  // namespace
+}  // namespace hdr3d
