@@ -21,8 +21,9 @@ hdr3d_add_test(camera_test SOURCES camera/camera_model_test.cc
 hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc)
 hdr3d_add_test(synth_test SOURCES synth/synth_test.cc LIBS opencv_calib3d opencv_imgproc)
 find_package(OpenCV 4 REQUIRED COMPONENTS photo)
-hdr3d_add_test(photometric_test SOURCES photometric/response_estimation_test.cc
-               LIBS opencv_photo opencv_imgcodecs)
+hdr3d_add_test(photometric_test
+               SOURCES photometric/response_estimation_test.cc photometric/comparagram_test.cc
+               LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
 hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
 add_dependencies(eval_test hdr3d-score)
 hdr3d_add_test(io_test

@@ -1,0 +1,27 @@
+#pragma once
+// Fitting the depth sensor's distance response (paper eq. 6) from raw codes at known distances.
+
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+#include "hdr3d/depth/depth_model.h"
+
+namespace hdr3d {
+
+struct DepthModelFit {
+  DepthModel model;
+  long long pairs = 0;
+  double rms_residual = 0;  // disparity: codes; metric: metres at 1 m (residual / Z^2)
+};
+
+// Least squares from pairs of raw code and true Z (pixels where `raw` is not `invalid_code` and
+// `truth_m` > 0). Disparity: the noise is in the code, so d = a / Z + b is fitted by linear
+// regression and alpha = 1 / a, beta = -b / a; r_min/r_max are the range of the true distances
+// seen (the distances the sensor delivered). Metric: units_per_metre by least squares through
+// the origin and sigma_at_1m_m from the residuals' spread over Z^2. Throws InputError with fewer
+// than 100 pairs or a degenerate distance range (< 10% spread in 1/Z).
+DepthModelFit FitDepthModel(const std::vector<cv::Mat1w>& raw,
+                            const std::vector<cv::Mat1f>& truth_m, DepthModel::Encoding encoding,
+                            uint32_t invalid_code);
+
+}  // namespace hdr3d
