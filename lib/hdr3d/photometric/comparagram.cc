@@ -42,7 +42,7 @@ Comparagram ComputeComparagram(const cv::Mat& in1, const cv::Mat& in2, const cv:
   const cv::Mat b = in2.isContinuous() ? in2 : in2.clone();
   Comparagram c;
   const bool is_float = a.depth() == CV_32F;
-  c.bins = options.bins > 0 ? options.bins : (a.depth() == CV_8U ? 256 : 1024);
+  c.bins = options.bins > 0 ? options.bins : (a.depth() == CV_16U ? 1024 : 256);
   if (c.bins > 8192) throw InputError("--bins", "at most 8192");
   if (options.max_value > 0) {
     c.max_value = options.max_value;

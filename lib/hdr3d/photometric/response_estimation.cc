@@ -164,7 +164,8 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
     }
     for (int q = 0; q < levels; ++q) response->inverse[c][q] = static_cast<float>(f[q]);
     // Certainty: dp / d(ln f^-1), from a central difference over a few codes.
-    const int h = std::max(1, levels / 128);
+    // Over +-levels/32 codes: the monotonic fit leaves flat runs whose local slope is zero.
+    const int h = std::max(2, levels / 32);
     double peak = 0;
     std::vector<double> cert(levels, 0.0);
     for (int q = 1; q < levels - 1; ++q) {
@@ -269,6 +270,92 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
   estimate.raw_inverse = response.inverse;
   FinishResponse(counts, &response, &estimate.unobserved);
   return estimate;
+}
+
+}  // namespace hdr3d
+
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+namespace hdr3d {
+
+cv::Mat DrawResponse(const Response& response) {
+  const int w = 640, h = 400, margin = 40;
+  cv::Mat picture(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::rectangle(picture, {margin, margin / 2}, {w - margin / 2, h - margin}, {0, 0, 0}, 1);
+  const cv::Scalar colours[3] = {{40, 40, 220}, {40, 160, 40}, {220, 60, 40}};  // R G B in BGR
+  double lo = 1e30, hi = 0;
+  for (const auto& ch : response.inverse) {
+    for (float v : ch) {
+      if (v > 0) {
+        lo = std::min<double>(lo, v);
+        hi = std::max<double>(hi, v);
+      }
+    }
+  }
+  if (!(hi > lo)) hi = lo * 10 + 1e-9;
+  const double llo = std::log10(lo), lhi = std::log10(hi);
+  const int levels = response.levels();
+  auto x_of = [&](int p) { return margin + (w - 1.5 * margin) * p / double(levels - 1); };
+  for (int c = 0; c < response.channels(); ++c) {
+    const cv::Scalar colour = response.channels() == 3 ? colours[c] : cv::Scalar(0, 0, 0);
+    cv::Point prev(-1, -1), prev_c(-1, -1);
+    for (int p = 0; p < levels; p += std::max(1, levels / 512)) {
+      const double v = response.inverse[c][p];
+      const int x = static_cast<int>(x_of(p));
+      if (v > 0) {
+        const int y =
+            static_cast<int>(h - margin - (h - 1.5 * margin) * (std::log10(v) - llo) / (lhi - llo));
+        if (prev.x >= 0) cv::line(picture, prev, {x, y}, colour, 2, cv::LINE_AA);
+        prev = {x, y};
+      }
+      const int yc = static_cast<int>(h - margin - (h - 1.5 * margin) * response.certainty[c][p]);
+      if (prev_c.x >= 0 && (p / 8) % 2 == 0) cv::line(picture, prev_c, {x, yc}, colour, 1);
+      prev_c = {x, yc};
+    }
+  }
+  std::ostringstream title;
+  title << "f^-1 (log, " << lo << ".." << hi << ") and certainty (dashed) vs code 0.."
+        << levels - 1;
+  cv::putText(picture, title.str(), {margin, h - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1,
+              cv::LINE_AA);
+  return picture;
+}
+
+std::vector<double> ParseExposureList(const std::string& text, const std::string& source) {
+  std::vector<double> out;
+  std::istringstream in(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    std::string token;
+    if (!(words >> token)) continue;
+    double value = 0;
+    const size_t slash = token.find('/');
+    char* end = nullptr;
+    if (slash == std::string::npos) {
+      value = std::strtod(token.c_str(), &end);
+      if (end != token.c_str() + token.size()) value = NAN;
+    } else {
+      const std::string a = token.substr(0, slash), b = token.substr(slash + 1);
+      char* ea = nullptr;
+      char* eb = nullptr;
+      const double num = std::strtod(a.c_str(), &ea), den = std::strtod(b.c_str(), &eb);
+      value =
+          (ea == a.c_str() + a.size() && eb == b.c_str() + b.size() && den != 0) ? num / den : NAN;
+    }
+    if (!std::isfinite(value) || !(value > 0)) {
+      throw InputError(
+          source, "line " + std::to_string(number) + ": '" + token + "' is not an exposure > 0");
+    }
+    out.push_back(value);
+  }
+  if (out.empty()) throw InputError(source, "lists no exposures");
+  return out;
 }
 
 }  // namespace hdr3d

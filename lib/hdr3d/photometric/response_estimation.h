@@ -55,3 +55,15 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
                     std::vector<std::vector<int>>* unobserved);
 
 }  // namespace hdr3d
+
+namespace hdr3d {
+
+// A picture of a response for people who would rather look than read: f^-1 (log scale, left
+// axis) and certainty (right, dashed) per channel against the code, 640 x 400, deterministic.
+cv::Mat DrawResponse(const Response& response);
+
+// Reads exposures as written in shutter-time lists: one per line, a decimal number or a
+// fraction "1/32"; blank lines and '#' comments skipped. Throws InputError naming `source`.
+std::vector<double> ParseExposureList(const std::string& text, const std::string& source);
+
+}  // namespace hdr3d

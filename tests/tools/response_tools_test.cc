@@ -1,0 +1,104 @@
+// hdr3d-estimate-response and hdr3d-comparagram as a user runs them.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <fstream>
+
+#include "hdr3d/io/yaml_io.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+struct Result {
+  int exit_code;
+  std::string out, err;
+};
+
+Result RunTool(const test::ScratchDir& dir, const std::string& args) {
+  const std::string cmd = std::string(HDR3D_TOOLS_DIR) + "/" + args + " >" + dir / ".out" + " 2>" +
+                          dir / ".err" + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::ReadText(dir / ".out"),
+           test::ReadText(dir / ".err")};
+  std::filesystem::remove(dir / ".out");
+  std::filesystem::remove(dir / ".err");
+  return r;
+}
+
+int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+TEST(EstimateResponseTool, SynthWyckoffCaptureToResponseAndDistanceModel) {
+  test::ScratchDir dir;
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  Result synth = RunTool(dir, "hdr3d-synth --scene " + ex + "/scenes/bulb-room.yaml --rig " + ex +
+                                  "/rig-two-kinects.yaml --mode wyckoff --exposures "
+                                  "0.0625,0.125,0.25,0.5,1 -o " +
+                                  dir / "w");
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  Result r = RunTool(dir, "hdr3d-estimate-response --capture " + dir / "w" +
+                              " --camera kinect0 -o " + dir / "response.yaml --plot " +
+                              dir / "response.png --report " + dir / "report.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const Response response = ReadResponseYaml(dir / "response.yaml");
+  EXPECT_EQ(response.bits, 8);
+  EXPECT_EQ(response.method, "robertson");
+  EXPECT_TRUE(std::filesystem::exists(dir / "response.png"));
+  const std::string report = test::ReadText(dir / "report.json");
+  EXPECT_NE(report.find("\"exposure_ratios\""), std::string::npos);
+  EXPECT_NE(report.find("\"unobserved_codes\""), std::string::npos);
+
+  Result d = RunTool(dir, "hdr3d-estimate-response --kind distance --raw " +
+                              dir / "w/kinect0/000004.depth.png" + " --truth " +
+                              dir / "w/gt/kinect0.depth.exr -o " + dir / "depth.yaml");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  const DepthModel fitted = ReadDepthModelYaml(dir / "depth.yaml");
+  EXPECT_NEAR(fitted.alpha, -0.0030711016, 0.005 * 0.0030711016);
+  EXPECT_NEAR(fitted.beta, 3.3309495161, 0.005 * 3.3309495161);
+
+  Result c = RunTool(dir, "hdr3d-comparagram " + dir / "w/kinect0/000004.colour.png " +
+                              dir / "w/kinect0/000002.colour.png --response " +
+                              dir / "w/gt/response.yaml" + " --plot " + dir / "cg.png --counts " +
+                              dir / "cg.csv");
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  const size_t at = c.out.find("exposure ratio k2/k1 ");
+  ASSERT_NE(at, std::string::npos) << c.out;
+  EXPECT_NEAR(std::stod(c.out.substr(at + 21)), 0.25, 0.0025);  // k=0.25 vs k=1
+  for (const char* f : {"cg_R.png", "cg_G.png", "cg_B.png", "cg.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+}
+
+TEST(EstimateResponseTool, BadInputsExitTwoWithOneLine) {
+  test::ScratchDir dir;
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  Result synth = RunTool(
+      dir, "hdr3d-synth --scene " + ex + "/scenes/bulb-room.yaml --rig " + ex +
+               "/rig-two-kinects.yaml --mode wyckoff --exposures 0.25,1 --no-gt -o " + dir / "w");
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  const std::string a = dir / "w/kinect0/000000.colour.png",
+                    b = dir / "w/kinect0/000001.colour.png";
+  test::WriteText(dir / "times.txt", "1\n1/0\n");
+  for (const std::string& args : std::vector<std::string>{
+           "hdr3d-estimate-response " + a + " " + b + " --exposures 1,1 -o " + dir / "r.yaml",
+           "hdr3d-estimate-response " + a + " " + b + " --exposures 1 -o " + dir / "r.yaml",
+           "hdr3d-estimate-response " + a + " " + b + " --exposures 1,-2 -o " + dir / "r.yaml",
+           "hdr3d-estimate-response " + a + " " + b + " --exposure-file " + dir / "times.txt" +
+               " -o " + dir / "r.yaml",
+           "hdr3d-estimate-response " + a + " " + b + " --exposures 0.25,1 -o " + a,
+           "hdr3d-estimate-response " + a + " " + dir / "missing.png --exposures 0.25,1 -o " +
+               dir / "r.yaml",
+           "hdr3d-comparagram " + a + " " + dir / "w/kinect0/000000.depth.png -o x",
+           "hdr3d-comparagram " + a + " " + dir / "w/kinect0/000000.depth.png",
+           "hdr3d-estimate-response --kind distance --raw " + a + " -o " + dir / "d.yaml"}) {
+    Result r = RunTool(dir, args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_EQ(Lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "r.yaml")) << args;
+  }
+}
+
+}  // namespace
+}  // namespace hdr3d

@@ -1,0 +1,226 @@
+// hdr3d-estimate-response: the colour response f^-1 of a camera from a Wyckoff set (Robertson),
+// or the distance response of its depth sensor (paper eq. 6) from raw codes at known distances.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "common/tool.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_model_fit.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/response_estimation.h"
+
+namespace {
+
+using namespace hdr3d;
+namespace fs = std::filesystem;
+
+// Colour files and exposures of one camera's frames in a capture folder.
+void FromCapture(const std::string& dir, const std::string& camera, std::vector<std::string>* files,
+                 std::vector<double>* exposures) {
+  const fs::path folder = fs::path(dir) / camera;
+  if (!fs::is_directory(folder)) throw InputError(folder.string(), "no such camera folder");
+  std::vector<std::string> yamls;
+  for (const auto& e : fs::directory_iterator(folder)) {
+    if (e.path().extension() == ".yaml") yamls.push_back(e.path().string());
+  }
+  std::sort(yamls.begin(), yamls.end());
+  for (const std::string& y : yamls) {
+    const FrameInfo f = ReadFrameYaml(y);
+    if (f.colour_file.empty()) continue;
+    files->push_back((folder / f.colour_file).string());
+    exposures->push_back(f.colour_exposure_k);
+  }
+  if (files->empty()) throw InputError(folder.string(), "holds no frames with a colour image");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  tool::Tool t("hdr3d-estimate-response",
+               "Estimate a camera's response. --kind colour (default): the inverse response "
+               "f^-1 per channel with its certainty from a Wyckoff set (one static scene at "
+               "several known exposures) by Robertson's method, for 8- to 16-bit images. --kind "
+               "distance: alpha and beta of r = 1/(alpha d + beta) (paper eq. 6), or the scale "
+               "of metric depth, from raw depth images and true depth maps.");
+  std::string kind = "colour", capture, camera, exposures_text, exposure_file, mask_text, out, plot;
+  std::vector<std::string> images, raw, truth;
+  int bits = 0, stride = 1, iterations = 30, invalid_code = -1;
+  double threshold = 0.01;
+  std::string encoding = "disparity";
+  CLI::App& app = t.app();
+  app.add_option("--kind", kind, "colour or distance")
+      ->check(CLI::IsMember({"colour", "distance"}))
+      ->capture_default_str();
+  app.add_option("images", images, "colour: the images of the Wyckoff set (globs, folders, @list)");
+  app.add_option("--capture", capture,
+                 "colour: a capture folder (docs/capture-layout.md) instead "
+                 "of images; exposures come from its frame YAML");
+  app.add_option("--camera", camera, "colour: the camera folder inside --capture");
+  app.add_option("--exposures", exposures_text,
+                 "colour: comma-separated exposures k (or times in s), one per image, e.g. "
+                 "32,16,8 or 1/2,1/4");
+  app.add_option("--exposure-file", exposure_file,
+                 "colour: exposures one per line (decimal or fraction 1/32), one per image");
+  app.add_option("--mask-colour", mask_text,
+                 "colour: B,G,R of a fill colour to ignore wherever any image shows it (e.g. "
+                 "0,0,255 for the memorial set's blue border)");
+  app.add_option("--bits", bits, "colour: code range of 16-bit images holding fewer bits (10, 12)")
+      ->check(CLI::Range(1, 16));
+  app.add_option("--sample-stride", stride,
+                 "colour: use every n-th row and column (1 = every pixel; 2 is 4x faster)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  app.add_option("--max-iterations", iterations, "colour: Robertson iterations at most")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--threshold", threshold,
+                 "colour: stop when the mean |change| of f^-1 (normalised to 1 at the middle "
+                 "code) falls below this")
+      ->capture_default_str();
+  app.add_option("--raw", raw, "distance: raw depth images (16-bit PNG of codes)");
+  app.add_option("--truth", truth, "distance: true depth EXR per raw image (Z in metres)");
+  app.add_option("--encoding", encoding, "distance: disparity or metric")
+      ->check(CLI::IsMember({"disparity", "metric"}))
+      ->capture_default_str();
+  app.add_option("--invalid-code", invalid_code,
+                 "distance: the raw code meaning no depth (default 2047 disparity, 0 metric)");
+  app.add_option("-o,--out", out, "Output YAML: hdr3d-response (colour) or hdr3d-depth-model")
+      ->required();
+  app.add_option("--plot", plot, "colour: also draw f^-1 and certainty per channel to this PNG");
+
+  return t.Run(argc, argv, [&] {
+    if (kind == "distance") {
+      if (raw.empty() || raw.size() != truth.size()) {
+        throw InputError("--raw", "give as many --truth maps as --raw images (at least one)");
+      }
+      std::vector<std::string> inputs = raw;
+      inputs.insert(inputs.end(), truth.begin(), truth.end());
+      t.DeclareIO(inputs, {out});
+      const DepthModel::Encoding enc = encoding == "disparity" ? DepthModel::Encoding::kDisparity
+                                                               : DepthModel::Encoding::kMetric;
+      const uint32_t invalid = invalid_code >= 0 ? static_cast<uint32_t>(invalid_code)
+                               : enc == DepthModel::Encoding::kDisparity ? 2047u
+                                                                         : 0u;
+      std::vector<cv::Mat1w> codes;
+      std::vector<cv::Mat1f> depths;
+      for (size_t i = 0; i < raw.size(); ++i) {
+        codes.push_back(ReadRawDepthImage(raw[i], DepthImageFormat::kPng16));
+        depths.push_back(ReadDepthExr(truth[i]).depth_m);
+        if (codes.back().size() != depths.back().size()) {
+          throw InputError(truth[i], "size differs from " + raw[i]);
+        }
+      }
+      const DepthModelFit fit = FitDepthModel(codes, depths, enc, invalid);
+      WriteDepthModelYaml(out, fit.model);
+      t.report()["results"] = {{"model", fit.model.Describe()},
+                               {"alpha", fit.model.alpha},
+                               {"beta", fit.model.beta},
+                               {"units_per_metre", fit.model.units_per_metre},
+                               {"r_min_m", fit.model.r_min_m},
+                               {"r_max_m", fit.model.r_max_m},
+                               {"pairs", fit.pairs},
+                               {"rms_residual", fit.rms_residual}};
+      return;
+    }
+
+    WyckoffSet set;
+    std::vector<std::string> files;
+    if (!capture.empty()) {
+      if (camera.empty()) throw InputError("--camera", "needed with --capture");
+      if (!images.empty()) throw InputError("--capture", "give images or --capture, not both");
+      FromCapture(capture, camera, &files, &set.exposures);
+    } else {
+      files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
+      if (!exposure_file.empty() && !exposures_text.empty()) {
+        throw InputError("--exposures", "give --exposures or --exposure-file, not both");
+      }
+      if (!exposure_file.empty()) {
+        set.exposures = ParseExposureList(ReadFileBytes(exposure_file, 1 << 20), exposure_file);
+      } else if (!exposures_text.empty()) {
+        std::string lines = exposures_text;
+        std::replace(lines.begin(), lines.end(), ',', '\n');
+        set.exposures = ParseExposureList(lines, "--exposures");
+      } else {
+        throw InputError("--exposures", "give --exposures, --exposure-file or --capture");
+      }
+    }
+    if (set.exposures.size() != files.size()) {
+      throw InputError("--exposures", std::to_string(set.exposures.size()) + " exposures for " +
+                                          std::to_string(files.size()) + " images");
+    }
+    std::vector<std::string> inputs = files;
+    if (!exposure_file.empty()) inputs.push_back(exposure_file);
+    std::vector<std::string> outputs = {out};
+    if (!plot.empty()) outputs.push_back(plot);
+    t.DeclareIO(inputs, outputs);
+    for (const std::string& f : files) {
+      set.images.push_back(ReadColourImage(f));
+      if (set.images.back().size() != set.images.front().size() ||
+          set.images.back().type() != set.images.front().type()) {
+        throw InputError(f, "differs in size or type from " + files.front());
+      }
+    }
+    set.bits = bits;
+    if (!mask_text.empty()) {
+      int b = 0, g = 0, r = 0;
+      if (std::sscanf(mask_text.c_str(), "%d,%d,%d", &b, &g, &r) != 3) {
+        throw InputError("--mask-colour", "expected B,G,R, e.g. 0,0,255");
+      }
+      set.mask = cv::Mat1b(set.images[0].size(), 255);
+      for (const cv::Mat& im : set.images) {
+        if (im.channels() != 3) throw InputError("--mask-colour", "needs 3-channel images");
+        cv::Mat hit;
+        cv::inRange(im, cv::Scalar(b, g, r), cv::Scalar(b, g, r), hit);
+        set.mask.setTo(0, hit);
+      }
+    }
+    try {
+      set.Validate();
+    } catch (const Error& e) {
+      throw InputError(e.field() == "exposures" ? "--exposures" : files.front(), e.reason());
+    }
+    RobertsonOptions options;
+    options.max_iterations = iterations;
+    options.threshold = threshold;
+    options.sample_stride = stride;
+    const auto start = std::chrono::steady_clock::now();
+    const ResponseEstimate estimate = EstimateResponseRobertson(set, options);
+    t.Time("estimate",
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    WriteResponseYaml(out, estimate.response);
+    if (!plot.empty()) WriteImage(plot, DrawResponse(estimate.response));
+    nlohmann::json channels = nlohmann::json::array();
+    const char* names[] = {"R", "G", "B"};
+    const Response& r = estimate.response;
+    for (int c = 0; c < r.channels(); ++c) {
+      channels.push_back({{"channel", r.channels() == 3 ? names[c] : "Y"},
+                          {"unobserved_codes", estimate.unobserved[c]},
+                          {"inverse_at_quarter", r.inverse[c][r.levels() / 4]},
+                          {"inverse_at_three_quarters", r.inverse[c][3 * r.levels() / 4]},
+                          {"inverse_at_top", r.inverse[c][r.levels() - 1]}});
+    }
+    t.report()["parameters"] = {{"method", "robertson"},
+                                {"max_iterations", iterations},
+                                {"threshold", threshold},
+                                {"sample_stride", stride},
+                                {"bits", r.bits}};
+    t.report()["results"] = {{"method", "robertson"},
+                             {"iterations", estimate.iterations},
+                             {"final_change", estimate.final_change},
+                             {"channels", channels},
+                             {"exposure_ratios", set.exposures},
+                             {"exposures_estimated", false}};
+    for (int c = 0; c < r.channels(); ++c) {
+      if (!estimate.unobserved[c].empty()) {
+        t.Info(std::to_string(estimate.unobserved[c].size()) +
+               " code(s) never observed in channel " + std::to_string(c) +
+               ": filled by interpolation (listed in the report)");
+      }
+    }
+  });
+}
