@@ -51,7 +51,9 @@ int main(int argc, char** argv) {
   std::vector<std::string> images, raw, truth;
   int bits = 0, stride = 1, iterations = 30, invalid_code = -1;
   double threshold = 0.01;
-  std::string encoding = "disparity";
+  std::string encoding = "disparity", method = "robertson";
+  int refine_rounds = 0, samples = 70;
+  double lambda = 10;
   CLI::App& app = t.app();
   app.add_option("--kind", kind, "colour or distance")
       ->check(CLI::IsMember({"colour", "distance"}))
@@ -69,6 +71,21 @@ int main(int argc, char** argv) {
   app.add_option("--mask-colour", mask_text,
                  "colour: B,G,R of a fill colour to ignore wherever any image shows it (e.g. "
                  "0,0,255 for the memorial set's blue border)");
+  app.add_option("--method", method,
+                 "colour: robertson (maximum likelihood over every pixel; OpenCV's "
+                 "CalibrateRobertson generalised to 16 bits) or debevec (least squares over "
+                 "sampled pixels with a smoothness term)")
+      ->check(CLI::IsMember({"robertson", "debevec"}))
+      ->capture_default_str();
+  app.add_option("--refine-exposures", refine_rounds,
+                 "colour, robertson: treat the exposures as approximate and refine them over N "
+                 "rounds (the ratio of the longest to the shortest is kept: images alone fix "
+                 "exposures only up to one exponent)")
+      ->check(CLI::Range(0, 100));
+  app.add_option("--samples", samples, "colour, debevec: pixels sampled on a grid")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 1000000));
+  app.add_option("--lambda", lambda, "colour, debevec: smoothness weight")->capture_default_str();
   app.add_option("--bits", bits, "colour: code range of 16-bit images holding fewer bits (10, 12)")
       ->check(CLI::Range(1, 16));
   app.add_option("--sample-stride", stride,
@@ -189,7 +206,19 @@ int main(int argc, char** argv) {
     options.threshold = threshold;
     options.sample_stride = stride;
     const auto start = std::chrono::steady_clock::now();
-    const ResponseEstimate estimate = EstimateResponseRobertson(set, options);
+    std::vector<double> exposures = set.exposures;
+    ResponseEstimate estimate;
+    if (method == "debevec") {
+      if (refine_rounds > 0) throw InputError("--refine-exposures", "needs --method robertson");
+      DebevecOptions d;
+      d.samples = samples;
+      d.lambda = lambda;
+      estimate = EstimateResponseDebevec(set, d);
+    } else if (refine_rounds > 0) {
+      estimate = RefineExposuresRobertson(set, options, refine_rounds, &exposures);
+    } else {
+      estimate = EstimateResponseRobertson(set, options);
+    }
     t.Time("estimate",
            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     WriteResponseYaml(out, estimate.response);
@@ -209,12 +238,13 @@ int main(int argc, char** argv) {
                                 {"threshold", threshold},
                                 {"sample_stride", stride},
                                 {"bits", r.bits}};
-    t.report()["results"] = {{"method", "robertson"},
+    t.report()["results"] = {{"method", method},
                              {"iterations", estimate.iterations},
                              {"final_change", estimate.final_change},
                              {"channels", channels},
-                             {"exposure_ratios", set.exposures},
-                             {"exposures_estimated", false}};
+                             {"exposures_given", set.exposures},
+                             {"exposure_ratios", exposures},
+                             {"exposures_estimated", refine_rounds > 0}};
     for (int c = 0; c < r.channels(); ++c) {
       if (!estimate.unobserved[c].empty()) {
         t.Info(std::to_string(estimate.unobserved[c].size()) +

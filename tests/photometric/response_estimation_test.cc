@@ -122,7 +122,13 @@ TEST(Robertson, AgreesWithOpenCvsReferenceTable) {
   EXPECT_LT(worst, 0.25);
 }
 
-TEST(Robertson, RecoversTheTrueResponseOfASyntheticWyckoffSet) {
+// A synthetic Wyckoff set of 8 exposures one stop apart (1/32 .. 4) and its true response.
+struct Chart {
+  WyckoffSet set;
+  Response truth;
+};
+
+Chart WyckoffChart() {
   const std::string examples = std::string(HDR3D_SOURCE_DIR) + "/examples";
   // A Wyckoff chart: a wall lit by a lamp close to it, so that radiance varies smoothly over a
   // range of ~200:1 and every code is linked to its neighbours through many pixels (a scene of
@@ -150,34 +156,61 @@ TEST(Robertson, RecoversTheTrueResponseOfASyntheticWyckoffSet) {
     set.images.push_back(synth::SimulateCapture(scene.sensor, truth, e, 100 + i).colour);
     set.exposures.push_back(e.colour_k);
   }
-  const ResponseEstimate ours = EstimateResponseRobertson(set, {});
-  ExpectMonotonicAndFinite(ours.response);
-  std::vector<bool> observed(256, true);
-  for (int p : ours.unobserved[1]) observed[p] = false;
-  const ResponseScore s =
-      ScoreResponse(ours.response, synth::TrueResponse(scene.sensor), &observed);
-  // Relative error per code explodes near code 0, where f^-1 ~ 0 and read noise dominates; the
-  // figure of merit is the error in units of f^-1 at the middle code (both normalised to 1
-  // there), RMS over the observed codes.
-  const Response truth_response = synth::TrueResponse(scene.sensor);
+  return {set, synth::TrueResponse(scene.sensor)};
+}
+
+// RMS error of f^-1 in units of f^-1 at the middle code (both normalised to 1 there) over the
+// codes the estimate observed, 1..254: relative error per code explodes near code 0, where
+// f^-1 ~ 0 and read noise dominates.
+double ResponseRms(const ResponseEstimate& e, const Response& truth) {
   double sq = 0;
   int n = 0;
   for (int c = 0; c < 3; ++c) {
-    const double scale_est = ours.response.inverse[c][128],
-                 scale_true = truth_response.inverse[c][128];
+    std::vector<bool> observed(256, true);
+    for (int p : e.unobserved[c]) observed[p] = false;
+    const double se = e.response.inverse[c][128], st = truth.inverse[c][128];
     for (int p = 1; p < 255; ++p) {
       if (!observed[p]) continue;
-      const double e =
-          ours.response.inverse[c][p] / scale_est - truth_response.inverse[c][p] / scale_true;
-      sq += e * e;
+      const double d = e.response.inverse[c][p] / se - truth.inverse[c][p] / st;
+      sq += d * d;
       ++n;
     }
   }
-  const double rms = std::sqrt(sq / n);
-  std::cout << "synthetic Wyckoff set (8 exposures, 1 stop apart): f^-1 RMS error " << rms
-            << " of f^-1(128) over " << n << " codes; relative per code: RMS "
-            << s.rms_relative_error << ", max " << s.max_relative_error << "\n";
-  EXPECT_LT(rms, 0.01);
+  return std::sqrt(sq / n);
+}
+
+TEST(Robertson, RecoversTheTrueResponseOfASyntheticWyckoffSet) {
+  const Chart chart = WyckoffChart();
+  const ResponseEstimate robertson = EstimateResponseRobertson(chart.set, {});
+  ExpectMonotonicAndFinite(robertson.response);
+  const ResponseEstimate debevec = EstimateResponseDebevec(chart.set, {});
+  ExpectMonotonicAndFinite(debevec.response);
+  const double rms_r = ResponseRms(robertson, chart.truth),
+               rms_d = ResponseRms(debevec, chart.truth);
+  std::cout << "synthetic Wyckoff set (8 exposures 1 stop apart), f^-1 RMS error in units of "
+               "f^-1(128): robertson "
+            << rms_r << ", debevec " << rms_d << "\n";
+  EXPECT_LT(rms_r, 0.01);  // the default method
+  EXPECT_LT(rms_d, 0.05);
+}
+
+TEST(RefineExposures, RecoversPerturbedExposuresOfASyntheticSet) {
+  Chart chart = WyckoffChart();
+  const std::vector<double> truth = chart.set.exposures;
+  // Nominal values off by up to 12% (an ND filter with no exact marked value), ends exact.
+  const double error[] = {1, 1.12, 0.9, 1.08, 0.93, 1.1, 0.88, 1};
+  for (size_t i = 0; i < truth.size(); ++i) chart.set.exposures[i] = truth[i] * error[i];
+  std::vector<double> refined;
+  RobertsonOptions o;
+  o.sample_stride = 2;
+  const ResponseEstimate e = RefineExposuresRobertson(chart.set, o, 8, &refined);
+  double worst = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    worst = std::max(worst, std::abs(refined[i] / truth[i] - 1));
+  }
+  std::cout << "refined exposures: worst relative error " << worst << " (nominal up to 0.12)\n";
+  EXPECT_LT(worst, 0.02);
+  EXPECT_LT(ResponseRms(e, chart.truth), 0.02);
 }
 
 TEST(FinishResponse, FillsGapsMonotonicallyAndListsThem) {

@@ -359,3 +359,149 @@ std::vector<double> ParseExposureList(const std::string& text, const std::string
 }
 
 }  // namespace hdr3d
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+namespace hdr3d {
+
+ResponseEstimate EstimateResponseDebevec(const WyckoffSet& set, const DebevecOptions& options) {
+  set.Validate();
+  const int bits = set.Bits();
+  const int levels = 1 << bits;
+  const int n_images = static_cast<int>(set.images.size());
+  const cv::Mat& first = set.images[0];
+  // Sample pixels on a regular grid, skipping masked ones.
+  const int wanted = std::max(options.samples, 2 * levels / std::max(1, n_images - 1));
+  const double step = std::sqrt(double(first.rows) * first.cols / wanted);
+  std::vector<int> samples;
+  for (double y = step / 2; y < first.rows; y += step) {
+    for (double x = step / 2; x < first.cols; x += step) {
+      const int yi = static_cast<int>(y), xi = static_cast<int>(x);
+      if (set.mask.empty() || set.mask(yi, xi)) samples.push_back(yi * first.cols + xi);
+    }
+  }
+  if (samples.size() < 2) throw InputError("mask", "too few unmasked pixels to sample");
+  const int n = static_cast<int>(samples.size());
+  auto weight = [&](int z) { return z < levels / 2 ? z + 1.0 : double(levels - z); };
+
+  ResponseEstimate estimate;
+  Response& response = estimate.response;
+  response.bits = bits;
+  response.method = "debevec";
+  const int channels = first.channels();
+  response.inverse.assign(channels, std::vector<float>(levels));
+  std::vector<std::vector<double>> counts(channels, std::vector<double>(levels, 0.0));
+  for (int c = 0; c < channels; ++c) {
+    const int bgr = channels == 3 ? 2 - c : 0;
+    // Unknowns: g(0..levels-1), then ln E of each sample.
+    std::vector<Eigen::Triplet<double>> triplets;
+    std::vector<double> rhs;
+    int row = 0;
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n_images; ++i) {
+        const cv::Mat& im = set.images[i];
+        const int z = im.depth() == CV_8U ? im.ptr<uint8_t>()[samples[j] * channels + bgr]
+                                          : im.ptr<uint16_t>()[samples[j] * channels + bgr];
+        counts[c][z] += 1;
+        const double w = weight(z);
+        triplets.emplace_back(row, z, w);
+        triplets.emplace_back(row, levels + j, -w);
+        rhs.push_back(w * std::log(set.exposures[i]));
+        ++row;
+      }
+    }
+    triplets.emplace_back(row, levels / 2, 1.0);  // g(middle) = 0
+    rhs.push_back(0);
+    ++row;
+    for (int z = 1; z < levels - 1; ++z) {
+      const double w = options.lambda * weight(z);
+      triplets.emplace_back(row, z - 1, w);
+      triplets.emplace_back(row, z, -2 * w);
+      triplets.emplace_back(row, z + 1, w);
+      rhs.push_back(0);
+      ++row;
+    }
+    Eigen::SparseMatrix<double> a(row, levels + n);
+    a.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::Map<const Eigen::VectorXd> b(rhs.data(), row);
+    const Eigen::SparseMatrix<double> ata = a.transpose() * a;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(ata);
+    if (solver.info() != Eigen::Success) {
+      throw RuntimeError("debevec",
+                         "the least-squares system is singular for channel " + std::to_string(c));
+    }
+    const Eigen::VectorXd x = solver.solve(a.transpose() * b);
+    for (int z = 0; z < levels; ++z) response.inverse[c][z] = static_cast<float>(std::exp(x[z]));
+  }
+  estimate.raw_inverse = response.inverse;
+  // Every code has a value from the smoothness term; report the codes no sample showed.
+  FinishResponse(counts, &response, &estimate.unobserved);
+  return estimate;
+}
+
+ResponseEstimate RefineExposuresRobertson(const WyckoffSet& set, const RobertsonOptions& options,
+                                          int rounds, std::vector<double>* exposures) {
+  set.Validate();
+  WyckoffSet current = set;
+  const double span = std::log(*std::max_element(set.exposures.begin(), set.exposures.end()) /
+                               *std::min_element(set.exposures.begin(), set.exposures.end()));
+  ResponseEstimate estimate;
+  for (int round = 0; round < rounds; ++round) {
+    estimate = EstimateResponseRobertson(current, options);
+    const Response& r = estimate.response;
+    // Radiance per pixel with the current exposures, then each image's exposure.
+    const cv::Mat& first = current.images[0];
+    const int channels = first.channels();
+    const int stride = options.sample_stride;
+    std::vector<double> num(current.images.size(), 0.0), den(current.images.size(), 0.0);
+    const int levels = r.levels();
+    const float q = (levels - 1) / 4.0f, e4 = std::exp(4.f);
+    auto w_of = [&](int z) {
+      const float v = z / q - 2.0f;
+      return (e4 / (e4 - 1.f)) * std::exp(-v * v) + 1 / (1.f - e4);
+    };
+    for (int y = 0; y < first.rows; y += stride) {
+      for (int x = 0; x < first.cols; x += stride) {
+        if (!current.mask.empty() && !current.mask(y, x)) continue;
+        for (int c = 0; c < channels; ++c) {
+          const int bgr = channels == 3 ? 2 - c : 0;
+          double en = 0, ed = 0;
+          std::vector<int> z(current.images.size());
+          for (size_t i = 0; i < current.images.size(); ++i) {
+            const cv::Mat& im = current.images[i];
+            const int idx = (y * first.cols + x) * channels + bgr;
+            z[i] = im.depth() == CV_8U ? im.ptr<uint8_t>()[idx] : im.ptr<uint16_t>()[idx];
+            const double w = w_of(z[i]), t = current.exposures[i];
+            en += t * w * r.inverse[c][z[i]];
+            ed += t * t * w;
+          }
+          if (!(ed > 0)) continue;
+          const double e = en / ed;
+          for (size_t i = 0; i < current.images.size(); ++i) {
+            const double w = w_of(z[i]);
+            num[i] += w * r.inverse[c][z[i]] * e;
+            den[i] += w * e * e;
+          }
+        }
+      }
+    }
+    std::vector<double> next(current.images.size());
+    for (size_t i = 0; i < next.size(); ++i) {
+      next[i] = den[i] > 0 ? num[i] / den[i] : current.exposures[i];
+    }
+    // Hold the first image's exposure and the span (the exponent ambiguity).
+    const double lo = *std::min_element(next.begin(), next.end());
+    const double hi = *std::max_element(next.begin(), next.end());
+    const double s = std::log(hi / lo) > 0 ? span / std::log(hi / lo) : 1.0;
+    const double anchor = std::log(next[0]);
+    for (size_t i = 0; i < next.size(); ++i) {
+      next[i] = set.exposures[0] * std::exp(s * (std::log(next[i]) - anchor));
+    }
+    current.exposures = next;
+  }
+  *exposures = current.exposures;
+  return estimate;
+}
+
+}  // namespace hdr3d

@@ -45,6 +45,26 @@ struct RobertsonOptions {
 // and extends it to 16-bit codes.
 ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const RobertsonOptions& options);
 
+struct DebevecOptions {
+  int samples = 70;    // pixels sampled on a regular grid (OpenCV's default count); at least
+                       // 2 * 2^bits / (images - 1) are used so every code can be constrained
+  double lambda = 10;  // smoothness weight (OpenCV's default)
+};
+
+// Debevec & Malik (1997): least squares for g = ln f^-1 at every code and the log radiance of
+// the sampled pixels, with hat weights and a second-difference smoothness term; solved as a
+// sparse normal-equation system (any bit depth). Normalised to f^-1 = 1 at the middle code.
+ResponseEstimate EstimateResponseDebevec(const WyckoffSet& set, const DebevecOptions& options);
+
+// Refines approximately known exposures with the response: alternately Robertson's update of
+// f^-1 and, per image, the least-squares exposure k_i = sum w f^-1(z) E / sum w E^2 over its
+// pixels. Images and exposures can only be recovered jointly up to one exponent (Grossberg &
+// Nayar 2003: f^-1 -> (f^-1)^s, k -> k^s explain the same images), so the span
+// log(k_max / k_min) is held at the given one; the first image keeps its exposure. Returns the
+// response and writes the refined exposures to `exposures`.
+ResponseEstimate RefineExposuresRobertson(const WyckoffSet& set, const RobertsonOptions& options,
+                                          int rounds, std::vector<double>* exposures);
+
 // Fills unobserved codes by linear interpolation between observed neighbours (constant beyond
 // the ends), makes every channel non-decreasing (pool-adjacent-violators weighted by each
 // code's pixel count) and strictly positive above code 0, and sets the certainty of each code
