@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--counts", counts_path,
                  "Write the counts as CSV: channel,bin1,bin2,value1,value2,count (non-zero cells)");
   app.add_option("--plot", plot_path,
-                 "Write a PNG per channel (log counts; ridge in red; diagonal in green); with "
+                 "Write a PNG per channel (log counts; ridge in red; with --response the predicted "
+                 "comparametric function in blue; diagonal in green); with "
                  "several channels, _R _G _B are inserted before the extension");
 
   return t.Run(argc, argv, [&] {
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
     o.min_count = min_count;
     Comparagram c;
     nlohmann::json results;
+    std::vector<std::vector<double>> predicted;
     if (kind == "depth") {
       const DepthMap d1 = ReadDepthExr(image1), d2 = ReadDepthExr(image2);
       if (d1.depth_m.size() != d2.depth_m.size())
@@ -109,6 +111,17 @@ int main(int argc, char** argv) {
         results["exposure_ratio"] = r.ratio;
         results["exposure_ratio_log_spread"] = r.spread;
         results["ratio_samples"] = r.pixels;
+        nlohmann::json fitted = nlohmann::json::array();
+        for (int ch = 0; ch < response.channels(); ++ch) {
+          predicted.push_back(PredictedComparametric(c, response, ch, r.ratio));
+          nlohmann::json g = nlohmann::json::array();
+          for (double v : predicted.back())
+            g.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json());
+          fitted.push_back(g);
+        }
+        // g(a) = f(ratio * f^-1(a)) per channel and image-1 bin: the comparametric function the
+        // response and the estimated ratio predict (null where it leaves the response's range).
+        results["comparametric_function"] = fitted;
         if (!t.quiet()) std::cout << "exposure ratio k2/k1 " << r.ratio << "\n";
       }
     }
@@ -147,7 +160,9 @@ int main(int argc, char** argv) {
           const size_t dot = path.rfind('.');
           path.insert(dot == std::string::npos ? path.size() : dot, names[ch]);
         }
-        WriteImage(path, DrawComparagram(c, static_cast<int>(ch), c.ridge[ch]));
+        WriteImage(path,
+                   DrawComparagram(c, static_cast<int>(ch), c.ridge[ch],
+                                   ch < predicted.size() ? predicted[ch] : std::vector<double>()));
       }
     }
   });

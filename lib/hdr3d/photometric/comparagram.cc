@@ -145,6 +145,26 @@ RatioEstimate EstimateExposureRatio(const cv::Mat& in1, const cv::Mat& in2, cons
   return r;
 }
 
+std::vector<double> PredictedComparametric(const Comparagram& c, const Response& response,
+                                           int channel, double ratio) {
+  const std::vector<float>& f = response.inverse[channel];
+  const int levels = response.levels();
+  std::vector<double> g(c.bins, std::nan(""));
+  for (int bin = 0; bin < c.bins; ++bin) {
+    const double a = c.BinCentre(bin) * (levels - 1) / c.max_value;  // as a code
+    const int ai = std::clamp(static_cast<int>(a), 0, levels - 2);
+    const double fa = f[ai] + (f[ai + 1] - f[ai]) * (a - ai);
+    const double target = ratio * fa;
+    if (!(target >= f.front()) || !(target <= f.back())) continue;
+    const int b = static_cast<int>(
+        std::lower_bound(f.begin(), f.end(), static_cast<float>(target)) - f.begin());
+    double code = b;
+    if (b > 0 && f[b] > f[b - 1]) code = b - 1 + (target - f[b - 1]) / (f[b] - f[b - 1]);
+    g[bin] = code * c.max_value / (levels - 1);
+  }
+  return g;
+}
+
 DepthAgreement CompareDepths(const cv::Mat1f& d1, const cv::Mat1f& d2, double tolerance_m,
                              double relative_tolerance) {
   if (d1.size() != d2.size() || d1.empty()) throw InputError("depth", "sizes differ or empty");
@@ -168,7 +188,8 @@ DepthAgreement CompareDepths(const cv::Mat1f& d1, const cv::Mat1f& d2, double to
   return r;
 }
 
-cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<double>& curve) {
+cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<double>& curve,
+                        const std::vector<double>& predicted) {
   cv::Mat1d logc;
   cv::log(c.counts[channel] + 1.0, logc);
   double hi;
@@ -190,6 +211,17 @@ cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<dou
     const cv::Point p(static_cast<int>((bin + 0.5) * s),
                       static_cast<int>(size - curve[bin] / c.max_value * size));
     if (previous.x >= 0) cv::line(picture, previous, p, {0, 0, 255}, 2, cv::LINE_AA);
+    previous = p;
+  }
+  previous = {-1, -1};
+  for (int bin = 0; bin < c.bins && bin < static_cast<int>(predicted.size()); ++bin) {
+    if (!std::isfinite(predicted[bin])) {
+      previous = {-1, -1};
+      continue;
+    }
+    const cv::Point p(static_cast<int>((bin + 0.5) * s),
+                      static_cast<int>(size - predicted[bin] / c.max_value * size));
+    if (previous.x >= 0) cv::line(picture, previous, p, {255, 160, 0}, 2, cv::LINE_AA);
     previous = p;
   }
   // The diagonal g(f) = f, for reference.

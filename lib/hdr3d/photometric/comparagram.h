@@ -54,6 +54,12 @@ RatioEstimate EstimateExposureRatio(const cv::Mat& image1, const cv::Mat& image2
                                     const cv::Mat1b& mask, const Response& response,
                                     double min_certainty = 0.1);
 
+// The comparametric function a response and an exposure ratio predict: for each image-1 bin
+// centre a, the value b with f^-1(b) = ratio * f^-1(a) (NaN where that falls outside the
+// response's range). In the comparagram's bins, channel `channel` (R G B order).
+std::vector<double> PredictedComparametric(const Comparagram& c, const Response& response,
+                                           int channel, double ratio);
+
 // For depth maps (CV_32F, metres, 0 = no depth): over pixels valid in both, the fraction whose
 // depths differ by more than `tolerance_m` + `relative_tolerance` * depth (the paper's finding,
 // Fig. 7-8: g(d) = d where both are valid).
@@ -66,7 +72,9 @@ DepthAgreement CompareDepths(const cv::Mat1f& depth1, const cv::Mat1f& depth2, d
                              double relative_tolerance);
 
 // A picture of a comparagram channel: log-scaled counts (white = many), image 1 along x, image
-// 2 along y (up), with `curve` (image-2 values per image-1 bin, NaN = none) drawn in red.
-cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<double>& curve);
+// 2 along y (up), with `curve` (image-2 values per image-1 bin, NaN = none; the ridge) drawn in
+// red, `predicted` (optional, e.g. PredictedComparametric) in light blue, the diagonal in green.
+cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<double>& curve,
+                        const std::vector<double>& predicted = {});
 
 }  // namespace hdr3d
