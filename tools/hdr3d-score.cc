@@ -177,17 +177,23 @@ int main(int argc, char** argv) {
         channels.push_back({{"channel", name},
                             {"rms_relative_error", cs.rms_relative_error},
                             {"max_relative_error", cs.max_relative_error},
+                            {"rms_normalised_error", cs.rms_normalised_error},
+                            {"max_normalised_error", cs.max_normalised_error},
                             {"codes_used", cs.codes_used}});
         summary.Add(name + ".rms_relative_error", cs.rms_relative_error);
         summary.Add(name + ".max_relative_error", cs.max_relative_error);
+        summary.Add(name + ".rms_normalised_error", cs.rms_normalised_error);
       }
       results = {{"middle_code", s.middle_code},
                  {"channels", channels},
                  {"rms_relative_error", s.rms_relative_error},
                  {"max_relative_error", s.max_relative_error},
+                 {"rms_normalised_error", s.rms_normalised_error},
+                 {"max_normalised_error", s.max_normalised_error},
                  {"codes_used", s.codes_used}};
       summary.Add("rms_relative_error", s.rms_relative_error);
       summary.Add("max_relative_error", s.max_relative_error);
+      summary.Add("rms_normalised_error", s.rms_normalised_error);
     } else {
       params["threshold_m"] = threshold_m;
       const PointCloud7 e = ReadPly(estimate), g = ReadPly(truth);

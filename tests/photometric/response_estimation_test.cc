@@ -130,22 +130,10 @@ struct Chart {
 
 Chart WyckoffChart() {
   const std::string examples = std::string(HDR3D_SOURCE_DIR) + "/examples";
-  // A Wyckoff chart: a wall lit by a lamp close to it, so that radiance varies smoothly over a
-  // range of ~200:1 and every code is linked to its neighbours through many pixels (a scene of
-  // a few flat plateaus leaves Robertson's iteration free to bend the curve between them).
-  synth::Scene scene = ReadSceneYaml(examples + "/scenes/bulb-room.yaml");
-  scene.objects.clear();
-  scene.lights.clear();
-  scene.materials[0].albedo = {0.8, 0.8, 0.8};
-  synth::Object wall;
-  wall.material = 0;
-  wall.centre = {0, 0, 2};
-  scene.objects.push_back(wall);
-  synth::PointLight lamp;
-  lamp.position = {0.2, 0.1, 1.8};
-  lamp.intensity = {0.5, 0.5, 0.5};
-  scene.lights.push_back(lamp);
-  scene.ambient = {0.01, 0.01, 0.01};
+  // The shipped response chart: a wall lit by a lamp close to it, radiance falling off smoothly
+  // over ~200:1, so every code is linked to its neighbours through many pixels (a scene of a few
+  // flat plateaus leaves Robertson's iteration free to bend the curve between them).
+  const synth::Scene scene = ReadSceneYaml(examples + "/scenes/wyckoff-chart.yaml");
   const Rig rig = ReadRigYaml(examples + "/rig-two-kinects.yaml");
   const synth::RigRays rays(rig);
   const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, 0, 1);

@@ -290,7 +290,7 @@ ResponseScore ScoreResponse(const Response& estimate, const Response& truth,
   }
   ResponseScore s;
   s.middle_code = levels / 2;
-  std::vector<double> pooled;
+  std::vector<double> pooled, pooled_differences;
   for (int c = 0; c < truth.channels(); ++c) {
     const double e_mid = estimate.inverse[c][s.middle_code];
     const double t_mid = truth.inverse[c][s.middle_code];
@@ -301,23 +301,29 @@ ResponseScore ScoreResponse(const Response& estimate, const Response& truth,
                              std::to_string(s.middle_code) + ": cannot normalise its scale");
       }
     }
-    std::vector<double> errors;
+    std::vector<double> errors, differences;
     for (int p = 1; p < levels - 1; ++p) {
       if (observed && !(*observed)[p]) continue;
       const double g_true = truth.inverse[c][p] / t_mid;
       if (!(g_true > 0)) continue;
       errors.push_back((estimate.inverse[c][p] / e_mid) / g_true - 1.0);
+      differences.push_back(estimate.inverse[c][p] / e_mid - g_true);
     }
     ResponseChannelScore cs;
     cs.codes_used = static_cast<long long>(errors.size());
     cs.rms_relative_error = RootMeanSquare(errors);
     cs.max_relative_error = MaxAbs(errors);
+    cs.rms_normalised_error = RootMeanSquare(differences);
+    cs.max_normalised_error = MaxAbs(differences);
     s.channels.push_back(cs);
     pooled.insert(pooled.end(), errors.begin(), errors.end());
+    pooled_differences.insert(pooled_differences.end(), differences.begin(), differences.end());
   }
   s.codes_used = static_cast<long long>(pooled.size());
   s.rms_relative_error = RootMeanSquare(pooled);
   s.max_relative_error = MaxAbs(pooled);
+  s.rms_normalised_error = RootMeanSquare(pooled_differences);
+  s.max_normalised_error = MaxAbs(pooled_differences);
   return s;
 }
 

@@ -105,6 +105,10 @@ struct ResponseChannelScore {
   // g(p) = f^-1(p) / f^-1(middle code), unitless (0.01 = 1%):
   double rms_relative_error = 0;  // sqrt(mean e^2) over the codes used
   double max_relative_error = 0;  // max |e| over the codes used
+  // Errors in units of f^-1 at the middle code, d(p) = g_est(p) - g_true(p): the figure that
+  // stays meaningful near code 0, where g_true ~ 0 makes relative errors explode.
+  double rms_normalised_error = 0;
+  double max_normalised_error = 0;
   long long codes_used = 0;
 };
 
@@ -113,6 +117,8 @@ struct ResponseScore {
   std::vector<ResponseChannelScore> channels;  // R, G, B (or one for grey/IR)
   double rms_relative_error = 0;               // sqrt(mean e^2), all channels pooled
   double max_relative_error = 0;               // max |e| over all channels
+  double rms_normalised_error = 0;             // sqrt(mean d^2), all channels pooled
+  double max_normalised_error = 0;             // max |d| over all channels
   long long codes_used = 0;                    // all channels
 };
 
