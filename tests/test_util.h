@@ -2,8 +2,11 @@
 // Helpers shared by the tests: data locations and scratch folders.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -48,6 +51,29 @@ inline void WriteText(const std::string& path, const std::string& text) {
 inline std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// What a tool run printed and returned.
+struct ToolResult {
+  int exit_code;
+  std::string out, err;
+};
+
+// Runs HDR3D_TOOLS_DIR/`args` (the tool name first) with no standard input, capturing stdout and
+// stderr through files in `dir` (removed afterwards).
+inline ToolResult RunTool(const ScratchDir& dir, const std::string& args) {
+  const std::string out = dir / ".stdout", err = dir / ".stderr";
+  const std::string cmd =
+      std::string(HDR3D_TOOLS_DIR) + "/" + args + " >" + out + " 2>" + err + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  ToolResult r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, ReadText(out), ReadText(err)};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return r;
+}
+
+inline int Lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
 }
 
 }  // namespace hdr3d::test

@@ -398,23 +398,12 @@ TEST(ScoreCloud, EmptyCloudsAndBadThreshold) {
 
 // ---- hdr3d-score ------------------------------------------------------------------------------
 
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-Result RunTool(const test::ScratchDir& dir, const std::string& args) {
-  const std::string out = dir / ".stdout", err = dir / ".stderr";
-  const std::string cmd = std::string(HDR3D_TOOLS_DIR) + "/hdr3d-score " + args + " >" + out +
-                          " 2>" + err + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::ReadText(out), test::ReadText(err)};
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
+test::ToolResult RunScore(const test::ScratchDir& dir, const std::string& args) {
+  return test::RunTool(dir, "hdr3d-score " + args);
 }
 
-int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+using test::Lines;
+using Result = test::ToolResult;
 
 TEST(ScoreTool, DepthReportHasEveryNumber) {
   test::ScratchDir dir;
@@ -422,8 +411,8 @@ TEST(ScoreTool, DepthReportHasEveryNumber) {
   WriteDepthExr(dir / "est.exr", c.estimate);
   WriteDepthExr(dir / "truth.exr", c.truth);
   const Result r =
-      RunTool(dir, "--kind depth --estimate " + dir / "est.exr" + " --truth " + dir / "truth.exr" +
-                       " --outlier-m 0.005 --report " + dir / "report.json");
+      RunScore(dir, "--kind depth --estimate " + dir / "est.exr" + " --truth " + dir / "truth.exr" +
+                        " --outlier-m 0.005 --report " + dir / "report.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.err, "");
   EXPECT_NE(r.out.find("coverage 0.8\n"), std::string::npos) << r.out;
@@ -445,7 +434,7 @@ TEST(ScoreTool, DepthReportHasEveryNumber) {
   EXPECT_DOUBLE_EQ(res["outlier_m"].get<double>(), 0.005);
   EXPECT_TRUE(res.contains("mean_error_m"));
   // --quiet: the report only.
-  const Result q = RunTool(
+  const Result q = RunScore(
       dir, "-q --kind depth --estimate " + dir / "est.exr" + " --truth " + dir / "truth.exr");
   EXPECT_EQ(q.exit_code, 0) << q.err;
   EXPECT_EQ(q.out, "");
@@ -479,24 +468,24 @@ TEST(ScoreTool, EveryKind) {
       {"cloud", "cloud-est.ply", "cloud.ply", "accuracy_median_m", 0.003, 1e-6},
   };
   for (const Case& c : cases) {
-    const Result r = RunTool(dir, "--kind " + c.kind + " --estimate " + dir / c.estimate +
-                                      " --truth " + dir / c.truth + " --report " + dir / "r.json");
+    const Result r = RunScore(dir, "--kind " + c.kind + " --estimate " + dir / c.estimate +
+                                       " --truth " + dir / c.truth + " --report " + dir / "r.json");
     ASSERT_EQ(r.exit_code, 0) << c.kind << ": " << r.err;
     EXPECT_GT(Lines(r.out), 1) << r.out;
     const nlohmann::json report = nlohmann::json::parse(test::ReadText(dir / "r.json"));
     EXPECT_NEAR(report["results"][c.key].get<double>(), c.value, c.tolerance) << c.kind;
   }
   const Result cloud =
-      RunTool(dir, "--kind cloud --threshold-m 0.001 --estimate " + dir / "cloud-est.ply" +
-                       " --truth " + dir / "cloud.ply" + " --report " + dir / "r.json");
+      RunScore(dir, "--kind cloud --threshold-m 0.001 --estimate " + dir / "cloud-est.ply" +
+                        " --truth " + dir / "cloud.ply" + " --report " + dir / "r.json");
   ASSERT_EQ(cloud.exit_code, 0) << cloud.err;
   const nlohmann::json report = nlohmann::json::parse(test::ReadText(dir / "r.json"));
   EXPECT_EQ(report["results"]["completeness"].get<double>(), 0.0);
   EXPECT_EQ(report["parameters"]["threshold_m"].get<double>(), 0.001);
   // The rig report has per-camera pose errors.
   const Result rig_run =
-      RunTool(dir, "--kind rig --estimate " + dir / "rig-est.yaml" + " --truth " +
-                       dir / "rig.yaml" + " --report " + dir / "r.json");
+      RunScore(dir, "--kind rig --estimate " + dir / "rig-est.yaml" + " --truth " +
+                        dir / "rig.yaml" + " --report " + dir / "r.json");
   ASSERT_EQ(rig_run.exit_code, 0) << rig_run.err;
   const nlohmann::json rig_report = nlohmann::json::parse(test::ReadText(dir / "r.json"));
   EXPECT_NEAR(
@@ -537,7 +526,7 @@ TEST(ScoreTool, BadInputsExitTwoWithOneLine) {
       {"--kind depth --estimate " + dir / "truth.exr", "usage error"},
   };
   for (const Case& k : cases) {
-    const Result r = RunTool(dir, k.args + " --report " + dir / "r.json");
+    const Result r = RunScore(dir, k.args + " --report " + dir / "r.json");
     EXPECT_EQ(r.exit_code, 2) << k.args << "\n" << r.err;
     EXPECT_EQ(Lines(r.err), 1) << k.args << "\n" << r.err;
     EXPECT_NE(r.err.find(k.fragment), std::string::npos) << k.args << "\n" << r.err;

@@ -11,23 +11,9 @@
 namespace hdr3d {
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-Result RunTool(const test::ScratchDir& dir, const std::string& args) {
-  const std::string cmd = std::string(HDR3D_TOOLS_DIR) + "/" + args + " >" + dir / ".out" + " 2>" +
-                          dir / ".err" + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::ReadText(dir / ".out"),
-           test::ReadText(dir / ".err")};
-  std::filesystem::remove(dir / ".out");
-  std::filesystem::remove(dir / ".err");
-  return r;
-}
-
-int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+using test::Lines;
+using test::RunTool;
+using Result = test::ToolResult;
 
 TEST(EstimateResponseTool, SynthWyckoffCaptureToResponseAndDistanceModel) {
   test::ScratchDir dir;

@@ -19,23 +19,9 @@
 namespace hdr3d {
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-Result RunTool(const test::ScratchDir& dir, const std::string& args) {
-  const std::string out = dir / ".stdout", err = dir / ".stderr";
-  const std::string cmd =
-      std::string(HDR3D_TOOLS_DIR) + "/" + args + " >" + out + " 2>" + err + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  Result r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, test::ReadText(out), test::ReadText(err)};
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return r;
-}
-
-int Lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+using test::Lines;
+using test::RunTool;
+using Result = test::ToolResult;
 
 const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info", "hdr3d-convert-cloud",
                                          "hdr3d-synth", "hdr3d-score"};
