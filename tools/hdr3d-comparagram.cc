@@ -1,6 +1,7 @@
 // hdr3d-comparagram: the joint histogram of two differently exposed images (paper §III-A) or
 // two depth maps (Fig. 7-8), its ridge, and the exposure ratio through a known response.
 
+#include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <sstream>
@@ -57,10 +58,27 @@ int main(int argc, char** argv) {
   return t.Run(argc, argv, [&] {
     std::vector<std::string> inputs = {image1, image2};
     if (!response_path.empty()) inputs.push_back(response_path);
+    // Plot names: one per channel, _R _G _B before the extension (known once the images are read).
+    auto plot_name = [&](int channel, int channels) {
+      if (channels != 3) return plot_path;
+      const std::filesystem::path p(plot_path);
+      const char* suffix[] = {"_R", "_G", "_B"};
+      return (p.parent_path() / (p.stem().string() + suffix[channel] + p.extension().string()))
+          .string();
+    };
     std::vector<std::string> outputs;
     if (!counts_path.empty()) outputs.push_back(counts_path);
-    if (!plot_path.empty()) outputs.push_back(plot_path);
+    if (!plot_path.empty()) {
+      for (int ch = 0; ch < 3; ++ch) outputs.push_back(plot_name(ch, 3));
+      outputs.push_back(plot_path);
+    }
     t.DeclareIO(inputs, outputs);
+    t.report()["parameters"] = {{"kind", kind},
+                                {"bins", bins},
+                                {"min_count", min_count},
+                                {"keep_saturated", keep_saturated},
+                                {"tolerance_m", tolerance_m},
+                                {"relative_tolerance", relative_tolerance}};
     ComparagramOptions o;
     o.bins = bins;
     o.min_count = min_count;
@@ -146,20 +164,16 @@ int main(int argc, char** argv) {
             const double n = c.counts[ch](b2, b1);
             if (n == 0) continue;
             csv << (c.counts.size() == 3 ? names[ch] : "Y") << "," << b1 << "," << b2 << ","
-                << c.BinCentre(b1) << "," << c.BinCentre(b2) << "," << n << "\n";
+                << c.BinCentre(b1) << "," << c.BinCentre(b2) << "," << static_cast<long long>(n)
+                << "\n";
           }
         }
       }
       WriteFileAtomically(counts_path, csv.str());
     }
     if (!plot_path.empty()) {
-      const char* names[] = {"_R", "_G", "_B"};
       for (size_t ch = 0; ch < c.counts.size(); ++ch) {
-        std::string path = plot_path;
-        if (c.counts.size() == 3) {
-          const size_t dot = path.rfind('.');
-          path.insert(dot == std::string::npos ? path.size() : dot, names[ch]);
-        }
+        const std::string path = plot_name(static_cast<int>(ch), static_cast<int>(c.counts.size()));
         WriteImage(path,
                    DrawComparagram(c, static_cast<int>(ch), c.ridge[ch],
                                    ch < predicted.size() ? predicted[ch] : std::vector<double>()));

@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 
 // Colour files and exposures of one camera's frames in a capture folder.
 void FromCapture(const std::string& dir, const std::string& camera, std::vector<std::string>* files,
-                 std::vector<double>* exposures) {
+                 std::vector<double>* exposures, int* bits) {
   const fs::path folder = fs::path(dir) / camera;
   if (!fs::is_directory(folder)) throw InputError(folder.string(), "no such camera folder");
   std::vector<std::string> yamls;
@@ -34,6 +34,7 @@ void FromCapture(const std::string& dir, const std::string& camera, std::vector<
     if (f.colour_file.empty()) continue;
     files->push_back((folder / f.colour_file).string());
     exposures->push_back(f.colour_exposure_k);
+    *bits = f.colour_bits;
   }
   if (files->empty()) throw InputError(folder.string(), "holds no frames with a colour image");
 }
@@ -96,8 +97,8 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
   app.add_option("--threshold", threshold,
-                 "colour: stop when the mean |change| of f^-1 (normalised to 1 at the middle "
-                 "code) falls below this")
+                 "colour: stop a channel when the sum over all codes of |change| of f^-1 "
+                 "(normalised to 1 at the middle code) falls below this, as OpenCV does")
       ->capture_default_str();
   app.add_option("--raw", raw, "distance: raw depth images (16-bit PNG of codes)");
   app.add_option("--truth", truth, "distance: true depth EXR per raw image (Z in metres)");
@@ -150,7 +151,9 @@ int main(int argc, char** argv) {
     if (!capture.empty()) {
       if (camera.empty()) throw InputError("--camera", "needed with --capture");
       if (!images.empty()) throw InputError("--capture", "give images or --capture, not both");
-      FromCapture(capture, camera, &files, &set.exposures);
+      int capture_bits = 0;
+      FromCapture(capture, camera, &files, &set.exposures, &capture_bits);
+      if (bits == 0 && capture_bits > 8) bits = capture_bits;  // 10/12-bit codes in 16-bit PNGs
     } else {
       files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
       if (!exposure_file.empty() && !exposures_text.empty()) {
@@ -223,6 +226,8 @@ int main(int argc, char** argv) {
            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     WriteResponseYaml(out, estimate.response);
     if (!plot.empty()) WriteImage(plot, DrawResponse(estimate.response));
+    std::vector<double> ratios;  // k_i / k_0
+    for (double k : exposures) ratios.push_back(k / exposures.front());
     nlohmann::json channels = nlohmann::json::array();
     const char* names[] = {"R", "G", "B"};
     const Response& r = estimate.response;
@@ -233,7 +238,10 @@ int main(int argc, char** argv) {
                           {"inverse_at_three_quarters", r.inverse[c][3 * r.levels() / 4]},
                           {"inverse_at_top", r.inverse[c][r.levels() - 1]}});
     }
-    t.report()["parameters"] = {{"method", "robertson"},
+    t.report()["parameters"] = {{"method", method},
+                                {"refine_exposures", refine_rounds},
+                                {"samples", samples},
+                                {"lambda", lambda},
                                 {"max_iterations", iterations},
                                 {"threshold", threshold},
                                 {"sample_stride", stride},
@@ -243,7 +251,8 @@ int main(int argc, char** argv) {
                              {"final_change", estimate.final_change},
                              {"channels", channels},
                              {"exposures_given", set.exposures},
-                             {"exposure_ratios", exposures},
+                             {"exposures", exposures},
+                             {"exposure_ratios", ratios},
                              {"exposures_estimated", refine_rounds > 0}};
     for (int c = 0; c < r.channels(); ++c) {
       if (!estimate.unobserved[c].empty()) {

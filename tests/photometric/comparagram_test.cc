@@ -40,6 +40,24 @@ TEST(Comparagram, CountsEveryJointlyValidPixelInItsCell) {
   EXPECT_THROW(ComputeComparagram(a, cv::Mat1b(3, 2), {}, o), InputError);
 }
 
+TEST(Comparagram, KeepsEachChannelInItsOwnCounts) {
+  cv::Mat3b a(1, 2), b(1, 2);
+  a(0, 0) = {10, 20, 30};  // B G R
+  a(0, 1) = {40, 50, 60};
+  b(0, 0) = {11, 22, 33};
+  b(0, 1) = {44, 55, 66};
+  ComparagramOptions o;
+  o.min_count = 1;
+  const Comparagram c = ComputeComparagram(a, b, {}, o);
+  ASSERT_EQ(c.counts.size(), 3u);
+  for (int ch = 0; ch < 3; ++ch) EXPECT_DOUBLE_EQ(cv::sum(c.counts[ch])[0], 2.0) << ch;
+  EXPECT_EQ(c.counts[0](33, 30), 1);  // R
+  EXPECT_EQ(c.counts[1](22, 20), 1);  // G
+  EXPECT_EQ(c.counts[2](11, 10), 1);  // B
+  EXPECT_EQ(c.counts[0](11, 10), 0);
+  EXPECT_EQ(c.ridge[2][40], 44);
+}
+
 synth::Scene Wall() {
   synth::Scene scene =
       ReadSceneYaml(std::string(HDR3D_SOURCE_DIR) + "/examples/scenes/bulb-room.yaml");

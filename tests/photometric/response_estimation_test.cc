@@ -199,6 +199,10 @@ TEST(RefineExposures, RecoversPerturbedExposuresOfASyntheticSet) {
   std::cout << "refined exposures: worst relative error " << worst << " (nominal up to 0.12)\n";
   EXPECT_LT(worst, 0.02);
   EXPECT_LT(ResponseRms(e, chart.truth), 0.02);
+  // The response returned is the one that goes with the refined exposures.
+  WyckoffSet refined_set = chart.set;
+  refined_set.exposures = refined;
+  EXPECT_EQ(e.response.inverse, EstimateResponseRobertson(refined_set, o).response.inverse);
 }
 
 TEST(FinishResponse, FillsGapsMonotonicallyAndListsThem) {

@@ -58,8 +58,8 @@ Comparagram ComputeComparagram(const cv::Mat& in1, const cv::Mat& in2, const cv:
   const int pixels = a.rows * a.cols;
   const double top =
       is_float ? std::numeric_limits<double>::infinity() : (a.depth() == CV_8U ? 255.0 : 65535.0);
-  c.counts.assign(n, cv::Mat1d::zeros(c.bins, c.bins));
-  for (auto& m : c.counts) m = cv::Mat1d::zeros(c.bins, c.bins);
+  // One buffer per channel (assign() would share one Mat between all of them).
+  for (int ch = 0; ch < n; ++ch) c.counts.emplace_back(c.bins, c.bins, 0.0);
   std::vector<std::vector<std::vector<float>>> column(n, std::vector<std::vector<float>>(c.bins));
   auto bin_of = [&](double v) {
     return std::clamp(static_cast<int>(v / c.max_value * c.bins), 0, c.bins - 1);

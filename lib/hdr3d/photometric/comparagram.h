@@ -11,10 +11,11 @@
 namespace hdr3d {
 
 struct Comparagram {
-  int bins = 256;                 // bins per axis
-  double max_value = 255;         // value range [0, max_value] of both images, split into `bins`
-  std::vector<cv::Mat1d> counts;  // per channel (R G B order, or one): rows = image-2 bin b,
-                                  // cols = image-1 bin a (so a picture has a along x)
+  int bins = 256;          // bins per axis
+  double max_value = 255;  // value range [0, max_value] of both images, split into `bins`
+  std::vector<cv::Mat1d>
+      counts;  // per channel, each its own buffer (R G B order, or one): rows = image-2 bin b,
+               // cols = image-1 bin a (so a picture has a along x)
   // The ridge: for each image-1 bin with at least `min_count` pixels, the median image-2 value
   // (in the images' units), NaN where there are too few pixels. Per channel.
   std::vector<std::vector<double>> ridge;

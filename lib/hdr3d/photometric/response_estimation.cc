@@ -108,15 +108,16 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
     std::vector<int> seen;
     for (int p = 0; p < levels; ++p) {
       w[p] = counts[c][p];
-      if (w[p] > 0 && std::isfinite(f[p])) {
-        seen.push_back(p);
-      } else {
-        (*unobserved)[c].push_back(p);
-      }
+      const bool observed = w[p] > 0 && std::isfinite(f[p]);
+      if (!observed) (*unobserved)[c].push_back(p);
+      // The clipped end codes carry no value of their own: never interpolate from them.
+      if (observed && p > 0 && p < levels - 1) seen.push_back(p);
     }
-    if (seen.empty()) throw InputError("images", "no usable pixel in channel " + std::to_string(c));
+    if (seen.empty()) {
+      throw InputError("images", "channel " + std::to_string(c) + " shows only clipped codes");
+    }
     // Interpolate the gaps, hold the ends.
-    for (int p = 0; p < levels; ++p) {
+    for (int p = 1; p < levels - 1; ++p) {
       if (w[p] > 0 && std::isfinite(f[p])) continue;
       auto hi = std::lower_bound(seen.begin(), seen.end(), p);
       if (hi == seen.begin()) {
@@ -131,7 +132,11 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
     }
     // Codes 0 and top are clipped: their "value" is the mean light of everything at or beyond
     // the clip, which must not pull the curve. Fit without them, then clamp them to it.
-    const double raw_bottom = f[0], raw_top = f[levels - 1];
+    const double raw_bottom = std::isfinite(f[0]) && counts[c][0] > 0 ? f[0] : 0.0;
+    const double raw_top =
+        std::isfinite(f[levels - 1]) && counts[c][levels - 1] > 0 ? f[levels - 1] : 0.0;
+    f[0] = f[1];
+    f[levels - 1] = f[levels - 2];
     w[0] = w[levels - 1] = 1e-9;
     // Pool adjacent violators: the weighted least-squares non-decreasing fit.
     std::vector<double> value, weight;
@@ -166,16 +171,26 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
     // Certainty: dp / d(ln f^-1), from a central difference over a few codes.
     // Over +-levels/32 codes: the monotonic fit leaves flat runs whose local slope is zero.
     const int h = std::max(2, levels / 32);
-    double peak = 0;
-    std::vector<double> cert(levels, 0.0);
+    // The window stays off the clipped end codes; the scale is the 95th percentile (a flat run
+    // left by the monotonic fit would otherwise set the peak), values clamped to 1.
+    std::vector<double> cert(levels, 0.0), positive;
     for (int q = 1; q < levels - 1; ++q) {
-      const int a = std::max(0, q - h), b = std::min(levels - 1, q + h);
+      const int a = std::max(1, q - h), b = std::min(levels - 2, q + h);
       const double fa = f[a], fb = f[b];
-      if (fa > 0 && fb > fa) cert[q] = (b - a) / std::log(fb / fa);
-      peak = std::max(peak, cert[q]);
+      if (b > a && fa > 0 && fb > fa) {
+        cert[q] = (b - a) / std::log(fb / fa);
+        positive.push_back(cert[q]);
+      }
+    }
+    double peak = 0;
+    if (!positive.empty()) {
+      const size_t k = positive.size() * 95 / 100;
+      std::nth_element(positive.begin(), positive.begin() + k, positive.end());
+      peak = positive[k];
     }
     for (int q = 1; q < levels - 1; ++q) {
-      response->certainty[c][q] = peak > 0 ? static_cast<float>(cert[q] / peak) : 0.0f;
+      response->certainty[c][q] =
+          peak > 0 ? static_cast<float>(std::min(1.0, cert[q] / peak)) : 0.0f;
     }
   }
 }
@@ -435,7 +450,8 @@ ResponseEstimate EstimateResponseDebevec(const WyckoffSet& set, const DebevecOpt
     for (int z = 0; z < levels; ++z) response.inverse[c][z] = static_cast<float>(std::exp(x[z]));
   }
   estimate.raw_inverse = response.inverse;
-  // Every code has a value from the smoothness term; report the codes no sample showed.
+  // Codes no sample showed get their value by interpolation in FinishResponse (and are
+  // listed), not from the smoothness term alone.
   FinishResponse(counts, &response, &estimate.unobserved);
   return estimate;
 }
@@ -500,6 +516,8 @@ ResponseEstimate RefineExposuresRobertson(const WyckoffSet& set, const Robertson
     }
     current.exposures = next;
   }
+  // The response that goes with the final exposures.
+  estimate = EstimateResponseRobertson(current, options);
   *exposures = current.exposures;
   return estimate;
 }

@@ -35,7 +35,8 @@ struct ResponseEstimate {
 
 struct RobertsonOptions {
   int max_iterations = 30;  // OpenCV's defaults
-  double threshold = 0.01;  // stop when the mean |change| of f^-1 per channel falls below this
+  double threshold = 0.01;  // stop a channel when the sum over codes of |change| of f^-1
+                            // (normalised at the middle code) falls below this (OpenCV's test)
   int sample_stride = 1;    // use every n-th row and column (1 = every pixel, as OpenCV)
 };
 
