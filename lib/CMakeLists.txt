@@ -22,6 +22,11 @@ add_library(hdr3d STATIC
   hdr3d/synth/simulate.cc
   hdr3d/synth/boards.cc
   hdr3d/eval/score.cc
+  hdr3d/calib/checkerboard.cc
+  hdr3d/calib/intrinsics.cc
+  hdr3d/calib/bundle_adjust.cc
+  hdr3d/calib/rig_calibration.cc
+  hdr3d/calib/residual_plot.cc
 )
 target_include_directories(hdr3d PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -31,6 +36,9 @@ target_link_libraries(hdr3d
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)
 target_link_libraries(hdr3d PRIVATE nanoflann::nanoflann)  # eval/score.cc KD-trees
+# calib/: checkerboard detection and Zhang calibration (OpenCV), joint refinement (Ceres; kept
+# out of the public headers).
+target_link_libraries(hdr3d PRIVATE opencv_calib3d Ceres::ceres)
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

@@ -25,6 +25,9 @@ hdr3d_add_test(photometric_test
                SOURCES photometric/response_estimation_test.cc photometric/comparagram_test.cc
                LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
 hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
+hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
+               LIBS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
+add_dependencies(calib_test hdr3d-calibrate)
 add_dependencies(eval_test hdr3d-score)
 hdr3d_add_test(io_test
                SOURCES io/yaml_io_test.cc io/exr_io_test.cc io/image_io_test.cc
