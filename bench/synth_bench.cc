@@ -67,3 +67,30 @@ void BM_ScoreCloud300k(benchmark::State& state) {
 BENCHMARK(BM_ScoreCloud300k)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
+
+#include "hdr3d/depth/merge_depth.h"
+#include "hdr3d/io/image_io.h"
+
+namespace {
+
+// Merge of two VGA depth maps (eq. 8 with the surface guard) and the first-valid rule.
+void BM_MergeDepthTwoVga(benchmark::State& state) {
+  const synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
+  const Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  const synth::RigRays rays(rig);
+  const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, 0, 1);
+  std::vector<DepthMap> maps;
+  for (double k : {1.0, 0.25}) {
+    synth::Exposure e;
+    e.colour_k = e.ir_k = k;
+    maps.push_back(DecodeDepth(synth::SimulateCapture(scene.sensor, truth, e, 1).depth_raw,
+                               scene.sensor.depth_model));
+  }
+  MergeDepthOptions o;
+  o.rule = state.range(0) ? MergeDepthOptions::Rule::kFirstValid
+                          : MergeDepthOptions::Rule::kCertaintyWeighted;
+  for (auto _ : state) benchmark::DoNotOptimize(MergeDepth(maps, scene.sensor.depth_model, o));
+}
+BENCHMARK(BM_MergeDepthTwoVga)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace

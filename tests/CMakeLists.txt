@@ -18,7 +18,7 @@ endfunction()
 
 hdr3d_add_test(camera_test SOURCES camera/camera_model_test.cc
                LIBS opencv_calib3d)
-hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc)
+hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc depth/merge_depth_test.cc)
 hdr3d_add_test(synth_test SOURCES synth/synth_test.cc LIBS opencv_calib3d opencv_imgproc)
 find_package(OpenCV 4 REQUIRED COMPONENTS photo)
 hdr3d_add_test(photometric_test
@@ -39,7 +39,8 @@ if(HDR3D_WITH_PCL)
   target_include_directories(ply_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   hdr3d_add_test(tools_test SOURCES tools/tools_test.cc LIBS opencv_imgcodecs)
   hdr3d_add_test(response_tools_test SOURCES tools/response_tools_test.cc)
-  add_dependencies(response_tools_test hdr3d-synth hdr3d-estimate-response hdr3d-comparagram)
+  add_dependencies(response_tools_test hdr3d-synth hdr3d-estimate-response hdr3d-comparagram
+                   hdr3d-merge-depth)
   add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud hdr3d-synth
                    hdr3d-score)
 endif()

@@ -4,7 +4,10 @@
 #include <sys/wait.h>
 
 #include <fstream>
+#include <opencv2/core.hpp>
 
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/image_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "test_util.h"
 
@@ -54,6 +57,40 @@ TEST(EstimateResponseTool, SynthWyckoffCaptureToResponseAndDistanceModel) {
   EXPECT_NEAR(std::stod(c.out.substr(at + 21)), 0.25, 0.0025);  // k=0.25 vs k=1
   for (const char* f : {"cg_R.png", "cg_G.png", "cg_B.png", "cg.csv"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+}
+
+TEST(MergeDepthTool, MergesASyntheticSequenceAndRefusesBadInput) {
+  test::ScratchDir dir;
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  Result synth = RunTool(dir, "hdr3d-synth --scene " + ex + "/scenes/bulb-room.yaml --rig " + ex +
+                                  "/rig-two-kinects.yaml --exposures 1,0.25 -o " + dir / "s");
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  const std::string a = dir / "s/kinect0/000000.depth.png", b = dir / "s/kinect0/000001.depth.png";
+  Result r = RunTool(dir, "hdr3d-merge-depth " + a + " " + b + " --depth-model " +
+                              dir / "s/depth-model.yaml -o " + dir / "merged.exr --report " +
+                              dir / "m.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const DepthMap merged = ReadDepthExr(dir / "merged.exr");
+  const DepthModel model = ReadDepthModelYaml(dir / "s/depth-model.yaml");
+  const DepthMap da = DecodeDepth(ReadRawDepthImage(a, DepthImageFormat::kPng16), model);
+  const DepthMap db = DecodeDepth(ReadRawDepthImage(b, DepthImageFormat::kPng16), model);
+  cv::Mat union_valid;
+  cv::bitwise_or(da.depth_m > 0, db.depth_m > 0, union_valid);
+  EXPECT_EQ(cv::countNonZero(merged.depth_m > 0), cv::countNonZero(union_valid));
+  EXPECT_GT(cv::countNonZero(merged.count == 2), 1000);
+  for (const std::string& bad :
+       {"hdr3d-merge-depth " + a + " --depth-model " + dir / "s/depth-model.yaml -o " +
+            dir / "x.exr",
+        "hdr3d-merge-depth " + a + " " + dir / "s/kinect0/000000.colour.png --depth-model " +
+            dir / "s/depth-model.yaml -o " + dir / "x.exr",
+        "hdr3d-merge-depth " + a + " " + b + " --depth-model " + a + " -o " + dir / "x.exr",
+        "hdr3d-merge-depth " + a + " " + b + " --depth-model " + dir / "s/depth-model.yaml -o " +
+            a}) {
+    Result e = RunTool(dir, bad);
+    EXPECT_EQ(e.exit_code, 2) << bad << "\n" << e.err;
+    EXPECT_EQ(Lines(e.err), 1) << e.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
   }
 }
 
