@@ -7,6 +7,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
   hdr3d/photometric/comparagram.cc
+  hdr3d/photometric/merge_radiance.cc
   hdr3d/depth/depth_model.cc
   hdr3d/depth/depth_map.cc
   hdr3d/depth/depth_model_fit.cc

@@ -23,6 +23,7 @@ hdr3d_add_test(synth_test SOURCES synth/synth_test.cc LIBS opencv_calib3d opencv
 find_package(OpenCV 4 REQUIRED COMPONENTS photo)
 hdr3d_add_test(photometric_test
                SOURCES photometric/response_estimation_test.cc photometric/comparagram_test.cc
+                       photometric/merge_radiance_test.cc
                LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
 hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
 hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
@@ -40,7 +41,7 @@ if(HDR3D_WITH_PCL)
   hdr3d_add_test(tools_test SOURCES tools/tools_test.cc LIBS opencv_imgcodecs)
   hdr3d_add_test(response_tools_test SOURCES tools/response_tools_test.cc)
   add_dependencies(response_tools_test hdr3d-synth hdr3d-estimate-response hdr3d-comparagram
-                   hdr3d-merge-depth)
+                   hdr3d-merge-depth hdr3d-merge-image hdr3d-tonemap)
   add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud hdr3d-synth
                    hdr3d-score)
 endif()

@@ -94,6 +94,36 @@ TEST(MergeDepthTool, MergesASyntheticSequenceAndRefusesBadInput) {
   }
 }
 
+TEST(MergeImageTool, FramesToRadianceAndTonemap) {
+  test::ScratchDir dir;
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  Result synth = RunTool(dir, "hdr3d-synth --scene " + ex + "/scenes/bulb-room.yaml --rig " + ex +
+                                  "/rig-two-kinects.yaml --exposures 1,0.125 -o " + dir / "s");
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  Result r =
+      RunTool(dir, "hdr3d-merge-image --frames " + dir / "s/kinect0/000000.yaml " +
+                       dir / "s/kinect0/000001.yaml --response " + dir / "s/gt/response.yaml" +
+                       " -o " + dir / "hdr.exr --tonemap " + dir / "hdr.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Result score = RunTool(dir, "hdr3d-score --kind radiance --estimate " + dir / "hdr.exr" +
+                                  " --truth " + dir / "s/gt/kinect0.radiance.exr");
+  ASSERT_EQ(score.exit_code, 0) << score.err;
+  const size_t at = score.out.find("log_rmse ");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_LT(std::stod(score.out.substr(at + 9)), 0.08);
+  Result tm = RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr -o " + dir / "again.png");
+  ASSERT_EQ(tm.exit_code, 0) << tm.err;
+  EXPECT_EQ(test::ReadText(dir / "again.png"), test::ReadText(dir / "hdr.png"));
+  Result bad = RunTool(dir, "hdr3d-merge-image " +
+                                dir /
+                                    "s/kinect0/000000.colour.png --exposures 1,2 "
+                                    "--response " +
+                                dir / "s/gt/response.yaml -o " + dir / "x.exr");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
 TEST(EstimateResponseTool, BadInputsExitTwoWithOneLine) {
   test::ScratchDir dir;
   const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";

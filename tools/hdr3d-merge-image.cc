@@ -1,0 +1,92 @@
+// hdr3d-merge-image: differently exposed images of one colour sensor -> one HDR radiance EXR
+// (paper §IV-B), the certainty-weighted mean of q_i = f^-1(p_i) / k_i.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "common/tool.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/photometric/response_estimation.h"
+
+int main(int argc, char** argv) {
+  using namespace hdr3d;
+  namespace fs = std::filesystem;
+  tool::Tool t("hdr3d-merge-image",
+               "Merge differently exposed images of one colour sensor into a radiance EXR (R G B "
+               "light q = f^-1(p)/k, relative units, plus certainty): per pixel the mean of the "
+               "per-exposure estimates weighted by the response's certainty times k^2 "
+               "(Robertson's maximum-likelihood weights).");
+  std::vector<std::string> images, frames;
+  std::string exposures_text, response_path, out, tonemap_path;
+  double key = 0.18;
+  CLI::App& app = t.app();
+  app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
+  app.add_option("--frames", frames,
+                 "Instead of images: frame YAML files of one camera (capture layout); their "
+                 "colour images and colour.exposure_k are used");
+  app.add_option("--exposures", exposures_text,
+                 "Comma-separated exposures k (or times in s, fractions allowed), one per image");
+  app.add_option("--response", response_path, "Response YAML (hdr3d-estimate-response)")
+      ->required();
+  app.add_option("-o,--out", out, "Output radiance EXR")->required();
+  app.add_option("--tonemap", tonemap_path,
+                 "Also write a tonemapped 8-bit PNG (Reinhard global operator, sRGB)");
+  app.add_option("--key", key, "Tonemap: the log-average luminance maps to this")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1.0));
+  return t.Run(argc, argv, [&] {
+    std::vector<std::string> files;
+    std::vector<double> exposures;
+    if (!frames.empty()) {
+      if (!images.empty()) throw InputError("--frames", "give images or --frames, not both");
+      for (const std::string& f : tool::ExpandInputs(frames, {".yaml"})) {
+        const FrameInfo info = ReadFrameYaml(f);
+        if (info.colour_file.empty()) throw InputError(f, "frame has no colour image");
+        files.push_back((fs::path(f).parent_path() / info.colour_file).string());
+        exposures.push_back(info.colour_exposure_k);
+      }
+    } else {
+      files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
+      std::string lines = exposures_text;
+      std::replace(lines.begin(), lines.end(), ',', '\n');
+      if (exposures_text.empty()) throw InputError("--exposures", "give one exposure per image");
+      exposures = ParseExposureList(lines, "--exposures");
+    }
+    if (files.empty()) throw InputError("images", "no images given");
+    if (files.size() != exposures.size()) {
+      throw InputError("--exposures", std::to_string(exposures.size()) + " exposures for " +
+                                          std::to_string(files.size()) + " images");
+    }
+    std::vector<std::string> inputs = files;
+    inputs.push_back(response_path);
+    std::vector<std::string> outputs = {out};
+    if (!tonemap_path.empty()) outputs.push_back(tonemap_path);
+    t.DeclareIO(inputs, outputs);
+    const Response response = ReadResponseYaml(response_path);
+    std::vector<cv::Mat> mats;
+    for (const std::string& f : files) {
+      mats.push_back(ReadColourImage(f));
+      if (mats.back().size() != mats.front().size() || mats.back().type() != mats.front().type()) {
+        throw InputError(f, "differs in size or type from " + files.front());
+      }
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const RadianceImage radiance = MergeRadiance(mats, exposures, response);
+    t.Time("merge",
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    WriteRadianceExr(out, radiance);
+    if (!tonemap_path.empty()) WriteImage(tonemap_path, Tonemap(radiance, key));
+    t.report()["parameters"] = {{"exposures", exposures}, {"key", key}};
+    t.report()["results"] = {
+        {"width", radiance.light.cols},
+        {"height", radiance.light.rows},
+        {"no_certainty_fraction",
+         double(cv::countNonZero(radiance.certainty == 0)) / radiance.certainty.total()}};
+  });
+}
