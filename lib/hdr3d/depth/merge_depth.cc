@@ -26,6 +26,44 @@ DepthMap MergeDepth(const std::vector<DepthMap>& maps, const DepthModel& model,
   out.certainty.create(size);
   out.count.create(size);
   out.model = model.Describe();
+  if (n == 2 && options.rule == MergeDepthOptions::Rule::kCertaintyWeighted) {
+    // The common case (a light and a dark exposure) without the per-input indirection: the same
+    // arithmetic as the general loop below, in float.
+    const float s1 = static_cast<float>(sigma_1m), k2f = static_cast<float>(k2);
+    for (int y = 0; y < size.height; ++y) {
+      const float *za = maps[0].depth_m[y], *ca = maps[0].certainty[y];
+      const float *zb = maps[1].depth_m[y], *cb = maps[1].certainty[y];
+      float* oz = out.depth_m[y];
+      float* oc = out.certainty[y];
+      uint8_t* on = out.count[y];
+      for (int x = 0; x < size.width; ++x) {
+        const bool va = za[x] > 0 && ca[x] > 0, vb = zb[x] > 0 && cb[x] > 0;
+        if (va && vb) {
+          const float sa = s1 * za[x] * za[x], sb = s1 * zb[x] * zb[x];
+          const float d = za[x] - zb[x];
+          if (d * d <= k2f * (sa * sa + sb * sb)) {
+            const float sum = ca[x] + cb[x];
+            oz[x] = (ca[x] * za[x] + cb[x] * zb[x]) / sum;  // eq. 8
+            oc[x] = sum;
+            on[x] = 2;
+          } else {  // two surfaces: the more certain one
+            const bool a_wins = ca[x] >= cb[x];
+            oz[x] = a_wins ? za[x] : zb[x];
+            oc[x] = a_wins ? ca[x] : cb[x];
+            on[x] = 1;
+          }
+        } else if (va || vb) {
+          oz[x] = va ? za[x] : zb[x];
+          oc[x] = va ? ca[x] : cb[x];
+          on[x] = 1;
+        } else {
+          oz[x] = oc[x] = 0;
+          on[x] = 0;
+        }
+      }
+    }
+    return out;
+  }
   std::vector<const float*> z(n), c(n);
   for (int y = 0; y < size.height; ++y) {
     for (size_t i = 0; i < n; ++i) {
