@@ -13,6 +13,8 @@ add_library(hdr3d STATIC
   hdr3d/depth/depth_model_fit.cc
   hdr3d/depth/merge_depth.cc
   hdr3d/cloud/point_cloud7.cc
+  hdr3d/cloud/backproject.cc
+  hdr3d/cloud/merge_cloud.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc
   hdr3d/io/exr_io.cc

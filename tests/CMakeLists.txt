@@ -25,6 +25,7 @@ hdr3d_add_test(photometric_test
                SOURCES photometric/response_estimation_test.cc photometric/comparagram_test.cc
                        photometric/merge_radiance_test.cc
                LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
+hdr3d_add_test(cloud_test SOURCES cloud/cloud_test.cc LIBS opencv_calib3d)
 hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
 hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
                LIBS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)

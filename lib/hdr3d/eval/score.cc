@@ -117,9 +117,11 @@ using KdTree =
 // For every point of `queries`, the Euclidean distance (metres, computed in double) to its
 // nearest point of `reference` (which must not be empty). Queries run in parallel through
 // OpenCV's thread pool; each writes only its own slot, so the result does not depend on it.
-std::vector<double> NearestDistances(const PackedPoints& queries, const PackedPoints& reference) {
+std::vector<double> NearestDistances(const PackedPoints& queries, const PackedPoints& reference,
+                                     std::vector<uint32_t>* nearest = nullptr) {
   KdTree tree(3, reference, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   std::vector<double> distances(queries.size());
+  if (nearest) nearest->assign(queries.size(), 0);
   constexpr int kBlock = 4096;
   const int blocks = static_cast<int>((queries.size() + kBlock - 1) / kBlock);
   cv::parallel_for_(cv::Range(0, blocks), [&](const cv::Range& range) {
@@ -133,6 +135,7 @@ std::vector<double> NearestDistances(const PackedPoints& queries, const PackedPo
         const float* r = reference.at(index);
         const double dx = double{q[0]} - r[0], dy = double{q[1]} - r[1], dz = double{q[2]} - r[2];
         distances[i] = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (nearest) (*nearest)[i] = index;
       }
     }
   });
@@ -344,7 +347,34 @@ CloudScore ScoreCloud(const PointCloud7& estimate, const PointCloud7& truth, dou
     return s;
   }
   const PackedPoints est(estimate), tru(truth);
-  std::vector<double> to_truth = NearestDistances(est, tru);
+  std::vector<uint32_t> nearest_truth;
+  std::vector<double> to_truth = NearestDistances(est, tru, &nearest_truth);
+  std::vector<double> log_ratio;
+  const auto luminance = [](const Point7& p) {
+    return 0.2126 * p.light_r + 0.7152 * p.light_g + 0.0722 * p.light_b;
+  };
+  for (size_t i = 0; i < estimate.size(); ++i) {
+    const Point7& p = estimate.points[i];
+    if (!(p.light_certainty > 0) || to_truth[i] > threshold_m) continue;
+    const double y_est = luminance(p), y_true = luminance(truth.points[nearest_truth[i]]);
+    if (y_est > 0 && y_true > 0) log_ratio.push_back(std::log(y_est / y_true));
+  }
+  s.light_points = static_cast<long long>(log_ratio.size());
+  if (log_ratio.empty()) {
+    s.light_scale = s.light_log_median_abs = s.light_log_p90_abs = s.light_within_5pc = kNaN;
+  } else {
+    std::vector<double> sorted = log_ratio;
+    const double log_scale = Quantile(&sorted, 0.5);
+    s.light_scale = std::exp(log_scale);
+    long long within = 0;
+    for (double& e : log_ratio) {
+      e = std::abs(e - log_scale);
+      if (e <= std::log(1.05)) ++within;
+    }
+    s.light_within_5pc = static_cast<double>(within) / static_cast<double>(log_ratio.size());
+    s.light_log_median_abs = Quantile(&log_ratio, 0.5);
+    s.light_log_p90_abs = Quantile(&log_ratio, 0.9);
+  }
   const std::vector<double> to_estimate = NearestDistances(tru, est);
   const auto within = [threshold_m](const std::vector<double>& d) {
     const auto n = std::count_if(d.begin(), d.end(), [&](double x) { return x <= threshold_m; });
@@ -358,6 +388,36 @@ CloudScore ScoreCloud(const PointCloud7& estimate, const PointCloud7& truth, dou
   s.accuracy_mean_m = Mean(to_truth);
   s.accuracy_median_m = Quantile(&to_truth, 0.5);
   return s;
+}
+
+double CrossCameraDuplicateFraction(const PointCloud7& cloud, double distance_m) {
+  if (!std::isfinite(distance_m) || distance_m <= 0) {
+    throw InputError("distance_m", "must be a finite distance > 0 metres");
+  }
+  std::vector<uint16_t> ids;
+  for (const Point7& p : cloud.points) {
+    if (std::find(ids.begin(), ids.end(), p.camera_id) == ids.end()) ids.push_back(p.camera_id);
+  }
+  if (ids.size() < 2) return 0;
+  std::sort(ids.begin(), ids.end());
+  // Per camera: its points, and the points of every other camera as the reference.
+  std::vector<char> duplicate(cloud.size(), 0);
+  for (uint16_t id : ids) {
+    PointCloud7 own, others;
+    std::vector<size_t> own_index;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      if (cloud.points[i].camera_id == id) {
+        own.points.push_back(cloud.points[i]);
+        own_index.push_back(i);
+      } else {
+        others.points.push_back(cloud.points[i]);
+      }
+    }
+    const std::vector<double> d = NearestDistances(PackedPoints(own), PackedPoints(others));
+    for (size_t j = 0; j < d.size(); ++j) duplicate[own_index[j]] = d[j] < distance_m;
+  }
+  const auto n = std::count(duplicate.begin(), duplicate.end(), 1);
+  return cloud.size() ? static_cast<double>(n) / static_cast<double>(cloud.size()) : 0;
 }
 
 }  // namespace hdr3d

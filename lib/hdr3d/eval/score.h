@@ -144,6 +144,16 @@ struct CloudScore {
   double precision = 0;
   // Harmonic mean of precision and completeness (0 when both are 0).
   double f_score = 0;
+  // Light, over the estimate points with light_certainty > 0 whose nearest truth point is within
+  // threshold_m: e = ln(Y_est / (scale * Y_true)) of the luminance Y = 0.2126 R + 0.7152 G +
+  // 0.0722 B, with `light_scale` = exp(median of ln(Y_est / Y_true)) fitted (q has one unknown
+  // global scale; 1 when the response is the true one). Points with Y_true <= 0 or Y_est <= 0
+  // are not scored. NaN when nothing is scored.
+  long long light_points = 0;
+  double light_scale = 0;
+  double light_log_median_abs = 0;
+  double light_log_p90_abs = 0;
+  double light_within_5pc = 0;  // fraction with |e| <= ln(1.05)
 };
 
 // Compares two point clouds by nearest neighbours in 3-D (positions only; light is not scored).
@@ -154,5 +164,11 @@ struct CloudScore {
 // estimate scores completeness 0 and NaN accuracy and precision.
 CloudScore ScoreCloud(const PointCloud7& estimate, const PointCloud7& truth,
                       double threshold_m = 0.01);
+
+// Duplicated surfaces: the fraction of points whose nearest point with a different camera_id is
+// closer than `distance_m` (0 when the cloud has one camera id only). After a merge, a surface
+// seen by two cameras should be there once, so this should be near 0; the plain union of two
+// clouds of the same surface scores near 1 for a distance of about the sample spacing.
+double CrossCameraDuplicateFraction(const PointCloud7& cloud, double distance_m);
 
 }  // namespace hdr3d

@@ -1,0 +1,163 @@
+// 7-D point clouds: back-projection with colour registration of a VGA frame, and the 3-D merge
+// of two real-size clouds (k-d tree and projective association), beside a bare nanoflann radius
+// search of the same clouds for reference. One core, in-process.
+
+#include <benchmark/benchmark.h>
+
+#include <nanoflann.hpp>
+
+#include "hdr3d/cloud/backproject.h"
+#include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/scene_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/synth/simulate.h"
+
+namespace {
+
+using namespace hdr3d;
+
+const std::string kExamples = HDR3D_SOURCE_DIR "/examples";
+
+// Both cameras of the shipped rig look at the bulb room at k = 1: ~235k points each.
+struct Clouds {
+  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  std::vector<PixelRays> rays;
+  DepthMap depth[2];
+  RadianceImage radiance[2];
+  PointCloud7 cloud[2];
+
+  Clouds() {
+    const synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
+    const synth::RigRays synth_rays(rig);
+    const Response response = synth::TrueResponse(scene.sensor);
+    for (int c = 0; c < 2; ++c) {
+      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, synth_rays, c, 1);
+      const synth::Frame frame = synth::SimulateCapture(scene.sensor, truth, {}, c + 1);
+      depth[c] = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
+      radiance[c] = MergeRadiance({frame.colour}, {1.0}, response);
+      rays.emplace_back(rig.cameras[c].depth);
+      cloud[c] = BackProject(depth[c], rays[c], rig.cameras[c].ref_from_depth, c);
+      RegisterColour(radiance[c], 1, rig.cameras[c].colour,
+                     rig.cameras[c].ref_from_colour().Inverse(), {}, &cloud[c]);
+    }
+  }
+};
+
+const Clouds& Shared() {
+  static const Clouds* c = new Clouds();
+  return *c;
+}
+
+void BM_BackProjectVga(benchmark::State& state) {
+  const Clouds& c = Shared();
+  PointCloud7 cloud;  // reused, as a live loop would
+  for (auto _ : state) {
+    BackProject(c.depth[0], c.rays[0], c.rig.cameras[0].ref_from_depth, 0, {}, &cloud);
+    benchmark::DoNotOptimize(cloud);
+  }
+  state.counters["points"] = double(c.cloud[0].size());
+}
+BENCHMARK(BM_BackProjectVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_BackProjectAndColourVga(benchmark::State& state) {
+  const Clouds& c = Shared();
+  const Pose colour_from_ref = c.rig.cameras[0].ref_from_colour().Inverse();
+  PointCloud7 cloud;
+  for (auto _ : state) {
+    BackProject(c.depth[0], c.rays[0], c.rig.cameras[0].ref_from_depth, 0, {}, &cloud);
+    RegisterColour(c.radiance[0], 1, c.rig.cameras[0].colour, colour_from_ref, {}, &cloud);
+    benchmark::DoNotOptimize(cloud);
+  }
+  state.counters["points"] = double(c.cloud[0].size());
+}
+BENCHMARK(BM_BackProjectAndColourVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The one-off cost per sensor that the two above do not pay (undistortion of every pixel).
+void BM_PixelRaysVga(benchmark::State& state) {
+  const Clouds& c = Shared();
+  for (auto _ : state) benchmark::DoNotOptimize(PixelRays(c.rig.cameras[0].depth));
+}
+BENCHMARK(BM_PixelRaysVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MergeCloudsKdTree(benchmark::State& state) {
+  const Clouds& c = Shared();
+  MergeCloudOptions o;
+  o.max_candidates = static_cast<int>(state.range(0));
+  MergeCloudStats stats;
+  PointCloud7 out;
+  for (auto _ : state) {
+    MergeClouds({&c.cloud[0], &c.cloud[1]}, o, &out, &stats);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["points_a"] = double(c.cloud[0].size());
+  state.counters["points_b"] = double(c.cloud[1].size());
+  state.counters["matched"] = double(stats.matched);
+}
+BENCHMARK(BM_MergeCloudsKdTree)
+    ->Arg(8)
+    ->Arg(4)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_MergeCloudsProjective(benchmark::State& state) {
+  const Clouds& c = Shared();
+  MergeCloudOptions o;
+  o.association = MergeCloudOptions::Association::kProjective;
+  MergeCloudStats stats;
+  PointCloud7 out;
+  for (auto _ : state) {
+    MergeClouds({&c.cloud[0], &c.cloud[1]}, o, &out, &stats, &c.rig);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["matched"] = double(stats.matched);
+}
+BENCHMARK(BM_MergeCloudsProjective)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Copying the two inputs, which every merge that returns a new cloud pays.
+void BM_MergeCloudsCopyOnly(benchmark::State& state) {
+  const Clouds& c = Shared();
+  for (auto _ : state) {
+    std::vector<PointCloud7> v = {c.cloud[0], c.cloud[1]};
+    benchmark::DoNotOptimize(v);
+  }
+}
+BENCHMARK(BM_MergeCloudsCopyOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Reference: nanoflann alone, tree build plus a 2 cm radius search of every point of B in A.
+struct Packed {
+  std::vector<float> xyz;
+  size_t kdtree_get_point_count() const { return xyz.size() / 3; }
+  float kdtree_get_pt(uint32_t i, size_t dim) const { return xyz[3 * size_t{i} + dim]; }
+  template <class BoundingBox>
+  bool kdtree_get_bbox(BoundingBox&) const {
+    return false;
+  }
+};
+
+void BM_NanoflannRadiusSearchOnly(benchmark::State& state) {
+  const Clouds& c = Shared();
+  Packed a;
+  for (const Point7& p : c.cloud[0].points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
+  using Tree =
+      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>,
+                                          Packed, 3, uint32_t>;
+  size_t found = 0;
+  for (auto _ : state) {
+    Tree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    tree.buildIndex();
+    std::vector<std::pair<uint32_t, float>> matches;
+    found = 0;
+    for (const Point7& p : c.cloud[1].points) {
+      const float q[3] = {p.x, p.y, p.z};
+      found += tree.radiusSearch(q, 0.02f * 0.02f, matches, nanoflann::SearchParams(32, 0, false));
+    }
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["neighbours_per_point"] = double(found) / double(c.cloud[1].size());
+}
+BENCHMARK(BM_NanoflannRadiusSearchOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace

@@ -1,0 +1,442 @@
+// Back-projection (eq. 4), colour registration (eq. 5, 9) and the 3-D merge (eq. 10-11) against
+// the synthetic scene's ground truth and, for back-projection, real TUM frames.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <opencv2/calib3d.hpp>
+
+#include "hdr3d/cloud/backproject.h"
+#include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/eval/score.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/scene_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/synth/simulate.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+const std::string kExamples = std::string(HDR3D_SOURCE_DIR) + "/examples";
+
+// The paper's two-camera ND set-up on the bulb room: camera 1 behind an ND filter of 1/4.
+struct NdPair {
+  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
+  synth::RigRays rays{rig};
+  double k[2] = {1, 0.25};
+  synth::CameraTruth truth[2];
+  DepthMap depth[2];
+  RadianceImage radiance[2];
+  PointCloud7 cloud[2];     // each camera's points, coloured by its own colour camera
+  PointCloud7 true_points;  // both cameras' true surface points where structured light can measure
+  ColourStats colour_stats[2];
+
+  NdPair() {
+    const Response response = synth::TrueResponse(scene.sensor);
+    for (int c = 0; c < 2; ++c) {
+      truth[c] = synth::RenderTruth(scene, rig, rays, c, 2);
+      const synth::Frame frame =
+          synth::SimulateCapture(scene.sensor, truth[c], {k[c], k[c], true}, synth::MixSeed(7, c));
+      depth[c] = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
+      radiance[c] = MergeRadiance({frame.colour}, {k[c]}, response);
+      const RigCamera& cam = rig.cameras[c];
+      cloud[c] = BackProject(depth[c], PixelRays(cam.depth), cam.ref_from_depth, c);
+      colour_stats[c] = RegisterColour(radiance[c], k[c], cam.colour,
+                                       cam.ref_from_colour().Inverse(), {}, &cloud[c]);
+      // TruePoints: one per depth pixel with a surface, row-major, like the measurable mask.
+      const PointCloud7 t = synth::TruePoints(scene, rig, rays, c);
+      size_t i = 0;
+      for (int v = 0; v < truth[c].depth_m.rows; ++v)
+        for (int u = 0; u < truth[c].depth_m.cols; ++u)
+          if (truth[c].depth_m(v, u) > 0) {
+            if (truth[c].measurable(v, u)) true_points.points.push_back(t.points[i]);
+            ++i;
+          }
+    }
+  }
+};
+
+const NdPair& Pair() {
+  static const NdPair* p = new NdPair();
+  return *p;
+}
+
+PointCloud7 Concat(const PointCloud7& a, const PointCloud7& b) {
+  PointCloud7 c = a;
+  c.points.insert(c.points.end(), b.points.begin(), b.points.end());
+  return c;
+}
+
+TEST(BackProject, TrueDepthGivesTheTrueSurfacePointsThroughTheFullModel) {
+  // gt depth is Z of the surface at each depth pixel centre, TruePoints the exact hits: eq. 4
+  // with distortion (both sensors of the shipped rig have it) and the rig pose must agree.
+  const NdPair& p = Pair();
+  for (int c = 0; c < 2; ++c) {
+    DepthMap gt;
+    gt.depth_m = p.truth[c].depth_m;
+    gt.certainty = cv::Mat1f(gt.depth_m.size(), 0.f);
+    gt.certainty.setTo(1.f, gt.depth_m > 0);
+    const RigCamera& cam = p.rig.cameras[c];
+    std::vector<uint32_t> pixel;
+    const PointCloud7 cloud =
+        BackProject(gt, PixelRays(cam.depth), cam.ref_from_depth, c, {}, &pixel);
+    const PointCloud7 truth = synth::TruePoints(p.scene, p.rig, p.rays, c);
+    ASSERT_EQ(cloud.size(), truth.size()) << "camera " << c;
+    ASSERT_EQ(pixel.size(), cloud.size());
+    double worst = 0;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Point7 &a = cloud.points[i], &b = truth.points[i];
+      worst = std::max(worst, double(std::hypot(a.x - b.x, std::hypot(a.y - b.y, a.z - b.z))));
+      EXPECT_EQ(a.camera_id, c);
+    }
+    EXPECT_LT(worst, 2e-5) << "camera " << c;  // float rounding at up to ~8 m
+  }
+}
+
+TEST(BackProject, MatchesADirectEvaluationOfEquation4WithoutDistortion) {
+  const CameraModel model({580.5, 579.5, 0.25, 320.2, 240.7, 64, 48}, {});
+  DepthMap d;
+  d.depth_m = cv::Mat1f(48, 64, 0.f);
+  d.certainty = cv::Mat1f(48, 64, 0.f);
+  for (int v = 0; v < 48; ++v)
+    for (int u = 0; u < 64; ++u)
+      if ((u + v) % 5) d.depth_m(v, u) = 0.5f + 0.01f * u + 0.02f * v, d.certainty(v, u) = 1;
+  const PointCloud7 cloud = BackProject(d, PixelRays(model), Pose::Identity(), 0, {0.6, 1.5});
+  size_t i = 0;
+  for (int v = 0; v < 48; ++v) {
+    for (int u = 0; u < 64; ++u) {
+      const float zf = d.depth_m(v, u);
+      if (!(zf > 0.6f && zf < 1.5f)) continue;  // the library compares in float
+      const double z = zf;
+      ASSERT_LT(i, cloud.size());
+      const double y = (v - 240.7) * z / 579.5;
+      const double x = (u - 320.2 - 0.25 * (v - 240.7) / 579.5) * z / 580.5;
+      EXPECT_NEAR(cloud.points[i].x, x, 1e-6);
+      EXPECT_NEAR(cloud.points[i].y, y, 1e-6);
+      EXPECT_EQ(cloud.points[i].z, float(z));
+      ++i;
+    }
+  }
+  EXPECT_EQ(i, cloud.size());
+}
+
+TEST(BackProject, RejectsAMapOfTheWrongSize) {
+  DepthMap d;
+  d.depth_m = cv::Mat1f(10, 10, 1.f);
+  d.certainty = cv::Mat1f(10, 10, 1.f);
+  const PixelRays rays(CameraModel({500, 500, 0, 5, 5, 11, 10}, {}));
+  EXPECT_THROW(BackProject(d, rays, Pose::Identity(), 0), InputError);
+}
+
+// Real: TUM fr2 depth (x5000) back-projected with the published intrinsics equals eq. 4
+// evaluated directly with OpenCV's own undistortion, and (no distortion) Open3D's
+// create_from_depth_image when Open3D is installed.
+TEST(BackProject, RealTumFrameMatchesOpenCvUndistortionAndOpen3d) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_tum_fr2_pair_slambook");
+  const std::string png = test::DevDataDir() + "/rgbd_tum_fr2_pair_slambook/1_depth.png";
+  DepthModel tum = DepthModel::MetricTum();
+  tum.r_min_m = 0.01;
+  tum.r_max_m = 100;
+  const DepthMap d = DecodeDepth(ReadRawDepthImage(png, DepthImageFormat::kPng16), tum);
+  const Intrinsics k{520.9, 521.0, 0, 325.1, 249.7, d.width(), d.height()};
+  const Distortion dist{0.2312, -0.7849, -0.0033, -0.0001, 0.9172};
+  const CameraModel model(k, dist);
+  const PointCloud7 cloud = BackProject(d, PixelRays(model), Pose::Identity(), 0);
+  ASSERT_GT(cloud.size(), 100000u);
+  // OpenCV's undistortPoints (iterative, 100 iterations) on every valid pixel.
+  std::vector<cv::Point2f> pixels;
+  std::vector<float> zs;
+  for (int v = 0; v < d.height(); ++v)
+    for (int u = 0; u < d.width(); ++u)
+      if (d.depth_m(v, u) > 0) pixels.emplace_back(u, v), zs.push_back(d.depth_m(v, u));
+  ASSERT_EQ(pixels.size(), cloud.size());
+  std::vector<cv::Point2f> ideal;
+  const cv::Matx33d km(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  cv::undistortPoints(
+      pixels, ideal, km, cv::Vec<double, 5>(dist.k1, dist.k2, dist.p1, dist.p2, dist.k3),
+      cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-12));
+  double worst = 0;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    worst = std::max({worst, double(std::abs(cloud.points[i].x - ideal[i].x * zs[i])),
+                      double(std::abs(cloud.points[i].y - ideal[i].y * zs[i]))});
+  }
+  EXPECT_LT(worst, 5e-5);  // metres; OpenCV works in float here
+  // Open3D, no distortion: write our cloud, let the peer compare it with its own.
+  test::ScratchDir dir;
+  const PointCloud7 plain = BackProject(d, PixelRays(CameraModel(k, {})), Pose::Identity(), 0);
+  WritePly(dir / "ours.ply", plain);
+  const std::string cmd = "/usr/bin/python3 " + std::string(HDR3D_SOURCE_DIR) +
+                          "/tests/peers/backproject_open3d.py " + png + " " + (dir / "ours.ply") +
+                          " 520.9 521.0 325.1 249.7 5000";
+  const int status = std::system((cmd + " > " + (dir / "peer.txt") + " 2>&1").c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const std::string said = test::ReadText(dir / "peer.txt");
+  if (code == 77) GTEST_SKIP() << "Open3D not installed: " << said;
+  EXPECT_EQ(code, 0) << said;
+  std::printf("open3d peer: %s", said.c_str());
+}
+
+TEST(RegisterColour, LightMatchesTheTruthWhereUnclippedAndNeverWhereHidden) {
+  const NdPair& p = Pair();
+  // Camera 0 at k = 1: clipped near the bulb; what is coloured with certainty matches the truth.
+  const CloudScore s = ScoreCloud(p.cloud[0], p.true_points, 0.02);
+  std::printf(
+      "camera 0 colour: %lld light points, scale %.4f, |ln| median %.4f p90 %.4f, "
+      "within 5%% %.3f; stats coloured %zu off-image %zu occluded %zu\n",
+      s.light_points, s.light_scale, s.light_log_median_abs, s.light_log_p90_abs,
+      s.light_within_5pc, p.colour_stats[0].coloured, p.colour_stats[0].off_image,
+      p.colour_stats[0].occluded);
+  EXPECT_NEAR(s.light_scale, 1.0, 0.03);
+  EXPECT_LT(s.light_log_median_abs, 0.03);
+  EXPECT_GT(s.light_within_5pc, 0.75);
+  EXPECT_GT(p.colour_stats[0].coloured, 0.95 * p.cloud[0].size());
+  EXPECT_GT(p.colour_stats[0].occluded, 0u);  // the colour sensor sits 2.5 cm beside the IR one
+}
+
+TEST(RegisterColour, OcclusionAgreesWithTheTrueViewOfTheColourCamera) {
+  // A rig whose camera 1 "depth sensor" is camera 1's colour sensor (6 cm from camera 0) renders
+  // the true depth as that colour camera sees it: a point is visible iff it lies on that surface.
+  const NdPair& p = Pair();
+  Rig rig = p.rig;
+  rig.cameras[1].depth = p.rig.cameras[1].colour;
+  rig.cameras[1].ref_from_depth = p.rig.cameras[1].ref_from_colour();
+  const CameraModel& eye = rig.cameras[1].depth;
+  const synth::RigRays rays(rig);
+  const cv::Mat1f seen = synth::RenderTruth(p.scene, rig, rays, 1, 1).depth_m;
+  const Pose colour_from_ref = rig.cameras[1].ref_from_depth.Inverse();
+  RadianceImage r;
+  r.light = cv::Mat3f(eye.height(), eye.width(), cv::Vec3f(1, 1, 1));
+  r.certainty = cv::Mat1f(r.light.size(), 1.f);
+  const PointCloud7 base =
+      BackProject(p.depth[0], PixelRays(rig.cameras[0].depth), Pose::Identity(), 0);
+  // Where the cloud itself has a surface: its points' nearest depth per colour pixel.
+  cv::Mat1f own(seen.size(), 1e9f);
+  for (const Point7& q : base.points) {
+    Eigen::Vector2d px;
+    const Eigen::Vector3d pc = colour_from_ref * Eigen::Vector3d(q.x, q.y, q.z);
+    if (!eye.Project(pc, &px)) continue;
+    const int u = int(std::lround(px.x())), v = int(std::lround(px.y()));
+    if (u >= 0 && v >= 0 && u < own.cols && v < own.rows)
+      own(v, u) = std::min(own(v, u), float(pc.z()));
+  }
+  long long leaks[2] = {0, 0};
+  for (int with_occluders = 0; with_occluders < 2; ++with_occluders) {
+    ColourOptions o;
+    if (with_occluders) o.extra_occluders = &p.cloud[1];  // camera 1's own depth points
+    PointCloud7 cloud = base;
+    RegisterColour(r, 1, eye, colour_from_ref, o, &cloud);
+    long long agree = 0, judged = 0, hidden = 0, leak = 0, leak_own_occluder = 0;
+    for (const Point7& q : cloud.points) {
+      Eigen::Vector2d px;
+      const Eigen::Vector3d pc = colour_from_ref * Eigen::Vector3d(q.x, q.y, q.z);
+      if (!eye.Project(pc, &px)) continue;
+      const int u = int(std::lround(px.x())), v = int(std::lround(px.y()));
+      if (u < 2 || v < 2 || u >= seen.cols - 2 || v >= seen.rows - 2) continue;
+      // Skip depth edges in the true view, where a pixel's visibility is ambiguous.
+      double lo = 1e9, hi = 0;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du)
+          lo = std::min(lo, double(seen(v + dv, u + du))),
+          hi = std::max(hi, double(seen(v + dv, u + du)));
+      if (hi - lo > 0.05 * lo) continue;
+      const bool visible = std::abs(pc.z() - seen(v, u)) < 0.05 + 0.02 * pc.z();
+      const bool coloured = q.light_certainty > 0;
+      ++judged;
+      hidden += !visible;
+      agree += visible == coloured;
+      if (coloured && !visible) {
+        ++leak;
+        float nearest = 1e9f;
+        for (int dv = -2; dv <= 2; ++dv)
+          for (int du = -2; du <= 2; ++du) nearest = std::min(nearest, own(v + dv, u + du));
+        leak_own_occluder += nearest < seen(v, u) + 0.05;  // the cloud had the occluder
+      }
+    }
+    leaks[with_occluders] = leak;
+    std::printf(
+        "occlusion%s: %lld judged, %lld truly hidden, agreement %.4f; coloured but "
+        "hidden %lld (%lld of them behind a surface the cloud has)\n",
+        with_occluders ? " (+camera 1's points as occluders)" : "", judged, hidden,
+        double(agree) / judged, leak, leak_own_occluder);
+    EXPECT_GT(judged, 100000);
+    EXPECT_GT(hidden, 1000);
+    EXPECT_GT(double(agree) / judged, 0.995);
+    // Surfaces the cloud has hide what is behind them; the rest leak only through surfaces
+    // that no depth sensor measured.
+    EXPECT_LT(double(leak_own_occluder) / judged, 0.001);
+  }
+  EXPECT_LT(leaks[1], 0.6 * leaks[0]);  // the other camera's points hide much of the rest
+}
+
+TEST(RegisterColour, TwoCamerasComposeHdrLight) {
+  // Eq. 9: camera 0's points also take camera 1's (ND, k = 1/4) colour: where camera 0 clips,
+  // the light now comes from camera 1 and matches the truth.
+  const NdPair& p = Pair();
+  PointCloud7 cloud = p.cloud[0];
+  size_t uncertain_before = 0, uncertain_after = 0;
+  for (const Point7& q : cloud.points) uncertain_before += q.light_certainty == 0;
+  RegisterColour(p.radiance[1], p.k[1], p.rig.cameras[1].colour,
+                 p.rig.cameras[1].ref_from_colour().Inverse(), {}, &cloud);
+  for (const Point7& q : cloud.points) uncertain_after += q.light_certainty == 0;
+  const CloudScore s = ScoreCloud(cloud, p.true_points, 0.02);
+  std::printf("two-camera colour: uncertain %zu -> %zu; |ln| median %.4f, within 5%% %.3f\n",
+              uncertain_before, uncertain_after, s.light_log_median_abs, s.light_within_5pc);
+  EXPECT_LT(uncertain_after, uncertain_before);
+  EXPECT_LT(s.light_log_median_abs, 0.03);
+}
+
+// Which points of the two inputs took part in a fusion: base points whose certainty grew, and
+// the points of the second cloud that are not in the merged cloud's tail.
+struct Overlap {
+  PointCloud7 base_before, base_after, partners;
+};
+Overlap FindOverlap(const PointCloud7& a, const PointCloud7& b, const PointCloud7& merged) {
+  Overlap o;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (merged.points[i].certainty != a.points[i].certainty) {
+      o.base_before.points.push_back(a.points[i]);
+      o.base_after.points.push_back(merged.points[i]);
+    }
+  }
+  size_t tail = a.size();
+  for (const Point7& q : b.points) {
+    if (tail < merged.size() && std::memcmp(&merged.points[tail], &q, sizeof q) == 0) {
+      ++tail;
+    } else {
+      o.partners.points.push_back(q);
+    }
+  }
+  return o;
+}
+
+TEST(MergeClouds, NdPairMergeIsCompleteAccurateAndHasNoDuplicatedSurfaces) {
+  const NdPair& p = Pair();
+  const double threshold = 0.01;
+  const CloudScore s0 = ScoreCloud(p.cloud[0], p.true_points, threshold);
+  const CloudScore s1 = ScoreCloud(p.cloud[1], p.true_points, threshold);
+  const PointCloud7 both = Concat(p.cloud[0], p.cloud[1]);
+  const CloudScore su = ScoreCloud(both, p.true_points, threshold);
+  for (auto association :
+       {MergeCloudOptions::Association::kKdTree, MergeCloudOptions::Association::kProjective}) {
+    MergeCloudOptions o;
+    o.association = association;
+    o.depth_model = p.scene.sensor.depth_model;
+    MergeCloudStats stats;
+    const PointCloud7 merged = MergeClouds({p.cloud[0], p.cloud[1]}, o, &stats, &p.rig);
+    const CloudScore sm = ScoreCloud(merged, p.true_points, threshold);
+    const double dup_union = CrossCameraDuplicateFraction(both, 0.004);
+    const double dup_merged = CrossCameraDuplicateFraction(merged, 0.004);
+    // Like for like: the surfaces both cameras measured.
+    const Overlap overlap = FindOverlap(p.cloud[0], p.cloud[1], merged);
+    ASSERT_EQ(overlap.partners.size(), stats.matched);
+    const double e0 = ScoreCloud(overlap.base_before, p.true_points).accuracy_median_m;
+    const double e1 = ScoreCloud(overlap.partners, p.true_points).accuracy_median_m;
+    const double ef = ScoreCloud(overlap.base_after, p.true_points).accuracy_median_m;
+    const char* name = association == MergeCloudOptions::Association::kKdTree ? "kd" : "proj";
+    std::printf(
+        "%s: completeness (1 cm) cam0 %.4f cam1 %.4f union %.4f merged %.4f; median error "
+        "cam0 %.2f mm cam1 %.2f mm merged %.2f mm; where both measured (%zu fused points): cam0 "
+        "%.2f mm cam1 %.2f mm fused %.2f mm; points %zu + %zu -> %zu (matched %zu, mean score "
+        "%.2f mm); duplicates (4 mm) union %.3f merged %.4f; light |ln| median %.4f p90 %.4f "
+        "within 5%% %.3f\n",
+        name, s0.completeness, s1.completeness, su.completeness, sm.completeness,
+        1e3 * s0.accuracy_median_m, 1e3 * s1.accuracy_median_m, 1e3 * sm.accuracy_median_m,
+        overlap.base_after.size(), 1e3 * e0, 1e3 * e1, 1e3 * ef, p.cloud[0].size(),
+        p.cloud[1].size(), merged.size(), stats.matched, 1e3 * stats.mean_score_m, dup_union,
+        dup_merged, sm.light_log_median_abs, sm.light_log_p90_abs, sm.light_within_5pc);
+    EXPECT_GT(sm.completeness, s0.completeness) << name;
+    EXPECT_GT(sm.completeness, s1.completeness) << name;
+    EXPECT_GE(sm.completeness, 0.98 * su.completeness) << name;
+    EXPECT_LE(ef, std::min(e0, e1)) << name;
+    EXPECT_LE(sm.accuracy_median_m, s0.accuracy_median_m) << name;
+    EXPECT_LT(sm.light_log_median_abs, std::log(1.05)) << name;
+    EXPECT_LT(dup_merged, 0.1 * dup_union) << name;
+    EXPECT_EQ(stats.points_in, p.cloud[0].size() + p.cloud[1].size());
+    EXPECT_EQ(stats.points_out, merged.size());
+    EXPECT_EQ(stats.matched + stats.kept_unmatched, p.cloud[1].size());
+  }
+}
+
+TEST(MergeClouds, FusedLightComesFromTheUnclippedCamera) {
+  // Camera 0 (k = 1) clips where camera 1 (k = 1/4) does not: a clipped point of camera 0 fused
+  // with a certain point of camera 1 carries camera 1's light, which matches the truth.
+  const NdPair& p = Pair();
+  MergeCloudOptions o;
+  o.depth_model = p.scene.sensor.depth_model;
+  const PointCloud7 merged = MergeClouds({p.cloud[0], p.cloud[1]}, o);
+  PointCloud7 rescued;
+  size_t clipped_fused = 0;
+  for (size_t i = 0; i < p.cloud[0].size(); ++i) {
+    const Point7 &before = p.cloud[0].points[i], &after = merged.points[i];
+    if (before.light_certainty > 0 || after.certainty == before.certainty) continue;
+    ++clipped_fused;
+    if (after.light_certainty > 0) rescued.points.push_back(after);
+  }
+  const CloudScore s = ScoreCloud(rescued, p.true_points, 0.02);
+  std::printf("clipped in camera 0 and fused: %zu, now certain: %zu, |ln| median %.4f\n",
+              clipped_fused, rescued.size(), s.light_log_median_abs);
+  ASSERT_GE(clipped_fused, 50u);
+  EXPECT_GT(rescued.size(), clipped_fused / 2);
+  // These points sit beside the bulb, where the light falls steeply with position: 10%.
+  EXPECT_LT(s.light_log_median_abs, std::log(1.10));
+}
+
+TEST(MergeClouds, KeepsDisjointCloudsAndIsDeterministic) {
+  PointCloud7 a, b;
+  for (int i = 0; i < 100; ++i) {
+    Point7 p;
+    p.x = 0.01f * i, p.z = 1, p.certainty = 300;
+    a.points.push_back(p);
+    p.z = 2;  // a metre behind: never the same surface
+    b.points.push_back(p);
+  }
+  MergeCloudStats stats;
+  const PointCloud7 m = MergeClouds({a, b}, {}, &stats);
+  EXPECT_EQ(m.size(), 200u);
+  EXPECT_EQ(stats.matched, 0u);
+  const PointCloud7 m2 = MergeClouds({a, b}, {});
+  EXPECT_EQ(FormatPly(m), FormatPly(m2));
+}
+
+TEST(MergeClouds, FusesByCertaintyAndPrefersTheBetterLightMatch) {
+  // b sits between two base points at equal distance; the light term picks the one of its colour.
+  PointCloud7 a, b;
+  Point7 p;
+  p.z = 1, p.certainty = 300, p.light_certainty = 1;
+  p.x = -0.002f, p.light_r = p.light_g = p.light_b = 0.1f;
+  a.points.push_back(p);
+  p.x = 0.002f, p.light_r = p.light_g = p.light_b = 0.5f;
+  a.points.push_back(p);
+  p.x = 0, p.z = 1.001f, p.certainty = 100, p.light_r = p.light_g = p.light_b = 0.5f;
+  p.camera_id = 1;
+  b.points.push_back(p);
+  const PointCloud7 m = MergeClouds({a, b}, {});
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_FLOAT_EQ(m.points[0].x, -0.002f);  // untouched
+  EXPECT_NEAR(m.points[1].x, (300 * 0.002 + 100 * 0) / 400.0, 1e-7);
+  EXPECT_NEAR(m.points[1].z, (300 * 1 + 100 * 1.001) / 400.0, 1e-6);
+  EXPECT_FLOAT_EQ(m.points[1].certainty, 400);
+  EXPECT_FLOAT_EQ(m.points[1].light_certainty, 2);
+  EXPECT_EQ(m.points[1].camera_id, 0);
+}
+
+TEST(MergeClouds, RejectsBadOptionsAndProjectiveWithoutRig) {
+  MergeCloudOptions o;
+  o.gate_sigmas = 0;
+  EXPECT_THROW(MergeClouds({PointCloud7{}}, o), InputError);
+  MergeCloudOptions proj;
+  proj.association = MergeCloudOptions::Association::kProjective;
+  EXPECT_THROW(MergeClouds({PointCloud7{}}, proj), InputError);
+}
+
+}  // namespace
+}  // namespace hdr3d

@@ -1,0 +1,235 @@
+// hdr3d-backproject: one depth map of a rig camera -> a 7-D point cloud (paper §II-D): eq. 4
+// through the full calibrated depth model, then light from one or several colour cameras of the
+// rig (eq. 5, 9), z-buffered so that hidden points get no colour.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "common/tool.h"
+#include "hdr3d/cloud/backproject.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using hdr3d::InputError;
+
+// "[CAMERA=]FILE": the camera part only when it names a rig camera, so that '=' in a file name
+// without a camera still works.
+std::pair<std::string, std::string> SplitCamera(const std::string& arg, const hdr3d::Rig& rig,
+                                                const std::string& default_camera) {
+  const size_t eq = arg.find('=');
+  if (eq != std::string::npos && rig.Find(arg.substr(0, eq)) >= 0) {
+    return {arg.substr(0, eq), arg.substr(eq + 1)};
+  }
+  return {default_camera, arg};
+}
+
+bool EndsWith(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hdr3d;
+  tool::Tool t("hdr3d-backproject",
+               "Back-project one depth map of a rig camera into a 7-D point cloud PLY in the rig's "
+               "reference frame (paper eq. 4, full model: fx, fy, skew, distortion) and give each "
+               "point the light q = f^-1(p)/k of one or several colour cameras (eq. 5 and 9): "
+               "bilinear, certainty-weighted, fused across cameras by certainty; a point hidden "
+               "from a colour camera (depth buffer) or outside its image gets no light from it.");
+  std::string rig_path, camera, depth_path, model_path, response_path, format_name = "png16", out;
+  std::vector<std::string> frames, radiances, occluder_paths;
+  double z_min = 0, z_max = 1e30;
+  ColourOptions colour_options;
+  bool ascii = false;
+  CLI::App& app = t.app();
+  app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig): sensor models and poses")->required();
+  app.add_option("--camera", camera, "Rig camera whose depth map this is (default: the first)");
+  app.add_option("--depth", depth_path,
+                 "Depth map: depth EXR (hdr3d-convert-depth, hdr3d-merge-depth) or a raw depth "
+                 "image decoded with --depth-model. Default: the depth file of the first --frame "
+                 "of --camera");
+  app.add_option("--depth-model", model_path,
+                 "Depth model YAML (hdr3d-depth-model) for raw depth images");
+  app.add_option("--format", format_name, "Raw depth: png16, kinect-pgm-le, kinect-pgm, sun-rgbd")
+      ->capture_default_str();
+  app.add_option(
+      "--frame", frames,
+      "[CAMERA=]FRAME.yaml (repeatable): an hdr3d-frame whose colour image, decoded with "
+      "--response and divided by its exposure_k, colours the points; CAMERA (default "
+      "--camera) is the rig camera that took it");
+  app.add_option("--radiance", radiances,
+                 "[CAMERA=]RADIANCE.exr (repeatable): an HDR radiance EXR (hdr3d-merge-image) of "
+                 "CAMERA's colour sensor (default --camera); recorded with exposure_k 1");
+  app.add_option("--response", response_path, "Colour response YAML (hdr3d-response) for --frame");
+  app.add_option("--occluders", occluder_paths,
+                 "PLY clouds (rig frame) of surfaces this depth map may lack, added to the colour "
+                 "cameras' depth buffers (e.g. the other camera's cloud)");
+  app.add_option("--z-min-m", z_min, "Keep points with Z above this, metres (eq. 4)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--z-max-m", z_max, "Keep points with Z below this, metres (eq. 4)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--occlusion-rel", colour_options.occlusion_rel,
+                 "Occluded when the point lies more than occlusion-rel * Z + occlusion-m behind "
+                 "the colour camera's depth buffer")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--occlusion-m", colour_options.occlusion_m, "See --occlusion-rel, metres")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--splat-px", colour_options.splat_px,
+                 "Depth-buffer splat: each point covers (splat+1)^2 colour pixels; raise when the "
+                 "colour sensor has more pixels per angle than the depth sensor")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+  app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
+  app.add_option("-o,--out", out, "Output PLY (hdr3d 7-D points, docs/formats.md)")->required();
+
+  return t.Run(argc, argv, [&] {
+    const Rig rig = ReadRigYaml(rig_path);
+    if (camera.empty()) camera = rig.cameras.front().name;
+    const int cam_index = rig.Find(camera);
+    if (cam_index < 0) throw InputError(rig_path, "has no camera '" + camera + "' (--camera)");
+    const RigCamera& cam = rig.cameras[cam_index];
+
+    struct Source {
+      std::string camera, file, kind;  // kind: "frame" or "radiance"
+      double k = 1;
+      std::string image;  // frame: the colour image
+    };
+    std::vector<Source> sources;
+    std::vector<std::string> inputs = {rig_path};
+    for (const std::string& arg : frames) {
+      auto [c, f] = SplitCamera(arg, rig, camera);
+      const FrameInfo info = ReadFrameYaml(f);
+      const bool gives_depth = depth_path.empty() && c == camera && !info.depth_file.empty();
+      if (info.colour_file.empty() && !gives_depth)
+        throw InputError(f, "frame has no colour image");
+      if (gives_depth) {
+        depth_path = (fs::path(f).parent_path() / info.depth_file).string();
+        if (format_name == "png16") format_name = info.depth_format;
+      }
+      inputs.push_back(f);
+      if (!info.colour_file.empty()) {
+        Source s{c, f, "frame", info.colour_exposure_k,
+                 (fs::path(f).parent_path() / info.colour_file).string()};
+        inputs.push_back(s.image);
+        sources.push_back(s);
+      }
+    }
+    for (const std::string& arg : radiances) {
+      auto [c, f] = SplitCamera(arg, rig, camera);
+      sources.push_back({c, f, "radiance", 1, ""});
+      inputs.push_back(f);
+    }
+    if (depth_path.empty()) {
+      throw InputError("--depth", "no depth map: give --depth or a --frame of " + camera +
+                                      " that names a depth image");
+    }
+    inputs.push_back(depth_path);
+    const bool depth_is_exr = EndsWith(depth_path, ".exr");
+    if (!depth_is_exr) {
+      if (model_path.empty()) {
+        throw InputError(depth_path, "is a raw depth image: give --depth-model to decode it");
+      }
+      inputs.push_back(model_path);
+    }
+    bool need_response = false;
+    for (const Source& s : sources) need_response |= s.kind == "frame";
+    if (need_response && response_path.empty()) {
+      throw InputError("--response", "is needed to decode the colour of --frame");
+    }
+    if (need_response) inputs.push_back(response_path);
+    for (const std::string& o : occluder_paths) inputs.push_back(o);
+    t.DeclareIO(inputs, {out});
+
+    const DepthMap depth =
+        depth_is_exr ? ReadDepthExr(depth_path)
+                     : DecodeDepth(ReadRawDepthImage(
+                                       depth_path, ParseDepthImageFormat(format_name, "--format")),
+                                   ReadDepthModelYaml(model_path));
+    if (depth.width() != cam.depth.width() || depth.height() != cam.depth.height()) {
+      throw InputError(depth_path, "is " + std::to_string(depth.width()) + "x" +
+                                       std::to_string(depth.height()) + " but " + camera +
+                                       "'s depth sensor in " + rig_path + " is " +
+                                       std::to_string(cam.depth.width()) + "x" +
+                                       std::to_string(cam.depth.height()));
+    }
+    Response response;
+    if (need_response) response = ReadResponseYaml(response_path);
+    PointCloud7 occluders;
+    for (const std::string& o : occluder_paths) {
+      const PointCloud7 c = ReadPly(o);
+      occluders.points.insert(occluders.points.end(), c.points.begin(), c.points.end());
+    }
+    if (!occluder_paths.empty()) colour_options.extra_occluders = &occluders;
+
+    auto start = std::chrono::steady_clock::now();
+    auto lap = [&](const char* stage) {
+      const auto now = std::chrono::steady_clock::now();
+      t.Time(stage, std::chrono::duration<double>(now - start).count());
+      start = now;
+    };
+    const PixelRays rays(cam.depth);
+    lap("rays");
+    BackProjectOptions bp;
+    bp.z_min_m = z_min;
+    bp.z_max_m = z_max;
+    PointCloud7 cloud =
+        BackProject(depth, rays, cam.ref_from_depth, static_cast<uint16_t>(cam_index), bp);
+    lap("backproject");
+    nlohmann::json per_source = nlohmann::json::array();
+    for (const Source& s : sources) {
+      const RigCamera& c = rig.cameras[rig.Find(s.camera)];
+      RadianceImage radiance;
+      if (s.kind == "frame") {
+        const cv::Mat image = ReadColourImage(s.image);
+        radiance = MergeRadiance({image}, {s.k}, response);
+      } else {
+        radiance = ReadRadianceExr(s.file);
+      }
+      if (radiance.light.cols != c.colour.width() || radiance.light.rows != c.colour.height()) {
+        throw InputError(s.kind == "frame" ? s.image : s.file,
+                         "is " + std::to_string(radiance.light.cols) + "x" +
+                             std::to_string(radiance.light.rows) + " but " + s.camera +
+                             "'s colour sensor in " + rig_path + " is " +
+                             std::to_string(c.colour.width()) + "x" +
+                             std::to_string(c.colour.height()));
+      }
+      const ColourStats st = RegisterColour(radiance, s.k, c.colour, c.ref_from_colour().Inverse(),
+                                            colour_options, &cloud);
+      per_source.push_back({{"camera", s.camera},
+                            {"input", s.file},
+                            {"exposure_k", s.k},
+                            {"coloured", st.coloured},
+                            {"off_image", st.off_image},
+                            {"occluded", st.occluded}});
+    }
+    lap("colour");
+    size_t certain = 0;
+    for (const Point7& p : cloud.points) certain += p.light_certainty > 0;
+    AssignDisplayColours(&cloud);
+    WritePly(out, cloud, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
+    lap("write");
+    t.report()["parameters"] = {{"camera", camera},
+                                {"z_min_m", z_min},
+                                {"z_max_m", z_max},
+                                {"occlusion_rel", colour_options.occlusion_rel},
+                                {"occlusion_m", colour_options.occlusion_m},
+                                {"splat_px", colour_options.splat_px}};
+    t.report()["results"] = {{"points", cloud.size()},
+                             {"depth_pixels", depth.depth_m.total()},
+                             {"points_with_certain_light", certain},
+                             {"colour_sources", per_source}};
+  });
+}

@@ -1,0 +1,139 @@
+// hdr3d-merge-cloud: N 7-D clouds of differently exposed cameras, in the rig's reference frame
+// -> one cloud (paper §IV-E, eq. 10-11): candidates within a gate, the best by the joint spatial
+// and tonal score, matched points fused by certainty, unmatched points kept.
+
+#include <opencv2/core.hpp>
+
+#include "common/tool.h"
+#include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/yaml_io.h"
+
+int main(int argc, char** argv) {
+  using namespace hdr3d;
+  tool::Tool t(
+      "hdr3d-merge-cloud",
+      "Merge N >= 2 7-D point clouds (PLY, rig reference frame; hdr3d-backproject) into one PLY. "
+      "The first cloud is the base and later ones merge into it in order. Per point, candidates "
+      "within the gate are scored by eq. 10-11, I = (w d + c l) / (w + c) with "
+      "w = s_d / (e_a + e_b), c = s_c, d the distance and l the relative light difference in "
+      "metres; the best partner (many-to-one) fuses with it by certainty (position, light, "
+      "exposure); points with no partner are kept with their light. Candidates come from a k-d "
+      "tree (nanoflann) or, with --association projective and --rig, from the base cloud's own "
+      "depth-sensor pixel grid (O(n)).");
+  std::vector<std::string> args;
+  std::string out, rig_path, model_path, association = "kdtree";
+  MergeCloudOptions o;
+  bool ascii = false;
+  CLI::App& app = t.app();
+  app.add_option("inputs", args, "PLY clouds (files, folders, globs or @list.txt), base first")
+      ->required();
+  app.add_option("-o,--out", out, "Output PLY")->required();
+  app.add_option("--association", association,
+                 "kdtree: any geometry; projective: candidates in the 3x3 pixels around the "
+                 "point's projection into each base camera's depth sensor (needs --rig)")
+      ->check(CLI::IsMember({"kdtree", "projective"}))
+      ->capture_default_str();
+  app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig), needed for --association projective");
+  app.add_option("--depth-model", model_path,
+                 "Depth model YAML that produced the clouds' certainties (default: the paper's "
+                 "Kinect model, certainty eq. 7)");
+  app.add_option("--disparity-sigma-codes", o.disparity_sigma_codes,
+                 "Disparity noise incl. quantisation, codes RMS: e(Z) = this / certainty (paper "
+                 "certainty); inverse-variance certainties give e = 1/sqrt(c)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--gate-sigmas", o.gate_sigmas,
+                 "Gate: |Xa - Xb| <= gate * (e_a + e_b) + 2 * spacing * range")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--sample-spacing-rad", o.sample_spacing_rad,
+                 "Angular pixel spacing of the depth sensors, radians (1/fx)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-radius-m", o.max_radius_m, "Never match beyond this distance, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-candidates", o.max_candidates,
+                 "k-d tree: nearest candidates scored per point")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  app.add_option("--s-d-m", o.s_d_m, "Eq. 11 s_d, metres: w = s_d / (e_a + e_b)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--s-c", o.s_c, "Eq. 11 s_c: weight of the light term (0: geometry only)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--light-scale-m", o.light_scale_m,
+                 "Metres that a 100% light difference counts as in the score")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
+
+  return t.Run(argc, argv, [&] {
+    const std::vector<std::string> inputs = tool::ExpandInputs(args, {".ply"});
+    if (inputs.size() < 2) throw InputError("inputs", "need at least 2 clouds to merge");
+    if (association == "projective" && rig_path.empty()) {
+      throw InputError("--association", "projective association needs --rig");
+    }
+    std::vector<std::string> declared = inputs;
+    if (!rig_path.empty()) declared.push_back(rig_path);
+    if (!model_path.empty()) declared.push_back(model_path);
+    t.DeclareIO(declared, {out});
+    Rig rig;
+    if (!rig_path.empty()) rig = ReadRigYaml(rig_path);
+    if (!model_path.empty()) o.depth_model = ReadDepthModelYaml(model_path);
+    o.association = association == "projective" ? MergeCloudOptions::Association::kProjective
+                                                : MergeCloudOptions::Association::kKdTree;
+    std::vector<PointCloud7> clouds;
+    auto start = std::chrono::steady_clock::now();
+    for (const std::string& in : inputs) {
+      clouds.push_back(ReadPly(in));
+      if (association == "projective") {
+        for (const Point7& p : clouds.back().points) {
+          if (p.camera_id >= rig.cameras.size()) {
+            throw InputError(in, "camera",
+                             "a point has camera id " + std::to_string(p.camera_id) + " but " +
+                                 rig_path + " has " + std::to_string(rig.cameras.size()) +
+                                 " cameras");
+          }
+        }
+      }
+    }
+    t.Time("read", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    start = std::chrono::steady_clock::now();
+    MergeCloudStats stats;
+    PointCloud7 merged = MergeClouds(clouds, o, &stats, rig_path.empty() ? nullptr : &rig);
+    t.Time("merge",
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    start = std::chrono::steady_clock::now();
+    AssignDisplayColours(&merged);
+    WritePly(out, merged, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
+    t.Time("write",
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    nlohmann::json per_input = nlohmann::json::array();
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      per_input.push_back({{"input", inputs[i]}, {"points", clouds[i].size()}});
+    }
+    const size_t later = stats.points_in - clouds.front().size();
+    t.report()["parameters"] = {{"association", association},
+                                {"depth_model", o.depth_model.Describe()},
+                                {"disparity_sigma_codes", o.disparity_sigma_codes},
+                                {"gate_sigmas", o.gate_sigmas},
+                                {"sample_spacing_rad", o.sample_spacing_rad},
+                                {"max_radius_m", o.max_radius_m},
+                                {"max_candidates", o.max_candidates},
+                                {"s_d_m", o.s_d_m},
+                                {"s_c", o.s_c},
+                                {"light_scale_m", o.light_scale_m}};
+    t.report()["results"] = {
+        {"inputs", per_input},
+        {"points_in", stats.points_in},
+        {"points_out", stats.points_out},
+        {"matched", stats.matched},
+        {"kept_unmatched", stats.kept_unmatched},
+        {"matched_fraction", later ? double(stats.matched) / double(later) : 0.0},
+        {"mean_score_m", stats.mean_score_m}};
+  });
+}
