@@ -12,6 +12,7 @@ add_library(hdr3d STATIC
   hdr3d/depth/depth_map.cc
   hdr3d/depth/depth_model_fit.cc
   hdr3d/depth/merge_depth.cc
+  hdr3d/depth/depth_filter.cc
   hdr3d/cloud/point_cloud7.cc
   hdr3d/cloud/backproject.cc
   hdr3d/cloud/merge_cloud.cc
@@ -43,6 +44,7 @@ target_link_libraries(hdr3d PRIVATE nanoflann::nanoflann)  # eval/score.cc KD-tr
 # calib/: checkerboard detection and Zhang calibration (OpenCV), joint refinement (Ceres; kept
 # out of the public headers).
 target_link_libraries(hdr3d PRIVATE opencv_calib3d Ceres::ceres)
+target_link_libraries(hdr3d PRIVATE opencv_photo)  # merge_radiance.cc: OpenCV tonemap operators
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

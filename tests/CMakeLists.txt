@@ -18,7 +18,8 @@ endfunction()
 
 hdr3d_add_test(camera_test SOURCES camera/camera_model_test.cc
                LIBS opencv_calib3d)
-hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc depth/merge_depth_test.cc)
+hdr3d_add_test(depth_test SOURCES depth/depth_model_test.cc depth/merge_depth_test.cc
+               depth/depth_filter_test.cc)
 hdr3d_add_test(synth_test SOURCES synth/synth_test.cc LIBS opencv_calib3d opencv_imgproc)
 find_package(OpenCV 4 REQUIRED COMPONENTS photo)
 hdr3d_add_test(photometric_test
@@ -26,6 +27,8 @@ hdr3d_add_test(photometric_test
                        photometric/merge_radiance_test.cc
                LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
 hdr3d_add_test(cloud_test SOURCES cloud/cloud_test.cc LIBS opencv_calib3d)
+hdr3d_add_test(cloud_tools_test SOURCES tools/cloud_tools_test.cc LIBS nlohmann_json::nlohmann_json)
+add_dependencies(cloud_tools_test hdr3d-synth hdr3d-backproject hdr3d-merge-cloud)
 hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
 hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
                LIBS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)

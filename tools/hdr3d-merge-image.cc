@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
@@ -21,10 +22,11 @@ int main(int argc, char** argv) {
                "Merge differently exposed images of one colour sensor into a radiance EXR (R G B "
                "light q = f^-1(p)/k, relative units, plus certainty): per pixel the mean of the "
                "per-exposure estimates weighted by the response's certainty times k^2 "
-               "(Robertson's maximum-likelihood weights).");
+               "(Robertson's maximum-likelihood weights). Two exposures of 8-bit images merge "
+               "through a precomputed comparametric table (the same result, faster).");
   std::vector<std::string> images, frames;
-  std::string exposures_text, response_path, out, tonemap_path;
-  double key = 0.18;
+  std::string exposures_text, response_path, out, tonemap_path, op_name = "reinhard";
+  double key = 0.18, gamma = 2.2, saturation = 1.0;
   CLI::App& app = t.app();
   app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
   app.add_option("--frames", frames,
@@ -36,11 +38,31 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("-o,--out", out, "Output radiance EXR")->required();
   app.add_option("--tonemap", tonemap_path,
-                 "Also write a tonemapped 8-bit PNG (Reinhard global operator, sRGB)");
-  app.add_option("--key", key, "Tonemap: the log-average luminance maps to this")
+                 "Also write a tonemapped 8-bit PNG (as hdr3d-tonemap: by default Reinhard's "
+                 "global operator, sRGB)");
+  app.add_option("--operator", op_name,
+                 "Tonemap operator, as hdr3d-tonemap: reinhard, linear, log, drago, mantiuk, "
+                 "reinhard-devlin")
+      ->check(CLI::IsMember({"reinhard", "linear", "log", "drago", "mantiuk", "reinhard-devlin"}))
+      ->capture_default_str();
+  app.add_option("--key", key, "Tonemap (reinhard, linear): the log-average luminance maps to this")
       ->capture_default_str()
       ->check(CLI::Range(0.001, 1.0));
+  app.add_option("--gamma", gamma, "Tonemap (drago, mantiuk, reinhard-devlin): display gamma")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 10.0));
+  app.add_option("--saturation", saturation, "Tonemap (drago, mantiuk): colour saturation")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
   return t.Run(argc, argv, [&] {
+    // OpenCV's tonemap operators log a one-time MatExpr notice; keep the tool quiet on success.
+    if (!t.verbose()) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+    TonemapOptions tonemap;
+    tonemap.op = ParseTonemapOperator(op_name, "--operator");
+    tonemap.key = key;
+    tonemap.gamma = gamma;
+    tonemap.saturation = saturation;
+    const auto start_read = std::chrono::steady_clock::now();
     std::vector<std::string> files;
     std::vector<double> exposures;
     if (!frames.empty()) {
@@ -76,16 +98,34 @@ int main(int argc, char** argv) {
         throw InputError(f, "differs in size or type from " + files.front());
       }
     }
-    const auto start = std::chrono::steady_clock::now();
+    const auto seconds = [](std::chrono::steady_clock::time_point since) {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+    };
+    t.Time("read", seconds(start_read));
+    auto start = std::chrono::steady_clock::now();
     const RadianceImage radiance = MergeRadiance(mats, exposures, response);
-    t.Time("merge",
-           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    t.Time("merge", seconds(start));
+    start = std::chrono::steady_clock::now();
     WriteRadianceExr(out, radiance);
-    if (!tonemap_path.empty()) WriteImage(tonemap_path, Tonemap(radiance, key));
-    t.report()["parameters"] = {{"exposures", exposures}, {"key", key}};
+    t.Time("write", seconds(start));
+    if (!tonemap_path.empty()) {
+      start = std::chrono::steady_clock::now();
+      const cv::Mat display = Tonemap(radiance, tonemap);
+      t.Time("tonemap", seconds(start));
+      start = std::chrono::steady_clock::now();
+      WriteImage(tonemap_path, display);
+      t.Time("write_tonemap", seconds(start));
+    }
+    t.report()["parameters"] = {{"exposures", exposures},
+                                {"operator", op_name},
+                                {"key", key},
+                                {"gamma", gamma},
+                                {"saturation", saturation}};
     t.report()["results"] = {
         {"width", radiance.light.cols},
         {"height", radiance.light.rows},
+        {"merge_method",
+         MergeRadianceUsesTable(mats, response) ? "comparametric-table" : "general"},
         {"no_certainty_fraction",
          double(cv::countNonZero(radiance.certainty == 0)) / radiance.certainty.total()}};
   });

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "hdr3d/core/error.h"
 #include "hdr3d/eval/score.h"
 #include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/scene_io.h"
@@ -64,6 +65,197 @@ TEST(MergeRadiance, BeatsEverySingleExposureOnItsOwnUnclippedPixels) {
   EXPECT_EQ(cv::norm(Tonemap(merged), tonemapped, cv::NORM_INF), 0);  // deterministic
 }
 
+// Byte equality of two radiance images (light and certainty planes).
+void ExpectSameBits(const RadianceImage& a, const RadianceImage& b, const std::string& what) {
+  ASSERT_EQ(a.light.size(), b.light.size()) << what;
+  ASSERT_EQ(a.light.type(), b.light.type()) << what;
+  ASSERT_TRUE(a.light.isContinuous() && b.light.isContinuous() && a.certainty.isContinuous() &&
+              b.certainty.isContinuous());
+  long long light_diff = 0, cert_diff = 0;
+  const auto *la = a.light.ptr<uint32_t>(), *lb = b.light.ptr<uint32_t>();
+  for (size_t i = 0; i < a.light.total() * a.light.channels(); ++i) light_diff += la[i] != lb[i];
+  const auto *ca = a.certainty.ptr<uint32_t>(), *cb = b.certainty.ptr<uint32_t>();
+  for (size_t i = 0; i < a.certainty.total(); ++i) cert_diff += ca[i] != cb[i];
+  EXPECT_EQ(light_diff, 0) << what << ": light values that differ in any bit";
+  EXPECT_EQ(cert_diff, 0) << what << ": certainty values that differ in any bit";
+}
+
+MergeRadianceOptions With(MergeRadianceOptions::Method method) {
+  MergeRadianceOptions o;
+  o.method = method;
+  return o;
+}
+
+TEST(MergeRadiance, ComparametricTableIsBitIdenticalToTheGeneralMerge) {
+  using Method = MergeRadianceOptions::Method;
+  // Every code pair of every channel once: a 256 x 256 image pair with p1 = row, p2 = column
+  // (channels shifted so that they do not see the same pair at the same pixel), through the
+  // synthetic sensor's non-linear response. This covers the clipped-everywhere fallback too.
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  const synth::Scene scene = ReadSceneYaml(ex + "/scenes/bulb-room.yaml");
+  const Response response = synth::TrueResponse(scene.sensor);
+  cv::Mat a(256, 256, CV_8UC3), b(256, 256, CV_8UC3);
+  for (int y = 0; y < 256; ++y) {
+    for (int x = 0; x < 256; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        a.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((y + 85 * c) % 256);
+        b.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((x + 31 * c) % 256);
+      }
+    }
+  }
+  for (const std::vector<double>& k :
+       std::vector<std::vector<double>>{{1.0, 0.25}, {0.125, 1.0}, {1.0, 1.0}, {3.0, 1.0 / 7}}) {
+    const std::string what =
+        "all code pairs, k = " + std::to_string(k[0]) + ", " + std::to_string(k[1]);
+    const RadianceImage general = MergeRadiance({a, b}, k, response, With(Method::kGeneral));
+    ExpectSameBits(MergeRadiance({a, b}, k, response, With(Method::kComparametricTable)), general,
+                   what);
+    ExpectSameBits(ComparametricMergeTable(k[0], k[1], response).Merge(a, b), general, what);
+  }
+  // A rendered VGA pair of the bulb room (clipped bulb, dark corners), where kAuto takes the table.
+  const Rig rig = ReadRigYaml(ex + "/rig-two-kinects.yaml");
+  const synth::RigRays rays(rig);
+  const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, 0, 1);
+  std::vector<cv::Mat> pair;
+  const std::vector<double> k = {1.0, 0.25};
+  for (size_t i = 0; i < 2; ++i) {
+    synth::Exposure e;
+    e.colour_k = e.ir_k = k[i];
+    pair.push_back(synth::SimulateCapture(scene.sensor, truth, e, 70 + i).colour);
+  }
+  EXPECT_TRUE(MergeRadianceUsesTable(pair, response));
+  const RadianceImage general = MergeRadiance(pair, k, response, With(Method::kGeneral));
+  ExpectSameBits(MergeRadiance(pair, k, response), general, "bulb room VGA");
+  // One channel (grey), and 16-bit codes of a 10-bit response through the general table lookup.
+  std::vector<cv::Mat> grey(2);
+  for (int i = 0; i < 2; ++i) cv::extractChannel(pair[i], grey[i], 1);
+  Response g = response;
+  g.inverse = {response.inverse[1]};
+  g.certainty = {response.certainty[1]};
+  ExpectSameBits(MergeRadiance(grey, k, g, With(Method::kComparametricTable)),
+                 MergeRadiance(grey, k, g, With(Method::kGeneral)), "grey VGA");
+  const Response ten = Response::Linear(10, 1);
+  cv::Mat a16(1024, 1024, CV_16UC1), b16(1024, 1024, CV_16UC1);
+  for (int y = 0; y < 1024; ++y) {
+    for (int x = 0; x < 1024; ++x) {
+      a16.at<uint16_t>(y, x) = static_cast<uint16_t>(y);
+      b16.at<uint16_t>(y, x) = static_cast<uint16_t>(x);
+    }
+  }
+  EXPECT_FALSE(MergeRadianceUsesTable({a16, b16}, ten));  // kAuto: 8 bits at most
+  ExpectSameBits(MergeRadiance({a16, b16}, {1.0, 0.0625}, ten, With(Method::kComparametricTable)),
+                 MergeRadiance({a16, b16}, {1.0, 0.0625}, ten, With(Method::kGeneral)),
+                 "all 10-bit code pairs");
+  // What the table refuses.
+  EXPECT_FALSE(MergeRadianceUsesTable({pair[0], pair[1], pair[0]}, response));
+  EXPECT_THROW(MergeRadiance({pair[0], pair[1], pair[0]}, {1, 0.5, 0.25}, response,
+                             With(Method::kComparametricTable)),
+               InputError);
+  EXPECT_THROW(ComparametricMergeTable(1, 0.5, Response::Linear(12, 1)), InputError);
+  EXPECT_THROW(ComparametricMergeTable(1, 0, response), InputError);
+  cv::Mat too_high = a16.clone();
+  too_high.at<uint16_t>(5, 5) = 1024;
+  EXPECT_THROW(ComparametricMergeTable(1, 0.5, ten).Merge(too_high, b16), InputError);
+  EXPECT_THROW(ComparametricMergeTable(1, 0.5, response).Merge(grey[0], grey[1]), InputError);
+}
+
+// The documented default operator, written out independently: Reinhard global, sRGB, rounding.
+cv::Mat ReferenceReinhard(const cv::Mat& light, double key) {
+  double sum_log = 0;
+  long long n = 0;
+  for (int y = 0; y < light.rows; ++y) {
+    for (int x = 0; x < light.cols; ++x) {
+      const cv::Vec3f q = light.at<cv::Vec3f>(y, x);
+      const double l = 0.2126 * q[2] + 0.7152 * q[1] + 0.0722 * q[0];
+      if (l > 0) sum_log += std::log(l), ++n;
+    }
+  }
+  const double s = key / std::exp(sum_log / n);
+  cv::Mat out(light.size(), CV_8UC3);
+  for (int y = 0; y < light.rows; ++y) {
+    for (int x = 0; x < light.cols; ++x) {
+      const cv::Vec3f q = light.at<cv::Vec3f>(y, x);
+      const double l = (0.0722 * q[0] + 0.7152 * q[1] + 0.2126 * q[2]) * s;
+      for (int c = 0; c < 3; ++c) {
+        const double v = l > 0 ? std::min(1.0, q[c] * ((l / (1 + l)) / l * s)) : 0.0;
+        const double e = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
+        out.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>(std::lround(e * 255));
+      }
+    }
+  }
+  return out;
+}
+
+TEST(Tonemap, DefaultIsTheDocumentedOperatorAndEveryOperatorIsDeterministic) {
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  const synth::Scene scene = ReadSceneYaml(ex + "/scenes/bulb-room.yaml");
+  const Rig rig = ReadRigYaml(ex + "/rig-two-kinects.yaml");
+  const synth::RigRays rays(rig);
+  const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, 0, 1);
+  const RadianceImage radiance{truth.radiance.clone(), cv::Mat1f(truth.radiance.size(), 1.0f)};
+  EXPECT_EQ(cv::norm(Tonemap(radiance), ReferenceReinhard(radiance.light, 0.18), cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(Tonemap(radiance, 0.4), ReferenceReinhard(radiance.light, 0.4), cv::NORM_INF),
+            0);
+  EXPECT_EQ(cv::norm(Tonemap(radiance, TonemapOptions()), Tonemap(radiance), cv::NORM_INF), 0);
+  // 3 million distinct values spread over 6 decades (every display code, many near the codes'
+  // boundaries), against the definition with a pow per value.
+  RadianceImage ramp{cv::Mat(1024, 1024, CV_32FC3), cv::Mat1f(1024, 1024, 1.0f)};
+  for (int i = 0; i < 1024 * 1024 * 3; ++i) {
+    ramp.light.ptr<float>()[i] =
+        static_cast<float>(std::exp(-9.0 + 14.0 * ((i * 7919LL) % 3145728) / 3145728.0));
+  }
+  EXPECT_EQ(cv::norm(Tonemap(ramp), ReferenceReinhard(ramp.light, 0.18), cv::NORM_INF), 0);
+  RadianceImage grey;
+  cv::extractChannel(radiance.light, grey.light, 1);
+  grey.certainty = radiance.certainty;
+  using Op = TonemapOptions::Operator;
+  for (const Op op : {Op::kReinhardGlobal, Op::kLinear, Op::kLog, Op::kDrago, Op::kMantiuk,
+                      Op::kReinhardDevlin}) {
+    TonemapOptions o;
+    o.op = op;
+    EXPECT_EQ(ParseTonemapOperator(ToString(op), "test"), op);
+    const cv::Mat a = Tonemap(radiance, o);
+    ASSERT_EQ(a.type(), CV_8UC3) << ToString(op);
+    ASSERT_EQ(a.size(), radiance.light.size());
+    EXPECT_EQ(cv::norm(a, Tonemap(radiance, o), cv::NORM_INF), 0) << ToString(op);
+    double lo, hi;
+    cv::minMaxLoc(a.reshape(1), &lo, &hi);
+    EXPECT_GT(hi - lo, 150) << ToString(op) << ": uses the display range";
+    cv::Scalar mean = cv::mean(a);
+    EXPECT_GT(mean[1], 40) << ToString(op);
+    EXPECT_LT(mean[1], 230) << ToString(op);
+    const cv::Mat g = Tonemap(grey, o);
+    ASSERT_EQ(g.type(), CV_8UC1) << ToString(op);
+    if (op != Op::kMantiuk) {
+      // Mantiuk's operator works on local contrast; the others are per-pixel functions of the
+      // light: brighter light never gives a darker display value.
+      std::vector<std::pair<float, uint8_t>> pairs;
+      for (int y = 0; y < g.rows; ++y) {
+        for (int x = 0; x < g.cols; ++x)
+          pairs.push_back({grey.light.at<float>(y, x), g.at<uint8_t>(y, x)});
+      }
+      std::sort(pairs.begin(), pairs.end());
+      long long inversions = 0;
+      for (size_t i = 1; i < pairs.size(); ++i) {
+        inversions += pairs[i].first > pairs[i - 1].first && pairs[i].second < pairs[i - 1].second;
+      }
+      EXPECT_EQ(inversions, 0) << ToString(op);
+    }
+  }
+  // The log operator spans exactly the display range between its percentiles.
+  TonemapOptions log;
+  log.op = Op::kLog;
+  const cv::Mat l = Tonemap(grey, log);
+  EXPECT_GT(cv::countNonZero(l == 255), 0);
+  EXPECT_GT(cv::countNonZero(l == 0), 0);
+  // linear clips the bulb; reinhard compresses it.
+  TonemapOptions linear;
+  linear.op = Op::kLinear;
+  EXPECT_GT(cv::countNonZero(Tonemap(grey, linear) == 255),
+            cv::countNonZero(Tonemap(grey, TonemapOptions()) == 255));
+  EXPECT_THROW(ParseTonemapOperator("durand", "--operator"), InputError);
+}
+
 TEST(MergeRadiance, MemorialAgreesWithDebevecsOwnRadianceMap) {
   HDR3D_REQUIRE_DEV_DATA("hdr_debevec_memorial");
   const std::string d = test::DevDataDir() + "/hdr_debevec_memorial/";
@@ -83,6 +275,16 @@ TEST(MergeRadiance, MemorialAgreesWithDebevecsOwnRadianceMap) {
   set.mask = mask;
   const Response response = EstimateResponseRobertson(set, {}).response;
   const RadianceImage merged = MergeRadiance(set.images, set.exposures, response);
+  // A real pair (memorial0063 and memorial0066, 3 stops apart): the comparametric table gives
+  // the general merge's bits.
+  {
+    const std::vector<cv::Mat> pair = {set.images[2], set.images[5]};
+    const std::vector<double> k = {set.exposures[2], set.exposures[5]};
+    EXPECT_TRUE(MergeRadianceUsesTable(pair, response));
+    ExpectSameBits(MergeRadiance(pair, k, response),
+                   MergeRadiance(pair, k, response, With(MergeRadianceOptions::Method::kGeneral)),
+                   "memorial pair");
+  }
   // memorial.hdr has a VIEW= line before "#?RADIANCE", which OpenCV's reader rejects: skip it.
   const std::string bytes = ReadFileBytes(d + "memorial.hdr");
   const size_t start = bytes.find("#?RADIANCE");

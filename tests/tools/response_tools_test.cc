@@ -94,6 +94,69 @@ TEST(MergeDepthTool, MergesASyntheticSequenceAndRefusesBadInput) {
   }
 }
 
+// RMS depth error of `estimate` against `truth` over the pixels both have.
+double DepthRms(const DepthMap& estimate, const DepthMap& truth) {
+  double sq = 0;
+  long long n = 0;
+  for (int y = 0; y < truth.depth_m.rows; ++y) {
+    for (int x = 0; x < truth.depth_m.cols; ++x) {
+      if (!(estimate.depth_m(y, x) > 0) || !(truth.depth_m(y, x) > 0)) continue;
+      const double d = estimate.depth_m(y, x) - truth.depth_m(y, x);
+      sq += d * d;
+      ++n;
+    }
+  }
+  return std::sqrt(sq / std::max<long long>(n, 1));
+}
+
+TEST(MergeDepthTool, SequenceWithTemporalFilterAndHoleFilling) {
+  test::ScratchDir dir;
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  Result synth =
+      RunTool(dir, "hdr3d-synth --scene " + ex + "/scenes/bulb-room.yaml --rig " + ex +
+                       "/rig-two-kinects.yaml --exposures 1,0.25 --frames 8 -o " + dir / "s");
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  std::filesystem::create_directories(dir / "plain");
+  std::filesystem::create_directories(dir / "filtered");
+  const std::string common = "hdr3d-merge-depth '" + dir / "s/kinect0/*.depth.png" +
+                             "' --depth-model " + dir / "s/depth-model.yaml --group 2 --out-dir ";
+  Result plain = RunTool(dir, common + dir / "plain");
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  Result r = RunTool(
+      dir, common + dir / "filtered --temporal 4 --fill-holes 4 --report " + dir / "f.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const DepthMap truth = ReadDepthExr(dir / "s/gt/kinect0.depth.exr");
+  for (const char* name : {"000000", "000002", "000004", "000006"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "filtered/" + name + ".depth.exr")) << name;
+  }
+  const DepthMap first = ReadDepthExr(dir / "plain/000000.depth.exr");
+  const DepthMap last_plain = ReadDepthExr(dir / "plain/000006.depth.exr");
+  const DepthMap last = ReadDepthExr(dir / "filtered/000006.depth.exr");
+  const double e_plain = DepthRms(last_plain, truth), e_filtered = DepthRms(last, truth);
+  std::cout << "merge-depth --group 2 over 4 time steps: RMS " << e_plain << " m merged, "
+            << e_filtered << " m with --temporal 4 --fill-holes 4; valid "
+            << double(cv::countNonZero(last_plain.depth_m)) / truth.depth_m.total() << " -> "
+            << double(cv::countNonZero(last.depth_m)) / truth.depth_m.total() << "\n";
+  EXPECT_LT(e_filtered, 0.8 * e_plain);
+  EXPECT_GT(cv::countNonZero(last.depth_m), cv::countNonZero(last_plain.depth_m));
+  // Filled pixels are marked: depth with count 0.
+  EXPECT_GT(cv::countNonZero((last.depth_m > 0) & (last.count == 0)), 100);
+  EXPECT_EQ(cv::countNonZero((first.depth_m > 0) & (first.count == 0)), 0);
+  EXPECT_NE(test::ReadText(dir / "f.json").find("\"filled_fraction\""), std::string::npos);
+  for (const std::string& bad :
+       {common + dir / "x --group 3",  // 8 inputs are not groups of 3
+        "hdr3d-merge-depth '" + dir / "s/kinect0/*.depth.png" + "' --depth-model " +
+            dir / "s/depth-model.yaml --group 2 -o " + dir / "x.exr",  // 4 groups, one output
+        common + dir / "plain --temporal-hold", common + dir / "plain --temporal 1",
+        common + dir / "plain --fill-holes 33"}) {
+    Result e = RunTool(dir, bad);
+    EXPECT_EQ(e.exit_code, 2) << bad << "\n" << e.err;
+    EXPECT_EQ(Lines(e.err), 1) << e.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
 TEST(MergeImageTool, FramesToRadianceAndTonemap) {
   test::ScratchDir dir;
   const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
@@ -114,6 +177,31 @@ TEST(MergeImageTool, FramesToRadianceAndTonemap) {
   Result tm = RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr -o " + dir / "again.png");
   ASSERT_EQ(tm.exit_code, 0) << tm.err;
   EXPECT_EQ(test::ReadText(dir / "again.png"), test::ReadText(dir / "hdr.png"));
+  // Other operators: quiet (OpenCV's notice silenced), deterministic across thread counts.
+  for (const char* op : {"log", "drago", "mantiuk"}) {
+    const std::string a = dir / (std::string(op) + "1.png"), b = dir / (std::string(op) + "2.png");
+    Result one =
+        RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr --operator " + op + " --threads 1 -o " + a);
+    Result two =
+        RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr --operator " + op + " --threads 2 -o " + b);
+    ASSERT_EQ(one.exit_code, 0) << op << one.err;
+    ASSERT_EQ(two.exit_code, 0) << op << two.err;
+    EXPECT_EQ(one.err + one.out, "") << op;
+    EXPECT_EQ(test::ReadText(a), test::ReadText(b)) << op;
+    EXPECT_NE(test::ReadText(a), test::ReadText(dir / "hdr.png")) << op;
+  }
+  Result bad_op =
+      RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr --operator durand -o " + dir / "x.png");
+  EXPECT_EQ(bad_op.exit_code, 2);
+  EXPECT_EQ(Lines(bad_op.err), 1) << bad_op.err;
+  // Two 8-bit exposures merge through the comparametric table.
+  Result rep =
+      RunTool(dir, "hdr3d-merge-image --frames " + dir / "s/kinect0/000000.yaml " +
+                       dir / "s/kinect0/000001.yaml --response " + dir / "s/gt/response.yaml -o " +
+                       dir / "hdr2.exr --report " + dir / "mi.json");
+  ASSERT_EQ(rep.exit_code, 0) << rep.err;
+  EXPECT_NE(test::ReadText(dir / "mi.json").find("\"comparametric-table\""), std::string::npos);
+  EXPECT_EQ(test::ReadText(dir / "hdr2.exr"), test::ReadText(dir / "hdr.exr"));
   Result bad = RunTool(dir, "hdr3d-merge-image " +
                                 dir /
                                     "s/kinect0/000000.colour.png --exposures 1,2 "

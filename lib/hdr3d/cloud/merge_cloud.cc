@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <nanoflann.hpp>
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
@@ -36,24 +36,36 @@ using KdTree =
     nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PackedPoints, float>,
                                         PackedPoints, 3, uint32_t>;
 
+// Per point, precomputed once: the position uncertainty e (metres, capped at max_radius_m) and
+// the norm of the light (-1 when the light is not certain: the light term then drops out).
+struct Aux {
+  std::vector<float> e, norm;
+};
+
 struct Scorer {
-  const MergeCloudOptions& o;
-  // Score of the pair, or a negative value when it fails the gate.
-  double operator()(const Point7& a, double e_a, const Point7& b, double e_b, double reach_b,
-                    double d2) const {
-    const double gate = std::min(o.max_radius_m, o.gate_sigmas * (e_a + e_b) + reach_b);
+  float max_radius, gate_sigmas, s_d, s_c, light_scale;
+  explicit Scorer(const MergeCloudOptions& o)
+      : max_radius(float(o.max_radius_m)),
+        gate_sigmas(float(o.gate_sigmas)),
+        s_d(float(o.s_d_m)),
+        s_c(float(o.s_c)),
+        light_scale(float(o.light_scale_m)) {}
+  // Eq. 10-11 score of the pair, or a negative value when it fails the gate. A pair that cannot
+  // beat `best` may return early with any value above it (its score is at least w d / (w + c)).
+  float operator()(const Point7& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
+                   float reach_b, float d2, float best) const {
+    const float es = e_a + e_b;
+    const float gate = std::min(max_radius, gate_sigmas * es + reach_b);
     if (d2 > gate * gate) return -1;
-    const double d = std::sqrt(d2);
-    const double w = o.s_d_m / std::max(e_a + e_b, 1e-9);
-    if (!(a.light_certainty > 0 && b.light_certainty > 0) || o.s_c <= 0) return d;
-    const double dr = a.light_r - b.light_r, dg = a.light_g - b.light_g, db = a.light_b - b.light_b;
-    const double na = std::sqrt(double(a.light_r) * a.light_r + double(a.light_g) * a.light_g +
-                                double(a.light_b) * a.light_b);
-    const double nb = std::sqrt(double(b.light_r) * b.light_r + double(b.light_g) * b.light_g +
-                                double(b.light_b) * b.light_b);
-    const double norm = std::max(na, nb);
-    const double l = norm > 0 ? o.light_scale_m * std::sqrt(dr * dr + dg * dg + db * db) / norm : 0;
-    return (w * d + o.s_c * l) / (w + o.s_c);
+    const float d = std::sqrt(d2);
+    if (n_a < 0 || n_b < 0 || s_c <= 0) return d;
+    const float w = s_d / std::max(es, 1e-9f);
+    const float lower = w * d / (w + s_c);
+    if (lower > best) return lower;
+    const float dr = a.light_r - b.light_r, dg = a.light_g - b.light_g, db = a.light_b - b.light_b;
+    const float norm = std::max(n_a, n_b);
+    const float l = norm > 0 ? light_scale * std::sqrt(dr * dr + dg * dg + db * db) / norm : 0.f;
+    return (w * d + s_c * l) / (w + s_c);
   }
 };
 
@@ -80,9 +92,8 @@ void CheckOptions(const MergeCloudOptions& o) {
 }
 
 // For every point of `next`, the index of its best partner in `base` (or -1) and the score.
-void AssociateKdTree(const PointCloud7& base, const std::vector<float>& e_base,
-                     const PointCloud7& next, const std::vector<float>& e_next,
-                     const MergeCloudOptions& o, std::vector<int32_t>* partner,
+void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCloud7& next,
+                     const Aux& aux_next, const MergeCloudOptions& o, std::vector<int32_t>* partner,
                      std::vector<float>* score) {
   thread_local PackedPoints packed;  // reused: a 30 FPS loop should not fault in fresh pages
   packed.xyz.resize(3 * base.size());
@@ -93,98 +104,108 @@ void AssociateKdTree(const PointCloud7& base, const std::vector<float>& e_base,
   }
   KdTree tree(3, packed, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
-  const Scorer scorer{o};
+  const Scorer scorer(o);
   const int kmax = o.max_candidates;
   std::vector<uint32_t> idx(kmax);
   std::vector<float> d2(kmax);
   const nanoflann::SearchParams params(32, 0, false);
   for (size_t j = 0; j < next.size(); ++j) {
     const Point7& b = next.points[j];
-    const double range = std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
-    const double reach = 2 * o.sample_spacing_rad * range;
+    const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
+    const float reach = float(2 * o.sample_spacing_rad) * range;
+    const float e_b = aux_next.e[j], n_b = aux_next.norm[j];
     // e_a is about e_b for the same surface point; search a little wider, gate exactly.
-    const double radius = std::min(o.max_radius_m, o.gate_sigmas * 3 * e_next[j] + reach);
+    const float radius = std::min(float(o.max_radius_m), float(o.gate_sigmas) * 3 * e_b + reach);
     nanoflann::KNNResultSet<float, uint32_t> result(kmax);
     result.init(idx.data(), d2.data());
-    d2[kmax - 1] = static_cast<float>(radius * radius);  // prune everything beyond the radius
+    d2[kmax - 1] = radius * radius;  // prune everything beyond the radius
     const float query[3] = {b.x, b.y, b.z};
     tree.findNeighbors(result, query, params);
     int32_t best = -1;
-    double best_score = std::numeric_limits<double>::infinity();
+    float best_score = std::numeric_limits<float>::infinity();
     for (size_t c = 0; c < result.size(); ++c) {
       const uint32_t i = idx[c];
       const Point7& a = base.points[i];
-      const double dx = double(a.x) - b.x, dy = double(a.y) - b.y, dz = double(a.z) - b.z;
-      const double s = scorer(a, e_base[i], b, e_next[j], reach, dx * dx + dy * dy + dz * dz);
+      const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+      const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach,
+                             dx * dx + dy * dy + dz * dz, best_score);
       if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
         best_score = s;
         best = static_cast<int32_t>(i);
       }
     }
     (*partner)[j] = best;
-    (*score)[j] = best >= 0 ? static_cast<float>(best_score) : 0.f;
+    (*score)[j] = best >= 0 ? best_score : 0.f;
   }
 }
 
-void AssociateProjective(const PointCloud7& base, const std::vector<float>& e_base,
-                         const PointCloud7& next, const std::vector<float>& e_next,
-                         const MergeCloudOptions& o, const Rig& rig, std::vector<int32_t>* partner,
-                         std::vector<float>* score) {
+void AssociateProjective(const PointCloud7& base, const Aux& aux_base, const PointCloud7& next,
+                         const Aux& aux_next, const MergeCloudOptions& o, const Rig& rig,
+                         std::vector<int32_t>* partner, std::vector<float>* score) {
+  // One pixel grid per camera id of the base cloud: the nearest base point per depth pixel.
   struct Grid {
-    Pose depth_from_ref;
-    const CameraModel* model;
-    cv::Mat1i index;
-    cv::Mat1f z;
+    uint16_t id;
+    FastProjector projector;
+    int w, h;
+    std::vector<int32_t> index;
+    std::vector<float> z;
   };
-  std::map<uint16_t, Grid> grids;
+  std::vector<Grid> grids;
+  auto grid_of = [&](uint16_t id, size_t point) -> Grid& {
+    for (Grid& g : grids) {
+      if (g.id == id) return g;
+    }
+    if (id >= rig.cameras.size()) {
+      throw InputError("merge-cloud", "camera_id",
+                       "point " + std::to_string(point) + " has camera id " + std::to_string(id) +
+                           " but the rig has " + std::to_string(rig.cameras.size()) + " cameras");
+    }
+    const RigCamera& cam = rig.cameras[id];
+    const int w = cam.depth.width(), h = cam.depth.height();
+    grids.push_back({id, FastProjector(cam.depth, cam.ref_from_depth.Inverse()), w, h,
+                     std::vector<int32_t>(size_t(w) * h, -1),
+                     std::vector<float>(size_t(w) * h, std::numeric_limits<float>::infinity())});
+    return grids.back();
+  };
+  Grid* last = nullptr;
   for (size_t i = 0; i < base.size(); ++i) {
     const Point7& a = base.points[i];
-    auto it = grids.find(a.camera_id);
-    if (it == grids.end()) {
-      if (a.camera_id >= rig.cameras.size()) {
-        throw InputError("merge-cloud", "camera_id",
-                         "point " + std::to_string(i) + " has camera id " +
-                             std::to_string(a.camera_id) + " but the rig has " +
-                             std::to_string(rig.cameras.size()) + " cameras");
-      }
-      const RigCamera& cam = rig.cameras[a.camera_id];
-      Grid g{
-          cam.ref_from_depth.Inverse(), &cam.depth,
-          cv::Mat1i(cam.depth.height(), cam.depth.width(), -1),
-          cv::Mat1f(cam.depth.height(), cam.depth.width(), std::numeric_limits<float>::infinity())};
-      it = grids.emplace(a.camera_id, std::move(g)).first;
-    }
-    Grid& g = it->second;
-    Eigen::Vector2d px;
-    const Eigen::Vector3d pd = g.depth_from_ref * Eigen::Vector3d(a.x, a.y, a.z);
-    if (!g.model->Project(pd, &px)) continue;
-    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-    if (u < 0 || v < 0 || u >= g.index.cols || v >= g.index.rows) continue;
-    if (pd.z() < g.z(v, u)) {
-      g.z(v, u) = static_cast<float>(pd.z());
-      g.index(v, u) = static_cast<int>(i);
+    Grid& g = last && last->id == a.camera_id ? *last : grid_of(a.camera_id, i);
+    last = &g;
+    float u, v, z;
+    if (!g.projector.Project(a.x, a.y, a.z, &u, &v, &z)) continue;
+    const int ui = static_cast<int>(std::floor(u + 0.5f)),
+              vi = static_cast<int>(std::floor(v + 0.5f));
+    if (ui < 0 || vi < 0 || ui >= g.w || vi >= g.h) continue;
+    const size_t at = size_t(vi) * g.w + ui;
+    if (z < g.z[at]) {
+      g.z[at] = z;
+      g.index[at] = static_cast<int32_t>(i);
     }
   }
-  const Scorer scorer{o};
+  const Scorer scorer(o);
   for (size_t j = 0; j < next.size(); ++j) {
     const Point7& b = next.points[j];
-    const double range = std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
-    const double reach = 2 * o.sample_spacing_rad * range;
+    const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
+    const float reach = float(2 * o.sample_spacing_rad) * range;
+    const float e_b = aux_next.e[j], n_b = aux_next.norm[j];
     int32_t best = -1;
-    double best_score = std::numeric_limits<double>::infinity();
-    for (auto& [id, g] : grids) {
-      Eigen::Vector2d px;
-      if (!g.model->Project(g.depth_from_ref * Eigen::Vector3d(b.x, b.y, b.z), &px)) continue;
-      const int u = static_cast<int>(std::lround(px.x()));
-      const int v = static_cast<int>(std::lround(px.y()));
-      for (int vv = std::max(0, v - 1); vv <= std::min(g.index.rows - 1, v + 1); ++vv) {
-        const int* row = g.index.ptr<int>(vv);
-        for (int uu = std::max(0, u - 1); uu <= std::min(g.index.cols - 1, u + 1); ++uu) {
-          const int i = row[uu];
+    float best_score = std::numeric_limits<float>::infinity();
+    for (const Grid& g : grids) {
+      float uf, vf, zf;
+      if (!g.projector.Project(b.x, b.y, b.z, &uf, &vf, &zf)) continue;
+      const int u = static_cast<int>(std::floor(uf + 0.5f));
+      const int v = static_cast<int>(std::floor(vf + 0.5f));
+      if (u < -1 || v < -1 || u > g.w || v > g.h) continue;
+      for (int vv = std::max(0, v - 1); vv <= std::min(g.h - 1, v + 1); ++vv) {
+        const int32_t* row = g.index.data() + size_t(vv) * g.w;
+        for (int uu = std::max(0, u - 1); uu <= std::min(g.w - 1, u + 1); ++uu) {
+          const int32_t i = row[uu];
           if (i < 0) continue;
           const Point7& a = base.points[i];
-          const double dx = double(a.x) - b.x, dy = double(a.y) - b.y, dz = double(a.z) - b.z;
-          const double s = scorer(a, e_base[i], b, e_next[j], reach, dx * dx + dy * dy + dz * dz);
+          const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+          const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach,
+                                 dx * dx + dy * dy + dz * dz, best_score);
           if (s >= 0 && (s < best_score || (s == best_score && i < best))) {
             best_score = s;
             best = i;
@@ -193,33 +214,39 @@ void AssociateProjective(const PointCloud7& base, const std::vector<float>& e_ba
       }
     }
     (*partner)[j] = best;
-    (*score)[j] = best >= 0 ? static_cast<float>(best_score) : 0.f;
+    (*score)[j] = best >= 0 ? best_score : 0.f;
   }
 }
 
-void Sigmas(const PointCloud7& cloud, const MergeCloudOptions& o, std::vector<float>* e) {
-  e->resize(cloud.size());
+void FillAux(const PointCloud7& cloud, const MergeCloudOptions& o, Aux* aux) {
+  aux->e.resize(cloud.size());
+  aux->norm.resize(cloud.size());
   for (size_t i = 0; i < cloud.size(); ++i) {
-    (*e)[i] = static_cast<float>(std::min<double>(
-        o.max_radius_m,
-        PositionSigmaM(o.depth_model, cloud.points[i].certainty, o.disparity_sigma_codes)));
+    const Point7& p = cloud.points[i];
+    aux->e[i] = static_cast<float>(std::min<double>(
+        o.max_radius_m, PositionSigmaM(o.depth_model, p.certainty, o.disparity_sigma_codes)));
+    aux->norm[i] =
+        p.light_certainty > 0
+            ? std::sqrt(p.light_r * p.light_r + p.light_g * p.light_g + p.light_b * p.light_b)
+            : -1.f;
   }
 }
 
 // Merges `next` into `base`, writing the result to `out` (which must be neither).
 void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
               const Rig* rig, MergeCloudStats* stats, PointCloud7* out) {
-  thread_local std::vector<float> e_base, e_next, score, best_c;
+  thread_local Aux aux_base, aux_next;
+  thread_local std::vector<float> score, best_c;
   thread_local std::vector<int32_t> partner;
-  Sigmas(base, o, &e_base);
-  Sigmas(next, o, &e_next);
+  FillAux(base, o, &aux_base);
+  FillAux(next, o, &aux_next);
   partner.assign(next.size(), -1);
   score.assign(next.size(), 0.f);
   if (!base.points.empty()) {
     if (o.association == MergeCloudOptions::Association::kKdTree) {
-      AssociateKdTree(base, e_base, next, e_next, o, &partner, &score);
+      AssociateKdTree(base, aux_base, next, aux_next, o, &partner, &score);
     } else {
-      AssociateProjective(base, e_base, next, e_next, o, *rig, &partner, &score);
+      AssociateProjective(base, aux_base, next, aux_next, o, *rig, &partner, &score);
     }
   }
   // Fuse in place: each base point keeps running certainty-weighted means.

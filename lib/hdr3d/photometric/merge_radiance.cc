@@ -2,14 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/core.hpp>
+#include <opencv2/photo.hpp>
 
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
+namespace {
 
-RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
-                            const std::vector<double>& exposures, const Response& response) {
+void CheckInputs(const std::vector<cv::Mat>& images, const std::vector<double>& exposures,
+                 const Response& response) {
   if (images.empty() || images.size() != exposures.size()) {
     throw InputError("images", "need one exposure per image, at least one image");
   }
@@ -30,64 +33,95 @@ RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
       throw InputError("exposures", "exposure " + std::to_string(i) + " must be finite and > 0");
     }
   }
-  const size_t n = images.size();
-  const int levels = response.levels();
-  const double k_max = *std::max_element(exposures.begin(), exposures.end());
-  // Per image and code: weight and weight * q, so a sample is two lookups.
-  std::vector<std::vector<float>> wq(n * channels), w(n * channels), cert(n * channels);
-  for (size_t i = 0; i < n; ++i) {
-    for (int c = 0; c < channels; ++c) {
-      const int rc = response.ChannelForBgrIndex(c);
-      auto& a = w[i * channels + c];
-      auto& b = wq[i * channels + c];
-      auto& d = cert[i * channels + c];
-      a.resize(levels);
-      b.resize(levels);
-      d.resize(levels);
-      const double k = exposures[i];
-      for (int p = 0; p < levels; ++p) {
-        const double ct = response.certainty[rc][p];
-        a[p] = static_cast<float>(ct * k * k);
-        b[p] = static_cast<float>(ct * k * k * response.inverse[rc][p] / k);
-        d[p] = static_cast<float>(ct * (k / k_max) * (k / k_max));
+}
+
+// Per image, OpenCV channel and code: the sample's weight certainty * k^2, weight * q, and its
+// share of the output certainty. Both merge methods read these same floats and add them in the
+// same order, which is what makes them bit-identical.
+struct CodeTables {
+  size_t n = 0;
+  int channels = 0, levels = 0;
+  std::vector<std::vector<float>> w, wq, cert;  // [image * channels + channel][code]
+  size_t darkest = 0, brightest = 0;            // fallback order for fully clipped samples
+
+  CodeTables(const std::vector<double>& exposures, const Response& response, int image_channels)
+      : n(exposures.size()), channels(image_channels), levels(response.levels()) {
+    const double k_max = *std::max_element(exposures.begin(), exposures.end());
+    w.resize(n * channels);
+    wq.resize(n * channels);
+    cert.resize(n * channels);
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < channels; ++c) {
+        const int rc = response.ChannelForBgrIndex(c);
+        auto& a = w[i * channels + c];
+        auto& b = wq[i * channels + c];
+        auto& d = cert[i * channels + c];
+        a.resize(levels);
+        b.resize(levels);
+        d.resize(levels);
+        const double k = exposures[i];
+        for (int p = 0; p < levels; ++p) {
+          const double ct = response.certainty[rc][p];
+          a[p] = static_cast<float>(ct * k * k);
+          b[p] = static_cast<float>(ct * k * k * response.inverse[rc][p] / k);
+          d[p] = static_cast<float>(ct * (k / k_max) * (k / k_max));
+        }
       }
     }
+    darkest = std::min_element(exposures.begin(), exposures.end()) - exposures.begin();
+    brightest = std::max_element(exposures.begin(), exposures.end()) - exposures.begin();
   }
-  // Fallback order for fully clipped pixels: darkest exposure first for bright pixels.
-  const size_t darkest = std::min_element(exposures.begin(), exposures.end()) - exposures.begin();
-  const size_t brightest = std::max_element(exposures.begin(), exposures.end()) - exposures.begin();
+
+  // The light of one channel of one pixel whose sample codes are code(i), i < n; adds its
+  // certainty share to *certainty. The single definition of the merge (both methods call it).
+  template <typename CodeOf>
+  float Light(int c, const CodeOf& code, const std::vector<double>& exposures,
+              const Response& response, float* certainty) const {
+    float sw = 0, swq = 0, sc = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const int p = code(i);
+      sw += w[i * channels + c][p];
+      swq += wq[i * channels + c][p];
+      sc += cert[i * channels + c][p];
+    }
+    *certainty += sc;
+    if (sw > 0) return swq / sw;
+    // Clipped everywhere: a bound from the exposure nearest to unclipped.
+    const size_t i = code(darkest) >= levels / 2 ? darkest : brightest;
+    return static_cast<float>(response.inverse[response.ChannelForBgrIndex(c)][code(i)] /
+                              exposures[i]);
+  }
+};
+
+RadianceImage MergeGeneral(const std::vector<cv::Mat>& images, const std::vector<double>& exposures,
+                           const Response& response) {
+  const cv::Mat& first = images[0];
+  const int channels = first.channels();
+  const CodeTables tables(exposures, response, channels);
+  const size_t n = images.size();
+  const int levels = response.levels();
   RadianceImage out;
   out.light.create(first.size(), channels == 3 ? CV_32FC3 : CV_32FC1);
   out.certainty.create(first.size());
   const bool wide = first.depth() == CV_16U;
+  std::vector<const uint8_t*> rows8(n);
+  std::vector<const uint16_t*> rows16(n);
   for (int y = 0; y < first.rows; ++y) {
+    for (size_t i = 0; i < n; ++i) {
+      rows8[i] = images[i].ptr<uint8_t>(y);
+      rows16[i] = images[i].ptr<uint16_t>(y);
+    }
     float* q = out.light.ptr<float>(y);
     float* oc = out.certainty[y];
     for (int x = 0; x < first.cols; ++x) {
       float pixel_cert = 0;
       for (int c = 0; c < channels; ++c) {
-        float sw = 0, swq = 0, sc = 0;
+        const int idx = x * channels + c;
+        const auto code = [&](size_t i) -> int { return wide ? rows16[i][idx] : rows8[i][idx]; };
         for (size_t i = 0; i < n; ++i) {
-          const int idx = x * channels + c;
-          const int code = wide ? images[i].ptr<uint16_t>(y)[idx] : images[i].ptr<uint8_t>(y)[idx];
-          if (code >= levels) throw InputError("images", "code exceeds the response's bits");
-          sw += w[i * channels + c][code];
-          swq += wq[i * channels + c][code];
-          sc += cert[i * channels + c][code];
+          if (code(i) >= levels) throw InputError("images", "code exceeds the response's bits");
         }
-        if (sw > 0) {
-          q[x * channels + c] = swq / sw;
-        } else {
-          // Clipped everywhere: a bound from the exposure nearest to unclipped.
-          const int rc = response.ChannelForBgrIndex(c);
-          const int idx = x * channels + c;
-          const auto code_of = [&](size_t i) {
-            return wide ? images[i].ptr<uint16_t>(y)[idx] : images[i].ptr<uint8_t>(y)[idx];
-          };
-          const size_t i = code_of(darkest) >= levels / 2 ? darkest : brightest;
-          q[x * channels + c] = static_cast<float>(response.inverse[rc][code_of(i)] / exposures[i]);
-        }
-        pixel_cert += sc;
+        q[idx] = tables.Light(c, code, exposures, response, &pixel_cert);
       }
       oc[x] = pixel_cert / channels;
     }
@@ -95,37 +129,376 @@ RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
   return out;
 }
 
-cv::Mat Tonemap(const RadianceImage& radiance, double key) {
-  const cv::Mat& light = radiance.light;
+}  // namespace
+
+bool MergeRadianceUsesTable(const std::vector<cv::Mat>& images, const Response& response) {
+  if (images.size() != 2 || response.bits > 8) return false;
+  const double entries = double(response.levels()) * response.levels();
+  return entries <= double(images[0].total());
+}
+
+RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
+                            const std::vector<double>& exposures, const Response& response,
+                            const MergeRadianceOptions& options) {
+  CheckInputs(images, exposures, response);
+  const bool table = options.method == MergeRadianceOptions::Method::kComparametricTable ||
+                     (options.method == MergeRadianceOptions::Method::kAuto &&
+                      MergeRadianceUsesTable(images, response));
+  if (!table) return MergeGeneral(images, exposures, response);
+  if (images.size() != 2) {
+    throw InputError("images", "the comparametric table merges exactly two exposures");
+  }
+  return ComparametricMergeTable(exposures[0], exposures[1], response).Merge(images[0], images[1]);
+}
+
+ComparametricMergeTable::ComparametricMergeTable(double exposure_1, double exposure_2,
+                                                 const Response& response) {
+  if (response.bits > 10) {
+    throw InputError("--response", "the comparametric table takes at most 10 bits, not " +
+                                       std::to_string(response.bits));
+  }
+  const std::vector<double> exposures = {exposure_1, exposure_2};
+  for (size_t i = 0; i < 2; ++i) {
+    if (!std::isfinite(exposures[i]) || !(exposures[i] > 0)) {
+      throw InputError("exposures", "exposure " + std::to_string(i) + " must be finite and > 0");
+    }
+  }
+  levels_ = response.levels();
+  channels_ = response.channels();
+  const CodeTables tables(exposures, response, channels_);
+  entries_.resize(size_t(channels_) * levels_ * levels_);
+  for (int c = 0; c < channels_; ++c) {
+    for (int p1 = 0; p1 < levels_; ++p1) {
+      Entry* row = &entries_[(size_t(c) * levels_ + p1) * levels_];
+      for (int p2 = 0; p2 < levels_; ++p2) {
+        const auto code = [&](size_t i) { return i == 0 ? p1 : p2; };
+        float certainty = 0;
+        row[p2].light = tables.Light(c, code, exposures, response, &certainty);
+        row[p2].certainty = certainty;
+      }
+    }
+  }
+}
+
+RadianceImage ComparametricMergeTable::Merge(const cv::Mat& image_1, const cv::Mat& image_2) const {
+  const int channels = image_1.channels();
+  if ((image_1.depth() != CV_8U && image_1.depth() != CV_16U) || channels != channels_) {
+    throw InputError("images", "must be 8- or 16-bit with " + std::to_string(channels_) +
+                                   " channel(s), as the response");
+  }
+  if (image_2.size() != image_1.size() || image_2.type() != image_1.type()) {
+    throw InputError("images", "image 1 differs in size or type");
+  }
+  RadianceImage out;
+  out.light.create(image_1.size(), channels == 3 ? CV_32FC3 : CV_32FC1);
+  out.certainty.create(image_1.size());
+  const bool wide = image_1.depth() == CV_16U;
+  const int levels = levels_;
+  const Entry* entries = entries_.data();
+  for (int y = 0; y < image_1.rows; ++y) {
+    float* q = out.light.ptr<float>(y);
+    float* oc = out.certainty[y];
+    if (!wide && levels == 256) {  // the common case: 8-bit codes index the table directly
+      const uint8_t* a = image_1.ptr<uint8_t>(y);
+      const uint8_t* b = image_2.ptr<uint8_t>(y);
+      if (channels == 3) {
+        const Entry* t0 = entries;
+        const Entry* t1 = entries + 256 * 256;
+        const Entry* t2 = entries + 2 * 256 * 256;
+        for (int x = 0; x < image_1.cols; ++x) {
+          const int i = 3 * x;
+          const Entry e0 = t0[(a[i] << 8) | b[i]];
+          const Entry e1 = t1[(a[i + 1] << 8) | b[i + 1]];
+          const Entry e2 = t2[(a[i + 2] << 8) | b[i + 2]];
+          q[i] = e0.light;
+          q[i + 1] = e1.light;
+          q[i + 2] = e2.light;
+          float pixel_cert = 0;
+          pixel_cert += e0.certainty;
+          pixel_cert += e1.certainty;
+          pixel_cert += e2.certainty;
+          oc[x] = pixel_cert / 3;
+        }
+      } else {
+        for (int x = 0; x < image_1.cols; ++x) {
+          const Entry e = entries[(a[x] << 8) | b[x]];
+          q[x] = e.light;
+          float pixel_cert = 0;
+          pixel_cert += e.certainty;
+          oc[x] = pixel_cert / 1;
+        }
+      }
+      continue;
+    }
+    const uint8_t* a8 = image_1.ptr<uint8_t>(y);
+    const uint8_t* b8 = image_2.ptr<uint8_t>(y);
+    const uint16_t* a16 = image_1.ptr<uint16_t>(y);
+    const uint16_t* b16 = image_2.ptr<uint16_t>(y);
+    for (int x = 0; x < image_1.cols; ++x) {
+      float pixel_cert = 0;
+      for (int c = 0; c < channels; ++c) {
+        const int i = x * channels + c;
+        const int p1 = wide ? a16[i] : a8[i], p2 = wide ? b16[i] : b8[i];
+        if (p1 >= levels || p2 >= levels) {
+          throw InputError("images", "code exceeds the response's bits");
+        }
+        const Entry& e = entries[(size_t(c) * levels + p1) * levels + p2];
+        q[i] = e.light;
+        pixel_cert += e.certainty;
+      }
+      oc[x] = pixel_cert / channels;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+double Luminance(const float* q, int channels) {
+  return channels == 3 ? 0.0722 * q[0] + 0.7152 * q[1] + 0.2126 * q[2] : double(q[0]);
+}
+
+// exp(mean log L) over the pixels with L > 0; 0 when there are none.
+double LogAverageLuminance(const cv::Mat& light) {
   const int channels = light.channels();
-  auto luminance = [&](const float* q) {
-    return channels == 3 ? 0.0722 * q[0] + 0.7152 * q[1] + 0.2126 * q[2] : double(q[0]);
-  };
   double sum_log = 0;
   long long n = 0;
   for (int y = 0; y < light.rows; ++y) {
     const float* q = light.ptr<float>(y);
     for (int x = 0; x < light.cols; ++x) {
-      const double l = luminance(q + x * channels);
+      const double l = Luminance(q + x * channels, channels);
       if (l > 0) {
         sum_log += std::log(l);
         ++n;
       }
     }
   }
-  const double scale = n > 0 ? key / std::exp(sum_log / n) : 1.0;
+  return n > 0 ? std::exp(sum_log / n) : 0.0;
+}
+
+// The 8-bit sRGB code of a linear value (clamped to [0, 1]): the definition.
+uint8_t Srgb8(double v) {
+  v = std::clamp(v, 0.0, 1.0);
+  const double s = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
+  return static_cast<uint8_t>(std::lround(s * 255));
+}
+
+// Srgb8 without a pow per value, with the same result for every input: Srgb8 is non-decreasing,
+// so it is fixed by the smallest double at which each code starts, found by bisection over the
+// ordered bit patterns of the doubles in [0, 1]; a coarse table gives the code at the start of
+// each 1/4096 bin, and at most a few comparisons step up from there.
+class Srgb8Encoder {
+ public:
+  Srgb8Encoder() {
+    const auto bits = [](double v) {
+      uint64_t b;
+      std::memcpy(&b, &v, sizeof b);
+      return b;
+    };
+    const auto value = [](uint64_t b) {
+      double v;
+      std::memcpy(&v, &b, sizeof v);
+      return v;
+    };
+    starts_[0] = 0;
+    for (int n = 1; n < 256; ++n) {
+      uint64_t lo = bits(0.0), hi = bits(1.0);  // Srgb8(lo) < n <= Srgb8(hi)
+      while (hi - lo > 1) {
+        const uint64_t mid = lo + (hi - lo) / 2;
+        (Srgb8(value(mid)) >= n ? hi : lo) = mid;
+      }
+      starts_[n] = value(hi);
+    }
+    for (int b = 0; b <= kBins; ++b) bin_codes_[b] = Srgb8(double(b) / kBins);
+  }
+
+  uint8_t operator()(double v) const {
+    v = std::clamp(v, 0.0, 1.0);
+    int code = bin_codes_[static_cast<int>(v * kBins)];
+    while (code < 255 && v >= starts_[code + 1]) ++code;
+    return static_cast<uint8_t>(code);
+  }
+
+ private:
+  static constexpr int kBins = 4096;
+  double starts_[256];
+  uint8_t bin_codes_[kBins + 1];
+};
+
+const Srgb8Encoder& SrgbEncoder() {
+  static const Srgb8Encoder encoder;  // immutable once built
+  return encoder;
+}
+
+uint8_t Linear8(double v) {
+  return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255));
+}
+
+// Display value linear in log luminance between the 0.1th and 99.9th percentiles.
+cv::Mat TonemapLog(const cv::Mat& light) {
+  const int channels = light.channels();
+  std::vector<double> logs;
+  logs.reserve(light.total());
+  for (int y = 0; y < light.rows; ++y) {
+    const float* q = light.ptr<float>(y);
+    for (int x = 0; x < light.cols; ++x) {
+      const double l = Luminance(q + x * channels, channels);
+      if (l > 0) logs.push_back(std::log(l));
+    }
+  }
+  double lo = 0, hi = 1;
+  if (!logs.empty()) {
+    const auto at = [&](double f) {
+      auto it = logs.begin() + static_cast<long>(std::floor(f * (logs.size() - 1)));
+      std::nth_element(logs.begin(), it, logs.end());
+      return *it;
+    };
+    lo = at(0.001);
+    hi = at(0.999);
+    if (!(hi > lo)) hi = lo + 1;  // a flat image: everything at the bottom of the range
+  }
   cv::Mat out(light.size(), channels == 3 ? CV_8UC3 : CV_8UC1);
   for (int y = 0; y < light.rows; ++y) {
     const float* q = light.ptr<float>(y);
     uint8_t* o = out.ptr<uint8_t>(y);
     for (int x = 0; x < light.cols; ++x) {
-      const double l = luminance(q + x * channels) * scale;
-      const double ratio = l > 0 ? (l / (1 + l)) / l * scale : 0;
-      for (int c = 0; c < channels; ++c) {
-        const double v = std::clamp(q[x * channels + c] * ratio, 0.0, 1.0);
-        const double s = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
-        o[x * channels + c] = static_cast<uint8_t>(std::lround(s * 255));
+      const double l = Luminance(q + x * channels, channels);
+      const double v = l > 0 ? std::clamp((std::log(l) - lo) / (hi - lo), 0.0, 1.0) : 0.0;
+      for (int c = 0; c < channels; ++c)
+        o[x * channels + c] = Linear8(l > 0 ? v * q[x * channels + c] / l : 0.0);
+    }
+  }
+  return out;
+}
+
+// OpenCV's operators take B G R float light; they take logarithms, so non-positive light is
+// raised to a floor far below the darkest positive pixel. A fresh operator per call: OpenCV's
+// TonemapReinhard changes its own intensity parameter in process(). Their parallel parts are
+// per pixel and their sums serial, so the result does not depend on the thread count.
+cv::Mat TonemapOpenCv(const cv::Mat& light, const TonemapOptions& options) {
+  cv::Mat bgr;
+  if (light.channels() == 3) {
+    bgr = light.clone();
+  } else {
+    cv::merge(std::vector<cv::Mat>{light, light, light}, bgr);
+  }
+  double min_positive = 0;
+  for (int y = 0; y < bgr.rows; ++y) {
+    const float* q = bgr.ptr<float>(y);
+    for (int i = 0; i < bgr.cols * 3; ++i) {
+      if (q[i] > 0 && (min_positive == 0 || q[i] < min_positive)) min_positive = q[i];
+    }
+  }
+  const float floor_value = static_cast<float>(min_positive > 0 ? min_positive / 16 : 1e-6);
+  cv::max(bgr, floor_value, bgr);
+  const float gamma = static_cast<float>(options.gamma);
+  const float saturation = static_cast<float>(options.saturation);
+  cv::Ptr<cv::Tonemap> op;
+  switch (options.op) {
+    case TonemapOptions::Operator::kDrago:
+      op = cv::createTonemapDrago(gamma, saturation, 0.85f);
+      break;
+    case TonemapOptions::Operator::kMantiuk:
+      op = cv::createTonemapMantiuk(gamma, 0.7f, saturation);
+      break;
+    default:
+      op = cv::createTonemapReinhard(gamma, 0.0f, 1.0f, 0.0f);
+      break;
+  }
+  cv::Mat mapped;
+  op->process(bgr, mapped);
+  // The operators first normalise by the image's minimum and maximum and later divide each
+  // channel by the luminance: 0 / 0 at a pixel whose every channel is the minimum. Such a pixel
+  // gets the operators' limit there, the bottom of the display range.
+  double darkest = 0;
+  cv::minMaxLoc(bgr.reshape(1), &darkest);
+  cv::Mat out(light.size(), CV_8UC3);
+  for (int y = 0; y < mapped.rows; ++y) {
+    const float* m = mapped.ptr<float>(y);
+    const float* q = bgr.ptr<float>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < mapped.cols; ++x) {
+      const int i = 3 * x;
+      const bool singular = q[i] == darkest && q[i + 1] == darkest && q[i + 2] == darkest;
+      for (int c = 0; c < 3; ++c) {
+        o[i + c] = singular || !std::isfinite(m[i + c]) ? 0 : Linear8(m[i + c]);
       }
+    }
+  }
+  if (light.channels() == 1) {
+    cv::Mat grey;
+    cv::extractChannel(out, grey, 1);
+    return grey;
+  }
+  return out;
+}
+
+}  // namespace
+
+namespace {
+const std::pair<TonemapOptions::Operator, const char*> kOperatorNames[] = {
+    {TonemapOptions::Operator::kReinhardGlobal, "reinhard"},
+    {TonemapOptions::Operator::kLinear, "linear"},
+    {TonemapOptions::Operator::kLog, "log"},
+    {TonemapOptions::Operator::kDrago, "drago"},
+    {TonemapOptions::Operator::kMantiuk, "mantiuk"},
+    {TonemapOptions::Operator::kReinhardDevlin, "reinhard-devlin"},
+};
+}  // namespace
+
+TonemapOptions::Operator ParseTonemapOperator(const std::string& name, const std::string& source) {
+  std::string known;
+  for (const auto& [op, text] : kOperatorNames) {
+    if (name == text) return op;
+    known += std::string(known.empty() ? "" : ", ") + text;
+  }
+  throw InputError(source, "unknown tonemap operator '" + name + "' (known: " + known + ")");
+}
+
+const char* ToString(TonemapOptions::Operator op) {
+  for (const auto& [o, text] : kOperatorNames) {
+    if (o == op) return text;
+  }
+  return "?";
+}
+
+cv::Mat Tonemap(const RadianceImage& radiance, double key) {
+  TonemapOptions options;
+  options.key = key;
+  return Tonemap(radiance, options);
+}
+
+cv::Mat Tonemap(const RadianceImage& radiance, const TonemapOptions& options) {
+  const cv::Mat& light = radiance.light;
+  if (light.empty() || light.depth() != CV_32F ||
+      (light.channels() != 1 && light.channels() != 3)) {
+    throw InputError("radiance", "light must be float with 1 or 3 channels");
+  }
+  if (!std::isfinite(options.key) || !(options.key > 0) || !std::isfinite(options.gamma) ||
+      !(options.gamma > 0) || !std::isfinite(options.saturation) || !(options.saturation >= 0)) {
+    throw InputError("tonemap", "key and gamma must be > 0, saturation >= 0");
+  }
+  using Op = TonemapOptions::Operator;
+  if (options.op == Op::kLog) return TonemapLog(light);
+  if (options.op == Op::kDrago || options.op == Op::kMantiuk || options.op == Op::kReinhardDevlin) {
+    return TonemapOpenCv(light, options);
+  }
+  const int channels = light.channels();
+  const double average = LogAverageLuminance(light);
+  const double scale = average > 0 ? options.key / average : 1.0;
+  const bool linear = options.op == Op::kLinear;
+  const Srgb8Encoder& srgb = SrgbEncoder();
+  cv::Mat out(light.size(), channels == 3 ? CV_8UC3 : CV_8UC1);
+  for (int y = 0; y < light.rows; ++y) {
+    const float* q = light.ptr<float>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < light.cols; ++x) {
+      double ratio = scale;
+      if (!linear) {
+        const double l = Luminance(q + x * channels, channels) * scale;
+        ratio = l > 0 ? (l / (1 + l)) / l * scale : 0;
+      }
+      for (int c = 0; c < channels; ++c) o[x * channels + c] = srgb(q[x * channels + c] * ratio);
     }
   }
   return out;

@@ -4,6 +4,7 @@
 // q_i = f^-1(p_i) / k_i (Mann & Picard; Robertson's maximum-likelihood weights).
 
 #include <opencv2/core/mat.hpp>
+#include <string>
 #include <vector>
 
 #include "hdr3d/photometric/radiance_image.h"
@@ -11,17 +12,100 @@
 
 namespace hdr3d {
 
+struct MergeRadianceOptions {
+  enum class Method {
+    kAuto,     // the comparametric table when it applies and pays (see MergeRadiance), else general
+    kGeneral,  // per pixel, per exposure: two lookups and a sum (any number of exposures)
+    kComparametricTable,  // two exposures only: one lookup per pixel and channel
+  };
+  Method method = Method::kAuto;
+};
+
 // images: same size and type, 8- or 16-bit, 1 or 3 channels (B G R), codes within the
 // response's bits; exposures k_i > 0. Weight of a sample: certainty(p) * k^2 (Robertson's
 // inverse-variance weighting of q = f^-1(p)/k). A pixel clipped in every exposure keeps the
 // bound its least-clipped sample gives (darkest image if bright, brightest if dark) with
 // certainty 0. The output certainty is sum_i certainty(p_i) (k_i / k_max)^2. Throws InputError
 // on mismatched inputs.
+//
+// Both methods give bit-identical results. kAuto takes the comparametric table for two
+// exposures of a response of at most 8 bits when the table (levels^2 entries per channel) is no
+// larger than the image; kComparametricTable throws InputError for more than two images or a
+// response of more than 10 bits.
 RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
-                            const std::vector<double>& exposures, const Response& response);
+                            const std::vector<double>& exposures, const Response& response,
+                            const MergeRadianceOptions& options = {});
+
+// True when MergeRadiance with Method::kAuto takes the comparametric table for these inputs.
+bool MergeRadianceUsesTable(const std::vector<cv::Mat>& images, const Response& response);
+
+// Ali & Mann's comparametric lookup for a pair of exposures: for every code pair (p1, p2) of
+// each channel, the merged light q and certainty that MergeRadiance's general method computes,
+// precomputed (8-bit: 256 x 256 entries per channel, 0.5 MiB), so that merging is one lookup per
+// pixel and channel. Build it once per exposure pair and response, and merge many frames with it
+// (a light/dark video). The result is bit-identical to MergeRadiance({image_1, image_2},
+// {exposure_1, exposure_2}, response) with Method::kGeneral.
+class ComparametricMergeTable {
+ public:
+  // Throws InputError for a response of more than 10 bits (16 MiB per channel) or exposures
+  // that are not finite and > 0.
+  ComparametricMergeTable(double exposure_1, double exposure_2, const Response& response);
+
+  // Images as for MergeRadiance, with the response's channel count. Throws InputError on
+  // mismatched sizes or types, or codes beyond the response's bits.
+  RadianceImage Merge(const cv::Mat& image_1, const cv::Mat& image_2) const;
+
+  int levels() const { return levels_; }
+  int channels() const { return channels_; }
+
+ private:
+  struct Entry {
+    float light;
+    float certainty;  // this channel's share: sum_i certainty(p_i) (k_i / k_max)^2
+  };
+  int levels_ = 0;
+  int channels_ = 0;
+  std::vector<Entry> entries_;  // [OpenCV channel][p1][p2]
+};
+
+// Display operators for an HDR radiance image; every one is deterministic (the same input gives
+// the same bytes whatever the thread count).
+struct TonemapOptions {
+  enum class Operator {
+    // Reinhard's global operator (the default): the log-average luminance maps to `key`,
+    // L' = L s / (1 + L s), colour scaled by L'/L, then the sRGB curve.
+    kReinhardGlobal,
+    // A plain exposure: light scaled so that the log-average luminance maps to `key`, clipped
+    // at 1, sRGB curve (what one well-exposed shot would show).
+    kLinear,
+    // Display value linear in log luminance between the 0.1th and 99.9th percentiles of the
+    // positive luminances (0 below, 1 above), colour scaled by value/L; no sRGB curve.
+    kLog,
+    // OpenCV's photo module, each ending in OpenCV's min-max normalisation and gamma `gamma`:
+    // cv::TonemapDrago (Drago et al. 2003, bias 0.85), cv::TonemapMantiuk (Mantiuk et al. 2006,
+    // contrast scale 0.7) and cv::TonemapReinhard (Reinhard & Devlin 2005: intensity 0, light
+    // adaptation 1, colour adaptation 0). OpenCV 4 logs a one-time MatExpr notice through its
+    // logger when they run (tools lower OpenCV's log level to errors).
+    kDrago,
+    kMantiuk,
+    kReinhardDevlin,
+  };
+  Operator op = Operator::kReinhardGlobal;
+  double key = 0.18;        // kReinhardGlobal, kLinear
+  double gamma = 2.2;       // the OpenCV operators
+  double saturation = 1.0;  // kDrago, kMantiuk
+};
+
+// Operator names as the tools spell them: reinhard (kReinhardGlobal), linear, log, drago,
+// mantiuk, reinhard-devlin. Parse throws InputError naming `source` for any other name.
+TonemapOptions::Operator ParseTonemapOperator(const std::string& name, const std::string& source);
+const char* ToString(TonemapOptions::Operator op);
 
 // A deterministic global tonemap to 8-bit sRGB for display (Reinhard's global operator): the
 // log-average luminance maps to `key`, L' = L s / (1 + L s), colour scaled by L'/L, sRGB curve.
 cv::Mat Tonemap(const RadianceImage& radiance, double key = 0.18);
+
+// Any of the operators above, to 8 bits (CV_8UC3 B G R, or CV_8UC1 for grey light).
+cv::Mat Tonemap(const RadianceImage& radiance, const TonemapOptions& options);
 
 }  // namespace hdr3d

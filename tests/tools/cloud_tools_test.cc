@@ -1,0 +1,136 @@
+// hdr3d-backproject and hdr3d-merge-cloud as a user runs them on an hdr3d-synth ND-pair capture.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "hdr3d/eval/score.h"
+#include "hdr3d/io/ply_io.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+using test::RunTool;
+using Result = test::ToolResult;
+
+const std::string kExamples = std::string(HDR3D_SOURCE_DIR) + "/examples";
+
+// One ND-pair capture shared by the tests of this file, written once per process into its own
+// folder (a ScratchDir is named after the running test, which the tests' own folders also are).
+struct SharedCapture {
+  std::filesystem::path root = std::filesystem::temp_directory_path() /
+                               ("hdr3d-test-cloud-tools-capture-" + std::to_string(::getpid()));
+  SharedCapture() {
+    std::filesystem::remove_all(root);
+    std::filesystem::create_directories(root);
+    const std::string cmd = std::string(HDR3D_TOOLS_DIR) + "/hdr3d-synth --scene " + kExamples +
+                            "/scenes/bulb-room.yaml --rig " + kExamples +
+                            "/rig-two-kinects.yaml --mode nd-pair --exposures 1 "
+                            "--nd-transmission 1,0.25 -o " +
+                            (root / "nd").string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  ~SharedCapture() { std::filesystem::remove_all(root); }
+  std::string operator/(const std::string& name) const { return (root / name).string(); }
+};
+
+const SharedCapture& Capture() {
+  static const SharedCapture capture;
+  return capture;
+}
+
+std::string Backproject(const SharedCapture& cap, const std::string& camera,
+                        const std::string& other, const std::string& out) {
+  const std::string nd = cap / "nd";
+  return "hdr3d-backproject --rig " + nd + "/rig.yaml --camera " + camera + " --depth-model " + nd +
+         "/depth-model.yaml --frame " + nd + "/" + camera + "/000000.yaml --frame " + other + "=" +
+         nd + "/" + other + "/000000.yaml --response " + nd + "/gt/response.yaml -o " + out;
+}
+
+TEST(CloudTools, BackprojectAndMergeTheNdPair) {
+  const SharedCapture& cap = Capture();
+  test::ScratchDir dir;
+  for (const auto& [c, o] : {std::pair{"kinect0", "kinect1"}, std::pair{"kinect1", "kinect0"}}) {
+    const Result r = RunTool(dir, Backproject(cap, c, o, dir / (std::string(c) + ".ply")) +
+                                      " --report " + dir / (std::string(c) + ".json"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.err, "");
+    EXPECT_EQ(r.out, "");
+  }
+  const nlohmann::json rep = nlohmann::json::parse(test::ReadText(dir / "kinect0.json"));
+  ASSERT_EQ(rep["results"]["colour_sources"].size(), 2u);
+  EXPECT_GT(rep["results"]["colour_sources"][1]["occluded"].get<int>(), 0);
+  const Result m = RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
+                                    " --depth-model " + cap / "nd/depth-model.yaml -o " +
+                                    dir / "merged.ply --report " + dir / "merge.json");
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  const PointCloud7 truth = ReadPly(cap / "nd/gt/points.ply");
+  const PointCloud7 a = ReadPly(dir / "kinect0.ply"), b = ReadPly(dir / "kinect1.ply");
+  const PointCloud7 merged = ReadPly(dir / "merged.ply");
+  const CloudScore sa = ScoreCloud(a, truth), sb = ScoreCloud(b, truth),
+                   sm = ScoreCloud(merged, truth);
+  EXPECT_GT(sm.completeness, sa.completeness);
+  EXPECT_GT(sm.completeness, sb.completeness);
+  EXPECT_LT(merged.size(), a.size() + b.size());
+  EXPECT_LT(sm.light_log_median_abs, 0.05);
+  const nlohmann::json mr = nlohmann::json::parse(test::ReadText(dir / "merge.json"));
+  EXPECT_EQ(mr["results"]["points_out"].get<size_t>(), merged.size());
+  EXPECT_EQ(mr["results"]["points_in"].get<size_t>(), a.size() + b.size());
+  EXPECT_GT(mr["results"]["matched_fraction"].get<double>(), 0.2);
+  // Deterministic: the same inputs give the same bytes; projective association also works.
+  ASSERT_EQ(
+      RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
+                       " --depth-model " + cap / "nd/depth-model.yaml -o " + dir / "again.ply")
+          .exit_code,
+      0);
+  EXPECT_EQ(test::ReadText(dir / "merged.ply"), test::ReadText(dir / "again.ply"));
+  const Result p = RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
+                                    " --association projective --rig " + cap / "nd/rig.yaml -o " +
+                                    dir / "proj.ply");
+  ASSERT_EQ(p.exit_code, 0) << p.err;
+  EXPECT_GT(ScoreCloud(ReadPly(dir / "proj.ply"), truth).completeness, sa.completeness);
+}
+
+TEST(CloudTools, BadInputsExitTwoWithOneLineAndNoOutput) {
+  const SharedCapture& cap = Capture();
+  test::ScratchDir dir;
+  const std::string nd = cap / "nd";
+  ASSERT_EQ(RunTool(dir, Backproject(cap, "kinect0", "kinect1", dir / "a.ply")).exit_code, 0);
+  const std::string ply = dir / "a.ply";
+  test::WriteText(dir / "empty.ply", "");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"hdr3d-backproject --rig " + dir / "missing.yaml --depth " + nd +
+           "/kinect0/000000.depth.png -o " + dir / "o.ply",
+       "missing.yaml"},
+      {"hdr3d-backproject --rig " + nd + "/rig.yaml --camera nope --depth " + nd +
+           "/gt/kinect0.depth.exr -o " + dir / "o.ply",
+       "nope"},
+      {"hdr3d-backproject --rig " + nd + "/rig.yaml --depth " + nd +
+           "/kinect0/000000.depth.png -o " + dir / "o.ply",
+       "--depth-model"},
+      {"hdr3d-backproject --rig " + nd + "/rig.yaml --depth " + nd +
+           "/gt/kinect0.depth.exr --frame " + nd + "/kinect0/000000.yaml -o " + dir / "o.ply",
+       "--response"},
+      {"hdr3d-backproject --rig " + nd + "/rig.yaml --depth " + nd + "/gt/kinect0.depth.exr -o " +
+           nd + "/gt/kinect0.depth.exr",
+       "kinect0.depth.exr"},
+      {"hdr3d-merge-cloud " + ply + " -o " + dir / "o.ply", "at least 2"},
+      {"hdr3d-merge-cloud " + ply + " " + dir / "empty.ply -o " + dir / "o.ply", "empty.ply"},
+      {"hdr3d-merge-cloud " + ply + " " + ply + " --association projective -o " + dir / "o.ply",
+       "--rig"},
+      {"hdr3d-merge-cloud " + ply + " " + ply + " -o " + ply, "a.ply"},
+  };
+  const std::string before = test::ReadText(ply);
+  for (const auto& [args, needle] : cases) {
+    const Result r = RunTool(dir, args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_EQ(test::Lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << "\n" << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.ply")) << args;
+  }
+  EXPECT_EQ(test::ReadText(ply), before);  // inputs untouched
+}
+
+}  // namespace
+}  // namespace hdr3d
