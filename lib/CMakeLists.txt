@@ -32,6 +32,12 @@ add_library(hdr3d STATIC
   hdr3d/calib/bundle_adjust.cc
   hdr3d/calib/rig_calibration.cc
   hdr3d/calib/residual_plot.cc
+  hdr3d/capture/exposure_sequence.cc
+  hdr3d/capture/frame_pairing.cc
+  hdr3d/capture/capture_controller.cc
+  hdr3d/capture/oni_frame_log.cc
+  hdr3d/capture/recording_index.cc
+  hdr3d/capture/recording_writer.cc
 )
 target_include_directories(hdr3d PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
@@ -55,3 +61,6 @@ if(HDR3D_WITH_PCL)
   target_compile_definitions(hdr3d_pcl PRIVATE ${PCL_DEFINITIONS})
   target_link_libraries(hdr3d_pcl PUBLIC hdr3d PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 endif()
+
+# OpenNI2 device capture for hdr3d-capture, split out so that only that tool links libOpenNI2.
+include(${CMAKE_CURRENT_SOURCE_DIR}/hdr3d/capture/openni2/openni2.cmake)

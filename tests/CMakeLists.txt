@@ -56,3 +56,5 @@ if(HDR3D_WITH_PCL)
        ${PROJECT_SOURCE_DIR}/examples/scenes/*.yaml)
   add_test(NAME examples_are_valid COMMAND hdr3d-info ${HDR3D_EXAMPLE_YAML})
 endif()
+
+add_subdirectory(capture)  # hdr3d-capture: unit tests, the OpenNI2 test driver, end-to-end runs
