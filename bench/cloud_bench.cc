@@ -106,6 +106,7 @@ void BM_MergeCloudsProjective(benchmark::State& state) {
   const Clouds& c = Shared();
   MergeCloudOptions o;
   o.association = MergeCloudOptions::Association::kProjective;
+  o.projective_window_px = static_cast<int>(state.range(0));
   MergeCloudStats stats;
   PointCloud7 out;
   for (auto _ : state) {
@@ -114,7 +115,7 @@ void BM_MergeCloudsProjective(benchmark::State& state) {
   }
   state.counters["matched"] = double(stats.matched);
 }
-BENCHMARK(BM_MergeCloudsProjective)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_MergeCloudsProjective)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Copying the two inputs, which every merge that returns a new cloud pays.
 void BM_MergeCloudsCopyOnly(benchmark::State& state) {

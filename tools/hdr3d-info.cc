@@ -6,6 +6,8 @@
 #include <sstream>
 
 #include "common/tool.h"
+#include "hdr3d/capture/oni_frame_log.h"
+#include "hdr3d/capture/recording_index.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/exr_io.h"
@@ -78,11 +80,25 @@ std::string Describe(const std::string& path, json* info) {
       const BoardViews b = ReadBoardsYaml(path);
       s << "hdr3d-boards v1, " << b.board.cols << "x" << b.board.rows << " inner corners of "
         << b.board.square_m << " m, " << b.ref_from_board.size() << " view(s)";
+    } else if (format == "hdr3d-recording") {
+      const capture::RecordingIndex r = capture::ParseRecordingIndex(text, path);
+      int64_t written = 0, dropped = 0;
+      for (const auto& c : r.cameras)
+        written += c.written, dropped += c.dropped_queue + c.dropped_incomplete;
+      s << "hdr3d-recording v1, " << r.cameras.size() << " camera(s), " << written
+        << " frame(s) written, " << dropped << " dropped, "
+        << (r.complete ? "complete" : "incomplete") << " (" << r.stop_reason << ")";
+    } else if (format == "hdr3d-oni-frames") {
+      const capture::OniFrameLog log = capture::ParseOniFrameLog(text, path);
+      size_t frames = 0;
+      for (const auto& st : log.streams) frames += st.frames.size();
+      s << "hdr3d-oni-frames v1, camera " << log.camera << ", " << log.streams.size()
+        << " stream(s), " << frames << " frame(s)";
     } else {
       throw InputError(path, "format",
                        "not a hdr3d YAML file (need format: hdr3d-rig, hdr3d-response, "
-                       "hdr3d-depth-model, hdr3d-virtual-camera, hdr3d-scene, hdr3d-frame or "
-                       "hdr3d-boards)");
+                       "hdr3d-depth-model, hdr3d-virtual-camera, hdr3d-scene, hdr3d-frame, "
+                       "hdr3d-boards, hdr3d-recording or hdr3d-oni-frames)");
     }
   } else if (ext == ".exr") {
     const std::string bytes = ReadFileBytes(path);

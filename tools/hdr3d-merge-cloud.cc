@@ -59,6 +59,11 @@ int main(int argc, char** argv) {
                  "k-d tree: nearest candidates scored per point")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
+  app.add_option("--projective-window-px", o.projective_window_px,
+                 "Projective association: candidates in the (2r+1)^2 depth pixels around the "
+                 "point's projection (0: only the pixel it falls in)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 3));
   app.add_option("--s-d-m", o.s_d_m, "Eq. 11 s_d, metres: w = s_d / (e_a + e_b)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -124,6 +129,7 @@ int main(int argc, char** argv) {
                                 {"sample_spacing_rad", o.sample_spacing_rad},
                                 {"max_radius_m", o.max_radius_m},
                                 {"max_candidates", o.max_candidates},
+                                {"projective_window_px", o.projective_window_px},
                                 {"s_d_m", o.s_d_m},
                                 {"s_c", o.s_c},
                                 {"light_scale_m", o.light_scale_m}};

@@ -325,10 +325,12 @@ TEST(MergeClouds, NdPairMergeIsCompleteAccurateAndHasNoDuplicatedSurfaces) {
   const CloudScore s1 = ScoreCloud(p.cloud[1], p.true_points, threshold);
   const PointCloud7 both = Concat(p.cloud[0], p.cloud[1]);
   const CloudScore su = ScoreCloud(both, p.true_points, threshold);
-  for (auto association :
-       {MergeCloudOptions::Association::kKdTree, MergeCloudOptions::Association::kProjective}) {
+  for (int variant = 0; variant < 3; ++variant) {
     MergeCloudOptions o;
+    const auto association = variant == 0 ? MergeCloudOptions::Association::kKdTree
+                                          : MergeCloudOptions::Association::kProjective;
     o.association = association;
+    o.projective_window_px = variant == 2 ? 0 : 1;
     o.depth_model = p.scene.sensor.depth_model;
     MergeCloudStats stats;
     const PointCloud7 merged = MergeClouds({p.cloud[0], p.cloud[1]}, o, &stats, &p.rig);
@@ -341,7 +343,7 @@ TEST(MergeClouds, NdPairMergeIsCompleteAccurateAndHasNoDuplicatedSurfaces) {
     const double e0 = ScoreCloud(overlap.base_before, p.true_points).accuracy_median_m;
     const double e1 = ScoreCloud(overlap.partners, p.true_points).accuracy_median_m;
     const double ef = ScoreCloud(overlap.base_after, p.true_points).accuracy_median_m;
-    const char* name = association == MergeCloudOptions::Association::kKdTree ? "kd" : "proj";
+    const char* name = variant == 0 ? "kd" : variant == 1 ? "proj 3x3" : "proj 1x1";
     std::printf(
         "%s: completeness (1 cm) cam0 %.4f cam1 %.4f union %.4f merged %.4f; median error "
         "cam0 %.2f mm cam1 %.2f mm merged %.2f mm; where both measured (%zu fused points): cam0 "
@@ -359,7 +361,9 @@ TEST(MergeClouds, NdPairMergeIsCompleteAccurateAndHasNoDuplicatedSurfaces) {
     EXPECT_LE(ef, std::min(e0, e1)) << name;
     EXPECT_LE(sm.accuracy_median_m, s0.accuracy_median_m) << name;
     EXPECT_LT(sm.light_log_median_abs, std::log(1.05)) << name;
-    EXPECT_LT(dup_merged, 0.1 * dup_union) << name;
+    // The 1-pixel window (the fast mode) misses partners that fall in a neighbouring pixel, so
+    // it leaves more of the second layer.
+    EXPECT_LT(dup_merged, (variant == 2 ? 0.5 : 0.1) * dup_union) << name;
     EXPECT_EQ(stats.points_in, p.cloud[0].size() + p.cloud[1].size());
     EXPECT_EQ(stats.points_out, merged.size());
     EXPECT_EQ(stats.matched + stats.kept_unmatched, p.cloud[1].size());

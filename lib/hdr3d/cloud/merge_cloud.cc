@@ -85,6 +85,9 @@ void CheckOptions(const MergeCloudOptions& o) {
   positive(o.s_d_m, "s_d_m");
   non_negative(o.s_c, "s_c");
   non_negative(o.light_scale_m, "light_scale_m");
+  if (o.projective_window_px < 0 || o.projective_window_px > 3) {
+    throw InputError("merge-cloud options", "projective_window_px", "must be in 0..3");
+  }
   if (o.max_candidates < 1 || o.max_candidates > 64) {
     throw InputError("merge-cloud options", "max_candidates", "must be in 1..64");
   }
@@ -174,9 +177,9 @@ void AssociateProjective(const PointCloud7& base, const Aux& aux_base, const Poi
     last = &g;
     float u, v, z;
     if (!g.projector.Project(a.x, a.y, a.z, &u, &v, &z)) continue;
-    const int ui = static_cast<int>(std::floor(u + 0.5f)),
-              vi = static_cast<int>(std::floor(v + 0.5f));
-    if (ui < 0 || vi < 0 || ui >= g.w || vi >= g.h) continue;
+    if (!(u >= -0.5f && v >= -0.5f)) continue;  // then truncation rounds to the nearest pixel
+    const int ui = static_cast<int>(u + 0.5f), vi = static_cast<int>(v + 0.5f);
+    if (ui >= g.w || vi >= g.h) continue;
     const size_t at = size_t(vi) * g.w + ui;
     if (z < g.z[at]) {
       g.z[at] = z;
@@ -194,12 +197,13 @@ void AssociateProjective(const PointCloud7& base, const Aux& aux_base, const Poi
     for (const Grid& g : grids) {
       float uf, vf, zf;
       if (!g.projector.Project(b.x, b.y, b.z, &uf, &vf, &zf)) continue;
-      const int u = static_cast<int>(std::floor(uf + 0.5f));
-      const int v = static_cast<int>(std::floor(vf + 0.5f));
-      if (u < -1 || v < -1 || u > g.w || v > g.h) continue;
-      for (int vv = std::max(0, v - 1); vv <= std::min(g.h - 1, v + 1); ++vv) {
+      if (!(uf >= -1.5f && vf >= -1.5f)) continue;
+      const int u = static_cast<int>(uf + 1.5f) - 1, v = static_cast<int>(vf + 1.5f) - 1;
+      if (u > g.w || v > g.h) continue;
+      const int r = o.projective_window_px;
+      for (int vv = std::max(0, v - r); vv <= std::min(g.h - 1, v + r); ++vv) {
         const int32_t* row = g.index.data() + size_t(vv) * g.w;
-        for (int uu = std::max(0, u - 1); uu <= std::min(g.w - 1, u + 1); ++uu) {
+        for (int uu = std::max(0, u - r); uu <= std::min(g.w - 1, u + r); ++uu) {
           const int32_t i = row[uu];
           if (i < 0) continue;
           const Point7& a = base.points[i];

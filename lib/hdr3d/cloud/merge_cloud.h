@@ -39,6 +39,9 @@ struct MergeCloudOptions {
   double gate_sigmas = 3;
   double max_radius_m = 0.1;
   int max_candidates = 4;  // k-d tree: nearest candidates examined per point
+  // Projective association: the base points in the (2r + 1)^2 depth pixels around a point's
+  // projection are its candidates (0: the pixel it falls in, as KinectFusion does).
+  int projective_window_px = 1;
 
   // Eq. 10-11: score I = (w d + c l) / (w + c), lower is better, with d = |X_a - X_b| (metres),
   // w = s_d / (e_a + e_b), c = s_c, and l the light difference in metres:
@@ -72,7 +75,7 @@ struct MergeCloudStats {
 //
 // Projective association needs `rig`: base points are re-projected into the depth sensor of
 // their camera_id to rebuild each camera's pixel grid, and each b is compared with the base
-// points in the 3 x 3 pixels around its projection in every such grid.
+// points in the (2 projective_window_px + 1)^2 pixels around its projection in every such grid.
 // Throws InputError for options that make no sense, or a projective merge without a rig or with
 // camera ids the rig does not have.
 PointCloud7 MergeClouds(const std::vector<PointCloud7>& clouds, const MergeCloudOptions& options,
