@@ -34,6 +34,9 @@ hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
                LIBS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 add_dependencies(calib_test hdr3d-calibrate)
 add_dependencies(eval_test hdr3d-score)
+hdr3d_add_test(render_test SOURCES render/render_test.cc render/render_tool_test.cc
+               LIBS opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_dependencies(render_test hdr3d-render)
 hdr3d_add_test(io_test
                SOURCES io/yaml_io_test.cc io/exr_io_test.cc io/image_io_test.cc
                        io/atomic_file_test.cc
@@ -58,3 +61,9 @@ if(HDR3D_WITH_PCL)
 endif()
 
 add_subdirectory(capture)  # hdr3d-capture: unit tests, the OpenNI2 test driver, end-to-end runs
+
+# examples/Makefile and examples/Snakefile over a small capture (docs/pipeline.md).
+add_test(NAME pipeline_make_and_snakemake
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/pipeline_test.sh ${PROJECT_BINARY_DIR}/tools
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(pipeline_make_and_snakemake PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

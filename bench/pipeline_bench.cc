@@ -1,0 +1,149 @@
+// The whole chain per frame pair, in-process, one core, stage by stage (issue: the paper's live
+// rate is 30 FPS, <= 33 ms per frame pair). Two set-ups of the bulb room at VGA:
+//  - ND pair: two cameras at once (k = 1 and k = 1/4 behind the ND filter): per camera decode the
+//    raw depth, radiance of its frame, back-project, colour from both cameras; merge the two
+//    clouds (projective association); render the point of eye.
+//  - Alternating: one camera, frames at k = 1 and 1/4: decode both, merge depth (eq. 8), merge
+//    radiance (two-exposure table), back-project + colour, render.
+// Counters give the mean milliseconds of each stage per frame pair.
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <map>
+
+#include "hdr3d/cloud/backproject.h"
+#include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/depth/merge_depth.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/scene_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/render/render.h"
+#include "hdr3d/synth/simulate.h"
+
+namespace {
+
+using namespace hdr3d;
+using Clock = std::chrono::steady_clock;
+
+const std::string kExamples = HDR3D_SOURCE_DIR "/examples";
+
+struct Frames {
+  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  VirtualCamera eye = ReadVirtualCameraYaml(kExamples + "/virtual-camera-eye.yaml");
+  synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
+  Response response = synth::TrueResponse(scene.sensor);
+  synth::Frame nd[2];           // camera c at k = 1, 1/4
+  synth::Frame alternating[2];  // camera 0 at k = 1, 1/4
+  std::vector<PixelRays> rays;
+
+  Frames() {
+    const synth::RigRays synth_rays(rig);
+    for (int c = 0; c < 2; ++c) {
+      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, synth_rays, c, 1);
+      const double k = c == 0 ? 1 : 0.25;
+      nd[c] = synth::SimulateCapture(scene.sensor, truth, {k, k, true}, synth::MixSeed(1, c));
+      if (c == 0) {
+        alternating[0] = nd[0];
+        alternating[1] = synth::SimulateCapture(scene.sensor, truth, {0.25, 0.25, true}, 9);
+      }
+      rays.emplace_back(rig.cameras[c].depth);  // once per sensor, not per frame
+    }
+  }
+};
+
+const Frames& Shared() {
+  static const Frames* f = new Frames();
+  return *f;
+}
+
+struct StageTimer {
+  std::map<std::string, double> total_ms;
+  Clock::time_point last = Clock::now();
+  void Start() { last = Clock::now(); }
+  void Lap(const std::string& stage) {
+    const Clock::time_point now = Clock::now();
+    total_ms[stage] += std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+  }
+  void Report(benchmark::State& state) const {
+    for (const auto& [stage, ms] : total_ms) {
+      state.counters[stage + "_ms"] = ms / double(state.iterations());
+    }
+  }
+};
+
+void BM_ChainNdPairVga(benchmark::State& state) {
+  const Frames& f = Shared();
+  const DepthModel& model = f.scene.sensor.depth_model;
+  const double k[2] = {1, 0.25};
+  PointCloud7 cloud[2], merged;
+  CloudRenderer renderer(RenderOptions{});
+  RenderResult view;
+  MergeCloudOptions merge_options;
+  merge_options.association = MergeCloudOptions::Association::kProjective;
+  merge_options.depth_model = model;
+  StageTimer timer;
+  for (auto _ : state) {
+    timer.Start();
+    DepthMap depth[2];
+    RadianceImage radiance[2];
+    for (int c = 0; c < 2; ++c) depth[c] = DecodeDepth(f.nd[c].depth_raw, model);
+    timer.Lap("decode");
+    for (int c = 0; c < 2; ++c) radiance[c] = MergeRadiance({f.nd[c].colour}, {k[c]}, f.response);
+    timer.Lap("radiance");
+    for (int c = 0; c < 2; ++c) {
+      BackProject(depth[c], f.rays[c], f.rig.cameras[c].ref_from_depth, c, {}, &cloud[c]);
+    }
+    timer.Lap("backproject");
+    for (int c = 0; c < 2; ++c) {
+      for (int s = 0; s < 2; ++s) {
+        RegisterColour(radiance[s], k[s], f.rig.cameras[s].colour,
+                       f.rig.cameras[s].ref_from_colour().Inverse(), {}, &cloud[c]);
+      }
+    }
+    timer.Lap("colour");
+    MergeClouds({&cloud[0], &cloud[1]}, merge_options, &merged, nullptr, &f.rig);
+    timer.Lap("merge_cloud");
+    renderer.Render(merged, f.eye, &f.rig, &view);
+    timer.Lap("render");
+    benchmark::DoNotOptimize(view);
+  }
+  timer.Report(state);
+  state.counters["points"] = double(merged.size());
+}
+BENCHMARK(BM_ChainNdPairVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ChainAlternatingVga(benchmark::State& state) {
+  const Frames& f = Shared();
+  const DepthModel& model = f.scene.sensor.depth_model;
+  PointCloud7 cloud;
+  CloudRenderer renderer(RenderOptions{});
+  RenderResult view;
+  StageTimer timer;
+  for (auto _ : state) {
+    timer.Start();
+    std::vector<DepthMap> depth(2);
+    for (int i = 0; i < 2; ++i) depth[i] = DecodeDepth(f.alternating[i].depth_raw, model);
+    timer.Lap("decode");
+    const DepthMap merged = MergeDepth(depth, model, {});
+    timer.Lap("merge_depth");
+    const RadianceImage radiance =
+        MergeRadiance({f.alternating[0].colour, f.alternating[1].colour}, {1, 0.25}, f.response);
+    timer.Lap("radiance");
+    BackProject(merged, f.rays[0], f.rig.cameras[0].ref_from_depth, 0, {}, &cloud);
+    timer.Lap("backproject");
+    RegisterColour(radiance, 1, f.rig.cameras[0].colour,
+                   f.rig.cameras[0].ref_from_colour().Inverse(), {}, &cloud);
+    timer.Lap("colour");
+    renderer.Render(cloud, f.eye, &f.rig, &view);
+    timer.Lap("render");
+    benchmark::DoNotOptimize(view);
+  }
+  timer.Report(state);
+  state.counters["points"] = double(cloud.size());
+}
+BENCHMARK(BM_ChainAlternatingVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace

@@ -1,0 +1,656 @@
+#include "hdr3d/render/render.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "hdr3d/core/error.h"
+
+// The hot loops are compiled twice, for AVX2 and for the baseline (SSE2), and the CPU picks one at
+// load time (GCC's target_clones, an ELF ifunc). Both execute the same IEEE operations in the
+// same order (no FMA in either), so they give identical images.
+#if defined(__x86_64__) && defined(__ELF__) && defined(__GNUC__) && !defined(HDR3D_NO_CLONES)
+#define HDR3D_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define HDR3D_CLONES
+#endif
+
+namespace hdr3d {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Eight floats in one AVX register (GCC/Clang vector extension: two SSE registers, or plain
+// scalar code, where there is no AVX).
+typedef float Vec8 __attribute__((vector_size(32)));
+
+// Points per block: each block is projected in one branch-free loop whose outputs stay in L1.
+constexpr int kBlock = 256;
+
+// Footprint of a point in metres, |a . p + b|: its depth in its source depth sensor / that
+// sensor's fx.
+struct FootprintModel {
+  float ax = 0, ay = 0, az = 0, b = 0;
+};
+
+// What the block loops need.
+struct FrameConstants {
+  double r[9], t[3];  // camera_from_ref
+  double fx, fy, skew, cx, cy, k1, k2, p1, p2, k3;
+  double half_scale;  // splat_scale / 2
+  float h_min, h_max;
+  float width, height;
+  float spacing_rad;                           // used when there is no rig
+  const FootprintModel* footprints = nullptr;  // per rig camera; null = no rig
+  size_t rig_cameras = 0;
+};
+
+// Structure-of-arrays scratch for one block.
+struct Block {
+  float x[kBlock], y[kBlock], z[kBlock], footprint_m[kBlock];
+  int has_certainty[kBlock];
+  float u[kBlock], v[kBlock], cam_z[kBlock], half_x_per_m[kBlock], half_y_per_m[kBlock];
+  int x0[kBlock], y0[kBlock], nx[kBlock], ny[kBlock];
+  float du[kBlock], dv[kBlock], support_x[kBlock], support_y[kBlock];
+  int kind[kBlock];  // a Kind
+};
+
+// The splats of all points, structure of arrays indexed like the cloud.
+struct SplatView {
+  uint32_t* packed;  // first pixel's buffer offset | kSecondColumn | kSecondRow
+  uint16_t* w[4];    // tent weights at the 2 x 2 block's pixels, in units of kWeightUnit; 0
+                     // outside the splat
+};
+
+// A splat of more than 2 pixels along x or y (a point seen from much nearer than it was
+// sampled): drawn by plain loops.
+struct LargeSplat {
+  uint32_t index;
+  int x0, y0, nx, ny;
+  float z, du, dv, support_x, support_y;  // du, dv: the point relative to (x0, y0)
+};
+
+constexpr uint32_t kSecondColumn = 1u << 30, kSecondRow = 1u << 31;
+// The stored weights are 16-bit fixed point (a splat's weights are at least (0.5 / 8.5)^2, so
+// none rounds to 0; the rounding, 8e-6, is far below anything the weights decide).
+constexpr float kWeightScale = 65535.0f, kWeightUnit = 1.0f / 65535.0f;
+constexpr uint32_t kOffsetMask = kSecondColumn - 1;
+
+// What becomes of a point.
+enum Kind : uint8_t { kDrawn = 0, kNoCertainty = 1, kBehind = 2, kOutside = 3 };
+
+// Asks for the record `ahead` records after `p` (integer arithmetic: it may lie past the end).
+inline void Prefetch(const Point7* p, size_t ahead) {
+  __builtin_prefetch(
+      reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(p) + ahead * sizeof(Point7)));
+}
+
+// ceil / floor of a float in [-1, 32768], branch-free (vectorisable, no libm call).
+inline int CeilToInt(float a) {
+  const int i = static_cast<int>(a);
+  return i + static_cast<int>(static_cast<float>(i) < a);
+}
+inline int FloorToInt(float b) {
+  const int i = static_cast<int>(b);
+  return i - static_cast<int>(static_cast<float>(i) > b);
+}
+
+// Tent weights of the small splats of a block, 0 for the other points (see ProjectBlock).
+// Separate, with restrict pointers, so that GCC vectorises the loop.
+HDR3D_CLONES __attribute__((noinline)) void SplatWeights(
+    int m, const int* __restrict small, const int* __restrict nxs, const int* __restrict nys,
+    const float* __restrict dus, const float* __restrict dvs, const float* __restrict sxs,
+    const float* __restrict sys, uint16_t* __restrict w00, uint16_t* __restrict w10,
+    uint16_t* __restrict w01, uint16_t* __restrict w11) {
+  for (int i = 0; i < m; ++i) {
+    const float keep = static_cast<float>(small[i]);
+    const float du = dus[i], dv = dvs[i], sx = sxs[i], sy = sys[i];
+    const float second_x = std::min(1.0f, std::max(0.0f, static_cast<float>(nxs[i] - 1)));
+    const float second_y = std::min(1.0f, std::max(0.0f, static_cast<float>(nys[i] - 1)));
+    const float wx0 = 1 - std::abs(du) * sx, wx1 = (1 - std::abs(1 - du) * sx) * second_x;
+    const float wy0 = (1 - std::abs(dv) * sy) * keep,
+                wy1 = (1 - std::abs(1 - dv) * sy) * second_y * keep;
+    // Rounded to the nearest unit (the products lie in [0, 1]).
+    w00[i] = static_cast<uint16_t>(static_cast<int>(wx0 * wy0 * kWeightScale + 0.5f));
+    w10[i] = static_cast<uint16_t>(static_cast<int>(wx1 * wy0 * kWeightScale + 0.5f));
+    w01[i] = static_cast<uint16_t>(static_cast<int>(wx0 * wy1 * kWeightScale + 0.5f));
+    w11[i] = static_cast<uint16_t>(static_cast<int>(wx1 * wy1 * kWeightScale + 0.5f));
+  }
+}
+
+// Projects m points of the cloud from `points` on, lays out their splats in `blk`, and writes
+// the small ones to `out` (already offset to the first). Returns -1, or with a rig the first
+// point whose camera id the rig does not have (then nothing is written).
+HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants& c, uint32_t dummy,
+                              const SplatView& out, Block* blk) {
+  // Gather (scalar): positions out of the 44-byte records, certainty, footprint. Each point
+  // also asks for the record one block ahead (the hardware prefetcher alone leaves this loop
+  // waiting for memory).
+  for (int i = 0; i < m; ++i) {
+    Prefetch(points + i, kBlock);
+    const Point7& p = points[i];
+    blk->x[i] = p.x;
+    blk->y[i] = p.y;
+    blk->z[i] = p.z;
+    blk->has_certainty[i] =
+        static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
+  }
+  if (c.footprints != nullptr) {
+    uint16_t largest_id = 0;
+    for (int i = 0; i < m; ++i) largest_id = std::max(largest_id, points[i].camera_id);
+    if (largest_id >= c.rig_cameras) {
+      // (Not thrown here: with GCC 12 an exception from a target_clones function terminated the
+      // program.)
+      for (int i = 0; i < m; ++i) {
+        if (points[i].camera_id >= c.rig_cameras) return i;
+      }
+    }
+    for (int i = 0; i < m; ++i) {
+      const FootprintModel& f = c.footprints[points[i].camera_id];
+      blk->footprint_m[i] = std::abs(f.ax * blk->x[i] + f.ay * blk->y[i] + f.az * blk->z[i] + f.b);
+    }
+  } else {
+    for (int i = 0; i < m; ++i) {
+      const float x = blk->x[i], y = blk->y[i], z = blk->z[i];
+      blk->footprint_m[i] = c.spacing_rad * std::sqrt(x * x + y * y + z * z);
+    }
+  }
+  // Projection (vectorised): camera_from_ref * p, then CameraModel::Project's arithmetic
+  // (Distort, NormalisedToPixel) in double, bit for bit. Points behind the camera give
+  // cam_z <= 0 and meaningless u, v; the caller drops them.
+  const double r00 = c.r[0], r01 = c.r[1], r02 = c.r[2], r10 = c.r[3], r11 = c.r[4], r12 = c.r[5],
+               r20 = c.r[6], r21 = c.r[7], r22 = c.r[8];
+  const double t0 = c.t[0], t1 = c.t[1], t2 = c.t[2];
+  const double k1 = c.k1, k2 = c.k2, k3 = c.k3, p1 = c.p1, p2 = c.p2;
+  const double fx = c.fx, fy = c.fy, skew = c.skew, cx = c.cx, cy = c.cy;
+  const double half_scale = c.half_scale;
+  for (int i = 0; i < m; ++i) {
+    const double px = blk->x[i], py = blk->y[i], pz = blk->z[i];
+    const double cam_x = r00 * px + r01 * py + r02 * pz + t0;
+    const double cam_y = r10 * px + r11 * py + r12 * pz + t1;
+    const double cam_z = r20 * px + r21 * py + r22 * pz + t2;
+    const double x = cam_x / cam_z, y = cam_y / cam_z;
+    const double r2 = x * x + y * y;
+    const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+    const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+    blk->u[i] = static_cast<float>(fx * xd + skew * yd + cx);
+    blk->v[i] = static_cast<float>(fy * yd + cy);
+    blk->cam_z[i] = static_cast<float>(cam_z);
+    // Local scale of the distortion: the mean of its radial and tangential stretch.
+    const double stretch = radial + r2 * (k1 + r2 * (2 * k2 + 3 * k3 * r2));
+    const double half_per_m = half_scale * std::abs(stretch) / cam_z;
+    blk->half_x_per_m[i] = static_cast<float>(half_per_m * fx);
+    blk->half_y_per_m[i] = static_cast<float>(half_per_m * fy);
+  }
+  // Splat geometry (vectorised): half-widths, the covered pixel range, the tent weights. The
+  // bounds are clamped to [-1, size] first (which also maps NaN to -1), so that the conversions
+  // to int are defined; a splat that covers no pixel centre gets nx <= 0 or ny <= 0.
+  const float h_min = c.h_min, h_max = c.h_max, w = c.width, h = c.height;
+  for (int i = 0; i < m; ++i) {
+    const float hx = std::min(h_max, std::max(h_min, blk->footprint_m[i] * blk->half_x_per_m[i]));
+    const float hy = std::min(h_max, std::max(h_min, blk->footprint_m[i] * blk->half_y_per_m[i]));
+    const float u = blk->u[i], v = blk->v[i];
+    const int x0 = std::max(0, CeilToInt(std::min(w, std::max(-1.0f, u - hx))));
+    const int x1 =
+        std::min(static_cast<int>(w) - 1, FloorToInt(std::min(w, std::max(-1.0f, u + hx))));
+    const int y0 = std::max(0, CeilToInt(std::min(h, std::max(-1.0f, v - hy))));
+    const int y1 =
+        std::min(static_cast<int>(h) - 1, FloorToInt(std::min(h, std::max(-1.0f, v + hy))));
+    blk->x0[i] = x0;
+    blk->y0[i] = y0;
+    blk->nx[i] = x1 - x0 + 1;
+    blk->ny[i] = y1 - y0 + 1;
+    blk->du[i] = u - static_cast<float>(x0);
+    blk->dv[i] = v - static_cast<float>(y0);
+    blk->support_x[i] = 1.0f / (hx + 0.5f);
+    blk->support_y[i] = 1.0f / (hy + 0.5f);
+  }
+  // What becomes of each point, and its splat in the cloud-sized arrays. A point drawn as a
+  // splat of at most 2 x 2 pixels gets its block's first pixel (with flags for a second column
+  // and row) and tent weights (1 - |dx| / (hx + 0.5)) (1 - |dy| / (hy + 0.5)) at (x0, y0),
+  // (x0 + 1, y0), (x0, y0 + 1), (x0 + 1, y0 + 1), 0 outside the splat. Any other point gets the
+  // spare pixel `dummy` and weights 0, so that the passes need no branch for it; the caller
+  // draws the larger splats separately. Plain arithmetic without conditions on floats, in two
+  // loops, so that GCC vectorises them.
+  const uint32_t stride = static_cast<uint32_t>(c.width) + 1;
+  for (int i = 0; i < m; ++i) {
+    const int nx = blk->nx[i], ny = blk->ny[i];
+    const float z = blk->cam_z[i];
+    const int no_certainty = 1 - blk->has_certainty[i];
+    const int behind = static_cast<int>(!(z > 0));
+    const int outside =
+        static_cast<int>(nx <= 0) | static_cast<int>(ny <= 0) | static_cast<int>(!(z < kInf));
+    const int kind = no_certainty * kNoCertainty +
+                     (1 - no_certainty) * (behind * kBehind + (1 - behind) * outside * kOutside);
+    blk->kind[i] = kind;
+    const int small =
+        static_cast<int>(kind == kDrawn) & static_cast<int>(nx <= 2) & static_cast<int>(ny <= 2);
+    const uint32_t offset =
+        (static_cast<uint32_t>(blk->y0[i]) * stride + static_cast<uint32_t>(blk->x0[i])) |
+        (nx == 2 ? kSecondColumn : 0u) | (ny == 2 ? kSecondRow : 0u);
+    out.packed[i] = small ? offset : dummy;
+    blk->has_certainty[i] = small;  // reused: 1 for a small splat
+  }
+  SplatWeights(m, blk->has_certainty, blk->nx, blk->ny, blk->du, blk->dv, blk->support_x,
+               blk->support_y, out.w[0], out.w[1], out.w[2], out.w[3]);
+  return -1;
+}
+
+// Pass 1 over the small splats of a block: the nearest Z at every pixel (the flags give the 2 x 2
+// block's second column and row; the other points write to the dummy pixel).
+void NearestDepth(const uint32_t* packed, const float* zs, int m, size_t stride, float* front) {
+  for (int j = 0; j < m; ++j) {
+    const float z = zs[j], zx = (packed[j] & kSecondColumn) ? z : kInf;
+    float* const base = front + (packed[j] & kOffsetMask);
+    base[0] = std::min(base[0], z);
+    base[1] = std::min(base[1], zx);
+    if (packed[j] & kSecondRow) {
+      base[stride] = std::min(base[stride], z);
+      base[stride + 1] = std::min(base[stride + 1], zx);
+    }
+  }
+}
+
+// The eight sums a point adds to a pixel it joins, per unit of weight: [c, c Z, l, 1 (the
+// count), l q_B, l q_G, l q_R, 0].
+inline void Values(const Point7& p, float z, Vec8* values) {
+  const float c = p.certainty, l = p.light_certainty > 0 ? p.light_certainty : 0.0f;
+  *values = Vec8{c, c * z, l, 1.0f, l * p.light_b, l * p.light_g, l * p.light_r, 0.0f};
+}
+
+// Adds `values` with weight w to the sums at `acc` when it joins (the count lane gets 1).
+inline void Add(float* acc, const Vec8& values, float w, bool joins) {
+  const float wj = joins ? w : 0.0f, one = joins ? 1.0f : 0.0f;
+  const Vec8 weights = {wj, wj, wj, one, wj, wj, wj, wj};
+  Vec8 sum;  // memcpy: unaligned-safe loads and stores, no aliasing questions
+  std::memcpy(&sum, acc, sizeof(sum));
+  sum += weights * values;
+  std::memcpy(acc, &sum, sizeof(sum));
+}
+
+// Pass 2 over the small splats: every point joins the pixels of its splat where it lies within
+// the depth tolerance of the front (`threshold`), eight sums per pixel (Values): one 8-float
+// operation per pixel with AVX2, two with SSE2.
+HDR3D_CLONES void AccumulateSmall(const SplatView& splats, size_t n, const Point7* points,
+                                  const FrameConstants& c, const float* threshold, size_t stride,
+                                  float* sums) {
+  const double r20 = c.r[6], r21 = c.r[7], r22 = c.r[8], t2 = c.t[2];
+  for (size_t j = 0; j < n; ++j) {
+    Prefetch(points + j, 48);  // the records pass 2 reads next
+    const uint32_t packed = splats.packed[j];
+    const Point7& p = points[j];
+    // Z again, by ProjectBlock's arithmetic (cheaper than storing it).
+    const double px = p.x, py = p.y, pz = p.z;
+    const float z = static_cast<float>(r20 * px + r21 * py + r22 * pz + t2);
+    const float w0 = splats.w[0][j] * kWeightUnit, w1 = splats.w[1][j] * kWeightUnit;
+    Vec8 values;
+    Values(p, z, &values);
+    const size_t offset = packed & kOffsetMask;
+    const float* const thr = threshold + offset;
+    float* const acc = sums + 8 * offset;
+    Add(acc, values, w0, (w0 > 0) & (z <= thr[0]));
+    Add(acc + 8, values, w1, (w1 > 0) & (z <= thr[1]));
+    if (packed & kSecondRow) {
+      const float w2 = splats.w[2][j] * kWeightUnit, w3 = splats.w[3][j] * kWeightUnit;
+      Add(acc + 8 * stride, values, w2, (w2 > 0) & (z <= thr[stride]));
+      Add(acc + 8 * (stride + 1), values, w3, (w3 > 0) & (z <= thr[stride + 1]));
+    }
+  }
+}
+
+// The output pixels of one row from its sums: depth = sum(w c Z) / sum(w c), light = sum(w l
+// q) / sum(w l), both divisions in one 4-lane operation.
+void ResolveRow(const float* acc, int width, float* depth, float* certainty, uint8_t* count,
+                float* light, float* light_certainty, uint16_t* coverage, size_t* covered,
+                size_t* contributions) {
+  typedef float Vec4 __attribute__((vector_size(16)));
+  for (int x = 0; x < width; ++x, acc += 8) {
+    const float wc = acc[0], wl = acc[2];
+    const uint32_t points = static_cast<uint32_t>(acc[3]);
+    *contributions += points;
+    const bool has_depth = points > 0 && wc > 0, has_light = has_depth && wl > 0;
+    const Vec4 numerator = {acc[1], acc[4], acc[5], acc[6]};
+    const Vec4 denominator = {has_depth ? wc : 1.0f, has_light ? wl : 1.0f, has_light ? wl : 1.0f,
+                              has_light ? wl : 1.0f};
+    const Vec4 q = numerator / denominator;
+    depth[x] = has_depth ? q[0] : 0.0f;
+    certainty[x] = has_depth ? wc : 0.0f;
+    count[x] = static_cast<uint8_t>(has_depth ? std::min<uint32_t>(points, 255) : 0);
+    coverage[x] = static_cast<uint16_t>(has_depth ? std::min<uint32_t>(points, 65535) : 0);
+    *covered += has_depth;
+    light[3 * x] = has_light ? q[1] : 0.0f;
+    light[3 * x + 1] = has_light ? q[2] : 0.0f;
+    light[3 * x + 2] = has_light ? q[3] : 0.0f;
+    light_certainty[x] = has_light ? wl : 0.0f;
+  }
+}
+
+// Hole filling by a guarded normalised convolution (see render.h). Reads the rendered planes,
+// writes only pixels that had no point. Returns how many it filled.
+size_t FillHoles(int radius, double tolerance, RenderResult* r) {
+  static constexpr int kLines[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  const int h = r->depth.depth_m.rows, w = r->depth.depth_m.cols;
+  const cv::Mat1f depth = r->depth.depth_m.clone(), certainty = r->depth.certainty.clone();
+  const cv::Mat3f light = r->radiance.light.clone();
+  const cv::Mat1f light_certainty = r->radiance.certainty.clone();
+  const int side = 2 * radius + 1;
+  const double sigma = radius / 2.0;
+  std::vector<double> applicability(side * side);
+  for (int dy = -radius; dy <= radius; ++dy) {
+    for (int dx = -radius; dx <= radius; ++dx) {
+      applicability[(dy + radius) * side + dx + radius] =
+          std::exp(-(dx * dx + dy * dy) / (2 * sigma * sigma));
+    }
+  }
+  size_t filled = 0;
+  for (int y = 0; y < h; ++y) {
+    const int y0 = std::max(0, y - radius), y1 = std::min(h - 1, y + radius);
+    for (int x = 0; x < w; ++x) {
+      if (depth(y, x) > 0) continue;
+      const int x0 = std::max(0, x - radius), x1 = std::min(w - 1, x + radius);
+      // Enclosed: along a row, a column or a diagonal through the hole, rendered pixels lie on
+      // both sides within the radius (so the hole is inside a surface, not beyond an outline).
+      bool enclosed = false;
+      for (const auto& step : kLines) {
+        bool ahead = false, behind = false;
+        for (int k = 1; k <= radius; ++k) {
+          const int xa = x + k * step[0], ya = y + k * step[1];
+          const int xb = x - k * step[0], yb = y - k * step[1];
+          ahead |= xa >= 0 && xa < w && ya >= 0 && ya < h && depth(ya, xa) > 0;
+          behind |= xb >= 0 && xb < w && yb >= 0 && yb < h && depth(yb, xb) > 0;
+        }
+        enclosed |= ahead && behind;
+      }
+      if (!enclosed) continue;
+      // One surface: every rendered pixel of the window within the tolerance of the nearest.
+      float z_min = std::numeric_limits<float>::infinity(), z_max = 0;
+      for (int yy = y0; yy <= y1; ++yy) {
+        for (int xx = x0; xx <= x1; ++xx) {
+          const float z = depth(yy, xx);
+          if (z <= 0) continue;
+          z_min = std::min(z_min, z);
+          z_max = std::max(z_max, z);
+        }
+      }
+      if (z_max > z_min * (1 + tolerance)) continue;  // two surfaces: do not cross the edge
+      double sa = 0, sc = 0, scz = 0, sl = 0, slq[3] = {0, 0, 0};
+      for (int yy = y0; yy <= y1; ++yy) {
+        for (int xx = x0; xx <= x1; ++xx) {
+          const double a = applicability[(yy - y + radius) * side + xx - x + radius];
+          sa += a;
+          const float z = depth(yy, xx);
+          if (z <= 0) continue;
+          const double ac = a * certainty(yy, xx);
+          sc += ac;
+          scz += ac * z;
+          const double al = a * light_certainty(yy, xx);
+          if (al > 0) {
+            sl += al;
+            for (int c = 0; c < 3; ++c) slq[c] += al * light(yy, xx)[c];
+          }
+        }
+      }
+      if (!(sc > 0)) continue;
+      // Normalised convolution: value = sum(a c x) / sum(a c), certainty = sum(a c) / sum(a)
+      // with sum(a) over the window's pixels inside the image.
+      r->depth.depth_m(y, x) = static_cast<float>(scz / sc);
+      r->depth.certainty(y, x) = static_cast<float>(sc / sa);
+      if (sl > 0) {
+        cv::Vec3f& q = r->radiance.light.at<cv::Vec3f>(y, x);
+        for (int c = 0; c < 3; ++c) q[c] = static_cast<float>(slq[c] / sl);
+        r->radiance.certainty(y, x) = static_cast<float>(sl / sa);
+      }
+      ++filled;
+    }
+  }
+  return filled;
+}
+
+}  // namespace
+
+RigSensor ParseRigSensor(const std::string& name, const std::string& option) {
+  if (name == "colour" || name == "color") return RigSensor::kColour;
+  if (name == "depth") return RigSensor::kDepth;
+  throw InputError(option, "unknown sensor '" + name + "' (colour or depth)");
+}
+
+Eigen::Matrix3d RotationFromDegrees(const Eigen::Vector3d& rxyz_deg) {
+  const double d = kPi / 180.0;
+  return (Eigen::AngleAxisd(rxyz_deg.z() * d, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(rxyz_deg.y() * d, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rxyz_deg.x() * d, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
+                                   const Pose& sensor_from_virtual) {
+  if (camera < 0 || camera >= static_cast<int>(rig.cameras.size())) {
+    throw InputError("--from-camera", "the rig has no camera " + std::to_string(camera));
+  }
+  const RigCamera& c = rig.cameras[camera];
+  VirtualCamera v;
+  v.name = c.name + (sensor == RigSensor::kColour ? "-colour" : "-depth");
+  v.model = sensor == RigSensor::kColour ? c.colour : c.depth;
+  const Pose ref_from_sensor =
+      sensor == RigSensor::kColour ? c.ref_from_colour() : c.ref_from_depth;
+  v.ref_from_camera = ref_from_sensor * sensor_from_virtual;
+  return v;
+}
+
+void RenderOptions::Validate() const {
+  auto check = [](bool ok, const char* option, const char* reason) {
+    if (!ok) throw InputError(option, reason);
+  };
+  check(std::isfinite(default_spacing_rad) && default_spacing_rad > 0 && default_spacing_rad < 1,
+        "--spacing-rad", "must be in (0, 1) radians");
+  check(std::isfinite(splat_scale) && splat_scale > 0 && splat_scale <= 16, "--splat-scale",
+        "must be in (0, 16]");
+  check(std::isfinite(min_splat_radius_px) && min_splat_radius_px >= 0.5, "--min-splat-px",
+        "must be >= 0.5 pixels (every point must cover a pixel)");
+  check(std::isfinite(max_splat_radius_px) && max_splat_radius_px >= min_splat_radius_px &&
+            max_splat_radius_px <= 64,
+        "--max-splat-px", "must be >= --min-splat-px and <= 64 pixels");
+  check(std::isfinite(depth_tolerance) && depth_tolerance >= 0 && depth_tolerance < 1,
+        "--depth-tolerance", "must be in [0, 1) (a fraction of the depth)");
+  check(fill_holes_px >= 0 && fill_holes_px <= 32, "--fill-holes", "must be 0..32 pixels");
+}
+
+CloudRenderer::CloudRenderer(const RenderOptions& options) : options_(options) {
+  options_.Validate();
+}
+
+void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera, const Rig* rig,
+                           RenderResult* result) {
+  camera.Validate("virtual camera");
+  const CameraModel& model = camera.model;
+  const int width = model.width(), height = model.height();
+  if (width > 32767 || height > 32767 || static_cast<long long>(width) * height > (1LL << 28)) {
+    throw InputError("virtual camera", "width/height",
+                     "the renderer takes images up to 32767 pixels a side and 2^28 pixels");
+  }
+  if (cloud.size() > std::numeric_limits<uint32_t>::max()) {
+    throw InputError("cloud", "more than 2^32 points");
+  }
+  // The buffers have one spare column and two spare rows, so that a splat of 1 or 2 pixels along
+  // x and y can always be handled as a 2 x 2 block (the spare pixels get +inf / zero weight), and
+  // points not drawn as such a splat have somewhere harmless to go (the dummy pixel).
+  const size_t stride = static_cast<size_t>(width) + 1;
+  const size_t buffer_pixels = stride * (height + 2);
+
+  FrameConstants fc;
+  const Pose camera_from_ref = camera.ref_from_camera.Inverse();
+  for (int row = 0; row < 3; ++row) {
+    for (int col = 0; col < 3; ++col) fc.r[3 * row + col] = camera_from_ref.rotation(row, col);
+    fc.t[row] = camera_from_ref.translation[row];
+  }
+  const Intrinsics& k = model.intrinsics();
+  const Distortion& d = model.distortion();
+  fc.fx = k.fx;
+  fc.fy = k.fy;
+  fc.skew = k.skew;
+  fc.cx = k.cx;
+  fc.cy = k.cy;
+  fc.k1 = d.k1;
+  fc.k2 = d.k2;
+  fc.k3 = d.k3;
+  fc.p1 = d.p1;
+  fc.p2 = d.p2;
+  fc.half_scale = 0.5 * options_.splat_scale;
+  fc.h_min = static_cast<float>(options_.min_splat_radius_px);
+  fc.h_max = static_cast<float>(options_.max_splat_radius_px);
+  fc.width = static_cast<float>(width);
+  fc.height = static_cast<float>(height);
+  fc.spacing_rad = static_cast<float>(options_.default_spacing_rad);
+  // Footprint per rig camera: Z in its depth sensor's frame / that sensor's fx = a . p + b.
+  std::vector<FootprintModel> footprints;
+  if (rig != nullptr) {
+    for (const RigCamera& c : rig->cameras) {
+      const Pose depth_from_ref = c.ref_from_depth.Inverse();
+      const double f = c.depth.intrinsics().fx;
+      footprints.push_back({static_cast<float>(depth_from_ref.rotation(2, 0) / f),
+                            static_cast<float>(depth_from_ref.rotation(2, 1) / f),
+                            static_cast<float>(depth_from_ref.rotation(2, 2) / f),
+                            static_cast<float>(depth_from_ref.translation.z() / f)});
+    }
+    fc.footprints = footprints.data();
+    fc.rig_cameras = footprints.size();
+  }
+
+  RenderStats stats;
+  stats.input_points = cloud.size();
+  const size_t n = cloud.size();
+  packed_.resize(n);
+  for (auto& w : splat_w_) w.resize(n);
+  const SplatView all{
+      packed_.data(),
+      {splat_w_[0].data(), splat_w_[1].data(), splat_w_[2].data(), splat_w_[3].data()}};
+  // Not drawn as a small splat: the spare row's first pixel (its 2 x 2 block stays in the spare
+  // rows), with weight 0.
+  const uint32_t dummy = static_cast<uint32_t>(height * stride);
+  std::vector<LargeSplat> large;
+
+  // Projection and pass 1 (the nearest Z at every pixel), a block at a time.
+  front_.assign(buffer_pixels, kInf);
+  float* const front = front_.data();
+  Block blk;  // 20 KB
+  for (size_t first = 0; first < n; first += kBlock) {
+    const int m = static_cast<int>(std::min<size_t>(kBlock, n - first));
+    const SplatView out{all.packed + first,
+                        {all.w[0] + first, all.w[1] + first, all.w[2] + first, all.w[3] + first}};
+    const int bad = ProjectBlock(cloud.points.data() + first, m, fc, dummy, out, &blk);
+    if (bad >= 0) {
+      throw InputError("cloud", "camera",
+                       "point " + std::to_string(first + bad) + " has camera id " +
+                           std::to_string(cloud.points[first + bad].camera_id) +
+                           " but the rig has " + std::to_string(fc.rig_cameras) + " camera(s)");
+    }
+    NearestDepth(out.packed, blk.cam_z, m, stride, front);
+    size_t kinds[4] = {0, 0, 0, 0}, small = 0;
+    for (int i = 0; i < m; ++i) {
+      ++kinds[blk.kind[i]];
+      small += blk.has_certainty[i];  // (reused by ProjectBlock: 1 for a small splat)
+    }
+    stats.no_certainty += kinds[kNoCertainty];
+    stats.behind += kinds[kBehind];
+    stats.outside += kinds[kOutside];
+    stats.drawn += kinds[kDrawn];
+    if (small < kinds[kDrawn]) {
+      for (int i = 0; i < m; ++i) {
+        if (blk.kind[i] != kDrawn || blk.has_certainty[i]) continue;
+        large.push_back({static_cast<uint32_t>(first + i), blk.x0[i], blk.y0[i], blk.nx[i],
+                         blk.ny[i], blk.cam_z[i], blk.du[i], blk.dv[i], blk.support_x[i],
+                         blk.support_y[i]});
+      }
+    }
+  }
+
+  for (const LargeSplat& s : large) {
+    for (int j = 0; j < s.ny; ++j) {
+      float* row = front + (s.y0 + j) * stride + s.x0;
+      for (int i = 0; i < s.nx; ++i) row[i] = std::min(row[i], s.z);
+    }
+  }
+  // The pass-2 threshold: the front depth plus the tolerance.
+  const float grow = static_cast<float>(1 + options_.depth_tolerance);
+  for (size_t j = 0; j < buffer_pixels; ++j) front[j] *= grow;
+
+  // Pass 2: tent-weighted, certainty-weighted sums of the points near the front surface.
+  sums_.assign(buffer_pixels * 8, 0.0f);
+  float* const sums = sums_.data();
+  AccumulateSmall(all, n, cloud.points.data(), fc, front, stride, sums);
+  for (const LargeSplat& s : large) {
+    Vec8 values;
+    Values(cloud.points[s.index], s.z, &values);
+    for (int j = 0; j < s.ny; ++j) {
+      const float wy = 1 - std::abs(j - s.dv) * s.support_y;
+      for (int i = 0; i < s.nx; ++i) {
+        const size_t o = (s.y0 + j) * stride + s.x0 + i;
+        const float w = wy * (1 - std::abs(i - s.du) * s.support_x);
+        Add(sums + 8 * o, values, w, s.z <= front[o]);
+      }
+    }
+  }
+
+  // The output planes.
+  RenderResult& r = *result;
+  r.depth.depth_m.create(height, width);
+  r.depth.certainty.create(height, width);
+  r.depth.count.create(height, width);
+  r.depth.model = "";
+  r.radiance.light.create(height, width, CV_32FC3);
+  r.radiance.certainty.create(height, width);
+  r.coverage.create(height, width);
+  size_t covered = 0, contributions = 0;
+  for (int yy = 0; yy < height; ++yy) {
+    ResolveRow(sums + 8 * static_cast<size_t>(yy) * stride, width, r.depth.depth_m.ptr<float>(yy),
+               r.depth.certainty.ptr<float>(yy), r.depth.count.ptr<uint8_t>(yy),
+               r.radiance.light.ptr<float>(yy), r.radiance.certainty.ptr<float>(yy),
+               r.coverage.ptr<uint16_t>(yy), &covered, &contributions);
+  }
+  stats.contributions = contributions;
+  stats.covered_pixels = covered;
+  if (options_.fill_holes_px > 0) {
+    stats.filled_pixels = FillHoles(options_.fill_holes_px, options_.depth_tolerance, &r);
+  }
+  r.stats = stats;
+}
+
+RenderResult RenderCloud(const PointCloud7& cloud, const VirtualCamera& camera, const Rig* rig,
+                         const RenderOptions& options) {
+  CloudRenderer renderer(options);
+  RenderResult result;
+  renderer.Render(cloud, camera, rig, &result);
+  return result;
+}
+
+double ClippedFraction(const cv::Mat& image, const cv::Mat& mask, bool all_channels) {
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    throw InputError("image", "ClippedFraction needs an 8-bit, 1- or 3-channel image");
+  }
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != image.size())) {
+    throw InputError("mask", "must be 8-bit, one channel, the image's size");
+  }
+  const int channels = image.channels();
+  size_t selected = 0, clipped = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    const uint8_t* p = image.ptr<uint8_t>(y);
+    const uint8_t* m = mask.empty() ? nullptr : mask.ptr<uint8_t>(y);
+    for (int x = 0; x < image.cols; ++x, p += channels) {
+      if (m != nullptr && m[x] == 0) continue;
+      ++selected;
+      int low = 0, high = 0;
+      for (int c = 0; c < channels; ++c) {
+        low += p[c] == 0;
+        high += p[c] == 255;
+      }
+      clipped += all_channels ? (low == channels || high == channels) : (low + high > 0);
+    }
+  }
+  return selected > 0 ? static_cast<double>(clipped) / selected : 0.0;
+}
+
+}  // namespace hdr3d

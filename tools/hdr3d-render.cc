@@ -1,0 +1,216 @@
+// hdr3d-render: a 7-D point cloud seen from a virtual camera (paper §IV-D) -> a tonemapped PNG,
+// a radiance EXR, a depth EXR and a coverage map, all from one deterministic CPU render.
+
+#include <chrono>
+#include <cmath>
+#include <opencv2/core.hpp>
+
+#include "common/tool.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/render/render.h"
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+Eigen::Vector3d Triple(const std::vector<double>& values, const std::string& option) {
+  if (values.size() != 3) {
+    throw hdr3d::InputError(option, "give three comma-separated numbers, e.g. 0.1,0,-0.05");
+  }
+  for (double v : values) {
+    if (!std::isfinite(v)) throw hdr3d::InputError(option, "values must be finite");
+  }
+  return {values[0], values[1], values[2]};
+}
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace hdr3d;
+  tool::Tool t("hdr3d-render",
+               "Render a 7-D point cloud (PLY, positions in the rig frame) from a virtual camera: "
+               "a deterministic CPU soft z-buffer of square splats sized from each point's "
+               "sampling footprint (its source depth sensor's pixel at its depth, with --rig) and "
+               "the virtual pixel, so near surfaces have no cracks and far ones do not bloat. "
+               "Writes a tonemapped 8-bit PNG, an HDR radiance EXR, a depth EXR (Z along the "
+               "virtual optical axis) and a coverage map, all from the same render. No GPU, no "
+               "display.");
+  std::string cloud_path, camera_path, rig_path, from_camera, sensor_name = "colour";
+  std::string png_path, radiance_path, depth_path, coverage_path;
+  std::vector<double> offset_m, rotate_deg;
+  RenderOptions options;
+  double key = 0.18;
+  CLI::App& app = t.app();
+  app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
+      ->required();
+  app.add_option("--camera", camera_path,
+                 "Virtual camera YAML (format hdr3d-virtual-camera: intrinsics with distortion, "
+                 "image size, ref_from_camera)");
+  app.add_option("--rig", rig_path,
+                 "Rig YAML: gives each point's footprint through its camera id (else "
+                 "--spacing-rad), and the cameras --from-camera names");
+  app.add_option("--from-camera", from_camera,
+                 "Instead of --camera: the view of this rig camera's sensor (needs --rig), moved "
+                 "by --offset-m and --rotate-deg");
+  app.add_option("--sensor", sensor_name, "With --from-camera: colour or depth")
+      ->check(CLI::IsMember({"colour", "color", "depth"}))
+      ->capture_default_str();
+  app.add_option("--offset-m", offset_m,
+                 "With --from-camera: x,y,z translation of the virtual camera in the sensor's "
+                 "frame, metres (x right, y down, z forward)")
+      ->delimiter(',');
+  app.add_option("--rotate-deg", rotate_deg,
+                 "With --from-camera: rx,ry,rz rotation of the virtual camera relative to the "
+                 "sensor, degrees, R = Rz Ry Rx")
+      ->delimiter(',');
+  app.add_option("--png", png_path, "Tonemapped 8-bit sRGB PNG (Reinhard global, --key)");
+  app.add_option("--radiance", radiance_path,
+                 "Radiance EXR: R G B light q (certainty-weighted mean of the points), certainty "
+                 "= sum of their weighted light certainties");
+  app.add_option("--depth", depth_path,
+                 "Depth EXR: Z in metres along the virtual camera's optical axis, certainty = sum "
+                 "of the weighted point certainties, count = points per pixel (max 255)");
+  app.add_option("--coverage", coverage_path,
+                 "Coverage map: 16-bit PNG (or TIFF) of the number of points that joined each "
+                 "pixel, 0 = hole");
+  app.add_option("--key", key, "Tonemap: the log-average luminance maps to this")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1.0));
+  app.add_option("--splat-scale", options.splat_scale,
+                 "Splat side in units of the point's projected footprint")
+      ->capture_default_str();
+  app.add_option("--min-splat-px", options.min_splat_radius_px,
+                 "Smallest splat half-width, pixels (>= 0.5: a far point covers the pixel it "
+                 "falls in)")
+      ->capture_default_str();
+  app.add_option("--max-splat-px", options.max_splat_radius_px,
+                 "Largest splat half-width, pixels (<= 64)")
+      ->capture_default_str();
+  app.add_option("--depth-tolerance", options.depth_tolerance,
+                 "Soft z-buffer: points within this fraction of the front depth join a pixel")
+      ->capture_default_str();
+  app.add_option("--spacing-rad", options.default_spacing_rad,
+                 "Without --rig: a point's footprint is its distance from the rig origin times "
+                 "this angle, radians (Kinect v1 depth: 1/580)")
+      ->capture_default_str();
+  app.add_option("--fill-holes", options.fill_holes_px,
+                 "Fill empty pixels from rendered ones within N pixels (certainty-weighted "
+                 "normalised convolution that neither crosses depth edges nor grows "
+                 "silhouettes); 0 = leave holes empty")
+      ->capture_default_str();
+
+  return t.Run(argc, argv, [&] {
+    if (camera_path.empty() == from_camera.empty()) {
+      throw InputError("--camera", "give either --camera or --from-camera (with --rig)");
+    }
+    if (!from_camera.empty() && rig_path.empty()) {
+      throw InputError("--from-camera", "needs --rig");
+    }
+    if (from_camera.empty() &&
+        (!offset_m.empty() || !rotate_deg.empty() || app.count("--sensor") > 0)) {
+      throw InputError("--offset-m", "--sensor, --offset-m and --rotate-deg go with --from-camera");
+    }
+    if (png_path.empty() && radiance_path.empty() && depth_path.empty() && coverage_path.empty()) {
+      throw InputError("--png", "give at least one output: --png, --radiance, --depth, --coverage");
+    }
+    if (!coverage_path.empty() && EndsWith(coverage_path, ".exr")) {
+      throw InputError("--coverage",
+                       "write the coverage as a 16-bit PNG or TIFF (the depth EXR already holds "
+                       "certainty and count)");
+    }
+    options.Validate();
+    std::vector<std::string> inputs = {cloud_path};
+    if (!camera_path.empty()) inputs.push_back(camera_path);
+    if (!rig_path.empty()) inputs.push_back(rig_path);
+    std::vector<std::string> outputs;
+    for (const std::string* o : {&png_path, &radiance_path, &depth_path, &coverage_path}) {
+      if (!o->empty()) outputs.push_back(*o);
+    }
+    t.DeclareIO(inputs, outputs);
+
+    auto start = std::chrono::steady_clock::now();
+    Rig rig;
+    if (!rig_path.empty()) rig = ReadRigYaml(rig_path);
+    VirtualCamera camera;
+    if (!camera_path.empty()) {
+      camera = ReadVirtualCameraYaml(camera_path);
+    } else {
+      const int index = rig.Find(from_camera);
+      if (index < 0) throw InputError(rig_path, "cameras", "no camera named '" + from_camera + "'");
+      Pose sensor_from_virtual;
+      if (!offset_m.empty()) sensor_from_virtual.translation = Triple(offset_m, "--offset-m");
+      if (!rotate_deg.empty()) {
+        sensor_from_virtual.rotation = RotationFromDegrees(Triple(rotate_deg, "--rotate-deg"));
+      }
+      camera = VirtualCameraFromRig(rig, index, ParseRigSensor(sensor_name, "--sensor"),
+                                    sensor_from_virtual);
+    }
+    const PointCloud7 cloud = ReadPly(cloud_path);
+    t.Time("read", Seconds(start));
+
+    start = std::chrono::steady_clock::now();
+    RenderResult r;
+    try {
+      r = RenderCloud(cloud, camera, rig_path.empty() ? nullptr : &rig, options);
+    } catch (const InputError& e) {
+      const std::string source = e.source() == "cloud" ? cloud_path
+                                 : e.source() == "virtual camera"
+                                     ? (camera_path.empty() ? rig_path : camera_path)
+                                     : e.source();
+      throw InputError(source, e.field(), e.reason());
+    }
+    t.Time("render", Seconds(start));
+
+    start = std::chrono::steady_clock::now();
+    const cv::Mat tonemapped = Tonemap(r.radiance, key);
+    const cv::Mat has_light = r.radiance.certainty > 0;
+    const double clipped = ClippedFraction(tonemapped, has_light);
+    const double washed_out = ClippedFraction(tonemapped, has_light, true);
+    t.Time("tonemap", Seconds(start));
+
+    start = std::chrono::steady_clock::now();
+    if (!png_path.empty()) WriteImage(png_path, tonemapped);
+    if (!radiance_path.empty()) WriteRadianceExr(radiance_path, r.radiance);
+    if (!depth_path.empty()) WriteDepthExr(depth_path, r.depth);
+    if (!coverage_path.empty()) WriteImage(coverage_path, r.coverage);
+    t.Time("write", Seconds(start));
+
+    const double pixels = static_cast<double>(r.coverage.total());
+    const RenderStats& s = r.stats;
+    t.report()["parameters"] = {{"camera", camera.name},
+                                {"width", camera.model.width()},
+                                {"height", camera.model.height()},
+                                {"footprint", rig_path.empty() ? "spacing-rad" : "rig"},
+                                {"splat_scale", options.splat_scale},
+                                {"min_splat_px", options.min_splat_radius_px},
+                                {"max_splat_px", options.max_splat_radius_px},
+                                {"depth_tolerance", options.depth_tolerance},
+                                {"spacing_rad", options.default_spacing_rad},
+                                {"fill_holes", options.fill_holes_px},
+                                {"key", key}};
+    t.report()["results"] = {
+        {"points", s.input_points},
+        {"points_drawn", s.drawn},
+        {"points_behind", s.behind},
+        {"points_outside", s.outside},
+        {"points_without_certainty", s.no_certainty},
+        {"contributions", s.contributions},
+        {"coverage_fraction", static_cast<double>(s.covered_pixels) / pixels},
+        {"filled_fraction", static_cast<double>(s.filled_pixels) / pixels},
+        {"light_fraction", static_cast<double>(cv::countNonZero(has_light)) / pixels},
+        {"clipped_fraction", clipped},
+        {"washed_out_fraction", washed_out}};
+  });
+}
