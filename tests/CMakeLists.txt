@@ -67,3 +67,8 @@ add_test(NAME pipeline_make_and_snakemake
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/pipeline_test.sh ${PROJECT_BINARY_DIR}/tools
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(pipeline_make_and_snakemake PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Robustness (docs/robustness.md): fuzz regressions, every tool's bad inputs, interrupts.
+if(HDR3D_WITH_PCL)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/robustness/robustness.cmake)
+endif()

@@ -1,6 +1,7 @@
 #include "hdr3d/io/atomic_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -21,6 +22,79 @@ std::atomic<unsigned> g_temp_counter{0};  // uniqueness of temporary names withi
 
 std::string ErrnoText() { return std::strerror(errno); }
 
+// Interrupt safety. SIGINT, SIGTERM and SIGHUP kill a process without running destructors, so an
+// uncommitted temporary would stay behind. Every live temporary path is therefore kept in a
+// fixed table that a signal handler can walk without allocating or locking: it unlinks them
+// all, restores the default action and re-raises, so the process still dies of the signal (exit
+// status 128 + N in a shell). The handler is installed when the first AtomicOutput is created,
+// and only for signals whose action is still the default: a tool that handles a signal itself
+// (hdr3d-capture stops recording cleanly on SIGINT) or runs with it ignored (nohup) keeps its
+// behaviour. A crash (SIGSEGV, abort) can still leave a temporary; the target is never partial.
+constexpr int kTempSlots = 256;          // live temporaries tracked at once (beyond: not removed)
+constexpr size_t kTempPathBytes = 4096;  // PATH_MAX
+struct TempSlot {
+  std::atomic<int> state{0};  // 0 free, 1 being filled or cleared, 2 live
+  char path[kTempPathBytes];
+};
+TempSlot g_temp_slots[kTempSlots];
+constexpr int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs lock-free atomics");
+
+extern "C" void RemoveTemporariesAndReraise(int sig) {
+  const int saved_errno = errno;
+  for (TempSlot& slot : g_temp_slots) {
+    if (slot.state.load() == 2) ::unlink(slot.path);
+  }
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  sigaction(sig, &dfl, nullptr);
+  errno = saved_errno;
+  raise(sig);  // delivered with the default action as soon as this handler returns
+}
+
+void InstallCleanupHandlers() {
+  static const bool installed = [] {
+    for (int sig : kCleanupSignals) {
+      struct sigaction old {};
+      if (sigaction(sig, nullptr, &old) != 0) continue;
+      if ((old.sa_flags & SA_SIGINFO) != 0 || old.sa_handler != SIG_DFL) continue;
+      struct sigaction sa {};
+      sa.sa_handler = RemoveTemporariesAndReraise;
+      sigemptyset(&sa.sa_mask);
+      for (int other : kCleanupSignals) sigaddset(&sa.sa_mask, other);
+      sigaction(sig, &sa, nullptr);
+    }
+    return true;
+  }();
+  (void)installed;
+}
+
+// Adds `path` to the table (silently not, when the table is full or the path too long).
+void RegisterTemporary(const std::string& path) {
+  InstallCleanupHandlers();
+  if (path.size() >= kTempPathBytes) return;
+  for (TempSlot& slot : g_temp_slots) {
+    int expected = 0;
+    if (slot.state.compare_exchange_strong(expected, 1)) {
+      std::memcpy(slot.path, path.c_str(), path.size() + 1);
+      slot.state.store(2);
+      return;
+    }
+  }
+}
+
+// Removes `path` from the table (after it was renamed or unlinked). Temporary names are unique
+// within the process (pid and counter), so the first live slot holding it is its own.
+void ReleaseTemporary(const std::string& path) {
+  for (TempSlot& slot : g_temp_slots) {
+    int expected = 2;
+    if (slot.state.load() != 2 || std::strncmp(slot.path, path.c_str(), kTempPathBytes) != 0)
+      continue;
+    if (slot.state.compare_exchange_strong(expected, 0)) return;
+  }
+}
+
 }  // namespace
 
 AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {
@@ -40,10 +114,12 @@ AtomicOutput::AtomicOutput(std::string target) : target_(std::move(target)) {
   temp_path_ = (dir / ("." + path.stem().string() + ".tmp" + std::to_string(getpid()) + "_" +
                        std::to_string(g_temp_counter++) + path.extension().string()))
                    .string();
+  RegisterTemporary(temp_path_);
 }
 
 AtomicOutput::~AtomicOutput() {
   if (!committed_) ::unlink(temp_path_.c_str());
+  ReleaseTemporary(temp_path_);
 }
 
 void AtomicOutput::Commit() {
@@ -54,6 +130,7 @@ void AtomicOutput::Commit() {
     throw RuntimeError(target_, "cannot rename temporary output into place: " + ErrnoText());
   }
   committed_ = true;
+  ReleaseTemporary(temp_path_);
 }
 
 void CheckOutputsDistinct(const std::vector<std::string>& inputs,

@@ -1,6 +1,7 @@
 #include "hdr3d/io/exr_io.h"
 
 #include <OpenEXR/IexBaseExc.h>
+#include <OpenEXR/ImfAttribute.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
@@ -9,8 +10,10 @@
 #include <OpenEXR/ImfIntAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfTileDescriptionAttribute.h>
 
 #include <cstring>
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 
@@ -72,23 +75,113 @@ void WriteExr(const std::string& path, const Imf::Header& header, const Imf::Fra
   out.Commit();
 }
 
-// Opens an EXR from memory, checks size limits and the hdr3d format attribute (when present).
+// OpenEXR parses each header attribute by its type, not by its declared size, and allocates
+// what the bytes it reads say: an attribute of unknown type declaring 1.7 GB allocates 1.7 GB, a
+// channel list or string vector that does not fit its declared size throws the reader out of
+// step so that it takes later bytes for such a size, a preview allocates width x height x 4
+// (found by fuzzing). So walk the attribute lists of every part first, the way OpenEXR 3.1 reads
+// them, and refuse any attribute whose value does not fill exactly its declared size within the
+// file, or whose type OpenEXR knows but this check does not.
+void CheckExrAttributes(const std::string& bytes, const std::string& source) {
+  int32_t version = 0;
+  std::memcpy(&version, bytes.data() + 4, sizeof(version));
+  const bool multipart = (version & 0x1000) != 0;  // Imf::MULTI_PART_FILE_FLAG
+  auto fail = [&](const std::string& field, const std::string& reason) {
+    throw InputError(source, field, "malformed EXR header: " + reason);
+  };
+  size_t pos = 8;
+  auto read_name = [&](size_t end, const char* what) {
+    const size_t nul = bytes.find('\0', pos);
+    if (nul == std::string::npos || nul >= end || nul - pos > 255) fail("", what);
+    std::string name = bytes.substr(pos, nul - pos);
+    pos = nul + 1;
+    return name;
+  };
+  auto read_int = [&](size_t end) {
+    int32_t v = 0;
+    if (pos + sizeof(v) > end) return int32_t{-1};
+    std::memcpy(&v, bytes.data() + pos, sizeof(v));
+    pos += sizeof(v);
+    return v;
+  };
+  static const std::map<std::string, int32_t> kFixedSize = {
+      {"box2i", 16},      {"box2f", 16},   {"chromaticities", 32},
+      {"compression", 1}, {"double", 8},   {"envmap", 1},
+      {"float", 4},       {"int", 4},      {"keycode", 28},
+      {"lineOrder", 1},   {"m33f", 36},    {"m33d", 72},
+      {"m44f", 64},       {"m44d", 128},   {"rational", 8},
+      {"tiledesc", 9},    {"timecode", 8}, {"v2i", 8},
+      {"v2f", 8},         {"v2d", 16},     {"v3i", 12},
+      {"v3f", 12},        {"v3d", 24},     {"deepImageState", 1}};
+  for (int part = 0;; ++part) {
+    if (part > 1000) fail("", "too many parts");
+    int attributes = 0;
+    for (std::string name = read_name(bytes.size(), "attribute name"); !name.empty();
+         name = read_name(bytes.size(), "attribute name")) {
+      const std::string type = read_name(bytes.size(), "attribute type");
+      const int32_t size = read_int(bytes.size());
+      if (type.empty() || size < 0 || static_cast<size_t>(size) > bytes.size() - pos) {
+        fail(name, "attribute larger than the file (truncated or corrupt)");
+      }
+      const size_t end = pos + static_cast<size_t>(size);
+      auto it = kFixedSize.find(type);
+      if (it != kFixedSize.end()) {
+        if (size != it->second) fail(name, "'" + type + "' of the wrong size");
+      } else if (type == "chlist") {
+        // Channels: name, then type, pLinear + reserved, xSampling, ySampling; an empty name ends.
+        for (std::string c = read_name(end, "channel name"); !c.empty();
+             c = read_name(end, "channel name")) {
+          if (end - pos < 16) fail(name, "channel list larger than its size");
+          pos += 16;
+        }
+        if (pos != end) fail(name, "channel list does not fill its size");
+      } else if (type == "stringvector") {
+        while (pos < end) {
+          const int32_t length = read_int(end);
+          if (length < 0 || static_cast<size_t>(length) > end - pos) {
+            fail(name, "string vector larger than its size");
+          }
+          pos += static_cast<size_t>(length);
+        }
+      } else if (type == "preview") {
+        const int32_t w = read_int(end), h = read_int(end);
+        if (w < 0 || h < 0 ||
+            8 + 4 * static_cast<uint64_t>(w) * static_cast<uint64_t>(h) !=
+                static_cast<uint64_t>(size)) {
+          fail(name, "preview image does not fill its size");
+        }
+      } else if (type == "floatvector") {
+        if (size % 4 != 0) fail(name, "'floatvector' of the wrong size");
+      } else if (type != "string" && Imf::Attribute::knownType(type.c_str())) {
+        fail(name, "attribute type '" + type + "' is not supported");
+      }
+      pos = end;  // strings and unknown types (opaque) are read as `size` bytes
+      ++attributes;
+    }
+    if (!multipart || attributes == 0) break;  // a multi-part list ends with an empty header
+  }
+}
+
 struct OpenedExr {
   std::unique_ptr<MemoryIStream> stream;
   std::unique_ptr<Imf::InputFile> file;
   int width = 0, height = 0, min_x = 0, min_y = 0;
 };
 
-OpenedExr OpenExr(const std::string& bytes, const std::string& source, const char* format) {
+// Opens an EXR from memory with every check that keeps OpenEXR from over-allocating: magic,
+// attribute sizes, image size, tile count (what sniffing needs too).
+OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
   if (bytes.size() < 8 || static_cast<unsigned char>(bytes[0]) != 0x76 ||
       static_cast<unsigned char>(bytes[1]) != 0x2f ||
       static_cast<unsigned char>(bytes[2]) != 0x31 ||
       static_cast<unsigned char>(bytes[3]) != 0x01) {
     throw InputError(source, "not an OpenEXR file (wrong magic number)");
   }
+  CheckExrAttributes(bytes, source);
   // Read the header alone first: Imf::InputFile allocates a chunk offset table sized by the
   // declared data window, so an absurd window must be refused before it is constructed.
   Imath::Box2i window;
+  uint64_t tiles = 0;
   try {
     MemoryIStream header_stream(bytes, source);
     header_stream.seekg(8);  // past the magic number and the version field
@@ -97,6 +190,17 @@ OpenedExr OpenExr(const std::string& bytes, const std::string& source, const cha
     Imf::Header probe;
     probe.readFrom(header_stream, version);
     window = probe.dataWindow();
+    if (probe.hasTileDescription()) {
+      const Imf::TileDescription& t = probe.tileDescription();
+      if (t.xSize == 0 || t.ySize == 0) throw InputError(source, "tiles", "tile size is zero");
+      const uint64_t w =
+          static_cast<uint64_t>(static_cast<int64_t>(window.max.x) - window.min.x + 1);
+      const uint64_t h =
+          static_cast<uint64_t>(static_cast<int64_t>(window.max.y) - window.min.y + 1);
+      tiles = ((w + t.xSize - 1) / t.xSize) * ((h + t.ySize - 1) / t.ySize);
+    }
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception& e) {
     throw InputError(source, std::string("malformed EXR header: ") + e.what());
   }
@@ -108,6 +212,12 @@ OpenedExr OpenExr(const std::string& bytes, const std::string& source, const cha
                      "image size " + std::to_string(width) + "x" + std::to_string(height) +
                          " is empty or too large");
   }
+  // Every tile of the first level has an 8-byte entry in the file's offset table, which OpenEXR
+  // allocates (for all levels) as it opens the file.
+  if (tiles > bytes.size() / 8) {
+    throw InputError(source, "tiles",
+                     "declares " + std::to_string(tiles) + " tiles, more than the file can index");
+  }
   OpenedExr exr;
   exr.stream = std::make_unique<MemoryIStream>(bytes, source);
   try {
@@ -115,15 +225,28 @@ OpenedExr OpenExr(const std::string& bytes, const std::string& source, const cha
   } catch (const std::exception& e) {
     throw InputError(source, std::string("malformed EXR: ") + e.what());
   }
-  const Imf::Header& header = exr.file->header();
-  if (header.dataWindow() != window) throw InputError(source, "dataWindow", "inconsistent header");
-  if (header.dataWindow() != header.displayWindow()) {
-    throw InputError(source, "dataWindow", "must equal displayWindow (cropped EXR not supported)");
+  if (exr.file->header().dataWindow() != window) {
+    throw InputError(source, "dataWindow", "inconsistent header");
   }
   exr.width = static_cast<int>(width);
   exr.height = static_cast<int>(height);
   exr.min_x = window.min.x;
   exr.min_y = window.min.y;
+  return exr;
+}
+
+// ProbeExr, then what a reader needs: all chunks present, no crop, the hdr3d format attribute
+// (when present) naming `format`.
+OpenedExr OpenExr(const std::string& bytes, const std::string& source, const char* format) {
+  OpenedExr exr = ProbeExr(bytes, source);
+  const Imf::Header& header = exr.file->header();
+  // Missing chunks (a truncated file) are found before the pixel buffers are allocated.
+  if (!exr.file->isComplete()) {
+    throw InputError(source, "EXR is truncated or corrupt (chunks missing from its offset table)");
+  }
+  if (header.dataWindow() != header.displayWindow()) {
+    throw InputError(source, "dataWindow", "must equal displayWindow (cropped EXR not supported)");
+  }
   if (const auto* f = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute)) {
     if (f->value() != format) {
       throw InputError(source, kFormatAttribute,
@@ -303,9 +426,9 @@ RadianceImage ReadRadianceExr(const std::string& path) {
 
 std::string SniffExrKind(const std::string& bytes) {
   try {
-    MemoryIStream stream(bytes, "");
-    Imf::InputFile file(stream);
-    const Imf::Header& header = file.header();
+    // The same checks as the readers: sniffing a hostile file must not over-allocate either.
+    const OpenedExr exr = ProbeExr(bytes, "");
+    const Imf::Header& header = exr.file->header();
     if (const auto* f = header.findTypedAttribute<Imf::StringAttribute>(kFormatAttribute)) {
       return f->value() == "depth" || f->value() == "radiance" ? f->value() : "";
     }

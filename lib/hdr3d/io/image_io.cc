@@ -1,5 +1,6 @@
 #include "hdr3d/io/image_io.h"
 
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -35,8 +36,33 @@ const char* ToString(DepthImageFormat format) {
 
 namespace {
 
+// A PNG must be a signature and a chain of complete chunks ending in IEND. libpng, inside
+// OpenCV, prints its own "libpng error: ..." line on stderr for a truncated file before OpenCV
+// gives up; checking the chunk chain first keeps the tool's error the only line.
+void CheckPngChunks(const std::string& bytes, const std::string& source) {
+  static const char kSignature[8] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n'};
+  if (bytes.size() < 8 || bytes.compare(0, 8, kSignature, 8) != 0) return;  // not a PNG
+  size_t at = 8;
+  while (true) {
+    if (bytes.size() - at < 12) {
+      throw InputError(source,
+                       "cannot decode image (truncated PNG: the file ends before its IEND chunk)");
+    }
+    const auto* u = reinterpret_cast<const unsigned char*>(bytes.data() + at);
+    const uint64_t length =
+        (uint64_t{u[0]} << 24) | (uint64_t{u[1]} << 16) | (uint64_t{u[2]} << 8) | uint64_t{u[3]};
+    if (length > bytes.size() - at - 12) {
+      throw InputError(source,
+                       "cannot decode image (truncated PNG: the file ends before its IEND chunk)");
+    }
+    if (bytes.compare(at + 4, 4, "IEND") == 0) return;
+    at += 12 + length;
+  }
+}
+
 cv::Mat Decode(const std::string& bytes, int flags, const std::string& source) {
   if (bytes.empty()) throw InputError(source, "file is empty");
+  CheckPngChunks(bytes, source);
   cv::Mat image;
   try {
     image = cv::imdecode(

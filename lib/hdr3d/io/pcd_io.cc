@@ -53,13 +53,25 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
   bool have_points = false;
   size_t fields = 0;
   std::vector<uint64_t> sizes, counts;
+  int line_number = 0;
   while (header_bytes < 65536 && std::getline(in, line)) {
+    ++line_number;
     header_bytes += line.size() + 1;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;  // PCL skips empty lines, and only those
+    // PCL matches keywords by prefix, in this order, and ends the header at the first line it
+    // does not know (a line of spaces, "\r" alone, a misspelt keyword), leaving a cloud without
+    // fields that it then dereferences (found by fuzzing): refuse every such line. PCL splits on
+    // spaces, tabs and "\r" only, so other white space is refused too.
+    if (line.find_first_of("\v\f") != std::string::npos) {
+      throw InputError(path, "header line " + std::to_string(line_number) +
+                                 " contains a vertical tab or form feed");
+    }
     std::istringstream words(line);
     std::string key;
     words >> key;
-    if (key.empty() || key[0] == '#') continue;
+    auto is = [&](const char* keyword) { return key.rfind(keyword, 0) == 0; };
+    if (!key.empty() && key[0] == '#') continue;
+    if (is("VERSION")) continue;
     std::vector<std::string> values;
     for (std::string w; words >> w;) values.push_back(w);
     auto number = [&](const std::string& w) {
@@ -70,22 +82,34 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
       }
       return v;
     };
-    if (key == "FIELDS") {
+    auto single = [&]() {
+      if (values.size() != 1) throw InputError(path, key, "expected one number");
+      return number(values[0]);
+    };
+    if (is("FIELDS") || is("COLUMNS")) {
       fields = values.size();
-    } else if (key == "SIZE") {
+    } else if (is("SIZE")) {
       for (const auto& w : values) sizes.push_back(number(w));
-    } else if (key == "COUNT") {
+    } else if (is("TYPE")) {
+      continue;
+    } else if (is("COUNT")) {
       for (const auto& w : values) counts.push_back(number(w));
-    } else if (key == "WIDTH" && values.size() == 1) {
-      width = number(values[0]);
-    } else if (key == "HEIGHT" && values.size() == 1) {
-      height = number(values[0]);
-    } else if (key == "POINTS" && values.size() == 1) {
-      points = number(values[0]);
+    } else if (is("WIDTH")) {
+      width = single();
+    } else if (is("HEIGHT")) {
+      height = single();
+    } else if (is("VIEWPOINT")) {
+      continue;
+    } else if (is("POINTS")) {
+      points = single();
       have_points = true;
-    } else if (key == "DATA") {
+    } else if (is("DATA")) {
       data = values.empty() ? "" : values[0];
       break;
+    } else {
+      throw InputError(path, "header line " + std::to_string(line_number) +
+                                 " is not a PCD header line (expected VERSION, FIELDS, SIZE, "
+                                 "TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS or DATA)");
     }
   }
   if (data.empty()) throw InputError(path, "not a PCD file (no DATA line in the header)");
@@ -126,6 +150,28 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
     }
   } else if (data != "binary" && data != "ascii") {
     throw InputError(path, "DATA", "must be ascii, binary or binary_compressed");
+  }
+  // PCL goes on reading header lines after DATA, until it meets one it does not know: data
+  // that begins with a header keyword (after empty or '#' lines) would redefine the cloud, e.g.
+  // "POINTS 1000000000" allocating for it or a bare "DATA" throwing std::out_of_range from PCL
+  // (found by fuzzing). Refuse data that PCL would read as header.
+  in.clear();
+  in.seekg(static_cast<std::streamoff>(header_bytes));
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (!key.empty() && key[0] == '#') continue;
+    for (const char* keyword : {"VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT", "WIDTH",
+                                "HEIGHT", "VIEWPOINT", "POINTS", "DATA"}) {
+      if (key.rfind(keyword, 0) == 0) {
+        throw InputError(path, "DATA",
+                         "the data begins with a header keyword (" + std::string(keyword) +
+                             "), which PCL would read as part of the header");
+      }
+    }
+    break;
   }
 }
 

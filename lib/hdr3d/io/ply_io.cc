@@ -413,6 +413,9 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
   for (size_t ei = 0; ei < elements.size(); ++ei) {
     const Element& e = elements[ei];
     if (static_cast<int>(ei) != vertex_index) {
+      // An element without properties takes no bytes: skipping 2^32 of them one by one would
+      // hang the reader on a ten-line header.
+      if (e.properties.empty()) continue;
       for (uint64_t i = 0; i < e.count; ++i) {
         for (const Property& p : e.properties) body.Skip(p, e.name + "." + p.name);
       }
@@ -468,7 +471,10 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
       }
       Point7& pt = cloud.points[i];
       for (int s : {kX, kY, kZ, kLr, kLg, kLb, kExp, kCert, kLCert}) {
-        if (!std::isfinite(v[s]) || std::abs(v[s]) > 3.0e38) {
+        // Refuse exactly what does not round to a finite float: 2^128 - 2^103 and beyond (the
+        // binary fast path accepts every finite float, and FormatPly writes FLT_MAX as
+        // 3.4028235e+38, which is above FLT_MAX as a double).
+        if (!std::isfinite(v[s]) || std::abs(v[s]) >= 0x1.ffffffp+127) {
           throw InputError(source, kOwnProperties[s].name,
                            "point " + std::to_string(i) + " is not a finite float");
         }

@@ -16,6 +16,7 @@ namespace {
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
 bool Has(const cv::FileNode& node, const char* key) {
+  if (!node.isMap()) return false;  // operator[] would throw cv::Exception (found by fuzzing)
   cv::FileNode n = node[key];
   return !n.empty() && !n.isNone();
 }
@@ -211,6 +212,7 @@ Scene ParseSceneYaml(const std::string& text, const std::string& source) {
   if (Has(root, "sensor")) {
     cv::FileNode node = root["sensor"];
     const std::string path = "sensor";
+    if (!node.isMap()) throw InputError(source, path, "expected a mapping");
     synth::SensorModel& s = scene.sensor;
     if (Has(node, "colour_bits")) s.colour_bits = r.Int(node, "colour_bits", path);
     s.colour_gamma = OptionalVec3(r, node, "colour_gamma", path, s.colour_gamma);

@@ -3,7 +3,9 @@
 // file and the field, and the blocks (camera model, pose) that several hdr3d YAML formats share.
 // Not part of the public API.
 
+#include <cctype>
 #include <cmath>
+#include <cstring>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -46,6 +48,8 @@ class NodeReader {
 
   double OptionalReal(const cv::FileNode& node, const std::string& key, const std::string& path,
                       double fallback) const {
+    // FileNode::operator[] asserts (throws cv::Exception) on anything but a mapping.
+    if (!node.isMap()) throw InputError(source_, path, "expected a mapping");
     cv::FileNode n = node[key];
     if (n.empty() || n.isNone()) return fallback;
     return Real(node, key, path);
@@ -84,6 +88,7 @@ class NodeReader {
         ++i;
       }
     } else if (n.isMap()) {
+      CheckDeclaredSize(n, field);
       try {
         n >> m;
       } catch (const cv::Exception&) {
@@ -118,6 +123,7 @@ class NodeReader {
         out.push_back(static_cast<double>(e));
       }
     } else if (n.isMap()) {
+      CheckDeclaredSize(n, field);
       cv::Mat m;
       try {
         n >> m;
@@ -143,10 +149,150 @@ class NodeReader {
   }
 
  private:
+  // OpenCV's matrix reader allocates rows x cols before it reads the data, so a three-line
+  // header declaring 100000 x 100000 would allocate 80 GB: check the declared size against the
+  // numbers actually present first.
+  void CheckDeclaredSize(const cv::FileNode& n, const std::string& field) const {
+    const cv::FileNode rows = n["rows"], cols = n["cols"], data = n["data"];
+    if (!rows.isInt() || !cols.isInt() || !data.isSeq()) {
+      throw InputError(source_, field, "malformed !!opencv-matrix (needs rows, cols and data)");
+    }
+    const long long declared = static_cast<long long>(static_cast<int>(rows)) *
+                               static_cast<long long>(static_cast<int>(cols));
+    if (static_cast<int>(rows) < 0 || static_cast<int>(cols) < 0 ||
+        declared != static_cast<long long>(data.size())) {
+      throw InputError(source_, field,
+                       "malformed !!opencv-matrix: rows x cols is not the number of data values");
+    }
+  }
+
   std::string source_;
 };
 
+// OpenCV 4.6's YAML parser (cv::FileStorage) loops forever, or reads past its line buffer, when
+// the top-level mapping ends before the text does (text after '---' on its line, an indented
+// first key, a line at column 0 that is not a key), reads before its buffer on a key-less ':' at
+// the start of a line, and recurses without limit into nested [ ] and { } (the first found by
+// fuzzing, the others reported upstream; docs/robustness.md). Every hdr3d YAML file is one
+// top-level mapping whose keys start at column 0, so that shape is required before OpenCV sees the
+// text: an optional header ('%' directive lines, then a line '---'), then lines that are blank,
+// comments, indented, or start a key at column 0, optionally closed by a last line '...'; no
+// quotes, tags or comments inside [ ] and { }, at most 64 of them nested. Throws InputError naming
+// `source` and the line.
+inline void CheckYamlShape(const std::string& text, const std::string& source) {
+  constexpr size_t kMaxFlowDepth = 64;  // hdr3d files nest flow collections 1 or 2 deep
+  constexpr size_t kMaxIndent = 1024;   // bounds block nesting (one level needs one column)
+  if (text.find('\0') != std::string::npos) throw InputError(source, "contains a NUL byte");
+  auto fail = [&](int line, const std::string& reason) {
+    throw InputError(source, "line " + std::to_string(line) + ": " + reason);
+  };
+  bool in_header = true, seen_key = false, ended = false, in_key = false;
+  std::vector<char> flow;  // the open [ and { (a stack)
+  char previous = 0;       // the last character that is not a space
+  size_t pos = 0;
+  for (int number = 1; pos < text.size() || number == 1; ++number) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const size_t first = line.find_first_not_of(' ');
+    if (first == std::string::npos || line[first] == '#') continue;  // blank or comment
+    if (ended) fail(number, "text after the document end '...'");
+    if (in_header && first == 0 && line[0] == '%') continue;  // a directive (%YAML:1.0)
+    if (in_header && line.compare(0, 3, "---") == 0) {
+      if (line.find_first_not_of(' ', 3) != std::string::npos) {
+        fail(number, "nothing may follow '---' on its line");
+      }
+      in_header = false;
+      continue;
+    }
+    in_header = false;
+    if (first == 0 && line.compare(0, 3, "...") == 0 && seen_key) {
+      ended = true;
+      continue;
+    }
+    if (first > kMaxIndent) fail(number, "indented too deeply");
+    if (first == 0) {
+      if (!std::isalpha(static_cast<unsigned char>(line[0])) && line[0] != '_') {
+        fail(number, "a line at column 0 must start a top-level key");
+      }
+      seen_key = true;
+    } else if (!seen_key) {
+      fail(number, "the first key must start at column 0");
+    }
+    if (line[first] == ':') fail(number, "a key is missing before ':'");
+    // Flow collections ([ ] and { }), followed as OpenCV parses them, so that the nesting
+    // counted here bounds OpenCV's recursion. Outside them, every [ and { counts (a bracket
+    // inside a plain string too, which may overcount: safe) and a quoted string after a key's
+    // ':' is skipped. Inside them, a bracket or a quote must start a value (after [ or , in a
+    // list, after ':' in a mapping), keys must be plain, strings must end on their line with no
+    // escapes but \" \\ \' \n \r \t, and tags and comments are refused: then no closing bracket can
+    // hide in a string or a key, and no opening bracket can go uncounted.
+    if (flow.empty()) previous = 0;
+    for (size_t i = first; i < line.size(); ++i) {
+      const char c = line[i];
+      if (c == ' ') continue;
+      if ((c == '\'' || c == '"') &&
+          (flow.empty() ? previous == ':'
+                        : !in_key && (flow.back() == '[' ? previous == '[' || previous == ','
+                                                         : previous == ':'))) {
+        size_t j = i + 1;
+        for (; j < line.size(); ++j) {
+          // OpenCV's \x and octal escapes consume a varying number of characters.
+          if (!flow.empty() && c == '"' && line[j] == '\\' &&
+              (j + 1 >= line.size() || std::strchr("\"\\'nrt", line[j + 1]) == nullptr)) {
+            fail(number, "escape other than \\\" \\\\ \\' \\n \\r \\t inside [ ] or { }");
+          }
+          if (c == '"' && line[j] == '\\') {
+            ++j;
+          } else if (line[j] == c) {
+            if (c == '\'' && j + 1 < line.size() && line[j + 1] == '\'') {
+              ++j;
+            } else {
+              break;
+            }
+          }
+        }
+        if (j >= line.size() && !flow.empty()) fail(number, "unterminated string");
+        i = j;
+      } else if (flow.empty()) {
+        if (c == '[' || c == '{') {
+          flow.push_back(c);
+          in_key = c == '{';
+        }
+      } else if (in_key) {  // a key of a flow mapping, up to its ':'
+        if (c == ':') {
+          in_key = false;
+        } else if (c == '}' && previous == '{') {
+          flow.pop_back();
+          in_key = false;
+        } else if (std::strchr("[]{}'\"#!", c) != nullptr) {
+          fail(number, std::string("'") + c + "' in a key inside { }");
+        }
+      } else if (c == '[' || c == '{') {
+        const bool value_start =
+            flow.back() == '[' ? previous == '[' || previous == ',' : previous == ':';
+        if (!value_start) fail(number, std::string("'") + c + "' inside a value");
+        flow.push_back(c);
+        in_key = c == '{';
+      } else if (c == ']' || c == '}') {
+        if ((c == ']') != (flow.back() == '[')) fail(number, "mismatched brackets");
+        flow.pop_back();
+        in_key = false;
+      } else if (c == ',') {
+        in_key = flow.back() == '{';
+      } else if (c == '\'' || c == '"' || c == '#' || c == '!') {
+        fail(number, std::string("'") + c + "' inside [ ] or { } is not supported here");
+      }
+      if (flow.size() > kMaxFlowDepth) fail(number, "[ ] and { } nested too deeply");
+      previous = c;
+    }
+  }
+}
+
 inline cv::FileStorage OpenForReading(const std::string& text, const std::string& source) {
+  CheckYamlShape(text, source);
   cv::FileStorage fs;
   try {
     if (!fs.open(text,
@@ -155,6 +301,9 @@ inline cv::FileStorage OpenForReading(const std::string& text, const std::string
     }
   } catch (const cv::Exception& e) {
     throw InputError(source, "malformed YAML (" + e.err + ")");
+  } catch (const std::exception& e) {
+    // OpenCV's parser lets std::length_error escape on some malformed input (found by fuzzing).
+    throw InputError(source, std::string("malformed YAML (") + e.what() + ")");
   }
   return fs;
 }
@@ -198,12 +347,14 @@ inline std::string Release(cv::FileStorage& fs) {
 // OpenCV's YAML writer turns a string starting with '[' or '{' into a structure, and a newline
 // would break the line-oriented layout: refuse such strings rather than write an unreadable file.
 inline const std::string& SafeString(const std::string& value, const std::string& field) {
+  // (OpenCV's writer also takes a string starting with ']' or '}' as the end of a structure.)
   if (value.empty() || value.find_first_of("\n\r") != std::string::npos || value.front() == '[' ||
-      value.front() == '{' || value.front() == ' ' || value.back() == ' ') {
+      value.front() == '{' || value.front() == ']' || value.front() == '}' ||
+      value.front() == ' ' || value.back() == ' ') {
     throw InputError("", field,
                      "'" + value +
                          "' cannot be stored: empty, multi-line, padded, or starts with "
-                         "'[' or '{'");
+                         "a bracket");
   }
   return value;
 }

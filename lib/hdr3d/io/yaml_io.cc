@@ -185,6 +185,7 @@ void WriteVirtualCameraYaml(const std::string& path, const VirtualCamera& camera
 
 std::string SniffYamlFormat(const std::string& text) {
   try {
+    CheckYamlShape(text, "");  // OpenCV's parser can hang on other shapes (yaml_detail.h)
     cv::FileStorage fs;
     if (!fs.open(text,
                  cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML)) {

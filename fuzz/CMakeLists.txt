@@ -1,0 +1,71 @@
+# libFuzzer targets for every reader of outside data (docs/robustness.md). Configure a separate
+# tree with clang:
+#   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release \
+#     -DHDR3D_BUILD_FUZZERS=ON -DHDR3D_BUILD_TESTS=OFF -DHDR3D_BUILD_BENCHMARKS=OFF
+#   cmake --build build-fuzz --target hdr3d_fuzzers
+# and run them with scripts/fuzz. Only the library sources the readers need are compiled here,
+# instrumented for coverage, ASan and UBSan; OpenCV, OpenEXR and PCL are not instrumented (their
+# memory errors are still caught when they write through our buffers or crash).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "HDR3D_BUILD_FUZZERS needs clang: configure with CC=clang CXX=clang++")
+endif()
+
+set(HDR3D_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+    -fno-omit-frame-pointer -g)
+set(HDR3D_FUZZ_LINK_FLAGS -fsanitize=fuzzer,address,undefined)
+
+# The readers and what they call (validation of the types they return), nothing else.
+set(HDR3D_FUZZ_LIB_SOURCES
+    core/error.cc camera/camera_model.cc camera/rig.cc photometric/response.cc
+    photometric/radiance_image.cc photometric/response_estimation.cc depth/depth_model.cc
+    depth/depth_map.cc cloud/point_cloud7.cc synth/scene.cc capture/recording_index.cc
+    capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
+    capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
+    io/image_io.cc io/scene_io.cc io/frame_io.cc)
+list(TRANSFORM HDR3D_FUZZ_LIB_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/lib/hdr3d/)
+add_library(hdr3d_fuzz_lib STATIC ${HDR3D_FUZZ_LIB_SOURCES})
+target_include_directories(hdr3d_fuzz_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib
+                           ${CMAKE_BINARY_DIR}/generated)
+target_compile_options(hdr3d_fuzz_lib PUBLIC ${HDR3D_FUZZ_FLAGS})
+target_link_libraries(hdr3d_fuzz_lib PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
+                      opencv_imgcodecs OpenEXR::OpenEXR)
+
+set(HDR3D_FUZZ_TARGETS
+    ply rig_yaml response_yaml depth_model_yaml virtual_camera_yaml frame_yaml scene_yaml
+    boards_yaml recording_yaml oni_log_yaml exposure_list depth_exr radiance_exr depth_image
+    colour_image)
+
+# What each target does with an input (shared with the ctest regression test).
+add_library(hdr3d_fuzz_parsers STATIC parsers.cc)
+target_compile_options(hdr3d_fuzz_parsers PRIVATE ${HDR3D_WARNINGS})
+target_include_directories(hdr3d_fuzz_parsers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hdr3d_fuzz_parsers PUBLIC hdr3d_fuzz_lib)
+
+function(hdr3d_add_fuzzer name)
+  add_executable(fuzz_${name} fuzz_main.cc ${ARGN})
+  target_compile_options(fuzz_${name} PRIVATE ${HDR3D_WARNINGS})
+  target_compile_definitions(fuzz_${name} PRIVATE HDR3D_FUZZ_TARGET="${name}")
+  target_link_options(fuzz_${name} PRIVATE ${HDR3D_FUZZ_LINK_FLAGS})
+  target_link_libraries(fuzz_${name} PRIVATE hdr3d_fuzz_parsers)
+  set(HDR3D_FUZZERS ${HDR3D_FUZZERS} fuzz_${name} PARENT_SCOPE)
+endfunction()
+
+foreach(name ${HDR3D_FUZZ_TARGETS})
+  hdr3d_add_fuzzer(${name})
+endforeach()
+
+if(HDR3D_WITH_PCL)
+  hdr3d_add_fuzzer(pcd parsers_pcd.cc ${PROJECT_SOURCE_DIR}/lib/hdr3d/io/pcd_io.cc)
+  target_compile_definitions(fuzz_pcd PRIVATE HDR3D_FUZZ_WITH_PCD ${PCL_DEFINITIONS})
+  target_include_directories(fuzz_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(fuzz_pcd PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
+endif()
+
+add_custom_target(hdr3d_fuzzers DEPENDS ${HDR3D_FUZZERS})
+
+# The seed corpus writer (scripts/fuzz runs it; not a fuzzer).
+add_executable(hdr3d_fuzz_seeds make_seeds.cc)
+target_compile_options(hdr3d_fuzz_seeds PRIVATE ${HDR3D_WARNINGS})
+target_link_options(hdr3d_fuzz_seeds PRIVATE -fsanitize=address,undefined)
+target_link_libraries(hdr3d_fuzz_seeds PRIVATE hdr3d_fuzz_lib)
+add_dependencies(hdr3d_fuzzers hdr3d_fuzz_seeds)
