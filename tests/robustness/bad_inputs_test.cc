@@ -429,7 +429,8 @@ TEST(BadInputs, ConvertDepth) {
   Check("hdr3d-convert-depth", cases);
 }
 
-// Known failure, disabled until fixed (issue 10): hdr3d-info: an empty or wrong-magic EXR after a good file: the reason text differs from the table's.
+// Known failure, disabled until fixed (issue 10): hdr3d-info: an empty or wrong-magic EXR after a
+// good file: the reason text differs from the table's.
 TEST(BadInputs, DISABLED_Info) {
   std::vector<Case> cases;
   for (const auto* files : {&kBadExrs, &kBadPlys, &kBadRigs}) {
@@ -464,7 +465,8 @@ TEST(BadInputs, ConvertCloud) {
   Check("hdr3d-convert-cloud", cases);
 }
 
-// Known failure, disabled until fixed (issue 10): hdr3d-synth on a full tmpfs: the error names the first file it failed to write, not the one the table expects.
+// Known failure, disabled until fixed (issue 10): hdr3d-synth on a full tmpfs: the error names the
+// first file it failed to write, not the one the table expects.
 TEST(BadInputs, DISABLED_Synth) {
   std::vector<Case> cases;
   const std::string scene = "--scene " + kExamples + "/scenes/bulb-room.yaml";
@@ -505,7 +507,8 @@ TEST(BadInputs, Score) {
   Check("hdr3d-score", cases);
 }
 
-// Known failure, disabled until fixed (issue 10): hdr3d-estimate-response: a cases' expected substring or exit code differs.
+// Known failure, disabled until fixed (issue 10): hdr3d-estimate-response: a cases' expected
+// substring or exit code differs.
 TEST(BadInputs, DISABLED_EstimateResponse) {
   std::vector<Case> cases;
   const std::string wy = "{G}/wy/kinect0/";
@@ -552,7 +555,8 @@ TEST(BadInputs, Comparagram) {
   Check("hdr3d-comparagram", cases);
 }
 
-// Known failure, disabled until fixed (issue 10): hdr3d-calibrate --images skips unreadable images with a warning line and then fails with a second line.
+// Known failure, disabled until fixed (issue 10): hdr3d-calibrate --images skips unreadable images
+// with a warning line and then fails with a second line.
 TEST(BadInputs, DISABLED_Calibrate) {
   std::vector<Case> cases;
   AddBad(&cases, kBadImages, "--images {BAD} --square-m 0.025 -o {O}/cam.yaml");
@@ -610,7 +614,8 @@ TEST(BadInputs, MergeImage) {
   Check("hdr3d-merge-image", cases);
 }
 
-// Known failure, disabled until fixed (issue 10): hdr3d-tonemap on the 64 KiB full tmpfs: the small PNG fits, so the full-disk case exits 0.
+// Known failure, disabled until fixed (issue 10): hdr3d-tonemap on the 64 KiB full tmpfs: the small
+// PNG fits, so the full-disk case exits 0.
 TEST(BadInputs, DISABLED_Tonemap) {
   std::vector<Case> cases;
   AddBad(&cases, kBadExrs, "{BAD} -o {O}/t.png");
