@@ -137,6 +137,8 @@ void Detect(const tool::Tool& t, const calib::Checkerboard& board,
     }
   }
   std::map<size_t, std::string> first_image;
+  size_t unreadable = 0;  // images that could not be read, and the first of them
+  std::pair<std::string, std::string> first_unreadable;
   tool::Progress progress(t, "detecting", jobs.size());
   const size_t batch = 8;
   for (size_t start = 0; start < jobs.size(); start += batch) {
@@ -150,8 +152,13 @@ void Detect(const tool::Tool& t, const calib::Checkerboard& board,
       try {
         image = ReadColourImage(path);
       } catch (const InputError& e) {
+        // A file that is not there (a typo, a wrong folder) is an input error; a corrupt or
+        // unreadable image among good ones is skipped (docs/calibrate.md).
+        std::error_code ec;
+        if (!fs::exists(path, ec) || fs::is_directory(path, ec)) throw;
         t.Warn("skipping " + path + ": " + e.reason());
         skipped->push_back({in.name, path, e.reason(), jobs[j].second});
+        if (unreadable++ == 0) first_unreadable = {path, e.reason()};
         continue;
       }
       if (in.width == 0) {
@@ -194,6 +201,11 @@ void Detect(const tool::Tool& t, const calib::Checkerboard& board,
   for (const SensorInput& in : *sensors) {
     for (const calib::Corners& c : in.observations.views) boards += !c.empty();
     for (const std::string& p : in.images) images += !p.empty();
+  }
+  if (boards == 0 && unreadable == images && images > 0) {
+    throw InputError(first_unreadable.first,
+                     first_unreadable.second +
+                         (images > 1 ? " (and none of the other images could be read)" : ""));
   }
   if (boards == 0) {
     throw InputError(sensors->size() == 1 ? "--images" : "input",

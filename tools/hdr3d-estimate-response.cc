@@ -202,7 +202,11 @@ int main(int argc, char** argv) {
     try {
       set.Validate();
     } catch (const Error& e) {
-      throw InputError(e.field() == "exposures" ? "--exposures" : files.front(), e.reason());
+      // The exposure checks name "exposures" as their source (response_estimation.cc).
+      const bool about_exposures = e.field() == "exposures" || e.source() == "exposures";
+      throw InputError(
+          about_exposures ? (exposure_file.empty() ? "--exposures" : exposure_file) : files.front(),
+          e.reason());
     }
     RobertsonOptions options;
     options.max_iterations = iterations;

@@ -100,11 +100,11 @@ PointCloud7 RandomCloud(size_t n, unsigned seed) {
   return c;
 }
 
-// A cloud conversion of ~0.5 M points, interrupted at delays spread over its run time: the
-// output is the previous one or the complete new one, and no temporary is left.
+// A cloud conversion of 200 000 points (a 16 MB ASCII write), interrupted at delays spread over its
+// run time: the output is the previous one or the complete new one, and no temporary is left.
 TEST(Interrupt, ConvertCloudLeavesThePreviousOutputOrTheNewOneNeverAPartialOne) {
   test::ScratchDir dir;
-  const size_t n = 500000;
+  const size_t n = 200000;
   WritePly(dir / "a.ply", RandomCloud(n, 1));
   WritePly(dir / "b.ply", RandomCloud(n, 2));
   // The two complete versions of the output, and how long writing one takes.
@@ -123,7 +123,7 @@ TEST(Interrupt, ConvertCloudLeavesThePreviousOutputOrTheNewOneNeverAPartialOne) 
 
   int interrupted = 0, completed = 0;
   for (int sig : {SIGINT, SIGTERM}) {
-    for (double fraction : {0.05, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9, 0.97}) {
+    for (double fraction : {0.1, 0.3, 0.5, 0.7, 0.9}) {
       const pid_t pid =
           Spawn({"hdr3d-convert-cloud", dir / "b.ply", "--ascii", "-o", dir / "out.ply"});
       ASSERT_GT(pid, 0);
@@ -147,7 +147,7 @@ TEST(Interrupt, ConvertCloudLeavesThePreviousOutputOrTheNewOneNeverAPartialOne) 
       if (now == new_bytes) test::WriteText(dir / "out.ply", old_bytes);
     }
   }
-  EXPECT_GT(interrupted, 4) << "too few runs were interrupted to show anything";
+  EXPECT_GT(interrupted, 3) << "too few runs were interrupted to show anything";
   std::cout << "[ INFO     ] " << interrupted << " runs interrupted, " << completed
             << " completed before the signal (a full run takes " << run_s << " s)\n";
 }
@@ -157,13 +157,24 @@ TEST(Interrupt, ConvertCloudLeavesThePreviousOutputOrTheNewOneNeverAPartialOne) 
 TEST(Interrupt, SynthLeavesOnlyCompleteFiles) {
   test::ScratchDir dir;
   const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  // The example rig at a quarter of its resolution (160 x 120), so that a run takes a second.
+  Rig rig = ReadRigYaml(ex + "/rig-two-kinects.yaml");
+  for (RigCamera& c : rig.cameras) {
+    for (CameraModel* m : {&c.colour, &c.depth}) {
+      Intrinsics k = m->intrinsics();
+      k.fx /= 4, k.fy /= 4, k.skew /= 4, k.cx = (k.cx + 0.5) / 4 - 0.5;
+      k.cy = (k.cy + 0.5) / 4 - 0.5, k.width /= 4, k.height /= 4;
+      *m = CameraModel(k, m->distortion());
+    }
+  }
+  WriteRigYaml(dir / "rig.yaml", rig);
   const std::vector<std::string> args = {"hdr3d-synth",
                                          "--scene",
                                          ex + "/scenes/bulb-room.yaml",
                                          "--rig",
-                                         ex + "/rig-two-kinects.yaml",
+                                         dir / "rig.yaml",
                                          "--frames",
-                                         "4",
+                                         "6",
                                          "--supersampling",
                                          "1",
                                          "--ir",

@@ -62,17 +62,38 @@ Imf::Header MakeHeader(int width, int height, const char* format) {
   return header;
 }
 
+// Collects an EXR in memory (OpenEXR seeks back to fill in its offset table).
+class MemoryOStream : public Imf::OStream {
+ public:
+  MemoryOStream() : Imf::OStream("memory") {}
+  void write(const char c[], int n) override {
+    if (position_ + static_cast<uint64_t>(n) > bytes_.size()) bytes_.resize(position_ + n);
+    std::memcpy(bytes_.data() + position_, c, static_cast<size_t>(n));
+    position_ += static_cast<uint64_t>(n);
+  }
+  uint64_t tellp() override { return position_; }
+  void seekp(uint64_t position) override { position_ = position; }
+  const std::string& bytes() const { return bytes_; }
+
+ private:
+  std::string bytes_;
+  uint64_t position_ = 0;
+};
+
+// Encoded in memory, then written by WriteFileAtomically, which checks every write: OpenEXR's
+// file stream leaves an error of its last buffered write (a full disk) to a close it does not
+// check, and a truncated EXR would have been renamed into place.
 void WriteExr(const std::string& path, const Imf::Header& header, const Imf::FrameBuffer& fb,
               int height) {
-  AtomicOutput out(path);
+  MemoryOStream stream;
   try {
-    Imf::OutputFile file(out.temp_path().c_str(), header);
+    Imf::OutputFile file(stream, header);
     file.setFrameBuffer(fb);
     file.writePixels(height);
   } catch (const std::exception& e) {
     throw RuntimeError(path, std::string("cannot write EXR: ") + e.what());
   }
-  out.Commit();
+  WriteFileAtomically(path, stream.bytes());
 }
 
 // OpenEXR parses each header attribute by its type, not by its declared size, and allocates

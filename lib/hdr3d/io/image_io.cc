@@ -1,6 +1,9 @@
 #include "hdr3d/io/image_io.h"
 
+#include <array>
+#include <cctype>
 #include <cstdint>
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -36,6 +39,21 @@ const char* ToString(DepthImageFormat format) {
 
 namespace {
 
+uint32_t Crc32(const unsigned char* data, size_t n) {
+  static const auto table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) != 0 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  uint32_t crc = 0xFFFFFFFFu;
+  for (size_t i = 0; i < n; ++i) crc = table[(crc ^ data[i]) & 0xFFu] ^ (crc >> 8);
+  return crc ^ 0xFFFFFFFFu;
+}
+
 // A PNG must be a signature and a chain of complete chunks ending in IEND. libpng, inside
 // OpenCV, prints its own "libpng error: ..." line on stderr for a truncated file before OpenCV
 // gives up; checking the chunk chain first keeps the tool's error the only line.
@@ -55,14 +73,85 @@ void CheckPngChunks(const std::string& bytes, const std::string& source) {
       throw InputError(source,
                        "cannot decode image (truncated PNG: the file ends before its IEND chunk)");
     }
+    // A damaged chunk makes libpng print "libpng error: ...: CRC error" too (found by fuzzing).
+    const auto* crc = u + 8 + length;
+    const uint32_t stored = (uint32_t{crc[0]} << 24) | (uint32_t{crc[1]} << 16) |
+                            (uint32_t{crc[2]} << 8) | uint32_t{crc[3]};
+    if (Crc32(u + 4, 4 + static_cast<size_t>(length)) != stored) {
+      throw InputError(source, "cannot decode image (corrupt PNG: chunk '" +
+                                   bytes.substr(at + 4, 4) + "' fails its CRC)");
+    }
     if (bytes.compare(at + 4, 4, "IEND") == 0) return;
     at += 12 + length;
   }
 }
 
+// OpenCV's PNM reader prints its own "imdecode_(''): can't read ..." line on stderr for a bad
+// header or short data (found by fuzzing): check a binary PBM/PGM/PPM's header and size first.
+void CheckPnm(const std::string& bytes, const std::string& source) {
+  if (bytes.size() < 3 || bytes[0] != 'P' || bytes[1] < '4' || bytes[1] > '6') return;
+  const int kind = bytes[1] - '0';
+  size_t at = 2;
+  auto fail = [&](const std::string& why) {
+    throw InputError(source, "cannot decode image (PNM " + why + ")");
+  };
+  auto number = [&]() {
+    for (;;) {  // white space and comments
+      while (at < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[at]))) ++at;
+      if (at < bytes.size() && bytes[at] == '#') {
+        while (at < bytes.size() && bytes[at] != '\n' && bytes[at] != '\r') ++at;
+      } else {
+        break;
+      }
+    }
+    uint64_t v = 0;
+    const size_t start = at;
+    while (at < bytes.size() && std::isdigit(static_cast<unsigned char>(bytes[at])) &&
+           at - start < 10) {
+      v = v * 10 + static_cast<uint64_t>(bytes[at++] - '0');
+    }
+    if (at == start || v == 0) fail("header: expected a positive number");
+    return v;
+  };
+  const uint64_t w = number(), h = number(), maxval = kind == 4 ? 1 : number();
+  if (maxval > 65535) fail("maximum value above 65535");
+  if (at >= bytes.size() || !std::isspace(static_cast<unsigned char>(bytes[at]))) {
+    fail("header: no white space before the pixels");
+  }
+  ++at;
+  const uint64_t channels = kind == 6 ? 3 : 1, depth = maxval > 255 ? 2 : 1;
+  const uint64_t need = kind == 4 ? (w + 7) / 8 * h : w * h * channels * depth;
+  if (need > bytes.size() - at) fail("data is truncated");
+}
+
+// The formats hdr3d reads images in, by their first bytes. Anything else OpenCV would hand to
+// GDAL through a temporary file in /tmp, whose hundreds of drivers print on stderr and may abort
+// (GDAL's DICOM driver asserted on 100 bytes beginning "\x89P"; found by fuzzing). A JPEG must
+// also end: libjpeg decodes a truncated one "successfully", its missing rows grey, and only
+// prints a warning.
+void CheckImageFormat(const std::string& bytes, const std::string& source) {
+  auto starts = [&](const char* magic, size_t n) {
+    return bytes.size() >= n && bytes.compare(0, n, magic, n) == 0;
+  };
+  const bool pnm = bytes.size() >= 3 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '7' &&
+                   std::isspace(static_cast<unsigned char>(bytes[2]));
+  const bool webp = starts("RIFF", 4) && bytes.size() >= 12 && bytes.compare(8, 4, "WEBP") == 0;
+  if (starts("\xFF\xD8\xFF", 3)) {
+    const size_t scan = bytes.rfind("\xFF\xDA");
+    if (scan == std::string::npos || bytes.find("\xFF\xD9", scan) == std::string::npos) {
+      throw InputError(source, "cannot decode image (truncated JPEG: no end-of-image marker)");
+    }
+  } else if (!starts("\x89PNG\r\n\x1a\n", 8) && !starts("II*\0", 4) && !starts("MM\0*", 4) &&
+             !starts("BM", 2) && !pnm && !webp) {
+    throw InputError(source, "cannot decode image (not a PNG, JPEG, TIFF, PNM, BMP or WebP file)");
+  }
+}
+
 cv::Mat Decode(const std::string& bytes, int flags, const std::string& source) {
   if (bytes.empty()) throw InputError(source, "file is empty");
+  CheckImageFormat(bytes, source);
   CheckPngChunks(bytes, source);
+  CheckPnm(bytes, source);
   cv::Mat image;
   try {
     image = cv::imdecode(
@@ -165,15 +254,20 @@ DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model) {
 }
 
 void WriteImage(const std::string& path, const cv::Mat& image) {
-  AtomicOutput out(path);
+  // Encoded in memory, then written by WriteFileAtomically, which checks every write: the
+  // encoders inside cv::imwrite do not see a full disk (libpng's buffered fwrite fails at
+  // fclose, unchecked), so imwrite reported success and an empty PNG was renamed into place
+  // (found by the full-disk cases of tool_robustness_test).
+  const std::string ext = std::filesystem::path(path).extension().string();
+  std::vector<uchar> encoded;
   bool ok = false;
   try {
-    ok = cv::imwrite(out.temp_path(), image);
+    ok = !ext.empty() && cv::imencode(ext, image, encoded);
   } catch (const cv::Exception& e) {
     throw RuntimeError(path, "cannot write image: " + e.err);
   }
-  if (!ok) throw RuntimeError(path, "cannot write image (unsupported extension or disk full)");
-  out.Commit();
+  if (!ok) throw RuntimeError(path, "cannot write image (unsupported extension)");
+  WriteFileAtomically(path, std::string(encoded.begin(), encoded.end()));
 }
 
 }  // namespace hdr3d

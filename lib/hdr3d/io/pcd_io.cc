@@ -53,7 +53,8 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
   bool have_points = false;
   size_t fields = 0;
   std::vector<uint64_t> sizes, counts;
-  int line_number = 0;
+  int line_number = 0, last_rank = -1;
+  std::vector<std::string> types;
   while (header_bytes < 65536 && std::getline(in, line)) {
     ++line_number;
     header_bytes += line.size() + 1;
@@ -86,12 +87,26 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
       if (values.size() != 1) throw InputError(path, key, "expected one number");
       return number(values[0]);
     };
+    // PCL sizes the data at POINTS with the record size known then, and later keywords change
+    // the record size it writes with (an ASCII body overran the buffer; found by fuzzing): the
+    // keywords must come in the order the PCD format prescribes, each once.
+    static const char* const kOrder[] = {"FIELDS", "SIZE",      "TYPE",   "COUNT", "WIDTH",
+                                         "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    int rank = 0;
+    while (rank < 9 && !is(kOrder[rank]) && !(rank == 0 && is("COLUMNS"))) ++rank;
+    if (rank < 9) {
+      if (rank <= last_rank) {
+        throw InputError(path, "header line " + std::to_string(line_number) + ": " + kOrder[rank] +
+                                   " repeated or out of order");
+      }
+      last_rank = rank;
+    }
     if (is("FIELDS") || is("COLUMNS")) {
       fields = values.size();
     } else if (is("SIZE")) {
       for (const auto& w : values) sizes.push_back(number(w));
     } else if (is("TYPE")) {
-      continue;
+      types = values;
     } else if (is("COUNT")) {
       for (const auto& w : values) counts.push_back(number(w));
     } else if (is("WIDTH")) {
@@ -116,11 +131,22 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
   if (fields == 0 || sizes.size() != fields || (!counts.empty() && counts.size() != fields)) {
     throw InputError(path, "FIELDS", "FIELDS, SIZE and COUNT must list the same fields");
   }
+  // Without TYPE, PCL takes every field for a 4-byte float whatever its SIZE, and writes 4 bytes
+  // into a 1-byte field: TYPE is required and must agree with SIZE.
+  if (types.size() != fields) {
+    throw InputError(path, "TYPE", "must give one type (F, U or I) per field");
+  }
   uint64_t step = 0;
   for (size_t f = 0; f < fields; ++f) {
     const uint64_t count = counts.empty() ? 1 : counts[f];
     if (sizes[f] != 1 && sizes[f] != 2 && sizes[f] != 4 && sizes[f] != 8) {
       throw InputError(path, "SIZE", "field sizes must be 1, 2, 4 or 8 bytes");
+    }
+    if ((types[f] != "F" && types[f] != "U" && types[f] != "I") ||
+        (types[f] == "F" && sizes[f] != 4 && sizes[f] != 8)) {
+      throw InputError(path, "TYPE",
+                       "'" + types[f] + "' with SIZE " + std::to_string(sizes[f]) +
+                           " (expected F of 4 or 8 bytes, U or I of 1, 2, 4 or 8)");
     }
     if (count == 0 || count > 65536) throw InputError(path, "COUNT", "must be 1..65536");
     step += sizes[f] * count;
