@@ -55,3 +55,16 @@ endif()
 if(HDR3D_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+if(HDR3D_SANITIZE)
+  # The synthetic scene generator's ray caster (the test-data generator, which reads nothing from
+  # outside: scene files are parsed and fuzzed in io/scene_io.cc) is built without sanitizers:
+  # instrumented, it made the suite 20 times slower (docs/robustness.md).
+  set(HDR3D_UNSANITIZED ${PROJECT_SOURCE_DIR}/lib/hdr3d/synth/scene.cc
+      ${PROJECT_SOURCE_DIR}/lib/hdr3d/synth/simulate.cc)
+  set(HDR3D_UNSANITIZED_DIRS lib)
+  if(TARGET hdr3d_synth_driver)
+    list(APPEND HDR3D_UNSANITIZED_DIRS tests/capture)
+  endif()
+  set_source_files_properties(${HDR3D_UNSANITIZED} DIRECTORY ${HDR3D_UNSANITIZED_DIRS}
+                              PROPERTIES COMPILE_OPTIONS -fno-sanitize=all)
+endif()

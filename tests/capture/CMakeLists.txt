@@ -44,7 +44,9 @@ if(TARGET hdr3d_openni2)
   target_include_directories(hdr3d_synth_driver SYSTEM PRIVATE ${HDR3D_OPENNI2_INCLUDE_DIR})
   target_link_libraries(hdr3d_synth_driver PRIVATE Eigen3::Eigen opencv_core opencv_imgproc
                         opencv_imgcodecs OpenEXR::OpenEXR)
-  target_link_options(hdr3d_synth_driver PRIVATE -Wl,--no-undefined -Wl,--as-needed)
+  # -z nodelete: OpenNI2 unloads its drivers at shutdown; kept loaded, a sanitizer report can
+  # name their frames.
+  target_link_options(hdr3d_synth_driver PRIVATE -Wl,--no-undefined -Wl,--as-needed -Wl,-z,nodelete)
 
   hdr3d_add_test(capture_tool_test SOURCES capture_tool_test.cc
                  LIBS nlohmann_json::nlohmann_json opencv_imgcodecs)

@@ -1,5 +1,6 @@
 #include "hdr3d/capture/oni_frame_log.h"
 
+#include <cmath>
 #include <cstring>
 
 #include "hdr3d/io/atomic_file.h"
@@ -114,10 +115,22 @@ OniFrameLog ParseOniFrameLog(const std::string& text, const std::string& source)
     if (count > 0) {
       cv::Mat1d m = r.Matrix(node, "frames", path, count, kColumns);
       for (int k = 0; k < count; ++k) {
+        // The integer columns must hold integers a double represents exactly (|v| <= 2^53; the
+        // hash is 52-bit and not negative): converting anything else is undefined (found by
+        // fuzzing: a hash of 2.25e51).
+        const auto integer = [&](int column, double lo, const char* what) {
+          const double v = m(k, column);
+          if (!(v >= lo && v <= 9007199254740992.0) || v != std::floor(v)) {
+            throw InputError(source, path + ".frames",
+                             "row " + std::to_string(k) + ": " + what + " must be an integer in [" +
+                                 (lo < 0 ? "-2^53" : "0") + ", 2^53]");
+          }
+          return v;
+        };
         FrameLogEntry e;
-        e.timestamp_us = static_cast<int64_t>(m(k, 0));
-        e.frame_index = static_cast<int64_t>(m(k, 1));
-        e.hash = static_cast<uint64_t>(m(k, 2));
+        e.timestamp_us = static_cast<int64_t>(integer(0, -9007199254740992.0, "timestamp_us"));
+        e.frame_index = static_cast<int64_t>(integer(1, -9007199254740992.0, "frame_index"));
+        e.hash = static_cast<uint64_t>(integer(2, 0, "hash"));
         e.setting.exposure_ms = m(k, 3);
         e.setting.gain = m(k, 4);
         e.known = m(k, 5) != 0;

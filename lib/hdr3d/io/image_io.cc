@@ -3,6 +3,7 @@
 #include <array>
 #include <cctype>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -87,9 +88,10 @@ void CheckPngChunks(const std::string& bytes, const std::string& source) {
 }
 
 // OpenCV's PNM reader prints its own "imdecode_(''): can't read ..." line on stderr for a bad
-// header or short data (found by fuzzing): check a binary PBM/PGM/PPM's header and size first.
+// header or short data (found by fuzzing): check a PBM/PGM/PPM's header and size first (a plain,
+// ASCII one needs at least one character per sample).
 void CheckPnm(const std::string& bytes, const std::string& source) {
-  if (bytes.size() < 3 || bytes[0] != 'P' || bytes[1] < '4' || bytes[1] > '6') return;
+  if (bytes.size() < 3 || bytes[0] != 'P' || bytes[1] < '1' || bytes[1] > '6') return;
   const int kind = bytes[1] - '0';
   size_t at = 2;
   auto fail = [&](const std::string& why) {
@@ -113,13 +115,17 @@ void CheckPnm(const std::string& bytes, const std::string& source) {
     if (at == start || v == 0) fail("header: expected a positive number");
     return v;
   };
-  const uint64_t w = number(), h = number(), maxval = kind == 4 ? 1 : number();
+  const uint64_t w = number(), h = number(), maxval = kind == 1 || kind == 4 ? 1 : number();
   if (maxval > 65535) fail("maximum value above 65535");
+  if (w > (uint64_t{1} << 26) || h > (uint64_t{1} << 26) || w * h > (uint64_t{1} << 26)) {
+    fail("header declares " + std::to_string(w) + " x " + std::to_string(h) + " pixels");
+  }
   if (at >= bytes.size() || !std::isspace(static_cast<unsigned char>(bytes[at]))) {
     fail("header: no white space before the pixels");
   }
   ++at;
-  const uint64_t channels = kind == 6 ? 3 : 1, depth = maxval > 255 ? 2 : 1;
+  const uint64_t channels = kind == 3 || kind == 6 ? 3 : 1;
+  const uint64_t depth = kind <= 3 ? 1 : maxval > 255 ? 2 : 1;
   const uint64_t need = kind == 4 ? (w + 7) / 8 * h : w * h * channels * depth;
   if (need > bytes.size() - at) fail("data is truncated");
 }
@@ -147,9 +153,88 @@ void CheckImageFormat(const std::string& bytes, const std::string& source) {
   }
 }
 
+// Images larger than any depth or colour camera makes (and than hdr3d's tools need); OpenCV's own
+// limit is 2^30 pixels.
+constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;  // 67 M pixels, e.g. 8192 x 8192
+
+// The size a PNG, BMP, JPEG or WebP header declares, checked against kMaxImagePixels before
+// OpenCV allocates for it (a 50-byte BMP declaring 12808 x 44288 pixels made it allocate 1.7 GB;
+// found by fuzzing); an uncompressed BMP must also hold the pixels it declares. PNM sizes are
+// checked by CheckPnm; TIFF is left to libtiff, which checks strip sizes against the file.
+void CheckImageSize(const std::string& bytes, const std::string& source) {
+  const auto* u = reinterpret_cast<const unsigned char*>(bytes.data());
+  const size_t n = bytes.size();
+  auto be = [&](size_t at, int len) {
+    uint64_t v = 0;
+    for (int i = 0; i < len; ++i) v = (v << 8) | u[at + i];
+    return v;
+  };
+  auto le = [&](size_t at, int len) {
+    uint64_t v = 0;
+    for (int i = len - 1; i >= 0; --i) v = (v << 8) | u[at + i];
+    return v;
+  };
+  uint64_t w = 0, h = 0;
+  if (n >= 24 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n", 8) == 0) {
+    w = be(16, 4), h = be(20, 4);
+  } else if (n >= 34 && u[0] == 'B' && u[1] == 'M') {
+    const uint64_t header = le(14, 4);
+    if (header == 12) {  // OS/2 BITMAPCOREHEADER: 16-bit sizes
+      w = le(18, 2), h = le(20, 2);
+    } else {
+      const auto sw = static_cast<int32_t>(le(18, 4)), sh = static_cast<int32_t>(le(22, 4));
+      w = static_cast<uint64_t>(std::abs(int64_t{sw})),
+      h = static_cast<uint64_t>(std::abs(int64_t{sh}));
+      const uint64_t bpp = le(28, 2), compression = le(30, 4), offset = le(10, 4);
+      if (compression == 0 && w <= kMaxImagePixels && h <= kMaxImagePixels) {
+        const uint64_t row = (w * bpp + 31) / 32 * 4;
+        if (offset > n || row * h > n - offset) {
+          throw InputError(source, "cannot decode image (truncated BMP: " + std::to_string(w) +
+                                       " x " + std::to_string(h) + " pixels need " +
+                                       std::to_string(row * h) + " bytes)");
+        }
+      }
+    }
+  } else if (n >= 4 && u[0] == 0xFF && u[1] == 0xD8) {
+    // The first start-of-frame marker (SOF0..SOF15 but DHT, JPG, DAC) carries the size.
+    size_t at = 2;
+    while (at + 9 <= n && u[at] == 0xFF) {
+      const int marker = u[at + 1];
+      if (marker == 0xFF) {
+        ++at;
+        continue;
+      }
+      if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC) {
+        h = be(at + 5, 2), w = be(at + 7, 2);
+        break;
+      }
+      if (marker == 0xD8 || (marker >= 0xD0 && marker <= 0xD7) || marker == 0x01) {
+        at += 2;
+        continue;
+      }
+      at += 2 + be(at + 2, 2);
+    }
+  } else if (n >= 30 && bytes.compare(0, 4, "RIFF") == 0 && bytes.compare(8, 4, "WEBP") == 0) {
+    if (bytes.compare(12, 4, "VP8 ") == 0) {
+      w = le(26, 2) & 0x3FFF, h = le(28, 2) & 0x3FFF;
+    } else if (bytes.compare(12, 4, "VP8L") == 0 && n >= 25) {
+      const uint64_t b = le(21, 4);
+      w = (b & 0x3FFF) + 1, h = ((b >> 14) & 0x3FFF) + 1;
+    } else if (bytes.compare(12, 4, "VP8X") == 0) {
+      w = le(24, 3) + 1, h = le(27, 3) + 1;
+    }
+  }
+  if (w > kMaxImagePixels || h > kMaxImagePixels || w * h > kMaxImagePixels) {
+    throw InputError(source, "cannot decode image (its header declares " + std::to_string(w) +
+                                 " x " + std::to_string(h) + " pixels; at most " +
+                                 std::to_string(kMaxImagePixels) + " are read)");
+  }
+}
+
 cv::Mat Decode(const std::string& bytes, int flags, const std::string& source) {
   if (bytes.empty()) throw InputError(source, "file is empty");
   CheckImageFormat(bytes, source);
+  CheckImageSize(bytes, source);
   CheckPngChunks(bytes, source);
   CheckPnm(bytes, source);
   cv::Mat image;
