@@ -667,5 +667,21 @@ TEST(BadInputs, MergeCloud) {
   Check("hdr3d-merge-cloud", cases);
 }
 
+TEST(BadInputs, Render) {
+  std::vector<Case> cases;
+  const std::string view = " --rig {G}/rig.yaml --from-camera kinect0";
+  AddBad(&cases, kBadPlys, "--cloud {BAD}" + view + " --png {O}/v.png");
+  AddBad(&cases, kBadRigs,
+         "--cloud {G}/cloud.ply --rig {BAD} --from-camera kinect0 --png {O}/v.png");
+  AddBad(&cases, kBadRigs, "--cloud {G}/cloud.ply --camera {BAD} --png {O}/v.png");
+  cases.push_back({"--cloud {G}/cloud.ply --rig {G}/rig.yaml --from-camera kinect7 --png {O}/v.png",
+                   2, "kinect7", "rig"});
+  cases.push_back({"--cloud {G}/cloud.ply" + view + " --png {G}/cloud.ply", 2, "{G}/cloud.ply",
+                   "overwrite an input"});
+  AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --png {OUT}", "v.png");
+  AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --radiance {OUT}", "v.exr");
+  Check("hdr3d-render", cases);
+}
+
 }  // namespace
 }  // namespace hdr3d
