@@ -198,7 +198,11 @@ void CheckImageSize(const std::string& bytes, const std::string& source) {
   } else if (n >= 4 && u[0] == 0xFF && u[1] == 0xD8) {
     // The first start-of-frame marker (SOF0..SOF15 but DHT, JPG, DAC) carries the size.
     size_t at = 2;
-    while (at + 9 <= n && u[at] == 0xFF) {
+    while (at + 9 <= n) {
+      if (u[at] != 0xFF) {  // bytes between segments, which libjpeg skips (with a warning)
+        ++at;
+        continue;
+      }
       const int marker = u[at + 1];
       if (marker == 0xFF) {
         ++at;
