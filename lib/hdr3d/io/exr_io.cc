@@ -12,6 +12,7 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfTileDescriptionAttribute.h>
 
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -219,6 +220,16 @@ OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
       const uint64_t h =
           static_cast<uint64_t>(static_cast<int64_t>(window.max.y) - window.min.y + 1);
       tiles = ((w + t.xSize - 1) / t.xSize) * ((h + t.ySize - 1) / t.ySize);
+      // OpenEXR allocates a buffer per tile as it opens the file, sized by the declared tile: a
+      // tile may exceed the image (small images, fixed tile sizes) but not absurdly (a tile of
+      // 6.9 M x 16 pixels on an 8 x 6 image allocated 1.7 GB; found by fuzzing).
+      const uint64_t tile_area = uint64_t{t.xSize} * t.ySize;
+      if (t.xSize > 65536 || t.ySize > 65536 || tile_area > std::max<uint64_t>(w * h, 65536)) {
+        throw InputError(source, "tiles",
+                         "tile size " + std::to_string(t.xSize) + "x" + std::to_string(t.ySize) +
+                             " is too large for a " + std::to_string(w) + "x" + std::to_string(h) +
+                             " image");
+      }
     }
   } catch (const Error&) {
     throw;
