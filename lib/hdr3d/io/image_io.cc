@@ -40,6 +40,19 @@ const char* ToString(DepthImageFormat format) {
 
 namespace {
 
+constexpr char kPngSignature[8] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n'};
+
+// Images larger than any depth or colour camera makes (and than hdr3d's tools need); OpenCV's own
+// limit is 2^30 pixels.
+constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;  // 67 M pixels, e.g. 8192 x 8192
+
+// `len` bytes from `p` as a big-endian unsigned number.
+uint64_t BigEndian(const unsigned char* p, int len) {
+  uint64_t v = 0;
+  for (int i = 0; i < len; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
 uint32_t Crc32(const unsigned char* data, size_t n) {
   static const auto table = [] {
     std::array<uint32_t, 256> t{};
@@ -59,8 +72,7 @@ uint32_t Crc32(const unsigned char* data, size_t n) {
 // OpenCV, prints its own "libpng error: ..." line on stderr for a truncated file before OpenCV
 // gives up; checking the chunk chain first keeps the tool's error the only line.
 void CheckPngChunks(const std::string& bytes, const std::string& source) {
-  static const char kSignature[8] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n'};
-  if (bytes.size() < 8 || bytes.compare(0, 8, kSignature, 8) != 0) return;  // not a PNG
+  if (bytes.size() < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0) return;  // not a PNG
   size_t at = 8;
   while (true) {
     if (bytes.size() - at < 12) {
@@ -68,17 +80,13 @@ void CheckPngChunks(const std::string& bytes, const std::string& source) {
                        "cannot decode image (truncated PNG: the file ends before its IEND chunk)");
     }
     const auto* u = reinterpret_cast<const unsigned char*>(bytes.data() + at);
-    const uint64_t length =
-        (uint64_t{u[0]} << 24) | (uint64_t{u[1]} << 16) | (uint64_t{u[2]} << 8) | uint64_t{u[3]};
+    const uint64_t length = BigEndian(u, 4);
     if (length > bytes.size() - at - 12) {
       throw InputError(source,
                        "cannot decode image (truncated PNG: the file ends before its IEND chunk)");
     }
     // A damaged chunk makes libpng print "libpng error: ...: CRC error" too (found by fuzzing).
-    const auto* crc = u + 8 + length;
-    const uint32_t stored = (uint32_t{crc[0]} << 24) | (uint32_t{crc[1]} << 16) |
-                            (uint32_t{crc[2]} << 8) | uint32_t{crc[3]};
-    if (Crc32(u + 4, 4 + static_cast<size_t>(length)) != stored) {
+    if (Crc32(u + 4, 4 + static_cast<size_t>(length)) != BigEndian(u + 8 + length, 4)) {
       throw InputError(source, "cannot decode image (corrupt PNG: chunk '" +
                                    bytes.substr(at + 4, 4) + "' fails its CRC)");
     }
@@ -117,7 +125,7 @@ void CheckPnm(const std::string& bytes, const std::string& source) {
   };
   const uint64_t w = number(), h = number(), maxval = kind == 1 || kind == 4 ? 1 : number();
   if (maxval > 65535) fail("maximum value above 65535");
-  if (w > (uint64_t{1} << 26) || h > (uint64_t{1} << 26) || w * h > (uint64_t{1} << 26)) {
+  if (w > kMaxImagePixels || h > kMaxImagePixels || w * h > kMaxImagePixels) {
     fail("header declares " + std::to_string(w) + " x " + std::to_string(h) + " pixels");
   }
   if (at >= bytes.size() || !std::isspace(static_cast<unsigned char>(bytes[at]))) {
@@ -147,15 +155,11 @@ void CheckImageFormat(const std::string& bytes, const std::string& source) {
     if (scan == std::string::npos || bytes.find("\xFF\xD9", scan) == std::string::npos) {
       throw InputError(source, "cannot decode image (truncated JPEG: no end-of-image marker)");
     }
-  } else if (!starts("\x89PNG\r\n\x1a\n", 8) && !starts("II*\0", 4) && !starts("MM\0*", 4) &&
+  } else if (!starts(kPngSignature, 8) && !starts("II*\0", 4) && !starts("MM\0*", 4) &&
              !starts("BM", 2) && !pnm && !webp) {
     throw InputError(source, "cannot decode image (not a PNG, JPEG, TIFF, PNM, BMP or WebP file)");
   }
 }
-
-// Images larger than any depth or colour camera makes (and than hdr3d's tools need); OpenCV's own
-// limit is 2^30 pixels.
-constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;  // 67 M pixels, e.g. 8192 x 8192
 
 // The size a PNG, BMP, JPEG or WebP header declares, checked against kMaxImagePixels before
 // OpenCV allocates for it (a 50-byte BMP declaring 12808 x 44288 pixels made it allocate 1.7 GB;
@@ -164,18 +168,14 @@ constexpr uint64_t kMaxImagePixels = uint64_t{1} << 26;  // 67 M pixels, e.g. 81
 void CheckImageSize(const std::string& bytes, const std::string& source) {
   const auto* u = reinterpret_cast<const unsigned char*>(bytes.data());
   const size_t n = bytes.size();
-  auto be = [&](size_t at, int len) {
-    uint64_t v = 0;
-    for (int i = 0; i < len; ++i) v = (v << 8) | u[at + i];
-    return v;
-  };
+  auto be = [&](size_t at, int len) { return BigEndian(u + at, len); };
   auto le = [&](size_t at, int len) {
     uint64_t v = 0;
     for (int i = len - 1; i >= 0; --i) v = (v << 8) | u[at + i];
     return v;
   };
   uint64_t w = 0, h = 0;
-  if (n >= 24 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n", 8) == 0) {
+  if (n >= 24 && bytes.compare(0, 8, kPngSignature, 8) == 0) {
     w = be(16, 4), h = be(20, 4);
   } else if (n >= 34 && u[0] == 'B' && u[1] == 'M') {
     const uint64_t header = le(14, 4);
