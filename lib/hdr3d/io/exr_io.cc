@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
@@ -203,7 +204,7 @@ OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
   // Read the header alone first: Imf::InputFile allocates a chunk offset table sized by the
   // declared data window, so an absurd window must be refused before it is constructed.
   Imath::Box2i window;
-  uint64_t tiles = 0;
+  std::optional<Imf::TileDescription> tile;
   try {
     MemoryIStream header_stream(bytes, source);
     header_stream.seekg(8);  // past the magic number and the version field
@@ -212,27 +213,7 @@ OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
     Imf::Header probe;
     probe.readFrom(header_stream, version);
     window = probe.dataWindow();
-    if (probe.hasTileDescription()) {
-      const Imf::TileDescription& t = probe.tileDescription();
-      if (t.xSize == 0 || t.ySize == 0) throw InputError(source, "tiles", "tile size is zero");
-      const uint64_t w =
-          static_cast<uint64_t>(static_cast<int64_t>(window.max.x) - window.min.x + 1);
-      const uint64_t h =
-          static_cast<uint64_t>(static_cast<int64_t>(window.max.y) - window.min.y + 1);
-      tiles = ((w + t.xSize - 1) / t.xSize) * ((h + t.ySize - 1) / t.ySize);
-      // OpenEXR allocates a buffer per tile as it opens the file, sized by the declared tile: a
-      // tile may exceed the image (small images, fixed tile sizes) but not absurdly (a tile of
-      // 6.9 M x 16 pixels on an 8 x 6 image allocated 1.7 GB; found by fuzzing).
-      const uint64_t tile_area = uint64_t{t.xSize} * t.ySize;
-      if (t.xSize > 65536 || t.ySize > 65536 || tile_area > std::max<uint64_t>(w * h, 65536)) {
-        throw InputError(source, "tiles",
-                         "tile size " + std::to_string(t.xSize) + "x" + std::to_string(t.ySize) +
-                             " is too large for a " + std::to_string(w) + "x" + std::to_string(h) +
-                             " image");
-      }
-    }
-  } catch (const Error&) {
-    throw;
+    if (probe.hasTileDescription()) tile = probe.tileDescription();
   } catch (const std::exception& e) {
     throw InputError(source, std::string("malformed EXR header: ") + e.what());
   }
@@ -244,11 +225,31 @@ OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
                      "image size " + std::to_string(width) + "x" + std::to_string(height) +
                          " is empty or too large");
   }
-  // Every tile of the first level has an 8-byte entry in the file's offset table, which OpenEXR
-  // allocates (for all levels) as it opens the file.
-  if (tiles > bytes.size() / 8) {
-    throw InputError(source, "tiles",
-                     "declares " + std::to_string(tiles) + " tiles, more than the file can index");
+  if (tile) {
+    if (tile->xSize == 0 || tile->ySize == 0) {
+      throw InputError(source, "tiles", "tile size is zero");
+    }
+    const uint64_t w = static_cast<uint64_t>(width), h = static_cast<uint64_t>(height);
+    // OpenEXR allocates a buffer per tile as it opens the file, sized by the declared tile: a
+    // tile may exceed the image (small images, fixed tile sizes) but not absurdly (a tile of
+    // 6.9 M x 16 pixels on an 8 x 6 image allocated 1.7 GB; found by fuzzing).
+    const uint64_t tile_area = uint64_t{tile->xSize} * tile->ySize;
+    if (tile->xSize > 65536 || tile->ySize > 65536 ||
+        tile_area > std::max<uint64_t>(w * h, 65536)) {
+      throw InputError(source, "tiles",
+                       "tile size " + std::to_string(tile->xSize) + "x" +
+                           std::to_string(tile->ySize) + " is too large for a " +
+                           std::to_string(w) + "x" + std::to_string(h) + " image");
+    }
+    // Every tile of the first level has an 8-byte entry in the file's offset table, which
+    // OpenEXR allocates (for all levels) as it opens the file.
+    const uint64_t tiles =
+        ((w + tile->xSize - 1) / tile->xSize) * ((h + tile->ySize - 1) / tile->ySize);
+    if (tiles > bytes.size() / 8) {
+      throw InputError(
+          source, "tiles",
+          "declares " + std::to_string(tiles) + " tiles, more than the file can index");
+    }
   }
   OpenedExr exr;
   exr.stream = std::make_unique<MemoryIStream>(bytes, source);
