@@ -3,6 +3,7 @@ add_library(hdr3d STATIC
   hdr3d/core/error.cc
   hdr3d/camera/camera_model.cc
   hdr3d/camera/rig.cc
+  hdr3d/camera/fast_projector.cc
   hdr3d/photometric/response.cc
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
@@ -44,6 +45,11 @@ target_include_directories(hdr3d PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
+# The projective merge's scorer vectorises only when GCC may evaluate sqrt and division
+# unconditionally (no errno, no FP traps: hdr3d never enables either). Values are unchanged:
+# IEEE sqrt and division are exact in every lane, and there is still no FMA or reassociation.
+set_source_files_properties(hdr3d/cloud/merge_cloud.cc PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 target_link_libraries(hdr3d
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <opencv2/calib3d.hpp>
 
+#include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/core/error.h"
@@ -431,6 +432,168 @@ TEST(MergeClouds, FusesByCertaintyAndPrefersTheBetterLightMatch) {
   EXPECT_FLOAT_EQ(m.points[1].certainty, 400);
   EXPECT_FLOAT_EQ(m.points[1].light_certainty, 2);
   EXPECT_EQ(m.points[1].camera_id, 0);
+}
+
+// The projective association (block-vectorised, with sentinel pixels) against a plain
+// reference written from the documentation: per base camera a grid of the nearest base point per
+// depth pixel, the (2r + 1)^2 window around each point's nearest pixel, the eq. 10-11 score in
+// double, ties to the lower index; then the documented running-mean fusion. The base has points
+// of both cameras (two grids); the next cloud has points behind the cameras, off the images and
+// on the image borders.
+PointCloud7 ReferenceProjectiveMerge(const PointCloud7& base, const PointCloud7& next,
+                                     const MergeCloudOptions& o, const Rig& rig) {
+  auto sigma = [&](const Point7& p) {
+    return std::min(o.max_radius_m,
+                    PositionSigmaM(o.depth_model, p.certainty, o.disparity_sigma_codes));
+  };
+  auto light_norm = [](const Point7& p) {
+    return std::sqrt(double(p.light_r) * p.light_r + double(p.light_g) * p.light_g +
+                     double(p.light_b) * p.light_b);
+  };
+  struct Grid {
+    uint16_t id;
+    int w, h;
+    std::vector<int> index;
+    std::vector<float> z;
+  };
+  std::vector<Grid> grids;
+  for (size_t i = 0; i < base.size(); ++i) {
+    const Point7& a = base.points[i];
+    Grid* g = nullptr;
+    for (Grid& x : grids) g = x.id == a.camera_id ? &x : g;
+    const CameraModel& depth = rig.cameras[a.camera_id].depth;
+    if (!g) {
+      grids.push_back({a.camera_id, depth.width(), depth.height(),
+                       std::vector<int>(size_t(depth.width()) * depth.height(), -1),
+                       std::vector<float>(size_t(depth.width()) * depth.height(), 1e30f)});
+      g = &grids.back();
+    }
+    const FastProjector proj(depth, rig.cameras[a.camera_id].ref_from_depth.Inverse());
+    float u, v, z;
+    if (!proj.Project(a.x, a.y, a.z, &u, &v, &z) || u < -0.5f || v < -0.5f) continue;
+    const int ui = int(std::floor(u + 0.5f)), vi = int(std::floor(v + 0.5f));
+    if (ui >= g->w || vi >= g->h) continue;
+    const size_t at = size_t(vi) * g->w + ui;
+    if (z < g->z[at]) g->z[at] = z, g->index[at] = int(i);
+  }
+  PointCloud7 out = base;
+  std::vector<float> best_c(base.size());
+  for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;
+  const int r = o.projective_window_px;
+  for (const Point7& b : next.points) {
+    const double e_b = sigma(b), n_b = b.light_certainty > 0 ? light_norm(b) : -1;
+    const double reach = 2 * o.sample_spacing_rad *
+                         std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
+    int best = -1;
+    double best_score = 1e300;
+    for (const Grid& g : grids) {
+      const FastProjector proj(rig.cameras[g.id].depth, rig.cameras[g.id].ref_from_depth.Inverse());
+      float u, v, z;
+      if (!proj.Project(b.x, b.y, b.z, &u, &v, &z) || !(std::abs(u) < 1e6f && std::abs(v) < 1e6f))
+        continue;
+      const int uc = int(std::floor(u + 0.5f)), vc = int(std::floor(v + 0.5f));
+      for (int vv = vc - r; vv <= vc + r; ++vv) {
+        for (int uu = uc - r; uu <= uc + r; ++uu) {
+          if (uu < 0 || vv < 0 || uu >= g.w || vv >= g.h) continue;
+          const int i = g.index[size_t(vv) * g.w + uu];
+          if (i < 0) continue;
+          const Point7& a = base.points[i];
+          const double e_a = sigma(a), n_a = a.light_certainty > 0 ? light_norm(a) : -1;
+          const double d =
+              std::sqrt(double(a.x - b.x) * (a.x - b.x) + double(a.y - b.y) * (a.y - b.y) +
+                        double(a.z - b.z) * (a.z - b.z));
+          const double es = e_a + e_b;
+          if (d > std::min(o.max_radius_m, o.gate_sigmas * es + reach)) continue;
+          double s = d;
+          if (n_a >= 0 && n_b >= 0 && o.s_c > 0) {
+            const double w = o.s_d_m / std::max(es, 1e-9), norm = std::max(n_a, n_b);
+            const double dq = std::sqrt(double(a.light_r - b.light_r) * (a.light_r - b.light_r) +
+                                        double(a.light_g - b.light_g) * (a.light_g - b.light_g) +
+                                        double(a.light_b - b.light_b) * (a.light_b - b.light_b));
+            const double l = norm > 0 ? o.light_scale_m * dq / norm : 0;
+            s = (w * d + o.s_c * l) / (w + o.s_c);
+          }
+          if (s < best_score || (s == best_score && i < best)) best_score = s, best = i;
+        }
+      }
+    }
+    if (best < 0) {
+      out.points.push_back(b);
+      continue;
+    }
+    Point7& a = out.points[best];
+    const float c = a.certainty + b.certainty;
+    if (c > 0) {
+      const float f = b.certainty / c;
+      a.x += f * (b.x - a.x), a.y += f * (b.y - a.y), a.z += f * (b.z - a.z);
+    }
+    a.certainty = c;
+    const float lc = a.light_certainty + b.light_certainty;
+    if (lc > 0) {
+      const float f = b.light_certainty / lc;
+      a.light_r += f * (b.light_r - a.light_r), a.light_g += f * (b.light_g - a.light_g);
+      a.light_b += f * (b.light_b - a.light_b), a.exposure_k += f * (b.exposure_k - a.exposure_k);
+    }
+    a.light_certainty = lc;
+    if (b.certainty > best_c[best]) best_c[best] = b.certainty, a.camera_id = b.camera_id;
+  }
+  return out;
+}
+
+TEST(MergeClouds, ProjectiveAssociationMatchesAPlainReference) {
+  const NdPair& p = Pair();
+  PointCloud7 base = p.cloud[0], next;
+  const size_t half = p.cloud[1].size() / 2;
+  base.points.insert(base.points.end(), p.cloud[1].points.begin(),
+                     p.cloud[1].points.begin() + half);
+  next.points.assign(p.cloud[1].points.begin() + half, p.cloud[1].points.end());
+  // Camera 0's points again, moved 1 mm (partners in grid 0), every third one.
+  for (size_t i = 0; i < p.cloud[0].size(); i += 3) {
+    Point7 q = p.cloud[0].points[i];
+    q.z += 0.001f;
+    next.points.push_back(q);
+  }
+  // Behind both cameras, far off their images, and on camera 0's image borders.
+  const CameraModel& d0 = p.rig.cameras[0].depth;
+  for (int k = 0; k < 200; ++k) {
+    Point7 q;
+    q.certainty = 100;
+    q.z = -1.f - 0.01f * k;
+    next.points.push_back(q);
+    q.z = 2, q.x = 1e3f * (k - 100);
+    next.points.push_back(q);
+    Eigen::Vector3d ray;
+    const double u = k % 2 ? -0.6 + 0.01 * k : d0.width() - 0.4 - 0.01 * k;
+    const double v = (k * 37) % d0.height();
+    ASSERT_TRUE(d0.Unproject({u, v}, &ray));
+    const Eigen::Vector3d x = p.rig.cameras[0].ref_from_depth * (2.0 * ray);
+    q.x = float(x.x()), q.y = float(x.y()), q.z = float(x.z());
+    next.points.push_back(q);
+  }
+  for (int r : {0, 1, 2}) {
+    MergeCloudOptions o;
+    o.association = MergeCloudOptions::Association::kProjective;
+    o.projective_window_px = r;
+    o.depth_model = p.scene.sensor.depth_model;
+    MergeCloudStats stats;
+    const PointCloud7 merged = MergeClouds({base, next}, o, &stats, &p.rig);
+    const PointCloud7 reference = ReferenceProjectiveMerge(base, next, o, p.rig);
+    ASSERT_EQ(merged.size(), reference.size()) << "window " << r;
+    size_t differ = 0;
+    for (size_t i = 0; i < merged.size(); ++i) {
+      const Point7 &m = merged.points[i], &e = reference.points[i];
+      const double dp = std::max({std::abs(m.x - e.x), std::abs(m.y - e.y), std::abs(m.z - e.z)});
+      const double dl = std::max({std::abs(m.light_r - e.light_r), std::abs(m.light_g - e.light_g),
+                                  std::abs(m.light_b - e.light_b)});
+      differ += dp > 1e-6 || dl > 1e-6 * std::max(1.f, std::abs(e.light_g)) ||
+                m.certainty != e.certainty || m.camera_id != e.camera_id;
+    }
+    std::printf("window %d: %zu + %zu points -> %zu (matched %zu); %zu differ from the reference\n",
+                r, base.size(), next.size(), merged.size(), stats.matched, differ);
+    EXPECT_GT(stats.matched, next.size() / 3);
+    // The score is computed in float here and in double there: only near-ties may differ.
+    EXPECT_LE(differ, merged.size() / 10000) << "window " << r;
+  }
 }
 
 TEST(MergeClouds, RejectsBadOptionsAndProjectiveWithoutRig) {

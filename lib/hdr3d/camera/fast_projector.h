@@ -50,6 +50,12 @@ class FastProjector {
     return true;
   }
 
+  // Project for n points at once (structure of arrays), vectorised: the same operations as
+  // Project, so the same results, for every point with depth[i] > 0 (u, v are unspecified for
+  // the others).
+  void ProjectMany(const float* x, const float* y, const float* z, int n, float* u, float* v,
+                   float* depth) const;
+
  private:
   Eigen::Matrix3f r_;
   Eigen::Vector3f t_;

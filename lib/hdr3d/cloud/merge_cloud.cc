@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <nanoflann.hpp>
 #include <opencv2/core.hpp>
@@ -9,6 +10,7 @@
 
 #include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/core/target_clones.h"
 
 namespace hdr3d {
 
@@ -52,20 +54,26 @@ struct Scorer {
         light_scale(float(o.light_scale_m)) {}
   // Eq. 10-11 score of the pair, or a negative value when it fails the gate. A pair that cannot
   // beat `best` may return early with any value above it (its score is at least w d / (w + c)).
-  float operator()(const Point7& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
+  // With w = s_d / es (es = e_a + e_b), I = (w d + c l) / (w + c) = (s_d d + c es l) / (s_d +
+  // c es), and with l = light_scale |dq| / norm, one division:
+  //   I = (s_d d norm + c es light_scale |dq|) / ((s_d + c es) norm).
+  template <class A>
+  float operator()(const A& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
                    float reach_b, float d2, float best) const {
     const float es = e_a + e_b;
     const float gate = std::min(max_radius, gate_sigmas * es + reach_b);
     if (d2 > gate * gate) return -1;
-    const float d = std::sqrt(d2);
-    if (n_a < 0 || n_b < 0 || s_c <= 0) return d;
-    const float w = s_d / std::max(es, 1e-9f);
-    const float lower = w * d / (w + s_c);
-    if (lower > best) return lower;
-    const float dr = a.light_r - b.light_r, dg = a.light_g - b.light_g, db = a.light_b - b.light_b;
+    if (n_a < 0 || n_b < 0 || s_c <= 0) return std::sqrt(d2);
+    const float c_es = s_c * std::max(es, 1e-9f);
+    const float denominator = s_d + c_es;
+    const float bound = best * denominator;  // (+inf for the first candidate)
+    if (s_d * s_d * d2 > bound * bound) return std::numeric_limits<float>::max();
+    const float sd_d = s_d * std::sqrt(d2);
     const float norm = std::max(n_a, n_b);
-    const float l = norm > 0 ? light_scale * std::sqrt(dr * dr + dg * dg + db * db) / norm : 0.f;
-    return (w * d + s_c * l) / (w + s_c);
+    if (!(norm > 0)) return sd_d / denominator;
+    const float dr = a.light_r - b.light_r, dg = a.light_g - b.light_g, db = a.light_b - b.light_b;
+    const float dq = std::sqrt(dr * dr + dg * dg + db * db);
+    return (sd_d * norm + c_es * light_scale * dq) / (denominator * norm);
   }
 };
 
@@ -92,6 +100,94 @@ void CheckOptions(const MergeCloudOptions& o) {
     throw InputError("merge-cloud options", "max_candidates", "must be in 1..64");
   }
   o.depth_model.Validate("merge-cloud options: depth model");
+}
+
+// Fuses the points of `next` into `out`, which holds a copy of the base (and grows by the
+// unmatched points), in the order of `next`: each base point keeps running certainty-weighted
+// means. `best_c` holds, per base point, the certainty of its most certain contributor so far.
+class Fusion {
+ public:
+  Fusion(PointCloud7* out, std::vector<float>* best_c) : out_(out), best_c_(best_c->data()) {}
+
+  // Points b[0, m) with their partners (-1: none) and scores.
+  void Block(const Point7* b, size_t m, const int32_t* partner, const float* score) {
+    for (size_t j = 0; j < m; ++j) {
+      const int32_t i = partner[j];
+      if (i < 0) {
+        out_->points.push_back(b[j]);
+        continue;
+      }
+      Fuse(b[j], i);
+      score_sum_ += score[j];
+      ++matched_;
+    }
+  }
+  double score_sum() const { return score_sum_; }
+  size_t matched() const { return matched_; }
+
+ private:
+  void Fuse(const Point7& b, int32_t i) {
+    Point7& a = out_->points[i];
+    const float c = a.certainty + b.certainty;
+    if (c > 0) {
+      const float f = b.certainty / c;
+      a.x += f * (b.x - a.x);
+      a.y += f * (b.y - a.y);
+      a.z += f * (b.z - a.z);
+    }
+    a.certainty = c;
+    const float lc = a.light_certainty + b.light_certainty;
+    if (lc > 0) {
+      const float f = b.light_certainty / lc;
+      a.light_r += f * (b.light_r - a.light_r);
+      a.light_g += f * (b.light_g - a.light_g);
+      a.light_b += f * (b.light_b - a.light_b);
+      a.exposure_k += f * (b.exposure_k - a.exposure_k);
+    }
+    a.light_certainty = lc;
+    if (b.certainty > best_c_[i]) best_c_[i] = b.certainty, a.camera_id = b.camera_id;
+  }
+
+  PointCloud7* out_;
+  float* best_c_;
+  double score_sum_ = 0;
+  size_t matched_ = 0;
+};
+
+// The position uncertainty e of a point: PositionSigmaM in float, capped at max_radius_m (which
+// also maps +inf, certainty <= 0, to the cap). Branch-free, so that loops over it vectorise.
+template <bool kPaper>
+inline float SigmaOf(float certainty, float sigma_codes, float cap) {
+  const float sigma = kPaper ? sigma_codes / certainty : 1 / std::sqrt(certainty);
+  return certainty > 0 ? std::min(cap, sigma) : cap;
+}
+// The norm of a point's light, or -1 when its light is not certain.
+inline float LightNormOf(const Point7& p) {
+  const float r = p.light_r, g = p.light_g, b = p.light_b;
+  return p.light_certainty > 0 ? std::sqrt(r * r + g * g + b * b) : -1.f;
+}
+
+template <bool kPaper>
+HDR3D_CLONES void FillAuxLoop(const Point7* __restrict p, size_t n, float sigma_codes,
+                              float max_radius, float* __restrict e, float* __restrict norm) {
+  for (size_t i = 0; i < n; ++i) {
+    e[i] = SigmaOf<kPaper>(p[i].certainty, sigma_codes, max_radius);
+    norm[i] = LightNormOf(p[i]);
+  }
+}
+
+void FillAux(const PointCloud7& cloud, const MergeCloudOptions& o, Aux* aux) {
+  aux->e.resize(cloud.size());
+  aux->norm.resize(cloud.size());
+  const float sigma = static_cast<float>(o.disparity_sigma_codes);
+  const float cap = static_cast<float>(o.max_radius_m);
+  if (o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper) {
+    FillAuxLoop<true>(cloud.points.data(), cloud.size(), sigma, cap, aux->e.data(),
+                      aux->norm.data());
+  } else {
+    FillAuxLoop<false>(cloud.points.data(), cloud.size(), sigma, cap, aux->e.data(),
+                       aux->norm.data());
+  }
 }
 
 // For every point of `next`, the index of its best partner in `base` (or -1) and the score.
@@ -142,21 +238,137 @@ void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCl
   }
 }
 
-void AssociateProjective(const PointCloud7& base, const Aux& aux_base, const PointCloud7& next,
-                         const Aux& aux_next, const MergeCloudOptions& o, const Rig& rig,
-                         std::vector<int32_t>* partner, std::vector<float>* score) {
-  // One pixel grid per camera id of the base cloud: the nearest base point per depth pixel.
-  struct Grid {
-    uint16_t id;
-    FastProjector projector;
-    int w, h;
-    std::vector<int32_t> index;
-    std::vector<float> z;
+// A base point as the projective association's scorer reads it: eight planes of the grid, so
+// that the scorer gathers each field with one indexed load per point (vectorised).
+enum Field { kX, kY, kZ, kLightR, kLightG, kLightB, kSigma, kLightNorm, kFields };
+
+// One pixel grid per camera id of the base cloud: the nearest base point per depth pixel.
+struct Grid {
+  uint16_t id;
+  FastProjector projector;
+  int w, h;
+  std::vector<int32_t> index;  // -1: no base point
+  std::vector<float> z;
+  std::vector<float> planes;  // kFields planes of (pixels + 1) floats, valid where index >= 0
+  size_t plane_size;
+};
+
+// Points are projected kBlock at a time (FastProjector::ProjectMany, vectorised).
+constexpr int kBlock = 256;
+
+// The points of `next` being associated, kBlock at a time, with their best candidate so far.
+struct QueryBlock {
+  float x[kBlock], y[kBlock], z[kBlock], light_r[kBlock], light_g[kBlock], light_b[kBlock];
+  float e[kBlock], norm[kBlock], reach[kBlock];
+  float best_score[kBlock];
+  int32_t best[kBlock];
+};
+
+struct ScoreParams {
+  float max_radius, gate_sigmas, s_d, s_c, light_scale;
+};
+
+// Fills q's point fields and resets its best candidates for p[0, m): position, light, e, light
+// norm, reach. Vectorised (the sqrt and division of every point in one pass).
+// Two loops: a scalar gather into q (GCC does not vectorise loads of the 44-byte records), then
+// the arithmetic over q's arrays, vectorised. q->e and q->norm hold the certainties meanwhile.
+template <bool kPaper>
+HDR3D_CLONES void PrepareBlock(const Point7* __restrict p, int m, float sigma_codes, float cap,
+                               float reach_per_m, QueryBlock* __restrict q) {
+  for (int k = 0; k < m; ++k) {
+    q->x[k] = p[k].x, q->y[k] = p[k].y, q->z[k] = p[k].z;
+    q->light_r[k] = p[k].light_r, q->light_g[k] = p[k].light_g, q->light_b[k] = p[k].light_b;
+    q->e[k] = p[k].certainty;
+    q->norm[k] = p[k].light_certainty;
+  }
+  for (int k = 0; k < m; ++k) {
+    const float x = q->x[k], y = q->y[k], z = q->z[k];
+    const float r = q->light_r[k], g = q->light_g[k], b = q->light_b[k];
+    q->reach[k] = reach_per_m * std::sqrt(x * x + y * y + z * z);
+    q->e[k] = SigmaOf<kPaper>(q->e[k], sigma_codes, cap);
+    const float norm = std::sqrt(r * r + g * g + b * b);  // LightNormOf, branch-free
+    q->norm[k] = q->norm[k] > 0 ? norm : -1.f;
+    q->best_score[k] = std::numeric_limits<float>::infinity();
+    q->best[k] = -1;
+  }
+}
+
+// Scorer's arithmetic without its early exit, branch-free so that it vectorises over the block:
+// point jb of `q` meets the base point in pixel[jb] of a grid (index -1: none) and keeps it when
+// it passes the gate and scores lower (ties: the lower index), as Scorer's callers do.
+HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restrict index,
+                                  const float* __restrict planes, size_t plane_size,
+                                  const int32_t* __restrict pixel, int m,
+                                  QueryBlock* __restrict q) {
+  // Every operation is unconditional, ?: only selects between computed values (GCC does not
+  // if-convert a division or sqrt under a condition, since it may trap; this file is compiled
+  // with -fno-trapping-math -fno-math-errno for it). The candidates are read a gather per field.
+  const float* __restrict px = planes + kX * plane_size;
+  const float* __restrict py = planes + kY * plane_size;
+  const float* __restrict pz = planes + kZ * plane_size;
+  const float* __restrict pr = planes + kLightR * plane_size;
+  const float* __restrict pg = planes + kLightG * plane_size;
+  const float* __restrict pb = planes + kLightB * plane_size;
+  const float* __restrict pe = planes + kSigma * plane_size;
+  const float* __restrict pn = planes + kLightNorm * plane_size;
+  const bool light_on = p.s_c > 0;
+  for (int jb = 0; jb < m; ++jb) {
+    const int32_t at = pixel[jb];
+    const int32_t i = index[at];
+    const float ax = px[at], ay = py[at], az = pz[at], ar = pr[at], ag = pg[at], ab = pb[at],
+                ae = pe[at], an = pn[at];
+    const float dx = ax - q->x[jb], dy = ay - q->y[jb], dz = az - q->z[jb];
+    const float d2 = dx * dx + dy * dy + dz * dz;
+    const float es = ae + q->e[jb];
+    const float gate = std::min(p.max_radius, p.gate_sigmas * es + q->reach[jb]);
+    const bool pass = (i >= 0) & (d2 <= gate * gate);
+    const float d = std::sqrt(d2);
+    const float c_es = p.s_c * std::max(es, 1e-9f);
+    const float denominator = p.s_d + c_es;
+    const float sd_d = p.s_d * d;
+    const float norm = std::max(an, q->norm[jb]);
+    const float dr = ar - q->light_r[jb], dg = ag - q->light_g[jb], db = ab - q->light_b[jb];
+    const float dq = std::sqrt(dr * dr + dg * dg + db * db);
+    const float with_light = sd_d * norm + c_es * p.light_scale * dq;
+    const float scaled_denominator = denominator * norm;
+    const bool has_norm = norm > 0;
+    const float numerator = has_norm ? with_light : sd_d;
+    const float divisor = has_norm ? scaled_denominator : denominator;
+    const float ratio = numerator / divisor;
+    const bool lit = light_on & (an >= 0) & (q->norm[jb] >= 0);
+    const float s = lit ? ratio : d;
+    const float best_score = q->best_score[jb];
+    const int32_t best = q->best[jb];
+    const bool better = pass & ((s < best_score) | ((s == best_score) & (i < best)));
+    q->best_score[jb] = better ? s : best_score;
+    q->best[jb] = better ? i : best;
+  }
+}
+
+// Needs no Aux: e and the light norm are computed where a point is read anyway (the clouds are
+// ~10 MB each, and every pass over them costs about a millisecond).
+// Each block of `next` is fused as soon as it is associated, while it is in the cache (the
+// grids hold copies of the base points, so fusing into `out` does not change what later blocks
+// see). Copies the base into `out` (empty, with capacity for both) and sets best_c on the way.
+void MergeProjective(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
+                     const Rig& rig, PointCloud7* out, std::vector<float>* best_c, Fusion* fusion) {
+  const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
+  const float sigma_codes = static_cast<float>(o.disparity_sigma_codes);
+  const float cap = static_cast<float>(o.max_radius_m);
+  const float reach_per_m = float(2 * o.sample_spacing_rad);
+  auto prepare = [&](const Point7* p, int m, QueryBlock* q) {
+    if (paper) {
+      PrepareBlock<true>(p, m, sigma_codes, cap, reach_per_m, q);
+    } else {
+      PrepareBlock<false>(p, m, sigma_codes, cap, reach_per_m, q);
+    }
   };
-  std::vector<Grid> grids;
+  // Reused between calls, as a 30 FPS loop needs (fresh pages cost ~1 ms per VGA grid).
+  thread_local std::vector<Grid> grid_store;
+  size_t grids = 0;
   auto grid_of = [&](uint16_t id, size_t point) -> Grid& {
-    for (Grid& g : grids) {
-      if (g.id == id) return g;
+    for (size_t k = 0; k < grids; ++k) {
+      if (grid_store[k].id == id) return grid_store[k];
     }
     if (id >= rig.cameras.size()) {
       throw InputError("merge-cloud", "camera_id",
@@ -164,75 +376,101 @@ void AssociateProjective(const PointCloud7& base, const Aux& aux_base, const Poi
                            " but the rig has " + std::to_string(rig.cameras.size()) + " cameras");
     }
     const RigCamera& cam = rig.cameras[id];
-    const int w = cam.depth.width(), h = cam.depth.height();
-    grids.push_back({id, FastProjector(cam.depth, cam.ref_from_depth.Inverse()), w, h,
-                     std::vector<int32_t>(size_t(w) * h, -1),
-                     std::vector<float>(size_t(w) * h, std::numeric_limits<float>::infinity())});
-    return grids.back();
-  };
-  Grid* last = nullptr;
-  for (size_t i = 0; i < base.size(); ++i) {
-    const Point7& a = base.points[i];
-    Grid& g = last && last->id == a.camera_id ? *last : grid_of(a.camera_id, i);
-    last = &g;
-    float u, v, z;
-    if (!g.projector.Project(a.x, a.y, a.z, &u, &v, &z)) continue;
-    if (!(u >= -0.5f && v >= -0.5f)) continue;  // then truncation rounds to the nearest pixel
-    const int ui = static_cast<int>(u + 0.5f), vi = static_cast<int>(v + 0.5f);
-    if (ui >= g.w || vi >= g.h) continue;
-    const size_t at = size_t(vi) * g.w + ui;
-    if (z < g.z[at]) {
-      g.z[at] = z;
-      g.index[at] = static_cast<int32_t>(i);
+    const FastProjector projector(cam.depth, cam.ref_from_depth.Inverse());
+    if (grids == grid_store.size()) grid_store.push_back({id, projector, 0, 0, {}, {}, {}, 0});
+    Grid& g = grid_store[grids++];
+    g.id = id;
+    g.projector = projector;
+    g.w = cam.depth.width();
+    g.h = cam.depth.height();
+    // One more pixel: the sentinel that window pixels outside the image read (no point).
+    const size_t pixels = size_t(g.w) * g.h;
+    if (pixels >= size_t(std::numeric_limits<int32_t>::max())) {
+      throw InputError("merge-cloud", "rig",
+                       "depth sensor " + std::to_string(id) + " is too large");
     }
+    g.index.assign(pixels + 1, -1);
+    g.z.assign(pixels, std::numeric_limits<float>::infinity());
+    g.plane_size = pixels + 1;
+    g.planes.resize(kFields * g.plane_size);
+    for (int f = 0; f < kFields; ++f) {
+      g.planes[f * g.plane_size + pixels] = std::numeric_limits<float>::quiet_NaN();
+    }
+    return g;
+  };
+  float bu[kBlock], bv[kBlock], bd[kBlock];
+  QueryBlock q;  // the block of base points, then of `next`
+  // The grids: base points in runs of one camera id, a block at a time.
+  for (size_t i = 0; i < base.size();) {
+    const uint16_t id = base.points[i].camera_id;
+    size_t end = i + 1;
+    while (end < base.size() && end - i < size_t(kBlock) && base.points[end].camera_id == id) ++end;
+    Grid& g = grid_of(id, i);
+    const int m = static_cast<int>(end - i);
+    prepare(&base.points[i], m, &q);
+    out->points.insert(out->points.end(), base.points.begin() + i, base.points.begin() + end);
+    for (size_t k = i; k < end; ++k) (*best_c)[k] = base.points[k].certainty;
+    g.projector.ProjectMany(q.x, q.y, q.z, m, bu, bv, bd);
+    for (int k = 0; k < m; ++k) {
+      const float u = bu[k], v = bv[k], z = bd[k];
+      if (!(z > 0)) continue;
+      if (!(u >= -0.5f && v >= -0.5f)) continue;  // then truncation rounds to the nearest pixel
+      const int ui = static_cast<int>(u + 0.5f), vi = static_cast<int>(v + 0.5f);
+      if (ui >= g.w || vi >= g.h) continue;
+      const size_t at = size_t(vi) * g.w + ui;
+      if (z < g.z[at]) {
+        g.z[at] = z;
+        g.index[at] = static_cast<int32_t>(i + k);
+        float* plane = g.planes.data() + at;
+        const size_t stride = g.plane_size;
+        plane[kX * stride] = q.x[k];
+        plane[kY * stride] = q.y[k];
+        plane[kZ * stride] = q.z[k];
+        plane[kLightR * stride] = q.light_r[k];
+        plane[kLightG * stride] = q.light_g[k];
+        plane[kLightB * stride] = q.light_b[k];
+        plane[kSigma * stride] = q.e[k];
+        plane[kLightNorm * stride] = q.norm[k];
+      }
+    }
+    i = end;
   }
-  const Scorer scorer(o);
-  for (size_t j = 0; j < next.size(); ++j) {
-    const Point7& b = next.points[j];
-    const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
-    const float reach = float(2 * o.sample_spacing_rad) * range;
-    const float e_b = aux_next.e[j], n_b = aux_next.norm[j];
-    int32_t best = -1;
-    float best_score = std::numeric_limits<float>::infinity();
-    for (const Grid& g : grids) {
-      float uf, vf, zf;
-      if (!g.projector.Project(b.x, b.y, b.z, &uf, &vf, &zf)) continue;
-      if (!(uf >= -1.5f && vf >= -1.5f)) continue;
-      const int u = static_cast<int>(uf + 1.5f) - 1, v = static_cast<int>(vf + 1.5f) - 1;
-      if (u > g.w || v > g.h) continue;
-      const int r = o.projective_window_px;
-      for (int vv = std::max(0, v - r); vv <= std::min(g.h - 1, v + r); ++vv) {
-        const int32_t* row = g.index.data() + size_t(vv) * g.w;
-        for (int uu = std::max(0, u - r); uu <= std::min(g.w - 1, u + r); ++uu) {
-          const int32_t i = row[uu];
-          if (i < 0) continue;
-          const Point7& a = base.points[i];
-          const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-          const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach,
-                                 dx * dx + dy * dy + dz * dz, best_score);
-          if (s >= 0 && (s < best_score || (s == best_score && i < best))) {
-            best_score = s;
-            best = i;
+  // Every point of `next`, a block at a time, projected into every grid; then, per window
+  // offset, the candidate in that pixel for the whole block at once (ScoreCandidates).
+  const ScoreParams params{float(o.max_radius_m), float(o.gate_sigmas), float(o.s_d_m),
+                           float(o.s_c), float(o.light_scale_m)};
+  const int r = o.projective_window_px;
+  int32_t pixel[kBlock], u_centre[kBlock], v_centre[kBlock];
+  for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
+    const int m = static_cast<int>(std::min<size_t>(kBlock, next.size() - j0));
+    prepare(&next.points[j0], m, &q);
+    for (size_t k = 0; k < grids; ++k) {
+      const Grid& g = grid_store[k];
+      g.projector.ProjectMany(q.x, q.y, q.z, m, bu, bv, bd);
+      // The nearest pixel (u, v) = (floor(uf + 1/2), floor(vf + 1/2)) when its window reaches
+      // the image (u in [-r, w - 1 + r]: then the truncation below is a floor), else a pixel
+      // whose window lies wholly outside.
+      const float u_hi = float(g.w) - 0.5f + float(r), v_hi = float(g.h) - 0.5f + float(r);
+      const float lo = -0.5f - float(r), shift = float(r + 1);
+      for (int jb = 0; jb < m; ++jb) {
+        const float uf = bu[jb], vf = bv[jb];
+        const bool ok = bd[jb] > 0 && uf >= lo && vf >= lo && uf < u_hi && vf < v_hi;
+        u_centre[jb] = ok ? static_cast<int>(uf + 0.5f + shift) - (r + 1) : -2 - r;
+        v_centre[jb] = ok ? static_cast<int>(vf + 0.5f + shift) - (r + 1) : -2 - r;
+      }
+      const int32_t sentinel = g.w * g.h;
+      for (int dv = -r; dv <= r; ++dv) {
+        for (int du = -r; du <= r; ++du) {
+          for (int jb = 0; jb < m; ++jb) {
+            const int uu = u_centre[jb] + du, vv = v_centre[jb] + dv;
+            const bool in = uu >= 0 && vv >= 0 && uu < g.w && vv < g.h;
+            pixel[jb] = in ? vv * g.w + uu : sentinel;
           }
+          ScoreCandidates(params, g.index.data(), g.planes.data(), g.plane_size, pixel, m, &q);
         }
       }
     }
-    (*partner)[j] = best;
-    (*score)[j] = best >= 0 ? best_score : 0.f;
-  }
-}
-
-void FillAux(const PointCloud7& cloud, const MergeCloudOptions& o, Aux* aux) {
-  aux->e.resize(cloud.size());
-  aux->norm.resize(cloud.size());
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    const Point7& p = cloud.points[i];
-    aux->e[i] = static_cast<float>(std::min<double>(
-        o.max_radius_m, PositionSigmaM(o.depth_model, p.certainty, o.disparity_sigma_codes)));
-    aux->norm[i] =
-        p.light_certainty > 0
-            ? std::sqrt(p.light_r * p.light_r + p.light_g * p.light_g + p.light_b * p.light_b)
-            : -1.f;
+    fusion->Block(&next.points[j0], m, q.best, q.best_score);
   }
 }
 
@@ -242,56 +480,28 @@ void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloud
   thread_local Aux aux_base, aux_next;
   thread_local std::vector<float> score, best_c;
   thread_local std::vector<int32_t> partner;
-  FillAux(base, o, &aux_base);
-  FillAux(next, o, &aux_next);
-  partner.assign(next.size(), -1);
-  score.assign(next.size(), 0.f);
-  if (!base.points.empty()) {
-    if (o.association == MergeCloudOptions::Association::kKdTree) {
-      AssociateKdTree(base, aux_base, next, aux_next, o, &partner, &score);
-    } else {
-      AssociateProjective(base, aux_base, next, aux_next, o, *rig, &partner, &score);
-    }
-  }
-  // Fuse in place: each base point keeps running certainty-weighted means.
-  out->points.assign(base.points.begin(), base.points.end());
+  out->points.clear();
+  out->points.reserve(base.size() + next.size());
   best_c.resize(base.size());
-  for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;
-  double score_sum = 0;
-  size_t matched = 0;
-  for (size_t j = 0; j < next.size(); ++j) {
-    const int32_t i = partner[j];
-    if (i < 0) continue;
-    Point7& a = out->points[i];
-    const Point7& b = next.points[j];
-    const float c = a.certainty + b.certainty;
-    if (c > 0) {
-      const float f = b.certainty / c;
-      a.x += f * (b.x - a.x);
-      a.y += f * (b.y - a.y);
-      a.z += f * (b.z - a.z);
+  Fusion fusion(out, &best_c);
+  if (o.association == MergeCloudOptions::Association::kProjective && !base.points.empty()) {
+    MergeProjective(base, next, o, *rig, out, &best_c, &fusion);
+  } else {
+    partner.assign(next.size(), -1);
+    score.assign(next.size(), 0.f);
+    if (!base.points.empty()) {
+      FillAux(base, o, &aux_base);
+      FillAux(next, o, &aux_next);
+      AssociateKdTree(base, aux_base, next, aux_next, o, &partner, &score);
     }
-    a.certainty = c;
-    const float lc = a.light_certainty + b.light_certainty;
-    if (lc > 0) {
-      const float f = b.light_certainty / lc;
-      a.light_r += f * (b.light_r - a.light_r);
-      a.light_g += f * (b.light_g - a.light_g);
-      a.light_b += f * (b.light_b - a.light_b);
-      a.exposure_k += f * (b.exposure_k - a.exposure_k);
-    }
-    a.light_certainty = lc;
-    if (b.certainty > best_c[i]) best_c[i] = b.certainty, a.camera_id = b.camera_id;
-    score_sum += score[j];
-    ++matched;
-  }
-  for (size_t j = 0; j < next.size(); ++j) {
-    if (partner[j] < 0) out->points.push_back(next.points[j]);
+    out->points.assign(base.points.begin(), base.points.end());
+    for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;
+    fusion.Block(next.points.data(), next.size(), partner.data(), score.data());
   }
   if (stats) {
-    stats->matched += matched;
-    stats->kept_unmatched += next.size() - matched;
-    stats->mean_score_m += score_sum;  // divided by the total match count at the end
+    stats->matched += fusion.matched();
+    stats->kept_unmatched += next.size() - fusion.matched();
+    stats->mean_score_m += fusion.score_sum();  // divided by the total match count at the end
   }
 }
 

@@ -7,15 +7,9 @@
 #include <limits>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/core/target_clones.h"
 
-// The hot loops are compiled twice, for AVX2 and for the baseline (SSE2), and the CPU picks one at
-// load time (GCC's target_clones, an ELF ifunc). Both execute the same IEEE operations in the
-// same order (no FMA in either), so they give identical images.
-#if defined(__x86_64__) && defined(__ELF__) && defined(__GNUC__) && !defined(HDR3D_NO_CLONES)
-#define HDR3D_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define HDR3D_CLONES
-#endif
+// The hot loops are HDR3D_CLONES: the AVX2 and the SSE2 build give identical images.
 
 namespace hdr3d {
 namespace {
