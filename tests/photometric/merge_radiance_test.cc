@@ -86,6 +86,52 @@ MergeRadianceOptions With(MergeRadianceOptions::Method method) {
   return o;
 }
 
+// One exposure: a whole image goes through a per-code table, an image with fewer pixels than
+// codes through the per-pixel path. Both agree bit for bit, and with q = f^-1(p) / k and
+// certainty(p) computed here from the response (clipped codes: the bound, certainty 0).
+TEST(MergeRadiance, SingleExposureTableAgreesWithThePerPixelPathAndTheResponse) {
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  const synth::Scene scene = ReadSceneYaml(ex + "/scenes/bulb-room.yaml");
+  const Response response = synth::TrueResponse(scene.sensor);
+  cv::Mat image(64, 64, CV_8UC3);  // every code in every channel, 16 times
+  for (int y = 0; y < 64; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        image.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((y * 64 + x + 77 * c) % 256);
+      }
+    }
+  }
+  const double k = 0.3;
+  const RadianceImage whole = MergeRadiance({image}, {k}, response);
+  long long clipped = 0;
+  for (int y0 = 0; y0 < 64; y0 += 15) {
+    for (int x0 = 0; x0 < 64; x0 += 15) {
+      const cv::Rect tile(x0, y0, std::min(15, 64 - x0), std::min(15, 64 - y0));  // < 256 pixels
+      const RadianceImage part = MergeRadiance({image(tile).clone()}, {k}, response);
+      ExpectSameBits(part, RadianceImage{whole.light(tile).clone(), whole.certainty(tile).clone()},
+                     "tile at " + std::to_string(x0) + ", " + std::to_string(y0));
+    }
+  }
+  for (int y = 0; y < 64; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      double certainty = 0;
+      for (int c = 0; c < 3; ++c) {
+        const int p = image.at<cv::Vec3b>(y, x)[c], rc = response.ChannelForBgrIndex(c);
+        const double q = response.inverse[rc][p] / k;
+        EXPECT_NEAR(whole.light.at<cv::Vec3f>(y, x)[c], q, 1e-6 * q + 1e-30)
+            << "code " << p << " channel " << c;
+        certainty += response.certainty[rc][p];
+        clipped += response.certainty[rc][p] == 0;
+      }
+      EXPECT_NEAR(whole.certainty(y, x), certainty / 3, 1e-6);
+    }
+  }
+  EXPECT_GT(clipped, 0);  // the clipped-code fallback was exercised
+  cv::Mat wide(1000, 1, CV_16UC1, cv::Scalar(3));
+  wide.at<uint16_t>(999) = 256;  // beyond the 8-bit response
+  EXPECT_THROW(MergeRadiance({wide}, {1.0}, synth::TrueResponse(scene.sensor)), InputError);
+}
+
 TEST(MergeRadiance, ComparametricTableIsBitIdenticalToTheGeneralMerge) {
   using Method = MergeRadianceOptions::Method;
   // Every code pair of every channel once: a 256 x 256 image pair with p1 = row, p2 = column

@@ -104,6 +104,41 @@ RadianceImage MergeGeneral(const std::vector<cv::Mat>& images, const std::vector
   out.light.create(first.size(), channels == 3 ? CV_32FC3 : CV_32FC1);
   out.certainty.create(first.size());
   const bool wide = first.depth() == CV_16U;
+  if (n == 1 && size_t(levels) <= first.total()) {
+    // One exposure: Light of every code once, then one lookup per sample (the same floats).
+    std::vector<float> light(size_t(channels) * levels), cert(size_t(channels) * levels);
+    for (int c = 0; c < channels; ++c) {
+      for (int p = 0; p < levels; ++p) {
+        float share = 0;
+        light[size_t(c) * levels + p] = tables.Light(
+            c, [p](size_t) { return p; }, exposures, response, &share);
+        cert[size_t(c) * levels + p] = share;
+      }
+    }
+    const int row_values = first.cols * channels;
+    for (int y = 0; y < first.rows; ++y) {
+      const uint8_t* r8 = first.ptr<uint8_t>(y);
+      const uint16_t* r16 = first.ptr<uint16_t>(y);
+      float* q = out.light.ptr<float>(y);
+      float* oc = out.certainty[y];
+      int largest = 0;
+      for (int idx = 0; idx < row_values; ++idx) {
+        largest = std::max<int>(largest, wide ? r16[idx] : r8[idx]);
+      }
+      if (largest >= levels) throw InputError("images", "code exceeds the response's bits");
+      for (int x = 0; x < first.cols; ++x) {
+        float pixel_cert = 0;
+        for (int c = 0; c < channels; ++c) {
+          const int idx = x * channels + c;
+          const size_t at = size_t(c) * levels + (wide ? r16[idx] : r8[idx]);
+          q[idx] = light[at];
+          pixel_cert += cert[at];
+        }
+        oc[x] = pixel_cert / channels;
+      }
+    }
+    return out;
+  }
   std::vector<const uint8_t*> rows8(n);
   std::vector<const uint16_t*> rows16(n);
   for (int y = 0; y < first.rows; ++y) {
