@@ -1,8 +1,8 @@
 // The whole chain per frame pair, in-process, one core, stage by stage (issue: the paper's live
 // rate is 30 FPS, <= 33 ms per frame pair). Two set-ups of the bulb room at VGA:
 //  - ND pair: two cameras at once (k = 1 and k = 1/4 behind the ND filter): per camera decode the
-//    raw depth, radiance of its frame, back-project, colour from both cameras; merge the two
-//    clouds (projective association); render the point of eye.
+//    raw depth, radiance of its frame, back-project, colour from both cameras (one call); merge the
+//    two clouds (projective association); render the point of eye.
 //  - Alternating: one camera, frames at k = 1 and 1/4: decode both, merge depth (eq. 8), merge
 //    radiance (two-exposure table), back-project + colour, render.
 // Counters give the mean milliseconds of each stage per frame pair.
@@ -79,6 +79,8 @@ void BM_ChainNdPairVga(benchmark::State& state) {
   const DepthModel& model = f.scene.sensor.depth_model;
   const double k[2] = {1, 0.25};
   PointCloud7 cloud[2], merged;
+  const Pose colour_from_ref[2] = {f.rig.cameras[0].ref_from_colour().Inverse(),
+                                   f.rig.cameras[1].ref_from_colour().Inverse()};
   CloudRenderer renderer(RenderOptions{});
   RenderResult view;
   MergeCloudOptions merge_options;
@@ -97,12 +99,10 @@ void BM_ChainNdPairVga(benchmark::State& state) {
       BackProject(depth[c], f.rays[c], f.rig.cameras[c].ref_from_depth, c, {}, &cloud[c]);
     }
     timer.Lap("backproject");
-    for (int c = 0; c < 2; ++c) {
-      for (int s = 0; s < 2; ++s) {
-        RegisterColour(radiance[s], k[s], f.rig.cameras[s].colour,
-                       f.rig.cameras[s].ref_from_colour().Inverse(), {}, &cloud[c]);
-      }
-    }
+    const std::vector<ColourSource> sources = {
+        {&radiance[0], k[0], &f.rig.cameras[0].colour, colour_from_ref[0]},
+        {&radiance[1], k[1], &f.rig.cameras[1].colour, colour_from_ref[1]}};
+    for (int c = 0; c < 2; ++c) RegisterColour(sources, {}, &cloud[c]);
     timer.Lap("colour");
     MergeClouds({&cloud[0], &cloud[1]}, merge_options, &merged, nullptr, &f.rig);
     timer.Lap("merge_cloud");

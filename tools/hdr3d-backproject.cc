@@ -188,29 +188,37 @@ int main(int argc, char** argv) {
     PointCloud7 cloud =
         BackProject(depth, rays, cam.ref_from_depth, static_cast<uint16_t>(cam_index), bp);
     lap("backproject");
-    nlohmann::json per_source = nlohmann::json::array();
-    for (const Source& s : sources) {
+    // All sources first, then one RegisterColour call: one pass over the cloud for all of them.
+    std::vector<RadianceImage> radiance(sources.size());
+    std::vector<ColourSource> colour_sources;
+    for (size_t i = 0; i < sources.size(); ++i) {
+      const Source& s = sources[i];
       const RigCamera& c = rig.cameras[rig.Find(s.camera)];
-      RadianceImage radiance;
       if (s.kind == "frame") {
         const cv::Mat image = ReadColourImage(s.image);
-        radiance = MergeRadiance({image}, {s.k}, response);
+        radiance[i] = MergeRadiance({image}, {s.k}, response);
       } else {
-        radiance = ReadRadianceExr(s.file);
+        radiance[i] = ReadRadianceExr(s.file);
       }
-      if (radiance.light.cols != c.colour.width() || radiance.light.rows != c.colour.height()) {
+      if (radiance[i].light.cols != c.colour.width() ||
+          radiance[i].light.rows != c.colour.height()) {
         throw InputError(s.kind == "frame" ? s.image : s.file,
-                         "is " + std::to_string(radiance.light.cols) + "x" +
-                             std::to_string(radiance.light.rows) + " but " + s.camera +
+                         "is " + std::to_string(radiance[i].light.cols) + "x" +
+                             std::to_string(radiance[i].light.rows) + " but " + s.camera +
                              "'s colour sensor in " + rig_path + " is " +
                              std::to_string(c.colour.width()) + "x" +
                              std::to_string(c.colour.height()));
       }
-      const ColourStats st = RegisterColour(radiance, s.k, c.colour, c.ref_from_colour().Inverse(),
-                                            colour_options, &cloud);
-      per_source.push_back({{"camera", s.camera},
-                            {"input", s.file},
-                            {"exposure_k", s.k},
+      colour_sources.push_back({&radiance[i], s.k, &c.colour, c.ref_from_colour().Inverse()});
+    }
+    const std::vector<ColourStats> colour_stats =
+        RegisterColour(colour_sources, colour_options, &cloud);
+    nlohmann::json per_source = nlohmann::json::array();
+    for (size_t i = 0; i < sources.size(); ++i) {
+      const ColourStats& st = colour_stats[i];
+      per_source.push_back({{"camera", sources[i].camera},
+                            {"input", sources[i].file},
+                            {"exposure_k", sources[i].k},
                             {"coloured", st.coloured},
                             {"off_image", st.off_image},
                             {"occluded", st.occluded}});

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/cloud/backproject.h"
@@ -293,6 +294,45 @@ TEST(RegisterColour, TwoCamerasComposeHdrLight) {
               uncertain_before, uncertain_after, s.light_log_median_abs, s.light_within_5pc);
   EXPECT_LT(uncertain_after, uncertain_before);
   EXPECT_LT(s.light_log_median_abs, 0.03);
+}
+
+// Several sources in one call: the same bits as one call per source in order (with extra
+// occluders and a grey source among them), and the same statistics.
+TEST(RegisterColour, SeveralSourcesAtOnceEqualOneCallPerSource) {
+  const NdPair& p = Pair();
+  RadianceImage grey;
+  cv::cvtColor(p.radiance[1].light, grey.light, cv::COLOR_BGR2GRAY);
+  grey.certainty = p.radiance[1].certainty;
+  ColourOptions o;
+  o.extra_occluders = &p.cloud[1];
+  const Pose from_ref[2] = {p.rig.cameras[0].ref_from_colour().Inverse(),
+                            p.rig.cameras[1].ref_from_colour().Inverse()};
+  const std::vector<ColourSource> sources = {
+      {&p.radiance[0], p.k[0], &p.rig.cameras[0].colour, from_ref[0]},
+      {&p.radiance[1], p.k[1], &p.rig.cameras[1].colour, from_ref[1]},
+      {&grey, p.k[1], &p.rig.cameras[1].colour, from_ref[1]}};
+  PointCloud7 one_by_one = p.cloud[0], at_once = p.cloud[0];
+  for (Point7& q : one_by_one.points) q.light_certainty = 0, q.light_r = q.light_g = q.light_b = 0;
+  at_once = one_by_one;
+  std::vector<ColourStats> expected;
+  for (const ColourSource& s : sources) {
+    expected.push_back(
+        RegisterColour(*s.radiance, s.exposure_k, *s.colour, s.colour_from_ref, o, &one_by_one));
+  }
+  const std::vector<ColourStats> stats = RegisterColour(sources, o, &at_once);
+  ASSERT_EQ(stats.size(), sources.size());
+  for (size_t s = 0; s < sources.size(); ++s) {
+    EXPECT_EQ(stats[s].coloured, expected[s].coloured) << s;
+    EXPECT_EQ(stats[s].off_image, expected[s].off_image) << s;
+    EXPECT_EQ(stats[s].occluded, expected[s].occluded) << s;
+  }
+  EXPECT_GT(stats[1].coloured, 10000u);
+  EXPECT_GT(stats[1].occluded + stats[1].off_image, 1000u);
+  ASSERT_EQ(at_once.size(), one_by_one.size());
+  EXPECT_EQ(
+      std::memcmp(at_once.points.data(), one_by_one.points.data(), at_once.size() * sizeof(Point7)),
+      0);
+  EXPECT_THROW(RegisterColour({{&grey, 1, nullptr, Pose::Identity()}}, o, &at_once), InputError);
 }
 
 // Which points of the two inputs took part in a fusion: base points whose certainty grew, and

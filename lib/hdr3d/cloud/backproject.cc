@@ -5,6 +5,7 @@
 #include <limits>
 #include <opencv2/core.hpp>
 
+#include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
@@ -47,14 +48,24 @@ void BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_f
   const bool identity =
       ref_from_depth.rotation.isIdentity(0) && ref_from_depth.translation.isZero(0);
 
-  // Sized once, then written through a pointer: push_back's capacity check costs ~30% here.
-  out->points.resize(depth.depth_m.total());
-  Point7* next = out->points.data();
-  if (pixel_of_point) pixel_of_point->resize(depth.depth_m.total());
-  uint32_t* next_pixel = pixel_of_point ? pixel_of_point->data() : nullptr;
+  // Counted first, sized once, then written through a pointer: push_back's capacity check costs
+  // ~30% here, and sizing for every pixel would construct (write) the points that are not there.
   const float* rx = rays.x().data();
   const float* ry = rays.y().data();
   const int w = depth.width();
+  size_t count = 0;
+  for (int v = 0; v < depth.height(); ++v) {
+    const float* z_row = depth.depth_m.ptr<float>(v);
+    const float* rx_row = rx + size_t(v) * w;
+    for (int u = 0; u < w; ++u) {
+      const float z = z_row[u];
+      count += (z > z_min) & (z < z_max) & std::isfinite(rx_row[u] * z);
+    }
+  }
+  out->points.resize(count);
+  Point7* next = out->points.data();
+  if (pixel_of_point) pixel_of_point->resize(count);
+  uint32_t* next_pixel = pixel_of_point ? pixel_of_point->data() : nullptr;
   Point7 p;
   p.camera_id = camera_id;
   for (int v = 0; v < depth.height(); ++v) {
@@ -78,8 +89,6 @@ void BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_f
       if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
     }
   }
-  out->points.resize(size_t(next - out->points.data()));
-  if (pixel_of_point) pixel_of_point->resize(out->points.size());
 }
 
 namespace {
@@ -89,7 +98,8 @@ struct Projected {
   float u, v, z;  // z <= 0: not in the image
 };
 
-// Pass 2 of RegisterColour, specialised on the channel count so that the taps unroll.
+// Pass 2 of RegisterColour for one source, specialised on the channel count so that the taps
+// unroll.
 struct ColourPass {
   const float* zb;
   int w, h;
@@ -98,72 +108,69 @@ struct ColourPass {
   size_t light_stride;
   const float* cert;
   size_t cert_stride;
+  int channels;
 
   template <int CH>
-  void Run(const Projected* proj, PointCloud7* cloud, ColourStats* stats) const {
-    const size_t n = cloud->points.size();
-    for (size_t i = 0; i < n; ++i) {
-      const Projected& pr = proj[i];
-      if (!(pr.z > 0)) {
-        ++stats->off_image;
-        continue;
+  void Apply(const Projected& pr, Point7& p, ColourStats* stats) const {
+    if (!(pr.z > 0)) {
+      ++stats->off_image;
+      return;
+    }
+    const int un = static_cast<int>(pr.u + 0.5f), vn = static_cast<int>(pr.v + 0.5f);
+    if (pr.z > zb[size_t(vn) * w + un] * rel + abs_tol) {
+      ++stats->occluded;
+      return;
+    }
+    // The 2 x 2 pixel centres around (u, v); at the last row / column, the pair below / right
+    // is the same pixel with weight 0.
+    const int u0 = static_cast<int>(pr.u), v0 = static_cast<int>(pr.v);
+    const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? 1 : 0;
+    const float fu = pr.u - u0, fv = pr.v - v0;
+    const float wt[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
+    const float* c_row0 = cert + size_t(v0) * cert_stride + u0;
+    const float* c_row1 = c_row0 + dv * cert_stride;
+    const float cs[4] = {c_row0[0] * wt[0], c_row0[du] * wt[1], c_row1[0] * wt[2],
+                         c_row1[du] * wt[3]};
+    const float* l_row0 = light + size_t(v0) * light_stride + size_t(u0) * CH;
+    const float* l_row1 = l_row0 + dv * light_stride;
+    const float* taps[4] = {l_row0, l_row0 + du * CH, l_row1, l_row1 + du * CH};
+    const float sum_c = cs[0] + cs[1] + cs[2] + cs[3];
+    ++stats->coloured;
+    const float c0 = p.light_certainty;
+    float q[3];  // B, G, R (grey: all three the same)
+    if (sum_c > 0) {
+      for (int c = 0; c < CH; ++c) {
+        q[c] = cs[0] * taps[0][c] + cs[1] * taps[1][c] + cs[2] * taps[2][c] + cs[3] * taps[3][c];
       }
-      const int un = static_cast<int>(pr.u + 0.5f), vn = static_cast<int>(pr.v + 0.5f);
-      if (pr.z > zb[size_t(vn) * w + un] * rel + abs_tol) {
-        ++stats->occluded;
-        continue;
+      if (CH == 1) q[1] = q[2] = q[0];
+      const float inv = 1 / (c0 + sum_c);
+      p.light_r = (c0 * p.light_r + q[2]) * inv;
+      p.light_g = (c0 * p.light_g + q[1]) * inv;
+      p.light_b = (c0 * p.light_b + q[0]) * inv;
+      p.exposure_k = (c0 * p.exposure_k + sum_c * k_sample) * inv;
+      p.light_certainty = c0 + sum_c;
+    } else if (c0 == 0) {
+      // No certain sample yet: keep the brighter bound per channel (weights sum to 1).
+      for (int c = 0; c < CH; ++c) {
+        q[c] = wt[0] * taps[0][c] + wt[1] * taps[1][c] + wt[2] * taps[2][c] + wt[3] * taps[3][c];
       }
-      // The 2 x 2 pixel centres around (u, v); at the last row / column, the pair below / right
-      // is the same pixel with weight 0.
-      const int u0 = static_cast<int>(pr.u), v0 = static_cast<int>(pr.v);
-      const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? 1 : 0;
-      const float fu = pr.u - u0, fv = pr.v - v0;
-      const float wt[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
-      const float* c_row0 = cert + size_t(v0) * cert_stride + u0;
-      const float* c_row1 = c_row0 + dv * cert_stride;
-      const float cs[4] = {c_row0[0] * wt[0], c_row0[du] * wt[1], c_row1[0] * wt[2],
-                           c_row1[du] * wt[3]};
-      const float* l_row0 = light + size_t(v0) * light_stride + size_t(u0) * CH;
-      const float* l_row1 = l_row0 + dv * light_stride;
-      const float* taps[4] = {l_row0, l_row0 + du * CH, l_row1, l_row1 + du * CH};
-      const float sum_c = cs[0] + cs[1] + cs[2] + cs[3];
-      Point7& p = cloud->points[i];
-      ++stats->coloured;
-      const float c0 = p.light_certainty;
-      float q[3];  // B, G, R (grey: all three the same)
-      if (sum_c > 0) {
-        for (int c = 0; c < CH; ++c) {
-          q[c] = cs[0] * taps[0][c] + cs[1] * taps[1][c] + cs[2] * taps[2][c] + cs[3] * taps[3][c];
-        }
-        if (CH == 1) q[1] = q[2] = q[0];
-        const float inv = 1 / (c0 + sum_c);
-        p.light_r = (c0 * p.light_r + q[2]) * inv;
-        p.light_g = (c0 * p.light_g + q[1]) * inv;
-        p.light_b = (c0 * p.light_b + q[0]) * inv;
-        p.exposure_k = (c0 * p.exposure_k + sum_c * k_sample) * inv;
-        p.light_certainty = c0 + sum_c;
-      } else if (c0 == 0) {
-        // No certain sample yet: keep the brighter bound per channel (weights sum to 1).
-        for (int c = 0; c < CH; ++c) {
-          q[c] = wt[0] * taps[0][c] + wt[1] * taps[1][c] + wt[2] * taps[2][c] + wt[3] * taps[3][c];
-        }
-        if (CH == 1) q[1] = q[2] = q[0];
-        const bool first = p.light_r == 0 && p.light_g == 0 && p.light_b == 0;
-        p.light_r = std::max(p.light_r, q[2]);
-        p.light_g = std::max(p.light_g, q[1]);
-        p.light_b = std::max(p.light_b, q[0]);
-        if (first) p.exposure_k = k_sample;
-      }
+      if (CH == 1) q[1] = q[2] = q[0];
+      const bool first = p.light_r == 0 && p.light_g == 0 && p.light_b == 0;
+      p.light_r = std::max(p.light_r, q[2]);
+      p.light_g = std::max(p.light_g, q[1]);
+      p.light_b = std::max(p.light_b, q[0]);
+      if (first) p.exposure_k = k_sample;
     }
   }
 };
 
-}  // namespace
-
-ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
-                           const CameraModel& colour, const Pose& colour_from_ref,
-                           const ColourOptions& options, PointCloud7* cloud) {
-  const int w = colour.width(), h = colour.height();
+void CheckSource(const ColourSource& source, size_t index) {
+  const std::string what = "radiance image " + std::to_string(index);
+  if (source.radiance == nullptr || source.colour == nullptr) {
+    throw InputError(what, "is missing, or its colour sensor");
+  }
+  const RadianceImage& radiance = *source.radiance;
+  const int w = source.colour->width(), h = source.colour->height();
   if (radiance.light.cols != w || radiance.light.rows != h) {
     throw InputError(
         "radiance image", "size",
@@ -174,89 +181,111 @@ ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
   if (radiance.light.depth() != CV_32F || (channels != 1 && channels != 3)) {
     throw InputError("radiance image", "light", "must be CV_32FC1 or CV_32FC3");
   }
-  ColourStats stats;
-  const size_t n = cloud->points.size();
-  thread_local std::vector<Projected> proj;  // reused between calls (page faults are costly)
-  proj.resize(n);
+}
 
-  // Pass 1: project (eq. 5 / 9 with the full model) and fill the depth buffer. Float math: the
-  // projection is good to ~1e-4 px, far below what bilinear colour can resolve.
-  const Eigen::Matrix3f r = colour_from_ref.rotation.cast<float>();
-  const Eigen::Vector3f t = colour_from_ref.translation.cast<float>();
-  const Intrinsics& k = colour.intrinsics();
-  const float fx = float(k.fx), fy = float(k.fy), skew = float(k.skew), cx = float(k.cx),
-              cy = float(k.cy);
-  const Distortion& d = colour.distortion();
-  const float k1 = float(d.k1), k2 = float(d.k2), k3 = float(d.k3), p1 = float(d.p1),
-              p2 = float(d.p2);
-  const bool distorted = !d.IsZero();
+}  // namespace
+
+std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources,
+                                        const ColourOptions& options, PointCloud7* cloud) {
+  for (size_t s = 0; s < sources.size(); ++s) CheckSource(sources[s], s);
+  const size_t n_sources = sources.size();
+  std::vector<ColourStats> stats(n_sources);
+  const size_t n = cloud->points.size();
+  // Per source: where each point lands and the depth buffer. Reused between calls (page faults
+  // are costly).
+  thread_local std::vector<std::vector<Projected>> proj;
+  thread_local std::vector<cv::Mat1f> zbuf;
+  if (proj.size() < n_sources) proj.resize(n_sources);
+  if (zbuf.size() < n_sources) zbuf.resize(n_sources);
+  std::vector<FastProjector> projectors;
+  for (size_t s = 0; s < n_sources; ++s) {
+    const CameraModel& colour = *sources[s].colour;
+    proj[s].resize(n);
+    zbuf[s].create(colour.height(), colour.width());
+    zbuf[s].setTo(std::numeric_limits<float>::infinity());
+    projectors.emplace_back(colour, sources[s].colour_from_ref);
+  }
+
+  // Pass 1, one read of the cloud for all sources: project (eq. 5 / 9 with the full model,
+  // FastProjector::ProjectMany: vectorised, in blocks) and fill each depth buffer. Float math:
+  // the projection is good to ~1e-4 px, far below what bilinear colour can resolve.
   const int splat = std::max(1, options.splat_px);
-  thread_local cv::Mat1f zbuf;
-  zbuf.create(h, w);
-  zbuf.setTo(std::numeric_limits<float>::infinity());
-  float* const zb = zbuf.ptr<float>(0);  // continuous (created above)
-  const float u_max = float(w - 1), v_max = float(h - 1);
-  auto project = [&](const Point7& p, Projected* out) {
-    const float xc = r(0, 0) * p.x + r(0, 1) * p.y + r(0, 2) * p.z + t.x();
-    const float yc = r(1, 0) * p.x + r(1, 1) * p.y + r(1, 2) * p.z + t.y();
-    const float zc = r(2, 0) * p.x + r(2, 1) * p.y + r(2, 2) * p.z + t.z();
-    out->z = 0;
-    if (!(zc > 0)) return;
-    const float inv_z = 1 / zc;
-    float x = xc * inv_z, y = yc * inv_z;
-    if (distorted) {
-      const float r2 = x * x + y * y;
-      const float radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-      const float xy2 = 2 * x * y;
-      const float xd = x * radial + p1 * xy2 + p2 * (r2 + 2 * x * x);
-      const float yd = y * radial + p1 * (r2 + 2 * y * y) + p2 * xy2;
-      x = xd, y = yd;
-    }
-    const float u = fx * x + skew * y + cx;
-    const float v = fy * y + cy;
-    // Bilinear interpolation needs the pixel centres around (u, v): keep [0, w-1] x [0, h-1].
-    if (!(u >= 0 && v >= 0 && u <= u_max && v <= v_max)) return;
-    *out = {u, v, zc};
-    const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
-    if (splat == 1) {
-      const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? w : 0;
-      float* z00 = zb + size_t(v0) * w + u0;
-      z00[0] = std::min(z00[0], zc);
-      z00[du] = std::min(z00[du], zc);
-      z00[dv] = std::min(z00[dv], zc);
-      z00[dv + du] = std::min(z00[dv + du], zc);
-      return;
-    }
-    const int u1 = std::min(w - 1, u0 + splat), v1 = std::min(h - 1, v0 + splat);
-    const int ua = std::max(0, u0 + 1 - splat), va = std::max(0, v0 + 1 - splat);
-    for (int vv = va; vv <= v1; ++vv) {
-      float* row = zb + size_t(vv) * w;
-      for (int uu = ua; uu <= u1; ++uu) row[uu] = std::min(row[uu], zc);
+  constexpr int kBlock = 256;
+  float bx[kBlock], by[kBlock], bz[kBlock], bu[kBlock], bv[kBlock], bd[kBlock];
+  auto project = [&](const Point7* points, size_t count, bool keep) {
+    for (size_t start = 0; start < count; start += kBlock) {
+      const int m = static_cast<int>(std::min<size_t>(kBlock, count - start));
+      for (int k = 0; k < m; ++k) {
+        const Point7& p = points[start + k];
+        bx[k] = p.x, by[k] = p.y, bz[k] = p.z;
+      }
+      for (size_t s = 0; s < n_sources; ++s) {
+        projectors[s].ProjectMany(bx, by, bz, m, bu, bv, bd);
+        const int w = zbuf[s].cols, h = zbuf[s].rows;
+        const float u_max = float(w - 1), v_max = float(h - 1);
+        float* const zb = zbuf[s].ptr<float>(0);  // continuous (created above)
+        Projected* out = keep ? proj[s].data() + start : nullptr;
+        for (int k = 0; k < m; ++k) {
+          const float u = bu[k], v = bv[k], zc = bd[k];
+          if (out) out[k].z = 0;
+          // Bilinear interpolation needs the pixel centres around (u, v): keep [0, w-1] x
+          // [0, h-1].
+          if (!(zc > 0 && u >= 0 && v >= 0 && u <= u_max && v <= v_max)) continue;
+          if (out) out[k] = {u, v, zc};
+          const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
+          if (splat == 1) {
+            const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? w : 0;
+            float* z00 = zb + size_t(v0) * w + u0;
+            z00[0] = std::min(z00[0], zc);
+            z00[du] = std::min(z00[du], zc);
+            z00[dv] = std::min(z00[dv], zc);
+            z00[dv + du] = std::min(z00[dv + du], zc);
+            continue;
+          }
+          const int u1 = std::min(w - 1, u0 + splat), v1 = std::min(h - 1, v0 + splat);
+          const int ua = std::max(0, u0 + 1 - splat), va = std::max(0, v0 + 1 - splat);
+          for (int vv = va; vv <= v1; ++vv) {
+            float* row = zb + size_t(vv) * w;
+            for (int uu = ua; uu <= u1; ++uu) row[uu] = std::min(row[uu], zc);
+          }
+        }
+      }
     }
   };
-  for (size_t i = 0; i < n; ++i) project(cloud->points[i], &proj[i]);
+  project(cloud->points.data(), n, true);
   if (options.extra_occluders) {
-    Projected ignored;
-    for (const Point7& p : options.extra_occluders->points) project(p, &ignored);
+    project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
   }
 
-  // Pass 2: visibility, then certainty-weighted bilinear light.
-  const ColourPass pass{zb,
-                        w,
-                        h,
-                        1 + static_cast<float>(options.occlusion_rel),
-                        static_cast<float>(options.occlusion_m),
-                        static_cast<float>(exposure_k),
-                        radiance.light.ptr<float>(0),
-                        radiance.light.step1(),
-                        radiance.certainty.ptr<float>(0),
-                        radiance.certainty.step1()};
-  if (channels == 3) {
-    pass.Run<3>(proj.data(), cloud, &stats);
-  } else {
-    pass.Run<1>(proj.data(), cloud, &stats);
+  // Pass 2, one read and write of the cloud: per point, each source in order (as calls one
+  // source at a time would): visibility, then certainty-weighted bilinear light.
+  std::vector<ColourPass> passes;
+  for (size_t s = 0; s < n_sources; ++s) {
+    const RadianceImage& radiance = *sources[s].radiance;
+    passes.push_back({zbuf[s].ptr<float>(0), zbuf[s].cols, zbuf[s].rows,
+                      1 + static_cast<float>(options.occlusion_rel),
+                      static_cast<float>(options.occlusion_m),
+                      static_cast<float>(sources[s].exposure_k), radiance.light.ptr<float>(0),
+                      radiance.light.step1(), radiance.certainty.ptr<float>(0),
+                      radiance.certainty.step1(), radiance.light.channels()});
+  }
+  Point7* points = cloud->points.data();
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t s = 0; s < n_sources; ++s) {
+      if (passes[s].channels == 3) {
+        passes[s].Apply<3>(proj[s][i], points[i], &stats[s]);
+      } else {
+        passes[s].Apply<1>(proj[s][i], points[i], &stats[s]);
+      }
+    }
   }
   return stats;
+}
+
+ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
+                           const CameraModel& colour, const Pose& colour_from_ref,
+                           const ColourOptions& options, PointCloud7* cloud) {
+  return RegisterColour({{&radiance, exposure_k, &colour, colour_from_ref}}, options, cloud)[0];
 }
 
 }  // namespace hdr3d

@@ -95,4 +95,18 @@ ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
                            const CameraModel& colour, const Pose& colour_from_ref,
                            const ColourOptions& options, PointCloud7* cloud);
 
+// One colour sample source for the form below (not owned).
+struct ColourSource {
+  const RadianceImage* radiance = nullptr;
+  double exposure_k = 1;
+  const CameraModel* colour = nullptr;
+  Pose colour_from_ref;
+};
+// Several colour cameras at once: the same result, bit for bit, as calling the form above once
+// per source in order, with one pass over the cloud for the depth buffers and one for the light
+// instead of two per source (the cloud is ~10 MB at VGA, so the passes are memory-bound).
+// Returns the statistics per source.
+std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources,
+                                        const ColourOptions& options, PointCloud7* cloud);
+
 }  // namespace hdr3d
