@@ -610,7 +610,15 @@ TEST(MergeClouds, ProjectiveAssociationMatchesAPlainReference) {
     q.x = float(x.x()), q.y = float(x.y()), q.z = float(x.z());
     next.points.push_back(q);
   }
-  for (int r : {0, 1, 2}) {
+  // Base points that project far off camera 0's image (u ~ 6e11: no pixel, and no undefined
+  // conversion to int) or behind it.
+  for (int k = 0; k < 3; ++k) {
+    Point7 q;
+    q.certainty = 100;
+    q.x = k == 0 ? 1.f : -1.f, q.y = k == 2 ? 1.f : 0.f, q.z = k == 2 ? -1.f : 1e-9f;
+    base.points.push_back(q);
+  }
+  for (int r : {0, 1, 2, 3}) {
     MergeCloudOptions o;
     o.association = MergeCloudOptions::Association::kProjective;
     o.projective_window_px = r;
@@ -633,6 +641,35 @@ TEST(MergeClouds, ProjectiveAssociationMatchesAPlainReference) {
     EXPECT_GT(stats.matched, next.size() / 3);
     // The score is computed in float here and in double there: only near-ties may differ.
     EXPECT_LE(differ, merged.size() / 10000) << "window " << r;
+  }
+}
+
+// Equal scores go to the lower index, whatever order the k-d tree returns candidates in: b
+// beside identical base points (all of them candidates) joins the first, with or without light.
+TEST(MergeClouds, TiesGoToTheLowerIndex) {
+  for (int light : {0, 1, 2}) {  // no certain light, the same light, a different light
+    PointCloud7 a, b;
+    Point7 p;
+    p.z = 1, p.certainty = 300, p.light_certainty = light > 0 ? 1.f : 0.f;
+    p.light_r = p.light_g = p.light_b = 0.2f;
+    for (int i = 0; i < 6; ++i) a.points.push_back(p);
+    p.x = 0.0005f, p.light_r = light == 2 ? 0.25f : 0.2f;
+    b.points.push_back(p);
+    for (auto association :
+         {MergeCloudOptions::Association::kKdTree, MergeCloudOptions::Association::kProjective}) {
+      MergeCloudOptions o;
+      o.association = association;
+      o.max_candidates = 8;
+      Rig rig;
+      rig.cameras.push_back(ReadRigYaml(kExamples + "/rig-two-kinects.yaml").cameras[0]);
+      rig.cameras[0].ref_from_depth = Pose::Identity();
+      MergeCloudStats stats;
+      const PointCloud7 m = MergeClouds({a, b}, o, &stats, &rig);
+      ASSERT_EQ(stats.matched, 1u);
+      const bool kd = association == MergeCloudOptions::Association::kKdTree;
+      EXPECT_EQ(m.points[0].certainty, 600) << "light " << light << " kd " << kd;  // the first
+      for (size_t i = 1; i < a.size(); ++i) EXPECT_EQ(m.points[i].certainty, 300) << i;
+    }
   }
 }
 

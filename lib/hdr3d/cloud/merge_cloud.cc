@@ -52,23 +52,24 @@ struct Scorer {
         s_d(float(o.s_d_m)),
         s_c(float(o.s_c)),
         light_scale(float(o.light_scale_m)) {}
-  // Eq. 10-11 score of the pair, or a negative value when it fails the gate. A pair that cannot
-  // beat `best` may return early with any value above it (its score is at least w d / (w + c)).
-  // With w = s_d / es (es = e_a + e_b), I = (w d + c l) / (w + c) = (s_d d + c es l) / (s_d +
-  // c es), and with l = light_scale |dq| / norm, one division:
+  // Eq. 10-11 score of the pair, or a negative value when it fails the gate. With w = s_d / es
+  // (es = e_a + e_b), I = (w d + c l) / (w + c) = (s_d d + c es l) / (s_d + c es), and with
+  // l = light_scale |dq| / norm, one division:
   //   I = (s_d d norm + c es light_scale |dq|) / ((s_d + c es) norm).
+  // The same operations as ScoreCandidates (the projective association), and no early exit: a
+  // bound computed otherwise can round above the score and so reject a tie, which would make
+  // the choice depend on the order of the candidates.
   template <class A>
   float operator()(const A& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
-                   float reach_b, float d2, float best) const {
+                   float reach_b, float d2) const {
     const float es = e_a + e_b;
     const float gate = std::min(max_radius, gate_sigmas * es + reach_b);
-    if (d2 > gate * gate) return -1;
-    if (n_a < 0 || n_b < 0 || s_c <= 0) return std::sqrt(d2);
+    if (!(d2 <= gate * gate)) return -1;
+    const float d = std::sqrt(d2);
+    if (n_a < 0 || n_b < 0 || s_c <= 0) return d;
     const float c_es = s_c * std::max(es, 1e-9f);
     const float denominator = s_d + c_es;
-    const float bound = best * denominator;  // (+inf for the first candidate)
-    if (s_d * s_d * d2 > bound * bound) return std::numeric_limits<float>::max();
-    const float sd_d = s_d * std::sqrt(d2);
+    const float sd_d = s_d * d;
     const float norm = std::max(n_a, n_b);
     if (!(norm > 0)) return sd_d / denominator;
     const float dr = a.light_r - b.light_r, dg = a.light_g - b.light_g, db = a.light_b - b.light_b;
@@ -227,7 +228,7 @@ void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCl
       const Point7& a = base.points[i];
       const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
       const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach,
-                             dx * dx + dy * dy + dz * dz, best_score);
+                             dx * dx + dy * dy + dz * dz);
       if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
         best_score = s;
         best = static_cast<int32_t>(i);
@@ -414,9 +415,11 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
     for (int k = 0; k < m; ++k) {
       const float u = bu[k], v = bv[k], z = bd[k];
       if (!(z > 0)) continue;
-      if (!(u >= -0.5f && v >= -0.5f)) continue;  // then truncation rounds to the nearest pixel
+      // The nearest pixel must be in the image (checked on the floats: converting a huge or
+      // infinite u to int would be undefined); then truncation rounds to it.
+      if (!(u >= -0.5f && v >= -0.5f && u < g.w - 0.5f && v < g.h - 0.5f)) continue;
       const int ui = static_cast<int>(u + 0.5f), vi = static_cast<int>(v + 0.5f);
-      if (ui >= g.w || vi >= g.h) continue;
+      if (ui >= g.w || vi >= g.h) continue;  // (u just below w - 0.5 can round up to w)
       const size_t at = size_t(vi) * g.w + ui;
       if (z < g.z[at]) {
         g.z[at] = z;
@@ -485,7 +488,12 @@ void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloud
   best_c.resize(base.size());
   Fusion fusion(out, &best_c);
   if (o.association == MergeCloudOptions::Association::kProjective && !base.points.empty()) {
-    MergeProjective(base, next, o, *rig, out, &best_c, &fusion);
+    try {
+      MergeProjective(base, next, o, *rig, out, &best_c, &fusion);
+    } catch (...) {
+      out->points.clear();  // (not a partial merge: the base is copied on the way)
+      throw;
+    }
   } else {
     partner.assign(next.size(), -1);
     score.assign(next.size(), 0.f);
