@@ -9,6 +9,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/eval/score.h"
 #include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -40,7 +41,8 @@ class Summary {
 // The score functions name "estimate", "truth", "outlier_m" or "threshold_m" as the source of an
 // input error; put the file name or the flag in their place.
 template <typename F>
-auto Relabel(const std::string& estimate, const std::string& truth, F&& score) {
+auto Relabel(const std::string& estimate, const std::string& truth, const std::string& mask_path,
+             F&& score) {
   try {
     return score();
   } catch (const hdr3d::Error& e) {
@@ -48,6 +50,7 @@ auto Relabel(const std::string& estimate, const std::string& truth, F&& score) {
     if (e.source() == "truth") throw e.WithSource(truth);
     if (e.source() == "outlier_m") throw e.WithSource("--outlier-m");
     if (e.source() == "threshold_m") throw e.WithSource("--threshold-m");
+    if (e.source() == "mask") throw e.WithSource(mask_path);
     throw;
   }
 }
@@ -106,17 +109,37 @@ int main(int argc, char** argv) {
   app.add_option("--outlier-m", outlier_m,
                  "depth: |error| in metres above which a pixel is an outlier")
       ->capture_default_str();
+  std::string mask_path;
+  app.add_option("--mask", mask_path,
+                 "depth, radiance: score only the pixels where this 8-bit single-channel image "
+                 "(PNG, the maps' size) is non-zero, e.g. hdr3d-synth's gt/<camera>.measurable.png "
+                 "(default: every pixel)");
 
   return t.Run(argc, argv, [&] {
-    t.DeclareIO({estimate, truth}, {});
+    std::vector<std::string> inputs = {estimate, truth};
+    if (!mask_path.empty()) inputs.push_back(mask_path);
+    t.DeclareIO(inputs, {});
+    cv::Mat1b mask;
+    if (!mask_path.empty()) {
+      if (kind != "depth" && kind != "radiance") {
+        throw InputError("--mask", "applies to --kind depth and radiance only");
+      }
+      const cv::Mat image = ReadColourImage(mask_path);
+      if (image.type() != CV_8UC1) {
+        throw InputError(mask_path, "a mask must be an 8-bit single-channel image");
+      }
+      mask = image;
+    }
     json& params = t.report()["parameters"];
     params["kind"] = kind;
+    if (!mask_path.empty()) params["mask"] = mask_path;
     json& results = t.report()["results"];
     Summary summary;
     if (kind == "depth") {
       params["outlier_m"] = outlier_m;
       const DepthMap e = ReadDepthExr(estimate), g = ReadDepthExr(truth);
-      const DepthScore s = Relabel(estimate, truth, [&] { return ScoreDepth(e, g, outlier_m); });
+      const DepthScore s =
+          Relabel(estimate, truth, mask_path, [&] { return ScoreDepth(e, g, outlier_m, mask); });
       results = {{"truth_pixels", s.truth_pixels},
                  {"joint_pixels", s.joint_pixels},
                  {"spurious_pixels", s.spurious_pixels},
@@ -138,7 +161,8 @@ int main(int argc, char** argv) {
       summary.Add("spurious_pixels", static_cast<double>(s.spurious_pixels));
     } else if (kind == "radiance") {
       const RadianceImage e = ReadRadianceExr(estimate), g = ReadRadianceExr(truth);
-      const RadianceScore s = Relabel(estimate, truth, [&] { return ScoreRadiance(e, g); });
+      const RadianceScore s =
+          Relabel(estimate, truth, mask_path, [&] { return ScoreRadiance(e, g, mask); });
       results = {{"scale", s.scale},
                  {"log_rmse", s.log_rmse},
                  {"median_abs_log_error", s.median_abs_log_error},
@@ -150,7 +174,7 @@ int main(int argc, char** argv) {
       summary.Add("pixels_used", static_cast<double>(s.pixels_used));
     } else if (kind == "rig") {
       const Rig e = ReadRigYaml(estimate), g = ReadRigYaml(truth);
-      const RigScore s = Relabel(estimate, truth, [&] { return ScoreRig(e, g); });
+      const RigScore s = Relabel(estimate, truth, mask_path, [&] { return ScoreRig(e, g); });
       json cameras = json::array();
       for (const RigCameraScore& c : s.cameras) {
         cameras.push_back(
@@ -168,7 +192,8 @@ int main(int argc, char** argv) {
       summary.Add("max_translation_error", s.max_translation_error_m, "m");
     } else if (kind == "response") {
       const Response e = ReadResponseYaml(estimate), g = ReadResponseYaml(truth);
-      const ResponseScore s = Relabel(estimate, truth, [&] { return ScoreResponse(e, g); });
+      const ResponseScore s =
+          Relabel(estimate, truth, mask_path, [&] { return ScoreResponse(e, g); });
       const char* names[] = {"R", "G", "B"};
       json channels = json::array();
       for (size_t c = 0; c < s.channels.size(); ++c) {
@@ -198,7 +223,8 @@ int main(int argc, char** argv) {
       params["threshold_m"] = threshold_m;
       const PointCloud7 e = ReadPly(estimate), g = ReadPly(truth);
       const auto start = std::chrono::steady_clock::now();
-      const CloudScore s = Relabel(estimate, truth, [&] { return ScoreCloud(e, g, threshold_m); });
+      const CloudScore s =
+          Relabel(estimate, truth, mask_path, [&] { return ScoreCloud(e, g, threshold_m); });
       t.Time("score",
              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
       results = {{"estimate_points", s.estimate_points},

@@ -14,6 +14,7 @@
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "test_objects.h"
@@ -100,6 +101,27 @@ TEST(ScoreDepth, EmptyEstimateAndBadInputs) {
     EXPECT_EQ(e.source(), "estimate");
     EXPECT_NE(std::string(e.what()).find("50x20"), std::string::npos) << e.what();
   }
+}
+
+TEST(ScoreDepth, MaskSelectsThePixelsScored) {
+  // Masking out columns x % 5 == 4 (the estimate's holes) and x % 5 == 0 (its +1 cm errors)
+  // leaves full coverage, no error; the spurious pixels of row 0 count only where the mask is on.
+  const DepthCase c = KnownDepthCase();
+  cv::Mat1b mask(40, 50, uint8_t(255));
+  for (int y = 0; y < 40; ++y) {
+    for (int x = 0; x < 50; ++x) {
+      if (x % 5 == 4 || x % 5 == 0) mask(y, x) = 0;
+    }
+  }
+  mask(0, 10) = 255;  // one of the five spurious pixels
+  const DepthScore s = ScoreDepth(c.estimate, c.truth, 0.05, mask);
+  EXPECT_EQ(s.truth_pixels, 39 * 30);
+  EXPECT_EQ(s.joint_pixels, 39 * 30);
+  EXPECT_DOUBLE_EQ(s.coverage, 1.0);
+  EXPECT_EQ(s.spurious_pixels, 1);
+  EXPECT_NEAR(s.mean_abs_error_m, 0.0, 1e-7);
+  EXPECT_THROW(ScoreDepth(c.estimate, c.truth, 0.05, cv::Mat1b(40, 49, uint8_t(1))), InputError);
+  EXPECT_THROW(ScoreDepth(c.estimate, c.truth, 0.05, cv::Mat1b(40, 50, uint8_t(0))), InputError);
 }
 
 RadianceImage RandomRadiance(int channels, uint64_t seed) {
@@ -440,6 +462,24 @@ TEST(ScoreTool, DepthReportHasEveryNumber) {
   EXPECT_EQ(q.out, "");
 }
 
+TEST(ScoreTool, DepthMaskRestrictsThePixels) {
+  test::ScratchDir dir;
+  const DepthCase c = KnownDepthCase();
+  WriteDepthExr(dir / "est.exr", c.estimate);
+  WriteDepthExr(dir / "truth.exr", c.truth);
+  cv::Mat1b mask(40, 50, uint8_t(255));
+  for (int x = 0; x < 50; x += 5) mask.col(x + 4).setTo(0);  // the estimate's holes
+  WriteImage(dir / "mask.png", mask);
+  const Result r =
+      RunScore(dir, "--kind depth --estimate " + dir / "est.exr" + " --truth " + dir / "truth.exr" +
+                        " --mask " + dir / "mask.png" + " --report " + dir / "report.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("coverage 1\n"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(test::ReadText(dir / "report.json"));
+  EXPECT_EQ(j["parameters"]["mask"], dir / "mask.png");
+  EXPECT_EQ(j["results"]["truth_pixels"], 39 * 40);
+}
+
 TEST(ScoreTool, EveryKind) {
   test::ScratchDir dir;
   const Rig rig = test::TwoKinectRig();
@@ -501,6 +541,7 @@ TEST(ScoreTool, BadInputsExitTwoWithOneLine) {
   WriteDepthExr(dir / "small.exr", MakeDepth(cv::Mat1f(20, 25, 1.0f)));
   WritePly(dir / "empty.ply", PointCloud7());
   WritePly(dir / "grid.ply", Grid());
+  WriteImage(dir / "wide-mask.png", cv::Mat1b(40, 51, uint8_t(255)));
   WriteRigYaml(dir / "rig.yaml", test::TwoKinectRig());
   Rig renamed = test::TwoKinectRig();
   renamed.cameras[1].name = "other";
@@ -524,6 +565,15 @@ TEST(ScoreTool, BadInputsExitTwoWithOneLine) {
       {"--kind volume --estimate " + dir / "truth.exr" + " --truth " + dir / "truth.exr",
        "usage error"},
       {"--kind depth --estimate " + dir / "truth.exr", "usage error"},
+      {"--kind depth --estimate " + dir / "truth.exr" + " --truth " + dir / "truth.exr" +
+           " --mask " + dir / "wide-mask.png",
+       dir / "wide-mask.png" + ": size 51x40 differs"},
+      {"--kind depth --estimate " + dir / "truth.exr" + " --truth " + dir / "truth.exr" +
+           " --mask " + dir / "grid.ply",
+       dir / "grid.ply"},
+      {"--kind cloud --estimate " + dir / "grid.ply" + " --truth " + dir / "grid.ply" + " --mask " +
+           dir / "wide-mask.png",
+       "--mask"},
   };
   for (const Case& k : cases) {
     const Result r = RunScore(dir, k.args + " --report " + dir / "r.json");

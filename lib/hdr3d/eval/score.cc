@@ -144,7 +144,8 @@ std::vector<double> NearestDistances(const PackedPoints& queries, const PackedPo
 
 }  // namespace
 
-DepthScore ScoreDepth(const DepthMap& estimate, const DepthMap& truth, double outlier_m) {
+DepthScore ScoreDepth(const DepthMap& estimate, const DepthMap& truth, double outlier_m,
+                      const cv::Mat1b& mask) {
   estimate.Validate("estimate");
   truth.Validate("truth");
   if (!std::isfinite(outlier_m) || outlier_m < 0) {
@@ -154,13 +155,19 @@ DepthScore ScoreDepth(const DepthMap& estimate, const DepthMap& truth, double ou
     throw InputError("estimate", "size " + SizeText(estimate.depth_m) +
                                      " differs from the truth's " + SizeText(truth.depth_m));
   }
+  if (!mask.empty() && mask.size() != truth.depth_m.size()) {
+    throw InputError(
+        "mask", "size " + SizeText(mask) + " differs from the maps' " + SizeText(truth.depth_m));
+  }
   DepthScore s;
   s.outlier_m = outlier_m;
   std::vector<double> errors;
   for (int y = 0; y < truth.depth_m.rows; ++y) {
     const float* e = estimate.depth_m[y];
     const float* t = truth.depth_m[y];
+    const uint8_t* m = mask.empty() ? nullptr : mask[y];
     for (int x = 0; x < truth.depth_m.cols; ++x) {
+      if (m && m[x] == 0) continue;
       if (t[x] > 0) {
         ++s.truth_pixels;
         if (e[x] > 0) errors.push_back(double{e[x]} - double{t[x]});
@@ -169,7 +176,11 @@ DepthScore ScoreDepth(const DepthMap& estimate, const DepthMap& truth, double ou
       }
     }
   }
-  if (s.truth_pixels == 0) throw InputError("truth", "Z", "has no valid depth to score against");
+  if (s.truth_pixels == 0) {
+    throw InputError("truth", "Z",
+                     mask.empty() ? "has no valid depth to score against"
+                                  : "has no valid depth inside the mask to score against");
+  }
   s.joint_pixels = static_cast<long long>(errors.size());
   s.coverage = static_cast<double>(s.joint_pixels) / static_cast<double>(s.truth_pixels);
   s.mean_error_m = Mean(errors);

@@ -27,7 +27,7 @@ namespace hdr3d {
 // ---- Depth ----------------------------------------------------------------------------------
 
 struct DepthScore {
-  long long truth_pixels = 0;     // pixels where the truth has depth (Z > 0)
+  long long truth_pixels = 0;     // pixels (in the mask) where the truth has depth (Z > 0)
   long long joint_pixels = 0;     // of those, pixels where the estimate has depth too
   long long spurious_pixels = 0;  // pixels where the estimate has depth but the truth has none
   double coverage = 0;            // joint_pixels / truth_pixels, in [0, 1]
@@ -41,9 +41,13 @@ struct DepthScore {
   double outlier_m = 0;           // the threshold used, m
 };
 
-// Compares two depth maps of the same sensor pixel by pixel. Throws InputError when the sizes
-// differ, when outlier_m is not finite or < 0, or when the truth has no valid pixel.
-DepthScore ScoreDepth(const DepthMap& estimate, const DepthMap& truth, double outlier_m = 0.05);
+// Compares two depth maps of the same sensor pixel by pixel, over the pixels where `mask` is
+// non-zero (an empty mask selects every pixel; else CV_8UC1 of the maps' size): e.g. synth's
+// gt/<camera>.measurable.png, the pixels structured light can measure at all. Throws InputError
+// when the sizes differ, when outlier_m is not finite or < 0, or when the truth has no valid
+// pixel in the mask.
+DepthScore ScoreDepth(const DepthMap& estimate, const DepthMap& truth, double outlier_m = 0.05,
+                      const cv::Mat1b& mask = cv::Mat1b());
 
 // ---- Radiance -------------------------------------------------------------------------------
 
