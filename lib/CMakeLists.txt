@@ -17,6 +17,7 @@ add_library(hdr3d STATIC
   hdr3d/cloud/point_cloud7.cc
   hdr3d/cloud/backproject.cc
   hdr3d/cloud/merge_cloud.cc
+  hdr3d/cloud/icp.cc
   hdr3d/render/render.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc

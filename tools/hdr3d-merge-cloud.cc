@@ -5,10 +5,23 @@
 #include <opencv2/core.hpp>
 
 #include "common/tool.h"
+#include "hdr3d/cloud/icp.h"
 #include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
+
+namespace {
+
+// A pose as its 4 x 4 matrix, row by row.
+nlohmann::json PoseRows(const hdr3d::Pose& p) {
+  const Eigen::Matrix4d m = p.Matrix();
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace hdr3d;
@@ -74,6 +87,23 @@ int main(int argc, char** argv) {
                  "Metres that a 100% light difference counts as in the score")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  bool refine_icp = false;
+  IcpOptions icp;
+  app.add_flag("--refine-icp", refine_icp,
+               "Before merging, refine each later cloud's pose against the base by coloured ICP "
+               "(Park et al. 2017, as Open3D's colored ICP: point-to-plane plus the light "
+               "gradient), for a rig whose calibration has drifted. On Kinect depth of a 5 m "
+               "room its estimate is biased by about 0.6 degrees and 2 cm: use it for larger "
+               "drifts only (see docs/tools.md)");
+  app.add_option("--icp-max-distance-m", icp.max_distance_m,
+                 "ICP: correspondences farther than this are dropped, metres")
+      ->capture_default_str();
+  app.add_option("--icp-iterations", icp.iterations, "ICP: Gauss-Newton steps at most")
+      ->capture_default_str();
+  app.add_option("--icp-lambda-geometric", icp.lambda_geometric,
+                 "ICP: weight of the geometric term (1 - it: the light term; 1 = point-to-plane "
+                 "ICP)")
+      ->capture_default_str();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
 
   return t.Run(argc, argv, [&] {
@@ -107,6 +137,29 @@ int main(int argc, char** argv) {
       }
     }
     t.Time("read", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    nlohmann::json refinements = nlohmann::json::array();
+    if (refine_icp) {
+      start = std::chrono::steady_clock::now();
+      tool::Progress progress(t, "icp", clouds.size() - 1);
+      for (size_t i = 1; i < clouds.size(); ++i) {
+        const IcpResult r = RefineColouredIcp(clouds[0], clouds[i], icp);
+        TransformCloud(r.target_from_source, &clouds[i]);
+        const Eigen::AngleAxisd aa(r.target_from_source.rotation);
+        refinements.push_back({{"input", inputs[i]},
+                               {"rotation_deg", aa.angle() * 180 / 3.14159265358979323846},
+                               {"translation_m", r.target_from_source.translation.norm()},
+                               {"base_from_input", PoseRows(r.target_from_source)},
+                               {"iterations", r.iterations},
+                               {"converged", r.converged},
+                               {"correspondences", r.correspondences},
+                               {"fitness", r.fitness},
+                               {"initial_rmse_m", r.initial_rmse_m},
+                               {"rmse_m", r.rmse_m}});
+        progress.Step(i);
+      }
+      t.Time("icp",
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
     start = std::chrono::steady_clock::now();
     MergeCloudStats stats;
     PointCloud7 merged = MergeClouds(clouds, o, &stats, rig_path.empty() ? nullptr : &rig);
@@ -132,7 +185,16 @@ int main(int argc, char** argv) {
                                 {"projective_window_px", o.projective_window_px},
                                 {"s_d_m", o.s_d_m},
                                 {"s_c", o.s_c},
-                                {"light_scale_m", o.light_scale_m}};
+                                {"light_scale_m", o.light_scale_m},
+                                {"refine_icp", refine_icp}};
+    if (refine_icp) {
+      t.report()["parameters"]["icp"] = {{"max_distance_m", icp.max_distance_m},
+                                         {"iterations", icp.iterations},
+                                         {"lambda_geometric", icp.lambda_geometric},
+                                         {"neighbours", icp.neighbours},
+                                         {"subsample", icp.subsample},
+                                         {"light_huber", icp.light_huber}};
+    }
     t.report()["results"] = {
         {"inputs", per_input},
         {"points_in", stats.points_in},
@@ -141,5 +203,6 @@ int main(int argc, char** argv) {
         {"kept_unmatched", stats.kept_unmatched},
         {"matched_fraction", later ? double(stats.matched) / double(later) : 0.0},
         {"mean_score_m", stats.mean_score_m}};
+    if (refine_icp) t.report()["results"]["icp"] = refinements;
   });
 }

@@ -12,6 +12,7 @@
 
 #include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/cloud/backproject.h"
+#include "hdr3d/cloud/icp.h"
 #include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/eval/score.h"
@@ -671,6 +672,86 @@ TEST(MergeClouds, TiesGoToTheLowerIndex) {
       for (size_t i = 1; i < a.size(); ++i) EXPECT_EQ(m.points[i].certainty, 300) << i;
     }
   }
+}
+
+// Coloured ICP. Both cameras at k = 1 (so both have depth and light over the room), with the
+// true depth (the algorithm's own accuracy: the clouds differ only in where they sample the
+// surfaces) and with the simulated Kinect depth (disparity steps of 6 cm at 4.5 m).
+struct FullPair {
+  PointCloud7 exact[2], noisy[2];
+  FullPair() {
+    const Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+    const synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
+    const synth::RigRays rays(rig);
+    const Response response = synth::TrueResponse(scene.sensor);
+    for (int c = 0; c < 2; ++c) {
+      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, c, 1);
+      const synth::Frame frame = synth::SimulateCapture(scene.sensor, truth, {}, 11 + c);
+      const RigCamera& cam = rig.cameras[c];
+      const PixelRays pixel_rays(cam.depth);
+      DepthMap true_depth;
+      true_depth.depth_m = truth.depth_m;
+      true_depth.certainty = cv::Mat1f(truth.depth_m.size(), 0.0f);
+      true_depth.certainty.setTo(1000.0f, truth.depth_m > 0);
+      const RadianceImage radiance = MergeRadiance({frame.colour}, {1.0}, response);
+      const DepthMap measured = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
+      for (int kind = 0; kind < 2; ++kind) {
+        PointCloud7& cloud = kind == 0 ? exact[c] : noisy[c];
+        cloud = BackProject(kind == 0 ? true_depth : measured, pixel_rays, cam.ref_from_depth, c);
+        RegisterColour(radiance, 1, cam.colour, cam.ref_from_colour().Inverse(), {}, &cloud);
+      }
+    }
+  }
+};
+
+TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {
+  const FullPair pair;
+  Pose drift;  // 0.8 degrees and 2.7 cm
+  drift.rotation = Eigen::AngleAxisd(0.8 * M_PI / 180, Eigen::Vector3d(0.3, 1, -0.2).normalized())
+                       .toRotationMatrix();
+  drift.translation = Eigen::Vector3d(0.02, -0.01, 0.015);
+  for (int noisy = 0; noisy < 2; ++noisy) {
+    PointCloud7 moved = noisy ? pair.noisy[1] : pair.exact[1];
+    TransformCloud(drift, &moved);
+    const PointCloud7& target = noisy ? pair.noisy[0] : pair.exact[0];
+    for (int coloured = 0; coloured < 2; ++coloured) {
+      IcpOptions o;
+      if (!coloured) o.lambda_geometric = 1;
+      const IcpResult r = RefineColouredIcp(target, moved, o);
+      const Pose residual = r.target_from_source * drift;  // identity when the drift is undone
+      const double angle_deg = Eigen::AngleAxisd(residual.rotation).angle() * 180 / M_PI;
+      const double shift_m = residual.translation.norm();
+      std::printf(
+          "%s depth, %s ICP: %d iterations%s, fitness %.3f, rmse %.2f -> %.2f mm; residual "
+          "drift %.4f deg, %.2f mm\n",
+          noisy ? "Kinect" : "true", coloured ? "coloured" : "point-to-plane", r.iterations,
+          r.converged ? " (converged)" : "", r.fitness, 1e3 * r.initial_rmse_m, 1e3 * r.rmse_m,
+          angle_deg, 1e3 * shift_m);
+      EXPECT_LT(r.rmse_m, r.initial_rmse_m);
+      EXPECT_GT(r.fitness, 0.5);
+      if (!noisy) {
+        EXPECT_LT(angle_deg, 0.01);
+        EXPECT_LT(shift_m, 0.0005);
+      } else {
+        // On Kinect depth of a 5 m room (disparity steps of 6 cm at the far wall) the estimate
+        // is biased by about 0.6 degrees and 2 cm (the same with no drift at all): refine only
+        // a drift larger than that. It must still not make a 0.8 degree, 2.7 cm drift worse.
+        EXPECT_LT(angle_deg, 0.8);
+        EXPECT_LT(shift_m, 0.027);
+      }
+    }
+  }
+}
+
+TEST(ColouredIcp, RejectsBadOptions) {
+  const PointCloud7 tiny;
+  IcpOptions o;
+  EXPECT_THROW(RefineColouredIcp(tiny, tiny, o), InputError);
+  o.max_distance_m = 0;
+  EXPECT_THROW(RefineColouredIcp(tiny, tiny, o), InputError);
+  o = IcpOptions{};
+  o.lambda_geometric = 0;
+  EXPECT_THROW(RefineColouredIcp(tiny, tiny, o), InputError);
 }
 
 TEST(MergeClouds, RejectsBadOptionsAndProjectiveWithoutRig) {

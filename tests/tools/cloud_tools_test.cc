@@ -90,6 +90,29 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
                                     dir / "proj.ply");
   ASSERT_EQ(p.exit_code, 0) << p.err;
   EXPECT_GT(ScoreCloud(ReadPly(dir / "proj.ply"), truth).completeness, sa.completeness);
+  // --refine-icp (the tool's plumbing; the method's accuracy is ColouredIcp's test): kinect0's
+  // own cloud moved by 2 cm along x comes back onto it, and the report says how far.
+  PointCloud7 shifted = a;
+  for (Point7& q : shifted.points) q.x += 0.02f;
+  WritePly(dir / "shifted.ply", shifted);
+  const Result icp =
+      RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "shifted.ply" +
+                       " --depth-model " + cap / "nd/depth-model.yaml" + " --refine-icp -o " +
+                       dir / "icp.ply --report " + dir / "icp.json");
+  ASSERT_EQ(icp.exit_code, 0) << icp.err;
+  EXPECT_EQ(icp.err, "");
+  const nlohmann::json ir = nlohmann::json::parse(test::ReadText(dir / "icp.json"));
+  ASSERT_EQ(ir["results"]["icp"].size(), 1u);
+  const double dx = ir["results"]["icp"][0]["base_from_input"][0][3].get<double>();
+  std::printf(
+      "--refine-icp on a 2 cm shift: x moved by %.2f mm, fitness %.3f, rmse %.2f -> %.2f mm\n",
+      1e3 * dx, ir["results"]["icp"][0]["fitness"].get<double>(),
+      1e3 * ir["results"]["icp"][0]["initial_rmse_m"].get<double>(),
+      1e3 * ir["results"]["icp"][0]["rmse_m"].get<double>());
+  EXPECT_NEAR(dx, -0.02, 0.001);
+  EXPECT_EQ(ir["parameters"]["refine_icp"], true);
+  // Refined before the merge: the copy fuses into the base instead of doubling it.
+  EXPECT_LT(ReadPly(dir / "icp.ply").size(), a.size() + a.size() / 100);
 }
 
 TEST(CloudTools, BadInputsExitTwoWithOneLineAndNoOutput) {
