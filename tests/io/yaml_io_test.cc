@@ -179,6 +179,19 @@ TEST(RigYaml, RefusesNamesOpenCvCannotStore) {
   Rig rig = test::TwoKinectRig();
   rig.cameras[1].name = "kinect with ND 0.9";
   EXPECT_EQ(ParseRigYaml(FormatRigYaml(rig), "r.yaml").cameras[1].name, rig.cameras[1].name);
+  // Control characters do not round-trip through OpenCV (it writes \x01 and reads "\x011" as
+  // one escape): refused at write time, and read back as a named error.
+  rig.cameras[1].name = std::string("a\x01") + "1";
+  EXPECT_THROW(FormatRigYaml(rig), InputError);
+  std::string text = FormatRigYaml(test::TwoKinectRig());
+  const std::string name = test::TwoKinectRig().cameras[1].name;
+  text.replace(text.find(name), name.size(), "\"k\\x011\"");
+  try {
+    ParseRigYaml(text, "r.yaml");
+    FAIL() << "accepted a control character";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("control character"), std::string::npos) << e.what();
+  }
 }
 
 TEST(YamlSniff, NamesTheFormat) {

@@ -114,8 +114,11 @@ RecordingIndex ParseRecordingIndex(const std::string& text, const std::string& s
     cv::FileNode streams = r.Child(n, "streams", p);
     if (!streams.isSeq()) throw InputError(source, p + ".streams", "expected a list");
     for (const cv::FileNode& s : streams) {
-      if (!s.isString()) throw InputError(source, p + ".streams", "expected names");
-      c.streams.push_back(static_cast<std::string>(s));
+      const std::string name = s.isString() ? static_cast<std::string>(s) : "";
+      if (name != "colour" && name != "depth" && name != "ir") {
+        throw InputError(source, p + ".streams", "expected names among colour, depth, ir");
+      }
+      c.streams.push_back(name);
     }
     c.settled = r.Int(n, "settled", p);
     c.written = r.Int(n, "written", p);

@@ -23,6 +23,15 @@ inline constexpr int kYamlVersion = 1;
 constexpr size_t kMaxYamlBytes = size_t{64} << 20;  // a 16-bit response table is ~4 MB
 
 // Typed access to FileStorage nodes with errors that name the file and the full field path.
+// A byte below 0x20 or 0x7f (DEL): none of hdr3d's YAML strings holds one.
+inline bool HasControlCharacter(const std::string& s) {
+  for (const char ch : s) {
+    const unsigned char c = static_cast<unsigned char>(ch);
+    if (c < 0x20 || c == 0x7f) return true;
+  }
+  return false;
+}
+
 class NodeReader {
  public:
   explicit NodeReader(std::string source) : source_(std::move(source)) {}
@@ -65,7 +74,13 @@ class NodeReader {
                      const std::string& path) const {
     cv::FileNode n = Child(node, key, path);
     if (!n.isString()) throw InputError(source_, Join(path, key), "expected a string");
-    return static_cast<std::string>(n);
+    std::string value = static_cast<std::string>(n);
+    // OpenCV writes a control character as \xNN and reads back as many hex digits as follow,
+    // so "\x01" before "1" comes back as "\x11": no field of ours holds one.
+    if (HasControlCharacter(value)) {
+      throw InputError(source_, Join(path, key), "contains a control character");
+    }
+    return value;
   }
 
   // A matrix stored as !!opencv-matrix (or a plain sequence of rows*cols numbers).
@@ -346,15 +361,16 @@ inline std::string Release(cv::FileStorage& fs) {
 
 // OpenCV's YAML writer turns a string starting with '[' or '{' into a structure, and a newline
 // would break the line-oriented layout: refuse such strings rather than write an unreadable file.
+// Control characters do not round-trip (see NodeReader::String).
 inline const std::string& SafeString(const std::string& value, const std::string& field) {
   // (OpenCV's writer also takes a string starting with ']' or '}' as the end of a structure.)
-  if (value.empty() || value.find_first_of("\n\r") != std::string::npos || value.front() == '[' ||
+  if (value.empty() || HasControlCharacter(value) || value.front() == '[' ||
       value.front() == '{' || value.front() == ']' || value.front() == '}' ||
       value.front() == ' ' || value.back() == ' ') {
     throw InputError("", field,
                      "'" + value +
-                         "' cannot be stored: empty, multi-line, padded, or starts with "
-                         "a bracket");
+                         "' cannot be stored: empty, multi-line or with control characters, "
+                         "padded, or starts with a bracket");
   }
   return value;
 }
