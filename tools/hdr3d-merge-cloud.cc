@@ -92,9 +92,10 @@ int main(int argc, char** argv) {
   app.add_flag("--refine-icp", refine_icp,
                "Before merging, refine each later cloud's pose against the base by coloured ICP "
                "(Park et al. 2017, as Open3D's colored ICP: point-to-plane plus the light "
-               "gradient), for a rig whose calibration has drifted. On Kinect depth of a 5 m "
-               "room its estimate is biased by about 0.6 degrees and 2 cm: use it for larger "
-               "drifts only (see docs/tools.md)");
+               "gradient, residuals weighted by the points' uncertainties from --depth-model), for "
+               "a rig whose calibration has drifted. On simulated Kinect depth of a 5 m room it "
+               "restores a 0.8 degree, 2.7 cm drift to about 0.13 degrees and 6 mm: use it for "
+               "larger drifts only (see docs/tools.md)");
   app.add_option("--icp-max-distance-m", icp.max_distance_m,
                  "ICP: correspondences farther than this are dropped, metres")
       ->capture_default_str();
@@ -139,6 +140,8 @@ int main(int argc, char** argv) {
     t.Time("read", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     nlohmann::json refinements = nlohmann::json::array();
     if (refine_icp) {
+      icp.depth_model = &o.depth_model;  // residuals weighted by the points' uncertainties
+      icp.disparity_sigma_codes = o.disparity_sigma_codes;
       start = std::chrono::steady_clock::now();
       tool::Progress progress(t, "icp", clouds.size() - 1);
       for (size_t i = 1; i < clouds.size(); ++i) {

@@ -679,9 +679,11 @@ TEST(MergeClouds, TiesGoToTheLowerIndex) {
 // surfaces) and with the simulated Kinect depth (disparity steps of 6 cm at 4.5 m).
 struct FullPair {
   PointCloud7 exact[2], noisy[2];
+  DepthModel model;
   FullPair() {
     const Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
     const synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
+    model = scene.sensor.depth_model;
     const synth::RigRays rays(rig);
     const Response response = synth::TrueResponse(scene.sensor);
     for (int c = 0; c < 2; ++c) {
@@ -717,6 +719,7 @@ TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {
     for (int coloured = 0; coloured < 2; ++coloured) {
       IcpOptions o;
       if (!coloured) o.lambda_geometric = 1;
+      o.depth_model = &pair.model;  // residuals weighted by the points' uncertainties
       const IcpResult r = RefineColouredIcp(target, moved, o);
       const Pose residual = r.target_from_source * drift;  // identity when the drift is undone
       const double angle_deg = Eigen::AngleAxisd(residual.rotation).angle() * 180 / M_PI;
@@ -732,11 +735,14 @@ TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {
       if (!noisy) {
         EXPECT_LT(angle_deg, 0.01);
         EXPECT_LT(shift_m, 0.0005);
+      } else if (coloured) {
+        // On Kinect depth of a 5 m room (disparity steps of 6 cm at the far wall) the light
+        // term matters: 0.13 degrees and 6 mm here, against 0.65 degrees and 12 mm without it
+        // (and 0.58 degrees, 21 mm unweighted).
+        EXPECT_LT(angle_deg, 0.25);
+        EXPECT_LT(shift_m, 0.01);
       } else {
-        // On Kinect depth of a 5 m room (disparity steps of 6 cm at the far wall) the estimate
-        // is biased by about 0.6 degrees and 2 cm (the same with no drift at all): refine only
-        // a drift larger than that. It must still not make a 0.8 degree, 2.7 cm drift worse.
-        EXPECT_LT(angle_deg, 0.8);
+        EXPECT_LT(angle_deg, 0.8);  // no worse than the drift
         EXPECT_LT(shift_m, 0.027);
       }
     }

@@ -8,6 +8,7 @@
 #include <nanoflann.hpp>
 #include <vector>
 
+#include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
@@ -197,8 +198,16 @@ IcpResult RefineColouredIcp(const PointCloud7& target, const PointCloud7& source
       const double rg = (s - qx).dot(t.normal);
       Eigen::Matrix<double, 6, 1> jg;
       jg << s.cross(t.normal), t.normal;
-      *jtj += (wg * wg) * jg * jg.transpose();
-      *jtr += (wg * wg) * jg * rg;
+      double w = 1;
+      if (o.depth_model) {
+        const double es = PositionSigmaM(*o.depth_model, p.certainty, o.disparity_sigma_codes);
+        const double et = PositionSigmaM(*o.depth_model, q.certainty, o.disparity_sigma_codes);
+        w = std::isfinite(es) && std::isfinite(et) && es + et > 0
+                ? 1 / (es * es + et * et) * (2e-3 * 2e-3)  // 1 for two points of 2 mm each
+                : 0;
+      }
+      *jtj += (w * wg * wg) * jg * jg.transpose();
+      *jtr += (w * wg * wg) * jg * rg;
       sum2 += rg * rg;
       ++n;
       const double is = Intensity(p);

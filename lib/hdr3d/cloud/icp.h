@@ -6,6 +6,7 @@
 
 #include "hdr3d/camera/pose.h"
 #include "hdr3d/cloud/point_cloud7.h"
+#include "hdr3d/depth/depth_model.h"
 
 namespace hdr3d {
 
@@ -21,6 +22,12 @@ struct IcpOptions {
   // Light residuals (in units of I, below) beyond this are down-weighted (Huber).
   double light_huber = 0.01;
   int subsample = 4;  // every n-th source point takes part
+  // When set, each geometric residual is weighted by (2 mm)^2 / (e_source^2 + e_target^2), the
+  // points' position uncertainties from their certainties through this model (PositionSigmaM,
+  // merge_cloud.h), so that far points (a Kinect's disparity steps grow as Z^2) count less.
+  // Not owned.
+  const DepthModel* depth_model = nullptr;
+  double disparity_sigma_codes = 0.5;
   // Stop when an update rotates by less than this (radians) and moves by less than this (m).
   double converged_rad = 1e-6, converged_m = 1e-6;
 };

@@ -364,9 +364,8 @@ inline std::string Release(cv::FileStorage& fs) {
 // Control characters do not round-trip (see NodeReader::String).
 inline const std::string& SafeString(const std::string& value, const std::string& field) {
   // (OpenCV's writer also takes a string starting with ']' or '}' as the end of a structure.)
-  if (value.empty() || HasControlCharacter(value) || value.front() == '[' ||
-      value.front() == '{' || value.front() == ']' || value.front() == '}' ||
-      value.front() == ' ' || value.back() == ' ') {
+  if (value.empty() || HasControlCharacter(value) || value.front() == '[' || value.front() == '{' ||
+      value.front() == ']' || value.front() == '}' || value.front() == ' ' || value.back() == ' ') {
     throw InputError("", field,
                      "'" + value +
                          "' cannot be stored: empty, multi-line or with control characters, "
