@@ -707,8 +707,13 @@ struct FullPair {
   }
 };
 
+const FullPair& SharedFullPair() {
+  static const FullPair* p = new FullPair();
+  return *p;
+}
+
 TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {
-  const FullPair pair;
+  const FullPair& pair = SharedFullPair();
   Pose drift;  // 0.8 degrees and 2.7 cm
   drift.rotation = Eigen::AngleAxisd(0.8 * M_PI / 180, Eigen::Vector3d(0.3, 1, -0.2).normalized())
                        .toRotationMatrix();
@@ -754,7 +759,7 @@ TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {
 // skipped without python3-open3d), on the same drifted clouds with the true depth: both restore
 // the pose, and ours is at least as close.
 TEST(ColouredIcp, AgreesWithOpen3dsColouredIcp) {
-  const FullPair pair;
+  const FullPair& pair = SharedFullPair();
   Pose drift;
   drift.rotation = Eigen::AngleAxisd(0.8 * M_PI / 180, Eigen::Vector3d(0.3, 1, -0.2).normalized())
                        .toRotationMatrix();
