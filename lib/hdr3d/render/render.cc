@@ -573,7 +573,10 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   for (size_t j = 0; j < buffer_pixels; ++j) front[j] *= grow;
 
   // Pass 2: tent-weighted, certainty-weighted sums of the points near the front surface.
-  sums_.assign(buffer_pixels * 8, 0.0f);
+  // The resolve below leaves the sums zero again, so a renderer reused for the next frame skips
+  // this pass over the buffer (15 MB at 800 x 600).
+  if (!sums_zero_ || sums_.size() != buffer_pixels * 8) sums_.assign(buffer_pixels * 8, 0.0f);
+  sums_zero_ = false;
   float* const sums = sums_.data();
   AccumulateSmall(all, n, cloud.points.data(), fc, front, stride, sums);
   for (const LargeSplat& s : large) {
@@ -600,11 +603,16 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   r.coverage.create(height, width);
   size_t covered = 0, contributions = 0;
   for (int yy = 0; yy < height; ++yy) {
-    ResolveRow(sums + 8 * static_cast<size_t>(yy) * stride, width, r.depth.depth_m.ptr<float>(yy),
-               r.depth.certainty.ptr<float>(yy), r.depth.count.ptr<uint8_t>(yy),
-               r.radiance.light.ptr<float>(yy), r.radiance.certainty.ptr<float>(yy),
-               r.coverage.ptr<uint16_t>(yy), &covered, &contributions);
+    float* const row = sums + 8 * static_cast<size_t>(yy) * stride;
+    ResolveRow(row, width, r.depth.depth_m.ptr<float>(yy), r.depth.certainty.ptr<float>(yy),
+               r.depth.count.ptr<uint8_t>(yy), r.radiance.light.ptr<float>(yy),
+               r.radiance.certainty.ptr<float>(yy), r.coverage.ptr<uint16_t>(yy), &covered,
+               &contributions);
+    std::memset(row, 0, 8 * stride * sizeof(float));  // (with the spare column; still cached)
   }
+  std::memset(sums + 8 * static_cast<size_t>(height) * stride, 0,
+              8 * (buffer_pixels - static_cast<size_t>(height) * stride) * sizeof(float));
+  sums_zero_ = true;
   stats.contributions = contributions;
   stats.covered_pixels = covered;
   if (options_.fill_holes_px > 0) {

@@ -134,6 +134,7 @@ class CloudRenderer {
   std::vector<uint16_t> splat_w_[4];
   std::vector<float> front_;  // pass 1: nearest Z, then the pass-2 threshold
   std::vector<float> sums_;   // pass 2: 8 sums per pixel
+  bool sums_zero_ = false;    // sums_ is all zero (the resolve leaves it so)
 };
 
 // How much of an 8-bit display image (CV_8UC3 or CV_8UC1) is clipped, over the pixels `mask`
