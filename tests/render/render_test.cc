@@ -536,6 +536,13 @@ TEST(Render, IsDeterministicAndCountsWhatItDrops) {
   cv::setNumThreads(1);
   const RenderResult c = RenderCloud(cloud, view, &room.rig, RenderOptions{});
   cv::setNumThreads(-1);
+  PointCloud7 other_cloud;  // another frame in between: every other point, moved 5 cm
+  for (size_t i = 0; i < cloud.size(); i += 2) {
+    other_cloud.points.push_back(cloud.points[i]);
+    other_cloud.points.back().x += 0.05f;
+  }
+  RenderResult between;
+  renderer.Render(other_cloud, view, &room.rig, &between);
   renderer.Render(cloud, view, &room.rig, &b);  // reused buffers
   auto same = [](const cv::Mat& x, const cv::Mat& y) {
     return x.size() == y.size() && x.type() == y.type() &&
