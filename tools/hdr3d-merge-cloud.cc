@@ -2,6 +2,7 @@
 // -> one cloud (paper §IV-E, eq. 10-11): candidates within a gate, the best by the joint spatial
 // and tonal score, matched points fused by certainty, unmatched points kept.
 
+#include <cmath>
 #include <opencv2/core.hpp>
 
 #include "common/tool.h"
@@ -103,7 +104,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--icp-lambda-geometric", icp.lambda_geometric,
                  "ICP: weight of the geometric term (1 - it: the light term; 1 = point-to-plane "
-                 "ICP)")
+                 "ICP), in (0, 1]")
       ->capture_default_str();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
 
@@ -140,6 +141,13 @@ int main(int argc, char** argv) {
     t.Time("read", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     nlohmann::json refinements = nlohmann::json::array();
     if (refine_icp) {
+      if (!(std::isfinite(icp.max_distance_m) && icp.max_distance_m > 0)) {
+        throw InputError("--icp-max-distance-m", "must be > 0 metres");
+      }
+      if (icp.iterations < 0) throw InputError("--icp-iterations", "must be >= 0");
+      if (!(icp.lambda_geometric > 0 && icp.lambda_geometric <= 1)) {
+        throw InputError("--icp-lambda-geometric", "must be in (0, 1]");
+      }
       icp.depth_model = &o.depth_model;  // residuals weighted by the points' uncertainties
       icp.disparity_sigma_codes = o.disparity_sigma_codes;
       start = std::chrono::steady_clock::now();

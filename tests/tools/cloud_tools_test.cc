@@ -139,6 +139,12 @@ TEST(CloudTools, BadInputsExitTwoWithOneLineAndNoOutput) {
            nd + "/gt/kinect0.depth.exr",
        "kinect0.depth.exr"},
       {"hdr3d-merge-cloud " + ply + " -o " + dir / "o.ply", "at least 2"},
+      {"hdr3d-merge-cloud " + ply + " " + ply + " --refine-icp --icp-iterations -1 -o " +
+           dir / "o.ply",
+       "--icp-iterations"},
+      {"hdr3d-merge-cloud " + ply + " " + ply + " --refine-icp --icp-lambda-geometric 0 -o " +
+           dir / "o.ply",
+       "--icp-lambda-geometric"},
       {"hdr3d-merge-cloud " + ply + " " + dir / "empty.ply -o " + dir / "o.ply", "empty.ply"},
       {"hdr3d-merge-cloud " + ply + " " + ply + " --association projective -o " + dir / "o.ply",
        "--rig"},
