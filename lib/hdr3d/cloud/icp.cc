@@ -5,27 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <nanoflann.hpp>
 #include <vector>
 
 #include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/cloud/packed_points.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
 namespace {
-
-struct Positions {
-  std::vector<float> xyz;
-  size_t kdtree_get_point_count() const { return xyz.size() / 3; }
-  float kdtree_get_pt(uint32_t i, size_t dim) const { return xyz[3 * size_t{i} + dim]; }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox&) const {
-    return false;
-  }
-};
-using Tree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Positions, float>,
-                                        Positions, 3, uint32_t>;
 
 // I = ln(luminance) / ln(1000), or NaN without certain light.
 double Intensity(const Point7& p) {
@@ -43,7 +30,7 @@ struct Surface {
 
 class TargetSurfaces {
  public:
-  TargetSurfaces(const PointCloud7& target, const Tree& tree, int k)
+  TargetSurfaces(const PointCloud7& target, const PackedKdTree& tree, int k)
       : target_(target), tree_(tree), k_(k), done_(target.size(), 0), surface_(target.size()) {}
 
   const Surface& At(uint32_t i) {
@@ -110,7 +97,7 @@ class TargetSurfaces {
   }
 
   const PointCloud7& target_;
-  const Tree& tree_;
+  const PackedKdTree& tree_;
   int k_;
   std::vector<uint8_t> done_;
   std::vector<Surface> surface_;
@@ -153,10 +140,8 @@ IcpResult RefineColouredIcp(const PointCloud7& target, const PointCloud7& source
   if (target.size() < size_t(o.neighbours)) {
     throw InputError("icp", "target", "has fewer points than the neighbours of a normal");
   }
-  Positions positions;
-  positions.xyz.reserve(3 * target.size());
-  for (const Point7& p : target.points) positions.xyz.insert(positions.xyz.end(), {p.x, p.y, p.z});
-  Tree tree(3, positions, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const PackedPoints positions(target);
+  PackedKdTree tree(3, positions, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
   TargetSurfaces surfaces(target, tree, o.neighbours);
 

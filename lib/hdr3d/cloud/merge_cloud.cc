@@ -4,11 +4,11 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
-#include <nanoflann.hpp>
 #include <opencv2/core.hpp>
 #include <string>
 
 #include "hdr3d/camera/fast_projector.h"
+#include "hdr3d/cloud/packed_points.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/target_clones.h"
 
@@ -23,20 +23,6 @@ double PositionSigmaM(const DepthModel& model, double certainty, double disparit
 }
 
 namespace {
-
-// Positions packed for the k-d tree (nanoflann's dataset adaptor interface).
-struct PackedPoints {
-  std::vector<float> xyz;
-  size_t kdtree_get_point_count() const { return xyz.size() / 3; }
-  float kdtree_get_pt(uint32_t i, size_t dim) const { return xyz[3 * size_t{i} + dim]; }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox&) const {
-    return false;
-  }
-};
-using KdTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PackedPoints, float>,
-                                        PackedPoints, 3, uint32_t>;
 
 // Per point, precomputed once: the position uncertainty e (metres, capped at max_radius_m) and
 // the norm of the light (-1 when the light is not certain: the light term then drops out).
@@ -196,13 +182,8 @@ void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCl
                      const Aux& aux_next, const MergeCloudOptions& o, std::vector<int32_t>* partner,
                      std::vector<float>* score) {
   thread_local PackedPoints packed;  // reused: a 30 FPS loop should not fault in fresh pages
-  packed.xyz.resize(3 * base.size());
-  for (size_t i = 0; i < base.size(); ++i) {
-    packed.xyz[3 * i] = base.points[i].x;
-    packed.xyz[3 * i + 1] = base.points[i].y;
-    packed.xyz[3 * i + 2] = base.points[i].z;
-  }
-  KdTree tree(3, packed, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  packed.Assign(base);
+  PackedKdTree tree(3, packed, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
   const Scorer scorer(o);
   const int kmax = o.max_candidates;

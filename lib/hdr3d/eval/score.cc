@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <nanoflann.hpp>
 #include <opencv2/core/utility.hpp>
 
+#include "hdr3d/cloud/packed_points.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
@@ -87,39 +87,12 @@ PoseScore ScorePose(const Pose& estimate, const Pose& truth) {
   return s;
 }
 
-// Positions of a cloud, packed x y z for the KD-tree.
-struct PackedPoints {
-  std::vector<float> xyz;
-
-  explicit PackedPoints(const PointCloud7& cloud) : xyz(3 * cloud.size()) {
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      xyz[3 * i] = cloud.points[i].x;
-      xyz[3 * i + 1] = cloud.points[i].y;
-      xyz[3 * i + 2] = cloud.points[i].z;
-    }
-  }
-  size_t size() const { return xyz.size() / 3; }
-  const float* at(size_t i) const { return &xyz[3 * i]; }
-
-  // nanoflann's dataset adaptor interface.
-  size_t kdtree_get_point_count() const { return size(); }
-  float kdtree_get_pt(uint32_t i, size_t dim) const { return xyz[3 * size_t{i} + dim]; }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox&) const {
-    return false;
-  }
-};
-
-using KdTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PackedPoints, float>,
-                                        PackedPoints, 3, uint32_t>;
-
 // For every point of `queries`, the Euclidean distance (metres, computed in double) to its
 // nearest point of `reference` (which must not be empty). Queries run in parallel through
 // OpenCV's thread pool; each writes only its own slot, so the result does not depend on it.
 std::vector<double> NearestDistances(const PackedPoints& queries, const PackedPoints& reference,
                                      std::vector<uint32_t>* nearest = nullptr) {
-  KdTree tree(3, reference, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  PackedKdTree tree(3, reference, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   std::vector<double> distances(queries.size());
   if (nearest) nearest->assign(queries.size(), 0);
   constexpr int kBlock = 4096;
