@@ -171,7 +171,7 @@ TEST(DepthModelYaml, RejectsBadValues) {
 
 TEST(RigYaml, RefusesNamesOpenCvCannotStore) {
   // FileStorage writes a string starting with '[' as a structure: refuse it at write time.
-  for (const std::string name : {"[a]", "{b}", "two\nlines", ""}) {
+  for (const std::string name : {"[a]", "{b}", "two\nlines", "", "'", "'quoted'", "\"x"}) {
     Rig rig = test::TwoKinectRig();
     rig.cameras[1].name = name;
     EXPECT_THROW(FormatRigYaml(rig), InputError) << name;

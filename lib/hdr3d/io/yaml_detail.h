@@ -363,13 +363,16 @@ inline std::string Release(cv::FileStorage& fs) {
 // would break the line-oriented layout: refuse such strings rather than write an unreadable file.
 // Control characters do not round-trip (see NodeReader::String).
 inline const std::string& SafeString(const std::string& value, const std::string& field) {
-  // (OpenCV's writer also takes a string starting with ']' or '}' as the end of a structure.)
-  if (value.empty() || HasControlCharacter(value) || value.front() == '[' || value.front() == '{' ||
-      value.front() == ']' || value.front() == '}' || value.front() == ' ' || value.back() == ' ') {
+  // (OpenCV's writer also takes a string starting with ']' or '}' as the end of a structure, and
+  // writes one starting with a quote unquoted, which its reader then takes as an unterminated
+  // quoted string.)
+  const std::string starts = "[]{}'\" ";
+  if (value.empty() || HasControlCharacter(value) ||
+      starts.find(value.front()) != std::string::npos || value.back() == ' ') {
     throw InputError("", field,
                      "'" + value +
                          "' cannot be stored: empty, multi-line or with control characters, "
-                         "padded, or starts with a bracket");
+                         "padded, or starts with a bracket or a quote");
   }
   return value;
 }
