@@ -45,8 +45,7 @@ struct Scorer {
   // The same operations as ScoreCandidates (the projective association), and no early exit: a
   // bound computed otherwise can round above the score and so reject a tie, which would make
   // the choice depend on the order of the candidates.
-  template <class A>
-  float operator()(const A& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
+  float operator()(const Point7& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
                    float reach_b, float d2) const {
     const float es = e_a + e_b;
     const float gate = std::min(max_radius, gate_sigmas * es + reach_b);
