@@ -36,7 +36,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(Ceres REQUIRED)  # calib/: joint rig bundle adjustment (Ceres::ceres, PRIVATE)
 if(HDR3D_WITH_PCL)
-  find_package(PCL 1.10 REQUIRED COMPONENTS common io)
+  find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree)
 endif()
 
 configure_file(lib/hdr3d/core/version.h.in ${CMAKE_BINARY_DIR}/generated/hdr3d/core/version.h @ONLY)

@@ -1,11 +1,12 @@
 // 7-D point clouds: back-projection with colour registration of a VGA frame, and the 3-D merge
-// of two real-size clouds (k-d tree and projective association), beside a bare nanoflann radius
-// search of the same clouds for reference. One core, in-process.
+// of two real-size clouds (k-d tree and projective association), beside bare nanoflann searches
+// of the same clouds for reference (and PCL's in pcl_reference_bench.cc). One core, in-process.
 
 #include <benchmark/benchmark.h>
 
 #include <nanoflann.hpp>
 
+#include "bench_clouds.h"
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/io/image_io.h"
@@ -20,35 +21,39 @@ using namespace hdr3d;
 
 const std::string kExamples = HDR3D_SOURCE_DIR "/examples";
 
-// Both cameras of the shipped rig look at the bulb room at k = 1: ~235k points each.
-struct Clouds {
-  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
-  std::vector<PixelRays> rays;
-  DepthMap depth[2];
-  RadianceImage radiance[2];
-  PointCloud7 cloud[2];
+}  // namespace
 
-  Clouds() {
+namespace hdr3d::bench {
+
+const Clouds& SharedClouds() {
+  static const Clouds* shared = [] {
+    auto* c = new Clouds();
+    c->rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
     const synth::Scene scene = ReadSceneYaml(kExamples + "/scenes/bulb-room.yaml");
-    const synth::RigRays synth_rays(rig);
+    const synth::RigRays synth_rays(c->rig);
     const Response response = synth::TrueResponse(scene.sensor);
-    for (int c = 0; c < 2; ++c) {
-      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, synth_rays, c, 1);
-      const synth::Frame frame = synth::SimulateCapture(scene.sensor, truth, {}, c + 1);
-      depth[c] = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
-      radiance[c] = MergeRadiance({frame.colour}, {1.0}, response);
-      rays.emplace_back(rig.cameras[c].depth);
-      cloud[c] = BackProject(depth[c], rays[c], rig.cameras[c].ref_from_depth, c);
-      RegisterColour(radiance[c], 1, rig.cameras[c].colour,
-                     rig.cameras[c].ref_from_colour().Inverse(), {}, &cloud[c]);
+    for (int i = 0; i < 2; ++i) {
+      const RigCamera& cam = c->rig.cameras[i];
+      const synth::CameraTruth truth = synth::RenderTruth(scene, c->rig, synth_rays, i, 1);
+      const synth::Frame frame = synth::SimulateCapture(scene.sensor, truth, {}, i + 1);
+      c->depth[i] = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
+      c->radiance[i] = MergeRadiance({frame.colour}, {1.0}, response);
+      c->rays.emplace_back(cam.depth);
+      c->cloud[i] = BackProject(c->depth[i], c->rays[i], cam.ref_from_depth, i);
+      RegisterColour(c->radiance[i], 1, cam.colour, cam.ref_from_colour().Inverse(), {},
+                     &c->cloud[i]);
     }
-  }
-};
-
-const Clouds& Shared() {
-  static const Clouds* c = new Clouds();
-  return *c;
+    return c;
+  }();
+  return *shared;
 }
+
+}  // namespace hdr3d::bench
+
+namespace {
+
+using bench::Clouds;
+const Clouds& Shared() { return bench::SharedClouds(); }
 
 void BM_BackProjectVga(benchmark::State& state) {
   const Clouds& c = Shared();
@@ -73,6 +78,21 @@ void BM_BackProjectAndColourVga(benchmark::State& state) {
   state.counters["points"] = double(c.cloud[0].size());
 }
 BENCHMARK(BM_BackProjectAndColourVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same result in one pass (BackProjectColoured): what a live loop calls.
+void BM_BackProjectColouredVga(benchmark::State& state) {
+  const Clouds& c = Shared();
+  const std::vector<ColourSource> sources = {
+      {&c.radiance[0], 1, &c.rig.cameras[0].colour, c.rig.cameras[0].ref_from_colour().Inverse()}};
+  PointCloud7 cloud;
+  for (auto _ : state) {
+    BackProjectColoured(c.depth[0], c.rays[0], c.rig.cameras[0].ref_from_depth, 0, {}, sources, {},
+                        &cloud);
+    benchmark::DoNotOptimize(cloud);
+  }
+  state.counters["points"] = double(c.cloud[0].size());
+}
+BENCHMARK(BM_BackProjectColouredVga)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The one-off cost per sensor that the two above do not pay (undistortion of every pixel).
 void BM_PixelRaysVga(benchmark::State& state) {
@@ -160,5 +180,51 @@ void BM_NanoflannRadiusSearchOnly(benchmark::State& state) {
   state.counters["neighbours_per_point"] = double(found) / double(c.cloud[1].size());
 }
 BENCHMARK(BM_NanoflannRadiusSearchOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The share of the k-d merge's budget that building its tree takes (leaf size 16, as
+// AssociateKdTree), and the search alone: nanoflann's 4-nearest search of every point of B in
+// A within 2 cm, the tree built beforehand.
+void BM_NanoflannBuildOnly(benchmark::State& state) {
+  const Clouds& c = Shared();
+  Packed a;
+  for (const Point7& p : c.cloud[0].points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
+  using Tree =
+      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>,
+                                          Packed, 3, uint32_t>;
+  for (auto _ : state) {
+    Tree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    tree.buildIndex();
+    benchmark::DoNotOptimize(tree.vAcc.data());
+  }
+}
+BENCHMARK(BM_NanoflannBuildOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_NanoflannKnn4SearchOnly(benchmark::State& state) {
+  const Clouds& c = Shared();
+  Packed a;
+  for (const Point7& p : c.cloud[0].points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
+  using Tree =
+      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>,
+                                          Packed, 3, uint32_t>;
+  Tree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  tree.buildIndex();
+  uint32_t idx[4];
+  float d2[4];
+  size_t found = 0;
+  for (auto _ : state) {
+    found = 0;
+    for (const Point7& p : c.cloud[1].points) {
+      const float q[3] = {p.x, p.y, p.z};
+      nanoflann::KNNResultSet<float, uint32_t> result(4);
+      result.init(idx, d2);
+      d2[3] = 0.02f * 0.02f;
+      tree.findNeighbors(result, q, nanoflann::SearchParams(32, 0, false));
+      found += result.size();
+    }
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["neighbours_per_point"] = double(found) / double(c.cloud[1].size());
+}
+BENCHMARK(BM_NanoflannKnn4SearchOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

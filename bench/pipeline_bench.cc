@@ -1,10 +1,10 @@
 // The whole chain per frame pair, in-process, one core, stage by stage (issue: the paper's live
 // rate is 30 FPS, <= 33 ms per frame pair). Two set-ups of the bulb room at VGA:
 //  - ND pair: two cameras at once (k = 1 and k = 1/4 behind the ND filter): per camera decode the
-//    raw depth, radiance of its frame, back-project, colour from both cameras (one call); merge the
-//    two clouds (projective association); render the point of eye.
+//    raw depth, radiance of its frame, back-project and colour from both cameras (one fused call,
+//    BackProjectColoured); merge the two clouds (projective association); render the point of eye.
 //  - Alternating: one camera, frames at k = 1 and 1/4: decode both, merge depth (eq. 8), merge
-//    radiance (two-exposure table), back-project + colour, render.
+//    radiance (two-exposure table), back-project + colour (fused), render.
 // Counters give the mean milliseconds of each stage per frame pair.
 
 #include <benchmark/benchmark.h>
@@ -95,15 +95,14 @@ void BM_ChainNdPairVga(benchmark::State& state) {
     timer.Lap("decode");
     for (int c = 0; c < 2; ++c) radiance[c] = MergeRadiance({f.nd[c].colour}, {k[c]}, f.response);
     timer.Lap("radiance");
-    for (int c = 0; c < 2; ++c) {
-      BackProject(depth[c], f.rays[c], f.rig.cameras[c].ref_from_depth, c, {}, &cloud[c]);
-    }
-    timer.Lap("backproject");
     const std::vector<ColourSource> sources = {
         {&radiance[0], k[0], &f.rig.cameras[0].colour, colour_from_ref[0]},
         {&radiance[1], k[1], &f.rig.cameras[1].colour, colour_from_ref[1]}};
-    for (int c = 0; c < 2; ++c) RegisterColour(sources, {}, &cloud[c]);
-    timer.Lap("colour");
+    for (int c = 0; c < 2; ++c) {
+      BackProjectColoured(depth[c], f.rays[c], f.rig.cameras[c].ref_from_depth, c, {}, sources, {},
+                          &cloud[c]);
+    }
+    timer.Lap("backproject_colour");
     MergeClouds({&cloud[0], &cloud[1]}, merge_options, &merged, nullptr, &f.rig);
     timer.Lap("merge_cloud");
     renderer.Render(merged, f.eye, &f.rig, &view);
@@ -119,6 +118,7 @@ void BM_ChainAlternatingVga(benchmark::State& state) {
   const Frames& f = Shared();
   const DepthModel& model = f.scene.sensor.depth_model;
   PointCloud7 cloud;
+  const Pose colour_from_ref = f.rig.cameras[0].ref_from_colour().Inverse();
   CloudRenderer renderer(RenderOptions{});
   RenderResult view;
   StageTimer timer;
@@ -132,11 +132,9 @@ void BM_ChainAlternatingVga(benchmark::State& state) {
     const RadianceImage radiance =
         MergeRadiance({f.alternating[0].colour, f.alternating[1].colour}, {1, 0.25}, f.response);
     timer.Lap("radiance");
-    BackProject(merged, f.rays[0], f.rig.cameras[0].ref_from_depth, 0, {}, &cloud);
-    timer.Lap("backproject");
-    RegisterColour(radiance, 1, f.rig.cameras[0].colour,
-                   f.rig.cameras[0].ref_from_colour().Inverse(), {}, &cloud);
-    timer.Lap("colour");
+    BackProjectColoured(merged, f.rays[0], f.rig.cameras[0].ref_from_depth, 0, {},
+                        {{&radiance, 1, &f.rig.cameras[0].colour, colour_from_ref}}, {}, &cloud);
+    timer.Lap("backproject_colour");
     renderer.Render(cloud, f.eye, &f.rig, &view);
     timer.Lap("render");
     benchmark::DoNotOptimize(view);

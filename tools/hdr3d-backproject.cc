@@ -185,10 +185,7 @@ int main(int argc, char** argv) {
     BackProjectOptions bp;
     bp.z_min_m = z_min;
     bp.z_max_m = z_max;
-    PointCloud7 cloud =
-        BackProject(depth, rays, cam.ref_from_depth, static_cast<uint16_t>(cam_index), bp);
-    lap("backproject");
-    // All sources first, then one RegisterColour call: one pass over the cloud for all of them.
+    // All sources first, then one call that back-projects and colours from all of them.
     std::vector<RadianceImage> radiance(sources.size());
     std::vector<ColourSource> colour_sources;
     for (size_t i = 0; i < sources.size(); ++i) {
@@ -211,8 +208,12 @@ int main(int argc, char** argv) {
       }
       colour_sources.push_back({&radiance[i], s.k, &c.colour, c.ref_from_colour().Inverse()});
     }
+    lap("read_colour");
+    PointCloud7 cloud;
     const std::vector<ColourStats> colour_stats =
-        RegisterColour(colour_sources, colour_options, &cloud);
+        BackProjectColoured(depth, rays, cam.ref_from_depth, static_cast<uint16_t>(cam_index), bp,
+                            colour_sources, colour_options, &cloud);
+    lap("backproject_colour");
     nlohmann::json per_source = nlohmann::json::array();
     for (size_t i = 0; i < sources.size(); ++i) {
       const ColourStats& st = colour_stats[i];
@@ -223,7 +224,6 @@ int main(int argc, char** argv) {
                             {"off_image", st.off_image},
                             {"occluded", st.occluded}});
     }
-    lap("colour");
     size_t certain = 0;
     for (const Point7& p : cloud.points) certain += p.light_certainty > 0;
     AssignDisplayColours(&cloud);

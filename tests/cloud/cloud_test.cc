@@ -337,6 +337,72 @@ TEST(RegisterColour, SeveralSourcesAtOnceEqualOneCallPerSource) {
   EXPECT_THROW(RegisterColour({{&grey, 1, nullptr, Pose::Identity()}}, o, &at_once), InputError);
 }
 
+// Every field of two points, bit for bit (not memcmp of the records: their padding is unspecified).
+bool SameBits(const Point7& a, const Point7& b) {
+  const float fa[9] = {a.x,       a.y,          a.z,         a.light_r,        a.light_g,
+                       a.light_b, a.exposure_k, a.certainty, a.light_certainty};
+  const float fb[9] = {b.x,       b.y,          b.z,         b.light_r,        b.light_g,
+                       b.light_b, b.exposure_k, b.certainty, b.light_certainty};
+  return std::memcmp(fa, fb, sizeof fa) == 0 && a.camera_id == b.camera_id && a.red == b.red &&
+         a.green == b.green && a.blue == b.blue;
+}
+
+// The fused pass: the same points, pixels and statistics as BackProject then RegisterColour, for
+// the reference camera and the other one (a rig pose to apply), with a depth range, extra
+// occluders and a grey source.
+TEST(BackProjectColoured, EqualsBackProjectThenRegisterColour) {
+  const NdPair& p = Pair();
+  RadianceImage grey;
+  cv::cvtColor(p.radiance[0].light, grey.light, cv::COLOR_BGR2GRAY);
+  grey.certainty = p.radiance[0].certainty;
+  const Pose from_ref[2] = {p.rig.cameras[0].ref_from_colour().Inverse(),
+                            p.rig.cameras[1].ref_from_colour().Inverse()};
+  const std::vector<ColourSource> sources = {
+      {&p.radiance[0], p.k[0], &p.rig.cameras[0].colour, from_ref[0]},
+      {&p.radiance[1], p.k[1], &p.rig.cameras[1].colour, from_ref[1]},
+      {&grey, p.k[0], &p.rig.cameras[0].colour, from_ref[0]}};
+  BackProjectOptions range;
+  range.z_min_m = 0.8, range.z_max_m = 4.5;
+  for (int c = 0; c < 2; ++c) {
+    const RigCamera& cam = p.rig.cameras[c];
+    const PixelRays rays(cam.depth);
+    ColourOptions o;
+    o.extra_occluders = &p.cloud[1 - c];
+    std::vector<uint32_t> pixels, fused_pixels;
+    PointCloud7 expected;
+    BackProject(p.depth[c], rays, cam.ref_from_depth, c, range, &expected, &pixels);
+    const std::vector<ColourStats> expected_stats = RegisterColour(sources, o, &expected);
+    PointCloud7 fused;
+    fused.points.resize(7);  // reused memory: overwritten, not appended to
+    const std::vector<ColourStats> stats = BackProjectColoured(
+        p.depth[c], rays, cam.ref_from_depth, c, range, sources, o, &fused, &fused_pixels);
+    ASSERT_EQ(fused.size(), expected.size()) << c;
+    EXPECT_GT(fused.size(), 20000u) << c;
+    size_t differ = 0;
+    for (size_t i = 0; i < fused.size(); ++i)
+      differ += !SameBits(fused.points[i], expected.points[i]);
+    EXPECT_EQ(differ, 0u) << c;
+    EXPECT_EQ(fused_pixels, pixels) << c;
+    ASSERT_EQ(stats.size(), sources.size());
+    for (size_t s = 0; s < sources.size(); ++s) {
+      EXPECT_EQ(stats[s].coloured, expected_stats[s].coloured) << c << " " << s;
+      EXPECT_EQ(stats[s].off_image, expected_stats[s].off_image) << c << " " << s;
+      EXPECT_EQ(stats[s].occluded, expected_stats[s].occluded) << c << " " << s;
+    }
+    std::printf("camera %d: %zu points; coloured / off-image / occluded per source:", c,
+                fused.size());
+    for (const ColourStats& s : stats)
+      std::printf(" %zu/%zu/%zu", s.coloured, s.off_image, s.occluded);
+    std::printf("\n");
+    EXPECT_GT(stats[1].coloured, 10000u) << c;
+    EXPECT_GT(stats[1 - c].occluded + stats[1 - c].off_image, 100u) << c;  // both paths taken
+  }
+  PointCloud7 out;
+  EXPECT_THROW(BackProjectColoured(p.depth[0], PixelRays(p.rig.cameras[1].depth), Pose::Identity(),
+                                   0, {}, {{&grey, 1, nullptr, Pose::Identity()}}, {}, &out),
+               InputError);
+}
+
 // Which points of the two inputs took part in a fusion: base points whose certainty grew, and
 // the points of the second cloud that are not in the merged cloud's tail.
 struct Overlap {

@@ -1,12 +1,16 @@
 #include "hdr3d/cloud/backproject.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <limits>
 #include <opencv2/core.hpp>
 
 #include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/core/target_clones.h"
 
 namespace hdr3d {
 
@@ -32,134 +36,223 @@ PointCloud7 BackProject(const DepthMap& depth, const PixelRays& rays, const Pose
   return cloud;
 }
 
-void BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_from_depth,
-                 uint16_t camera_id, const BackProjectOptions& options, PointCloud7* out,
-                 std::vector<uint32_t>* pixel_of_point) {
+namespace {
+
+void CheckSizes(const DepthMap& depth, const PixelRays& rays) {
   if (depth.width() != rays.width() || depth.height() != rays.height()) {
     throw InputError("depth map", "size",
                      "is " + std::to_string(depth.width()) + "x" + std::to_string(depth.height()) +
                          " but the depth sensor's model is " + std::to_string(rays.width()) + "x" +
                          std::to_string(rays.height()));
   }
-  const float z_min = static_cast<float>(options.z_min_m);
-  const float z_max = static_cast<float>(std::min(options.z_max_m, 1e30));
-  const Eigen::Matrix3f r = ref_from_depth.rotation.cast<float>();
-  const Eigen::Vector3f t = ref_from_depth.translation.cast<float>();
-  const bool identity =
-      ref_from_depth.rotation.isIdentity(0) && ref_from_depth.translation.isZero(0);
+}
 
-  // Counted first, sized once, then written through a pointer: push_back's capacity check costs
-  // ~30% here, and sizing for every pixel would construct (write) the points that are not there.
-  const float* rx = rays.x().data();
-  const float* ry = rays.y().data();
-  const int w = depth.width();
-  size_t count = 0;
-  for (int v = 0; v < depth.height(); ++v) {
-    const float* z_row = depth.depth_m.ptr<float>(v);
-    const float* rx_row = rx + size_t(v) * w;
-    for (int u = 0; u < w; ++u) {
-      const float z = z_row[u];
-      count += (z > z_min) & (z < z_max) & std::isfinite(rx_row[u] * z);
+// Eq. 4 over the map, in row-major order, in two passes: Count() the points (so that the caller
+// sizes its output once: push_back's capacity check costs ~30% here, and sizing for every pixel
+// would write the points that are not there), then Emit() calls emit(x, y, z, certainty, pixel)
+// for each. BackProject writes points, BackProjectColoured arrays: the same arithmetic for both.
+class Eq4 {
+ public:
+  Eq4(const DepthMap& depth, const PixelRays& rays, const Pose& ref_from_depth,
+      const BackProjectOptions& options)
+      : depth_(depth),
+        rx_(rays.x().data()),
+        ry_(rays.y().data()),
+        z_min_(static_cast<float>(options.z_min_m)),
+        z_max_(static_cast<float>(std::min(options.z_max_m, 1e30))),
+        r_(ref_from_depth.rotation.cast<float>()),
+        t_(ref_from_depth.translation.cast<float>()),
+        identity_(ref_from_depth.rotation.isIdentity(0) && ref_from_depth.translation.isZero(0)) {
+    CheckSizes(depth, rays);
+  }
+
+  size_t Count() const {
+    const int w = depth_.width();
+    size_t count = 0;
+    for (int v = 0; v < depth_.height(); ++v) {
+      const float* z_row = depth_.depth_m.ptr<float>(v);
+      const float* rx_row = rx_ + size_t(v) * w;
+      for (int u = 0; u < w; ++u) {
+        const float z = z_row[u];
+        count += (z > z_min_) & (z < z_max_) & std::isfinite(rx_row[u] * z);
+      }
+    }
+    return count;
+  }
+
+  template <class F>
+  void Emit(F&& emit) const {
+    // Locals, not members: the caller's float stores could alias the members, which the
+    // compiler would then reload for every pixel.
+    const int w = depth_.width(), h = depth_.height();
+    const float z_min = z_min_, z_max = z_max_;
+    const float* const rx = rx_;
+    const float* const ry = ry_;
+    const float r00 = r_(0, 0), r01 = r_(0, 1), r02 = r_(0, 2), r10 = r_(1, 0), r11 = r_(1, 1),
+                r12 = r_(1, 2), r20 = r_(2, 0), r21 = r_(2, 1), r22 = r_(2, 2);
+    const float tx = t_.x(), ty = t_.y(), tz = t_.z();
+    const bool identity = identity_;
+    for (int v = 0; v < h; ++v) {
+      const float* z_row = depth_.depth_m.ptr<float>(v);
+      const float* c_row = depth_.certainty.ptr<float>(v);
+      for (int u = 0; u < w; ++u) {
+        const float z = z_row[u];
+        if (!(z > z_min && z < z_max)) continue;
+        const size_t i = size_t(v) * w + u;
+        const float x = rx[i] * z, y = ry[i] * z;
+        if (!std::isfinite(x)) continue;  // undistortion failed at this pixel
+        if (identity) {
+          emit(x, y, z, c_row[u], i);
+        } else {
+          emit(r00 * x + r01 * y + r02 * z + tx, r10 * x + r11 * y + r12 * z + ty,
+               r20 * x + r21 * y + r22 * z + tz, c_row[u], i);
+        }
+      }
     }
   }
+
+ private:
+  const DepthMap& depth_;
+  const float *rx_, *ry_;
+  float z_min_, z_max_;
+  Eigen::Matrix3f r_;
+  Eigen::Vector3f t_;
+  bool identity_;
+};
+
+// Writes a back-projected point: position and certainty, the rest from `fresh` (a
+// default-constructed point: no light) but for the camera id.
+inline void WritePoint(const Point7& fresh, float x, float y, float z, float certainty,
+                       uint16_t camera_id, Point7* q) {
+  q->x = x, q->y = y, q->z = z;
+  q->light_r = fresh.light_r, q->light_g = fresh.light_g, q->light_b = fresh.light_b;
+  q->exposure_k = fresh.exposure_k;
+  q->certainty = certainty;
+  q->light_certainty = fresh.light_certainty;
+  q->camera_id = camera_id;
+  q->red = fresh.red, q->green = fresh.green, q->blue = fresh.blue;
+}
+
+}  // namespace
+
+void BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_from_depth,
+                 uint16_t camera_id, const BackProjectOptions& options, PointCloud7* out,
+                 std::vector<uint32_t>* pixel_of_point) {
+  const Eq4 eq4(depth, rays, ref_from_depth, options);
+  const size_t count = eq4.Count();
   out->points.resize(count);
   Point7* next = out->points.data();
   if (pixel_of_point) pixel_of_point->resize(count);
   uint32_t* next_pixel = pixel_of_point ? pixel_of_point->data() : nullptr;
-  Point7 p;
-  p.camera_id = camera_id;
-  for (int v = 0; v < depth.height(); ++v) {
-    const float* z_row = depth.depth_m.ptr<float>(v);
-    const float* c_row = depth.certainty.ptr<float>(v);
-    for (int u = 0; u < w; ++u) {
-      const float z = z_row[u];
-      if (!(z > z_min && z < z_max)) continue;
-      const size_t i = size_t(v) * w + u;
-      const float x = rx[i] * z, y = ry[i] * z;
-      if (!std::isfinite(x)) continue;  // undistortion failed at this pixel
-      if (identity) {
-        p.x = x, p.y = y, p.z = z;
-      } else {
-        p.x = r(0, 0) * x + r(0, 1) * y + r(0, 2) * z + t.x();
-        p.y = r(1, 0) * x + r(1, 1) * y + r(1, 2) * z + t.y();
-        p.z = r(2, 0) * x + r(2, 1) * y + r(2, 2) * z + t.z();
-      }
-      p.certainty = c_row[u];
-      *next++ = p;
-      if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
-    }
-  }
+  const Point7 fresh;
+  eq4.Emit([&](float x, float y, float z, float certainty, size_t i) {
+    // Field by field: a copy of a Point7 assembled on the stack costs a store-forwarding stall.
+    WritePoint(fresh, x, y, z, certainty, camera_id, next++);
+    if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
+  });
 }
 
 namespace {
 
-// Where a point lands in the colour sensor: pixel coordinates and depth along its axis.
-struct Projected {
-  float u, v, z;  // z <= 0: not in the image
-};
+constexpr int kBlock = 256;
 
-// Pass 2 of RegisterColour for one source, specialised on the channel count so that the taps
-// unroll.
+// Four floats in one SSE register (GCC/Clang vector extension; plain scalar code elsewhere).
+typedef float Vec4 __attribute__((vector_size(16)));
+
+// A point's light as pass 2 of RegisterColour fuses it: [light_r, light_g, light_b, exposure_k]
+// (the layout of those four fields in Point7) and the light certainty.
+struct Light {
+  Vec4 rgbk;
+  float certainty;
+};
+static_assert(offsetof(Point7, light_g) == offsetof(Point7, light_r) + 4 &&
+                  offsetof(Point7, light_b) == offsetof(Point7, light_r) + 8 &&
+                  offsetof(Point7, exposure_k) == offsetof(Point7, light_r) + 12,
+              "Light::rgbk mirrors four consecutive fields of Point7");
+
+inline Light LightOf(const Point7& p) {
+  Light l;
+  std::memcpy(&l.rgbk, &p.light_r, sizeof l.rgbk);
+  l.certainty = p.light_certainty;
+  return l;
+}
+inline void SetLight(const Light& l, Point7* p) {
+  std::memcpy(&p->light_r, &l.rgbk, sizeof l.rgbk);
+  p->light_certainty = l.certainty;
+}
+
+// Pass 2 of RegisterColour for one source.
 struct ColourPass {
   const float* zb;
   int w, h;
   float rel, abs_tol, k_sample;
   const float* light;
-  size_t light_stride;
+  int light_stride;
+  int light_end;  // one past the last float of the light image
   const float* cert;
-  size_t cert_stride;
+  int cert_stride;
   int channels;
 
+  // The light at a tap as [B, G, R, -] (one load; the fourth lane is the next pixel's, unused),
+  // or [g, g, g, g] for a grey image.
   template <int CH>
-  void Apply(const Projected& pr, Point7& p, ColourStats* stats) const {
-    if (!(pr.z > 0)) {
-      ++stats->off_image;
+  Vec4 Tap(int t) const {
+    if (CH == 1) return Vec4{light[t], light[t], light[t], light[t]};
+    if (t + 4 <= light_end) {
+      Vec4 v;
+      std::memcpy(&v, light + t, sizeof v);
+      return v;
+    }
+    return Vec4{light[t], light[t + 1], light[t + 2], 0.0f};  // the image's last pixel
+  }
+
+  // Visibility, then the certainty-weighted bilinear light fused into `l` (see RegisterColour).
+  // Per channel the same IEEE operations in the same order as a plain per-channel loop; the
+  // four channels (B, G, R and the exposure) go in one vector operation.
+  // counts: [0] coloured, [1] off-image, [2] occluded.
+  template <int CH>
+  __attribute__((always_inline)) void Apply(float u, float v, float z, Light* l,
+                                            int counts[3]) const {
+    if (!(z > 0)) {
+      ++counts[1];
       return;
     }
-    const int un = static_cast<int>(pr.u + 0.5f), vn = static_cast<int>(pr.v + 0.5f);
-    if (pr.z > zb[size_t(vn) * w + un] * rel + abs_tol) {
-      ++stats->occluded;
+    const int un = static_cast<int>(u + 0.5f), vn = static_cast<int>(v + 0.5f);
+    if (z > zb[vn * w + un] * rel + abs_tol) {
+      ++counts[2];
       return;
     }
     // The 2 x 2 pixel centres around (u, v); at the last row / column, the pair below / right
     // is the same pixel with weight 0.
-    const int u0 = static_cast<int>(pr.u), v0 = static_cast<int>(pr.v);
+    const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
     const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? 1 : 0;
-    const float fu = pr.u - u0, fv = pr.v - v0;
-    const float wt[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
-    const float* c_row0 = cert + size_t(v0) * cert_stride + u0;
+    const float fu = u - u0, fv = v - v0;
+    const float w0 = (1 - fu) * (1 - fv), w1 = fu * (1 - fv), w2 = (1 - fu) * fv, w3 = fu * fv;
+    const float* c_row0 = cert + v0 * cert_stride + u0;
     const float* c_row1 = c_row0 + dv * cert_stride;
-    const float cs[4] = {c_row0[0] * wt[0], c_row0[du] * wt[1], c_row1[0] * wt[2],
-                         c_row1[du] * wt[3]};
-    const float* l_row0 = light + size_t(v0) * light_stride + size_t(u0) * CH;
-    const float* l_row1 = l_row0 + dv * light_stride;
-    const float* taps[4] = {l_row0, l_row0 + du * CH, l_row1, l_row1 + du * CH};
-    const float sum_c = cs[0] + cs[1] + cs[2] + cs[3];
-    ++stats->coloured;
-    const float c0 = p.light_certainty;
-    float q[3];  // B, G, R (grey: all three the same)
+    const float cs0 = c_row0[0] * w0, cs1 = c_row0[du] * w1, cs2 = c_row1[0] * w2,
+                cs3 = c_row1[du] * w3;
+    const int t0 = v0 * light_stride + u0 * CH, t2 = t0 + dv * light_stride;
+    const int t1 = t0 + du * CH, t3 = t2 + du * CH;
+    const float sum_c = cs0 + cs1 + cs2 + cs3;
+    ++counts[0];
+    const float c0 = l->certainty;
     if (sum_c > 0) {
-      for (int c = 0; c < CH; ++c) {
-        q[c] = cs[0] * taps[0][c] + cs[1] * taps[1][c] + cs[2] * taps[2][c] + cs[3] * taps[3][c];
-      }
-      if (CH == 1) q[1] = q[2] = q[0];
+      const Vec4 q = Tap<CH>(t0) * cs0 + Tap<CH>(t1) * cs1 + Tap<CH>(t2) * cs2 + Tap<CH>(t3) * cs3;
+      Vec4 q_rgbk = __builtin_shufflevector(q, q, 2, 1, 0, 3);
+      q_rgbk[3] = sum_c * k_sample;
       const float inv = 1 / (c0 + sum_c);
-      p.light_r = (c0 * p.light_r + q[2]) * inv;
-      p.light_g = (c0 * p.light_g + q[1]) * inv;
-      p.light_b = (c0 * p.light_b + q[0]) * inv;
-      p.exposure_k = (c0 * p.exposure_k + sum_c * k_sample) * inv;
-      p.light_certainty = c0 + sum_c;
+      l->rgbk = (l->rgbk * c0 + q_rgbk) * inv;
+      l->certainty = c0 + sum_c;
     } else if (c0 == 0) {
       // No certain sample yet: keep the brighter bound per channel (weights sum to 1).
-      for (int c = 0; c < CH; ++c) {
-        q[c] = wt[0] * taps[0][c] + wt[1] * taps[1][c] + wt[2] * taps[2][c] + wt[3] * taps[3][c];
-      }
-      if (CH == 1) q[1] = q[2] = q[0];
-      const bool first = p.light_r == 0 && p.light_g == 0 && p.light_b == 0;
-      p.light_r = std::max(p.light_r, q[2]);
-      p.light_g = std::max(p.light_g, q[1]);
-      p.light_b = std::max(p.light_b, q[0]);
-      if (first) p.exposure_k = k_sample;
+      const Vec4 q = Tap<CH>(t0) * w0 + Tap<CH>(t1) * w1 + Tap<CH>(t2) * w2 + Tap<CH>(t3) * w3;
+      Vec4& L = l->rgbk;
+      const bool first = L[0] == 0 && L[1] == 0 && L[2] == 0;
+      L[0] = std::max(L[0], q[2]);
+      L[1] = std::max(L[1], q[1]);
+      L[2] = std::max(L[2], q[0]);
+      if (first) L[3] = k_sample;
     }
   }
 };
@@ -185,101 +278,195 @@ void CheckSource(const ColourSource& source, size_t index) {
 
 }  // namespace
 
-std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources,
-                                        const ColourOptions& options, PointCloud7* cloud) {
-  for (size_t s = 0; s < sources.size(); ++s) CheckSource(sources[s], s);
-  const size_t n_sources = sources.size();
-  std::vector<ColourStats> stats(n_sources);
-  const size_t n = cloud->points.size();
-  // Per source: where each point lands and the depth buffer. Reused between calls (page faults
-  // are costly).
-  thread_local std::vector<std::vector<Projected>> proj;
-  thread_local std::vector<cv::Mat1f> zbuf;
-  if (proj.size() < n_sources) proj.resize(n_sources);
-  if (zbuf.size() < n_sources) zbuf.resize(n_sources);
-  std::vector<FastProjector> projectors;
-  for (size_t s = 0; s < n_sources; ++s) {
-    const CameraModel& colour = *sources[s].colour;
-    proj[s].resize(n);
-    zbuf[s].create(colour.height(), colour.width());
-    zbuf[s].setTo(std::numeric_limits<float>::infinity());
-    projectors.emplace_back(colour, sources[s].colour_from_ref);
+namespace {
+
+// RegisterColour's two passes over a cloud of n points, for every source at once.
+class Registration {
+ public:
+  Registration(const std::vector<ColourSource>& sources, const ColourOptions& options, size_t n)
+      : n_sources_(sources.size()), splat_(std::max(1, options.splat_px)), counts_(n_sources_) {
+    for (size_t s = 0; s < n_sources_; ++s) CheckSource(sources[s], s);
+    // Per source: where each point lands and the depth buffer. Reused between calls (page faults
+    // are costly).
+    thread_local std::vector<Projection> proj;
+    thread_local std::vector<cv::Mat1f> zbuf;
+    if (proj.size() < n_sources_) proj.resize(n_sources_);
+    if (zbuf.size() < n_sources_) zbuf.resize(n_sources_);
+    proj_ = proj.data();
+    zbuf_ = zbuf.data();
+    for (size_t s = 0; s < n_sources_; ++s) {
+      const CameraModel& colour = *sources[s].colour;
+      proj[s].u.resize(n), proj[s].v.resize(n), proj[s].z.resize(n);
+      zbuf[s].create(colour.height(), colour.width());
+      zbuf[s].setTo(std::numeric_limits<float>::infinity());
+      projectors_.emplace_back(colour, sources[s].colour_from_ref);
+      const RadianceImage& radiance = *sources[s].radiance;
+      passes_.push_back({zbuf[s].ptr<float>(0), zbuf[s].cols, zbuf[s].rows,
+                         1 + static_cast<float>(options.occlusion_rel),
+                         static_cast<float>(options.occlusion_m),
+                         static_cast<float>(sources[s].exposure_k), radiance.light.ptr<float>(0),
+                         static_cast<int>(radiance.light.step1()),
+                         static_cast<int>((radiance.light.rows - 1) * radiance.light.step1() +
+                                          radiance.light.cols * radiance.light.channels()),
+                         radiance.certainty.ptr<float>(0),
+                         static_cast<int>(radiance.certainty.step1()), radiance.light.channels()});
+    }
   }
 
-  // Pass 1, one read of the cloud for all sources: project (eq. 5 / 9 with the full model,
-  // FastProjector::ProjectMany: vectorised, in blocks) and fill each depth buffer. Float math:
-  // the projection is good to ~1e-4 px, far below what bilinear colour can resolve.
-  const int splat = std::max(1, options.splat_px);
-  constexpr int kBlock = 256;
-  float bx[kBlock], by[kBlock], bz[kBlock], bu[kBlock], bv[kBlock], bd[kBlock];
-  auto project = [&](const Point7* points, size_t count, bool keep) {
+  // Pass 1 (eq. 5 / 9 with the full model, FastProjector::ProjectMany: vectorised, in blocks):
+  // project, and fill each depth buffer. Float math: the projection is good to ~1e-4 px, far
+  // below what bilinear colour can resolve. The cloud's points as arrays, or as points (keep:
+  // false for occluders, which are not coloured).
+  void Project(const float* x, const float* y, const float* z, size_t count) {
+    for (size_t start = 0; start < count; start += kBlock) {
+      const int m = static_cast<int>(std::min<size_t>(kBlock, count - start));
+      ProjectBlock(x + start, y + start, z + start, m, start, true);
+    }
+  }
+  void Project(const Point7* points, size_t count, bool keep) {
+    float bx[kBlock], by[kBlock], bz[kBlock];
     for (size_t start = 0; start < count; start += kBlock) {
       const int m = static_cast<int>(std::min<size_t>(kBlock, count - start));
       for (int k = 0; k < m; ++k) {
         const Point7& p = points[start + k];
         bx[k] = p.x, by[k] = p.y, bz[k] = p.z;
       }
-      for (size_t s = 0; s < n_sources; ++s) {
-        projectors[s].ProjectMany(bx, by, bz, m, bu, bv, bd);
-        const int w = zbuf[s].cols, h = zbuf[s].rows;
-        const float u_max = float(w - 1), v_max = float(h - 1);
-        float* const zb = zbuf[s].ptr<float>(0);  // continuous (created above)
-        Projected* out = keep ? proj[s].data() + start : nullptr;
-        for (int k = 0; k < m; ++k) {
-          const float u = bu[k], v = bv[k], zc = bd[k];
-          if (out) out[k].z = 0;
-          // Bilinear interpolation needs the pixel centres around (u, v): keep [0, w-1] x
-          // [0, h-1].
-          if (!(zc > 0 && u >= 0 && v >= 0 && u <= u_max && v <= v_max)) continue;
-          if (out) out[k] = {u, v, zc};
-          const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
-          if (splat == 1) {
-            const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? w : 0;
-            float* z00 = zb + size_t(v0) * w + u0;
-            z00[0] = std::min(z00[0], zc);
-            z00[du] = std::min(z00[du], zc);
-            z00[dv] = std::min(z00[dv], zc);
-            z00[dv + du] = std::min(z00[dv + du], zc);
-            continue;
-          }
-          const int u1 = std::min(w - 1, u0 + splat), v1 = std::min(h - 1, v0 + splat);
-          const int ua = std::max(0, u0 + 1 - splat), va = std::max(0, v0 + 1 - splat);
-          for (int vv = va; vv <= v1; ++vv) {
-            float* row = zb + size_t(vv) * w;
-            for (int uu = ua; uu <= u1; ++uu) row[uu] = std::min(row[uu], zc);
-          }
+      ProjectBlock(bx, by, bz, m, start, keep);
+    }
+  }
+
+  // Pass 2 for point i: each source in order (as calls one source at a time would):
+  // visibility, then certainty-weighted bilinear light.
+  void Colour(size_t i, Light* l) {
+    for (size_t s = 0; s < n_sources_; ++s) {
+      const Projection& pr = proj_[s];
+      if (passes_[s].channels == 3) {
+        passes_[s].Apply<3>(pr.u[i], pr.v[i], pr.z[i], l, counts_[s].data());
+      } else {
+        passes_[s].Apply<1>(pr.u[i], pr.v[i], pr.z[i], l, counts_[s].data());
+      }
+    }
+  }
+
+  std::vector<ColourStats> stats() const {
+    std::vector<ColourStats> stats(n_sources_);
+    for (size_t s = 0; s < n_sources_; ++s) {
+      stats[s].coloured = counts_[s][0];
+      stats[s].off_image = counts_[s][1];
+      stats[s].occluded = counts_[s][2];
+    }
+    return stats;
+  }
+
+ private:
+  // Per source: where each point lands, as arrays (pass 2 vectorises over them).
+  struct Projection {
+    std::vector<float> u, v, z;  // z = 0 (and u = v = 0): not in the image
+  };
+
+  void ProjectBlock(const float* bx, const float* by, const float* bz, int m, size_t start,
+                    bool keep) {
+    float bu[kBlock], bv[kBlock], bd[kBlock];
+    for (size_t s = 0; s < n_sources_; ++s) {
+      projectors_[s].ProjectMany(bx, by, bz, m, bu, bv, bd);
+      const int w = zbuf_[s].cols, h = zbuf_[s].rows;
+      const float u_max = float(w - 1), v_max = float(h - 1);
+      float* const zb = zbuf_[s].ptr<float>(0);  // continuous (created above)
+      float* out_u = keep ? proj_[s].u.data() + start : nullptr;
+      float* out_v = keep ? proj_[s].v.data() + start : nullptr;
+      float* out_z = keep ? proj_[s].z.data() + start : nullptr;
+      for (int k = 0; k < m; ++k) {
+        const float u = bu[k], v = bv[k], zc = bd[k];
+        // Bilinear interpolation needs the pixel centres around (u, v): keep [0, w-1] x
+        // [0, h-1].
+        const bool in = zc > 0 && u >= 0 && v >= 0 && u <= u_max && v <= v_max;
+        if (keep) out_u[k] = in ? u : 0, out_v[k] = in ? v : 0, out_z[k] = in ? zc : 0;
+        if (!in) continue;
+        const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
+        if (splat_ == 1) {
+          const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? w : 0;
+          float* z00 = zb + size_t(v0) * w + u0;
+          z00[0] = std::min(z00[0], zc);
+          z00[du] = std::min(z00[du], zc);
+          z00[dv] = std::min(z00[dv], zc);
+          z00[dv + du] = std::min(z00[dv + du], zc);
+          continue;
+        }
+        const int u1 = std::min(w - 1, u0 + splat_), v1 = std::min(h - 1, v0 + splat_);
+        const int ua = std::max(0, u0 + 1 - splat_), va = std::max(0, v0 + 1 - splat_);
+        for (int vv = va; vv <= v1; ++vv) {
+          float* row = zb + size_t(vv) * w;
+          for (int uu = ua; uu <= u1; ++uu) row[uu] = std::min(row[uu], zc);
         }
       }
     }
-  };
-  project(cloud->points.data(), n, true);
-  if (options.extra_occluders) {
-    project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
   }
 
-  // Pass 2, one read and write of the cloud: per point, each source in order (as calls one
-  // source at a time would): visibility, then certainty-weighted bilinear light.
-  std::vector<ColourPass> passes;
-  for (size_t s = 0; s < n_sources; ++s) {
-    const RadianceImage& radiance = *sources[s].radiance;
-    passes.push_back({zbuf[s].ptr<float>(0), zbuf[s].cols, zbuf[s].rows,
-                      1 + static_cast<float>(options.occlusion_rel),
-                      static_cast<float>(options.occlusion_m),
-                      static_cast<float>(sources[s].exposure_k), radiance.light.ptr<float>(0),
-                      radiance.light.step1(), radiance.certainty.ptr<float>(0),
-                      radiance.certainty.step1(), radiance.light.channels()});
+  size_t n_sources_;
+  int splat_;
+  std::vector<std::array<int, 3>> counts_;  // per source: coloured, off-image, occluded
+  Projection* proj_;
+  cv::Mat1f* zbuf_;
+  std::vector<FastProjector> projectors_;
+  std::vector<ColourPass> passes_;
+};
+
+}  // namespace
+
+std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources,
+                                        const ColourOptions& options, PointCloud7* cloud) {
+  const size_t n = cloud->points.size();
+  Registration reg(sources, options, n);
+  reg.Project(cloud->points.data(), n, true);
+  if (options.extra_occluders) {
+    reg.Project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
   }
   Point7* points = cloud->points.data();
   for (size_t i = 0; i < n; ++i) {
-    for (size_t s = 0; s < n_sources; ++s) {
-      if (passes[s].channels == 3) {
-        passes[s].Apply<3>(proj[s][i], points[i], &stats[s]);
-      } else {
-        passes[s].Apply<1>(proj[s][i], points[i], &stats[s]);
-      }
-    }
+    Light l = LightOf(points[i]);
+    reg.Colour(i, &l);
+    SetLight(l, &points[i]);
   }
-  return stats;
+  return reg.stats();
+}
+
+std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelRays& rays,
+                                             const Pose& ref_from_depth, uint16_t camera_id,
+                                             const BackProjectOptions& bp_options,
+                                             const std::vector<ColourSource>& sources,
+                                             const ColourOptions& options, PointCloud7* out,
+                                             std::vector<uint32_t>* pixel_of_point) {
+  const Eq4 eq4(depth, rays, ref_from_depth, bp_options);
+  const size_t n = eq4.Count();
+  // The positions and certainties as arrays, reused between calls: pass 1 reads them without
+  // gathering from the 44-byte points, and pass 2 writes each point once.
+  thread_local std::vector<float> x, y, z, c;
+  x.resize(n), y.resize(n), z.resize(n), c.resize(n);
+  if (pixel_of_point) pixel_of_point->resize(n);
+  uint32_t* next_pixel = pixel_of_point ? pixel_of_point->data() : nullptr;
+  size_t k = 0;
+  eq4.Emit([&](float px, float py, float pz, float certainty, size_t i) {
+    x[k] = px, y[k] = py, z[k] = pz, c[k] = certainty;
+    ++k;
+    if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
+  });
+  Registration reg(sources, options, n);
+  reg.Project(x.data(), y.data(), z.data(), n);
+  if (options.extra_occluders) {
+    reg.Project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
+  }
+  out->points.resize(n);
+  Point7* points = out->points.data();
+  const Point7 fresh;
+  const Light none = LightOf(fresh);
+  for (size_t i = 0; i < n; ++i) {
+    Light l = none;
+    reg.Colour(i, &l);
+    Point7* q = points + i;
+    WritePoint(fresh, x[i], y[i], z[i], c[i], camera_id, q);
+    SetLight(l, q);
+  }
+  return reg.stats();
 }
 
 ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,

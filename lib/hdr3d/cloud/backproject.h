@@ -109,4 +109,15 @@ struct ColourSource {
 std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources,
                                         const ColourOptions& options, PointCloud7* cloud);
 
+// BackProject into `out` followed by RegisterColour(sources, options, out): the same cloud and
+// statistics, bit for bit, in one pass that writes each point once instead of writing it,
+// reading it back to project it and reading and writing it again to colour it (the form for a
+// live loop; ~2x faster at VGA). Throws InputError as the two would.
+std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelRays& rays,
+                                             const Pose& ref_from_depth, uint16_t camera_id,
+                                             const BackProjectOptions& bp_options,
+                                             const std::vector<ColourSource>& sources,
+                                             const ColourOptions& options, PointCloud7* out,
+                                             std::vector<uint32_t>* pixel_of_point = nullptr);
+
 }  // namespace hdr3d
