@@ -298,6 +298,16 @@ TEST(RegisterColour, TwoCamerasComposeHdrLight) {
   EXPECT_LT(s.light_log_median_abs, 0.03);
 }
 
+// Every field of two points, bit for bit (not memcmp of the records: their padding is unspecified).
+bool SameBits(const Point7& a, const Point7& b) {
+  const float fa[9] = {a.x,       a.y,          a.z,         a.light_r,        a.light_g,
+                       a.light_b, a.exposure_k, a.certainty, a.light_certainty};
+  const float fb[9] = {b.x,       b.y,          b.z,         b.light_r,        b.light_g,
+                       b.light_b, b.exposure_k, b.certainty, b.light_certainty};
+  return std::memcmp(fa, fb, sizeof fa) == 0 && a.camera_id == b.camera_id && a.red == b.red &&
+         a.green == b.green && a.blue == b.blue;
+}
+
 // Several sources in one call: the same bits as one call per source in order (with extra
 // occluders and a grey source among them), and the same statistics.
 TEST(RegisterColour, SeveralSourcesAtOnceEqualOneCallPerSource) {
@@ -331,20 +341,12 @@ TEST(RegisterColour, SeveralSourcesAtOnceEqualOneCallPerSource) {
   EXPECT_GT(stats[1].coloured, 10000u);
   EXPECT_GT(stats[1].occluded + stats[1].off_image, 1000u);
   ASSERT_EQ(at_once.size(), one_by_one.size());
-  EXPECT_EQ(
-      std::memcmp(at_once.points.data(), one_by_one.points.data(), at_once.size() * sizeof(Point7)),
-      0);
+  size_t differ = 0;
+  for (size_t i = 0; i < at_once.size(); ++i) {
+    differ += !SameBits(at_once.points[i], one_by_one.points[i]);
+  }
+  EXPECT_EQ(differ, 0u);
   EXPECT_THROW(RegisterColour({{&grey, 1, nullptr, Pose::Identity()}}, o, &at_once), InputError);
-}
-
-// Every field of two points, bit for bit (not memcmp of the records: their padding is unspecified).
-bool SameBits(const Point7& a, const Point7& b) {
-  const float fa[9] = {a.x,       a.y,          a.z,         a.light_r,        a.light_g,
-                       a.light_b, a.exposure_k, a.certainty, a.light_certainty};
-  const float fb[9] = {b.x,       b.y,          b.z,         b.light_r,        b.light_g,
-                       b.light_b, b.exposure_k, b.certainty, b.light_certainty};
-  return std::memcmp(fa, fb, sizeof fa) == 0 && a.camera_id == b.camera_id && a.red == b.red &&
-         a.green == b.green && a.blue == b.blue;
 }
 
 // The fused pass: the same points, pixels and statistics as BackProject then RegisterColour, for
@@ -372,8 +374,7 @@ TEST(BackProjectColoured, EqualsBackProjectThenRegisterColour) {
     PointCloud7 expected;
     BackProject(p.depth[c], rays, cam.ref_from_depth, c, range, &expected, &pixels);
     const std::vector<ColourStats> expected_stats = RegisterColour(sources, o, &expected);
-    PointCloud7 fused;
-    fused.points.resize(7);  // reused memory: overwritten, not appended to
+    PointCloud7 fused = p.cloud[1 - c];  // reused memory: overwritten, not appended to
     const std::vector<ColourStats> stats = BackProjectColoured(
         p.depth[c], rays, cam.ref_from_depth, c, range, sources, o, &fused, &fused_pixels);
     ASSERT_EQ(fused.size(), expected.size()) << c;
@@ -397,10 +398,201 @@ TEST(BackProjectColoured, EqualsBackProjectThenRegisterColour) {
     EXPECT_GT(stats[1].coloured, 10000u) << c;
     EXPECT_GT(stats[1 - c].occluded + stats[1 - c].off_image, 100u) << c;  // both paths taken
   }
-  PointCloud7 out;
-  EXPECT_THROW(BackProjectColoured(p.depth[0], PixelRays(p.rig.cameras[1].depth), Pose::Identity(),
-                                   0, {}, {{&grey, 1, nullptr, Pose::Identity()}}, {}, &out),
-               InputError);
+  // Occluders that are the output itself: in the two-call form, the new cloud.
+  {
+    const RigCamera& cam = p.rig.cameras[0];
+    const PixelRays rays(cam.depth);
+    PointCloud7 expected, fused = p.cloud[1];
+    ColourOptions o;
+    o.extra_occluders = &expected;
+    BackProject(p.depth[0], rays, cam.ref_from_depth, 0, {}, &expected);
+    RegisterColour(sources, o, &expected);
+    o.extra_occluders = &fused;
+    BackProjectColoured(p.depth[0], rays, cam.ref_from_depth, 0, {}, sources, o, &fused);
+    ASSERT_EQ(fused.size(), expected.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < fused.size(); ++i)
+      differ += !SameBits(fused.points[i], expected.points[i]);
+    EXPECT_EQ(differ, 0u);
+  }
+  // A bad source: InputError, and neither output touched.
+  PointCloud7 out = p.cloud[1];
+  std::vector<uint32_t> pixels = {5, 6};
+  EXPECT_THROW(
+      BackProjectColoured(p.depth[0], PixelRays(p.rig.cameras[0].depth), Pose::Identity(), 0, {},
+                          {{&grey, 1, nullptr, Pose::Identity()}}, {}, &out, &pixels),
+      InputError);
+  EXPECT_EQ(out.size(), p.cloud[1].size());
+  EXPECT_TRUE(SameBits(out.points[0], p.cloud[1].points[0]));
+  EXPECT_EQ(pixels, (std::vector<uint32_t>{5, 6}));
+}
+
+// RegisterColour for one source written plainly from its documentation, per point and per
+// channel (as it was first implemented): the reference for the library's passes.
+ColourStats PlainRegisterColour(const RadianceImage& radiance, double exposure_k,
+                                const CameraModel& colour, const Pose& colour_from_ref,
+                                const ColourOptions& o, PointCloud7* cloud) {
+  const int w = colour.width(), h = colour.height(), ch = radiance.light.channels();
+  const FastProjector projector(colour, colour_from_ref);
+  cv::Mat1f zb(h, w, std::numeric_limits<float>::infinity());
+  struct Landing {
+    bool in;
+    float u, v, z;
+  };
+  std::vector<Landing> landing;
+  auto project = [&](const PointCloud7& c, bool keep) {
+    for (const Point7& p : c.points) {
+      float u = 0, v = 0, z = 0;
+      const bool front = projector.Project(p.x, p.y, p.z, &u, &v, &z);
+      const bool in = front && z > 0 && u >= 0 && v >= 0 && u <= w - 1 && v <= h - 1;
+      if (keep) landing.push_back({in, u, v, z});
+      if (!in) continue;
+      const int u0 = int(u), v0 = int(v), s = std::max(1, o.splat_px);
+      for (int vv = std::max(0, v0 + 1 - s); vv <= std::min(h - 1, v0 + s); ++vv) {
+        for (int uu = std::max(0, u0 + 1 - s); uu <= std::min(w - 1, u0 + s); ++uu) {
+          zb(vv, uu) = std::min(zb(vv, uu), z);
+        }
+      }
+    }
+  };
+  project(*cloud, true);
+  if (o.extra_occluders) project(*o.extra_occluders, false);
+  ColourStats stats;
+  const float k = float(exposure_k), rel = 1 + float(o.occlusion_rel), tol = float(o.occlusion_m);
+  for (size_t i = 0; i < cloud->size(); ++i) {
+    Point7& p = cloud->points[i];
+    const Landing& l = landing[i];
+    if (!l.in) {
+      ++stats.off_image;
+      continue;
+    }
+    if (l.z > zb(int(l.v + 0.5f), int(l.u + 0.5f)) * rel + tol) {
+      ++stats.occluded;
+      continue;
+    }
+    ++stats.coloured;
+    const int u0 = int(l.u), v0 = int(l.v);
+    const int u1 = u0 + 1 < w ? u0 + 1 : u0, v1 = v0 + 1 < h ? v0 + 1 : v0;
+    const float fu = l.u - u0, fv = l.v - v0;
+    const float wt[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
+    const int tu[4] = {u0, u1, u0, u1}, tv[4] = {v0, v0, v1, v1};
+    float cs[4], sum_c = 0;
+    for (int t = 0; t < 4; ++t) cs[t] = radiance.certainty(tv[t], tu[t]) * wt[t];
+    sum_c = cs[0] + cs[1] + cs[2] + cs[3];
+    auto tap = [&](int t, int c) {
+      return radiance.light.ptr<float>(tv[t])[tu[t] * ch + (ch == 3 ? c : 0)];
+    };
+    const float c0 = p.light_certainty;
+    float q[3];  // B, G, R
+    if (sum_c > 0) {
+      for (int c = 0; c < 3; ++c) {
+        q[c] = cs[0] * tap(0, c) + cs[1] * tap(1, c) + cs[2] * tap(2, c) + cs[3] * tap(3, c);
+      }
+      const float inv = 1 / (c0 + sum_c);
+      p.light_r = (c0 * p.light_r + q[2]) * inv;
+      p.light_g = (c0 * p.light_g + q[1]) * inv;
+      p.light_b = (c0 * p.light_b + q[0]) * inv;
+      p.exposure_k = (c0 * p.exposure_k + sum_c * k) * inv;
+      p.light_certainty = c0 + sum_c;
+    } else if (c0 == 0) {
+      for (int c = 0; c < 3; ++c) {
+        q[c] = wt[0] * tap(0, c) + wt[1] * tap(1, c) + wt[2] * tap(2, c) + wt[3] * tap(3, c);
+      }
+      const bool first = p.light_r == 0 && p.light_g == 0 && p.light_b == 0;
+      p.light_r = std::max(p.light_r, q[2]);
+      p.light_g = std::max(p.light_g, q[1]);
+      p.light_b = std::max(p.light_b, q[0]);
+      if (first) p.exposure_k = k;
+    }
+  }
+  return stats;
+}
+
+// The library's colour registration (both forms) against the plain reference, bit for bit, on
+// a small distorted colour camera: points that land on the last row and column and the last
+// pixel, off the image, behind the camera and behind one another; taps of zero certainty
+// (certain, partly and wholly uncertain samples); a 3-channel light image that is a view into a
+// larger one (rows not contiguous) and a grey one; a second source fusing into the first's light.
+TEST(RegisterColour, EqualsAPlainReference) {
+  const int w = 40, h = 30;
+  const CameraModel colour({36, 37, 0.5, 19.3, 14.6, w, h}, {0.08, -0.03, 0.002, -0.001, 0.01});
+  const Pose colour_from_ref{
+      Eigen::AngleAxisd(0.05, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix(),
+      Eigen::Vector3d(0.02, -0.01, 0.03)};
+  cv::RNG rng(11);
+  cv::Mat3f parent(h + 6, w + 9);
+  rng.fill(parent, cv::RNG::UNIFORM, 0.0, 2.0);
+  RadianceImage rgb, grey;
+  rgb.light = parent(cv::Rect(5, 3, w, h));
+  ASSERT_FALSE(rgb.light.isContinuous());
+  rgb.certainty.create(h, w);
+  rng.fill(rgb.certainty, cv::RNG::UNIFORM, 0.0, 1.0);
+  rgb.certainty.setTo(0, rgb.certainty < 0.3);    // ~30% of pixels with no certainty
+  rgb.certainty(cv::Rect(10, 8, 6, 5)).setTo(0);  // a patch where no tap is certain
+  cv::cvtColor(rgb.light, grey.light, cv::COLOR_BGR2GRAY);
+  grey.certainty = rgb.certainty.clone();
+  rng.fill(grey.certainty, cv::RNG::UNIFORM, 0.0, 1.0);
+  grey.certainty.setTo(0, grey.certainty < 0.5);
+  grey.certainty(cv::Rect(10, 8, 6, 5)).setTo(0);
+
+  // Points: a surface 2 m away seen through the whole image and a little beyond it, 1 in 40
+  // scattered in depth instead (hiding the surface or hidden by it), 2% behind the camera;
+  // plus points placed to land exactly on the last column, the last row and the last pixel.
+  PointCloud7 cloud;
+  const Pose ref_from_colour = colour_from_ref.Inverse();
+  for (int i = 0; i < 6000; ++i) {
+    Point7 p;
+    const double z = i % 50 == 0 ? -0.5 : i % 40 == 1 ? rng.uniform(0.6, 3.0) : 2.0;
+    const Eigen::Vector3d c(rng.uniform(-0.6, 0.6) * z, rng.uniform(-0.44, 0.44) * z, z);
+    const Eigen::Vector3d r = ref_from_colour * c;
+    p.x = float(r.x()), p.y = float(r.y()), p.z = float(r.z());
+    p.certainty = 1;
+    cloud.points.push_back(p);
+  }
+  for (const Eigen::Vector2d& px : {Eigen::Vector2d(w - 1, 7.3), Eigen::Vector2d(12.6, h - 1),
+                                    Eigen::Vector2d(w - 1, h - 1), Eigen::Vector2d(0, 0)}) {
+    Eigen::Vector3d ray;
+    ASSERT_TRUE(colour.Unproject(px, &ray));
+    for (double z : {0.7, 1.3, 2.9}) {
+      const Eigen::Vector3d r = ref_from_colour * (z * ray);
+      Point7 p;
+      p.x = float(r.x()), p.y = float(r.y()), p.z = float(r.z());
+      p.certainty = 1;
+      cloud.points.push_back(p);
+    }
+  }
+  ColourOptions o;
+  o.occlusion_rel = 0.01, o.occlusion_m = 0.005;
+  for (int splat : {1, 2}) {
+    o.splat_px = splat;
+    PointCloud7 plain = cloud, one_call = cloud;
+    const ColourStats s0 = PlainRegisterColour(rgb, 0.5, colour, colour_from_ref, o, &plain);
+    const ColourStats s1 = PlainRegisterColour(grey, 0.25, colour, colour_from_ref, o, &plain);
+    const std::vector<ColourStats> s = RegisterColour(
+        {{&rgb, 0.5, &colour, colour_from_ref}, {&grey, 0.25, &colour, colour_from_ref}}, o,
+        &one_call);
+    std::printf("splat %d: coloured / off-image / occluded %zu/%zu/%zu, then %zu/%zu/%zu\n", splat,
+                s0.coloured, s0.off_image, s0.occluded, s1.coloured, s1.off_image, s1.occluded);
+    EXPECT_GT(s0.occluded, 500u);
+    EXPECT_GT(s0.off_image, 500u);
+    size_t certain = 0, bound = 0, none = 0;
+    for (const Point7& p : plain.points) {
+      certain += p.light_certainty > 0;
+      bound += p.light_certainty == 0 && p.light_r > 0;
+      none += p.light_certainty == 0 && p.light_r == 0;
+    }
+    EXPECT_GT(certain, 500u);
+    EXPECT_GT(bound, 10u);  // the uncertain patch: the brighter-bound branch
+    ASSERT_EQ(s.size(), 2u);
+    EXPECT_EQ(s[0].coloured, s0.coloured);
+    EXPECT_EQ(s[0].off_image, s0.off_image);
+    EXPECT_EQ(s[0].occluded, s0.occluded);
+    EXPECT_EQ(s[1].coloured, s1.coloured);
+    size_t differ = 0;
+    for (size_t i = 0; i < cloud.size(); ++i)
+      differ += !SameBits(one_call.points[i], plain.points[i]);
+    EXPECT_EQ(differ, 0u) << "splat " << splat;
+  }
 }
 
 // Which points of the two inputs took part in a fusion: base points whose certainty grew, and

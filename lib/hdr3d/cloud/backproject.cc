@@ -10,7 +10,6 @@
 
 #include "hdr3d/camera/fast_projector.h"
 #include "hdr3d/core/error.h"
-#include "hdr3d/core/target_clones.h"
 
 namespace hdr3d {
 
@@ -156,7 +155,8 @@ namespace {
 
 constexpr int kBlock = 256;
 
-// Four floats in one SSE register (GCC/Clang vector extension; plain scalar code elsewhere).
+// Four floats in one SSE register (GCC / Clang vector extension: one vector operation on x86,
+// lowered to scalar operations on targets without 16-byte vectors).
 typedef float Vec4 __attribute__((vector_size(16)));
 
 // A point's light as pass 2 of RegisterColour fuses it: [light_r, light_g, light_b, exposure_k]
@@ -172,12 +172,13 @@ static_assert(offsetof(Point7, light_g) == offsetof(Point7, light_r) + 4 &&
 
 inline Light LightOf(const Point7& p) {
   Light l;
-  std::memcpy(&l.rgbk, &p.light_r, sizeof l.rgbk);
+  std::memcpy(&l.rgbk, reinterpret_cast<const char*>(&p) + offsetof(Point7, light_r),
+              sizeof l.rgbk);
   l.certainty = p.light_certainty;
   return l;
 }
 inline void SetLight(const Light& l, Point7* p) {
-  std::memcpy(&p->light_r, &l.rgbk, sizeof l.rgbk);
+  std::memcpy(reinterpret_cast<char*>(p) + offsetof(Point7, light_r), &l.rgbk, sizeof l.rgbk);
   p->light_certainty = l.certainty;
 }
 
@@ -187,16 +188,16 @@ struct ColourPass {
   int w, h;
   float rel, abs_tol, k_sample;
   const float* light;
-  int light_stride;
-  int light_end;  // one past the last float of the light image
+  ptrdiff_t light_stride;
+  ptrdiff_t light_end;  // one past the last float of the light image
   const float* cert;
-  int cert_stride;
+  ptrdiff_t cert_stride;
   int channels;
 
   // The light at a tap as [B, G, R, -] (one load; the fourth lane is the next pixel's, unused),
   // or [g, g, g, g] for a grey image.
   template <int CH>
-  Vec4 Tap(int t) const {
+  Vec4 Tap(ptrdiff_t t) const {
     if (CH == 1) return Vec4{light[t], light[t], light[t], light[t]};
     if (t + 4 <= light_end) {
       Vec4 v;
@@ -212,7 +213,7 @@ struct ColourPass {
   // counts: [0] coloured, [1] off-image, [2] occluded.
   template <int CH>
   __attribute__((always_inline)) void Apply(float u, float v, float z, Light* l,
-                                            int counts[3]) const {
+                                            size_t counts[3]) const {
     if (!(z > 0)) {
       ++counts[1];
       return;
@@ -232,8 +233,8 @@ struct ColourPass {
     const float* c_row1 = c_row0 + dv * cert_stride;
     const float cs0 = c_row0[0] * w0, cs1 = c_row0[du] * w1, cs2 = c_row1[0] * w2,
                 cs3 = c_row1[du] * w3;
-    const int t0 = v0 * light_stride + u0 * CH, t2 = t0 + dv * light_stride;
-    const int t1 = t0 + du * CH, t3 = t2 + du * CH;
+    const ptrdiff_t t0 = v0 * light_stride + u0 * CH, t2 = t0 + dv * light_stride;
+    const ptrdiff_t t1 = t0 + du * CH, t3 = t2 + du * CH;
     const float sum_c = cs0 + cs1 + cs2 + cs3;
     ++counts[0];
     const float c0 = l->certainty;
@@ -301,15 +302,15 @@ class Registration {
       zbuf[s].setTo(std::numeric_limits<float>::infinity());
       projectors_.emplace_back(colour, sources[s].colour_from_ref);
       const RadianceImage& radiance = *sources[s].radiance;
-      passes_.push_back({zbuf[s].ptr<float>(0), zbuf[s].cols, zbuf[s].rows,
-                         1 + static_cast<float>(options.occlusion_rel),
-                         static_cast<float>(options.occlusion_m),
-                         static_cast<float>(sources[s].exposure_k), radiance.light.ptr<float>(0),
-                         static_cast<int>(radiance.light.step1()),
-                         static_cast<int>((radiance.light.rows - 1) * radiance.light.step1() +
-                                          radiance.light.cols * radiance.light.channels()),
-                         radiance.certainty.ptr<float>(0),
-                         static_cast<int>(radiance.certainty.step1()), radiance.light.channels()});
+      passes_.push_back(
+          {zbuf[s].ptr<float>(0), zbuf[s].cols, zbuf[s].rows,
+           1 + static_cast<float>(options.occlusion_rel), static_cast<float>(options.occlusion_m),
+           static_cast<float>(sources[s].exposure_k), radiance.light.ptr<float>(0),
+           static_cast<ptrdiff_t>(radiance.light.step1()),
+           static_cast<ptrdiff_t>((radiance.light.rows - 1) * radiance.light.step1() +
+                                  radiance.light.cols * radiance.light.channels()),
+           radiance.certainty.ptr<float>(0), static_cast<ptrdiff_t>(radiance.certainty.step1()),
+           radiance.light.channels()});
     }
   }
 
@@ -404,7 +405,7 @@ class Registration {
 
   size_t n_sources_;
   int splat_;
-  std::vector<std::array<int, 3>> counts_;  // per source: coloured, off-image, occluded
+  std::vector<std::array<size_t, 3>> counts_;  // per source: coloured, off-image, occluded
   Projection* proj_;
   cv::Mat1f* zbuf_;
   std::vector<FastProjector> projectors_;
@@ -440,6 +441,9 @@ std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelR
   const size_t n = eq4.Count();
   // The positions and certainties as arrays, reused between calls: pass 1 reads them without
   // gathering from the 44-byte points, and pass 2 writes each point once.
+  // The sources are checked (Registration) before anything is written: on a throw, `out` and
+  // `pixel_of_point` are unchanged.
+  Registration reg(sources, options, n);
   thread_local std::vector<float> x, y, z, c;
   x.resize(n), y.resize(n), z.resize(n), c.resize(n);
   if (pixel_of_point) pixel_of_point->resize(n);
@@ -450,9 +454,10 @@ std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelR
     ++k;
     if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
   });
-  Registration reg(sources, options, n);
   reg.Project(x.data(), y.data(), z.data(), n);
-  if (options.extra_occluders) {
+  // Occluders that are `out` itself stand, in the two-call form, for the new cloud, whose points
+  // are in the depth buffers already (projecting them again changes nothing).
+  if (options.extra_occluders && options.extra_occluders != out) {
     reg.Project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
   }
   out->points.resize(n);
