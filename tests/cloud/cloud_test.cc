@@ -1014,50 +1014,64 @@ TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {
 }
 
 // Against the reference, Open3D's registration_colored_icp (tests/peers/coloured_icp_open3d.py,
-// skipped without python3-open3d), on the same drifted clouds with the true depth: both restore
-// the pose, and ours is at least as close.
+// skipped without python3-open3d), on the same drifted clouds, with the true depth and with
+// simulated Kinect depth: with the true depth both restore the pose, and ours is at least as
+// close; with Kinect depth (whose two clouds disagree by millimetres even at the true pose)
+// neither restores it exactly, and ours is no further off than the reference.
 TEST(ColouredIcp, AgreesWithOpen3dsColouredIcp) {
   const FullPair& pair = SharedFullPair();
   Pose drift;
   drift.rotation = Eigen::AngleAxisd(0.8 * M_PI / 180, Eigen::Vector3d(0.3, 1, -0.2).normalized())
                        .toRotationMatrix();
   drift.translation = Eigen::Vector3d(0.02, -0.01, 0.015);
-  PointCloud7 target = pair.exact[0], moved = pair.exact[1];
-  TransformCloud(drift, &moved);
-  AssignDisplayColours(&target);  // Open3D reads the 8-bit display colours
-  AssignDisplayColours(&moved);
-  test::ScratchDir dir;
-  WritePly(dir / "target.ply", target);
-  WritePly(dir / "source.ply", moved);
-  const std::string cmd = "/usr/bin/python3 " + std::string(HDR3D_SOURCE_DIR) +
-                          "/tests/peers/coloured_icp_open3d.py " + (dir / "target.ply") + " " +
-                          (dir / "source.ply") + " 0.05";
-  const int status = std::system((cmd + " > " + (dir / "peer.txt") + " 2>&1").c_str());
-  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  const std::string said = test::ReadText(dir / "peer.txt");
-  if (code == 77) GTEST_SKIP() << "Open3D not installed: " << said;
-  ASSERT_EQ(code, 0) << said;
-  std::istringstream in(said);
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) ASSERT_TRUE(in >> m(r, c)) << said;
-  auto error = [&](const Pose& estimate, double* angle_deg, double* shift_m) {
-    const Pose residual = estimate * drift;
-    *angle_deg = Eigen::AngleAxisd(residual.rotation).angle() * 180 / M_PI;
-    *shift_m = residual.translation.norm();
-  };
-  IcpOptions o;
-  o.depth_model = &pair.model;
-  const IcpResult ours = RefineColouredIcp(target, moved, o);
-  double a_ours, t_ours, a_o3d, t_o3d;
-  error(ours.target_from_source, &a_ours, &t_ours);
-  error(Pose::FromMatrix(m), &a_o3d, &t_o3d);
-  std::printf("coloured ICP, residual drift: hdr3d %.4f deg %.3f mm, Open3D %.4f deg %.3f mm\n",
-              a_ours, 1e3 * t_ours, a_o3d, 1e3 * t_o3d);
-  EXPECT_LT(a_o3d, 0.1);  // the reference works on this data
-  EXPECT_LT(t_o3d, 0.005);
-  EXPECT_LE(a_ours, a_o3d + 0.005);
-  EXPECT_LE(t_ours, t_o3d + 0.0005);
+  for (int noisy = 0; noisy < 2; ++noisy) {
+    PointCloud7 target = noisy ? pair.noisy[0] : pair.exact[0];
+    PointCloud7 moved = noisy ? pair.noisy[1] : pair.exact[1];
+    TransformCloud(drift, &moved);
+    AssignDisplayColours(&target);  // Open3D reads the 8-bit display colours
+    AssignDisplayColours(&moved);
+    test::ScratchDir dir;
+    WritePly(dir / "target.ply", target);
+    WritePly(dir / "source.ply", moved);
+    const std::string cmd = "/usr/bin/python3 " + std::string(HDR3D_SOURCE_DIR) +
+                            "/tests/peers/coloured_icp_open3d.py " + (dir / "target.ply") + " " +
+                            (dir / "source.ply") + " 0.05";
+    const int status = std::system((cmd + " > " + (dir / "peer.txt") + " 2>&1").c_str());
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    const std::string said = test::ReadText(dir / "peer.txt");
+    if (code == 77) GTEST_SKIP() << "Open3D not installed: " << said;
+    ASSERT_EQ(code, 0) << said;
+    std::istringstream in(said);
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) ASSERT_TRUE(in >> m(r, c)) << said;
+    auto error = [&](const Pose& estimate, double* angle_deg, double* shift_m) {
+      const Pose residual = estimate * drift;
+      *angle_deg = Eigen::AngleAxisd(residual.rotation).angle() * 180 / M_PI;
+      *shift_m = residual.translation.norm();
+    };
+    IcpOptions o;
+    o.depth_model = &pair.model;
+    const IcpResult ours = RefineColouredIcp(target, moved, o);
+    double a_ours, t_ours, a_o3d, t_o3d;
+    error(ours.target_from_source, &a_ours, &t_ours);
+    error(Pose::FromMatrix(m), &a_o3d, &t_o3d);
+    std::printf(
+        "coloured ICP, %s depth, residual drift: hdr3d %.4f deg %.3f mm, Open3D %.4f deg %.3f "
+        "mm\n",
+        noisy ? "Kinect" : "true", a_ours, 1e3 * t_ours, a_o3d, 1e3 * t_o3d);
+    if (!noisy) {
+      EXPECT_LT(a_o3d, 0.1);  // the reference works on this data
+      EXPECT_LT(t_o3d, 0.005);
+      EXPECT_LE(a_ours, a_o3d + 0.005);
+      EXPECT_LE(t_ours, t_o3d + 0.0005);
+    } else {
+      // Measured: hdr3d 0.13 deg 5.7 mm, Open3D 0.53 deg 22 mm (it has no uncertainty
+      // weighting, and its 5 mm voxels merge the disparity layers).
+      EXPECT_LE(a_ours, a_o3d);
+      EXPECT_LE(t_ours, t_o3d);
+    }
+  }
 }
 
 TEST(ColouredIcp, RejectsBadOptions) {
