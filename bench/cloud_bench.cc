@@ -79,7 +79,9 @@ void BM_BackProjectAndColourVga(benchmark::State& state) {
 }
 BENCHMARK(BM_BackProjectAndColourVga)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The same result in one pass (BackProjectColoured): what a live loop calls.
+// The same result in one pass (BackProjectColoured): what a live loop calls. Open3D's
+// create_from_rgbd_image on a frame of as many points, for reference (no distortion, colour
+// registration or occlusion test): bench/peers/open3d_create_from_rgbd.py.
 void BM_BackProjectColouredVga(benchmark::State& state) {
   const Clouds& c = Shared();
   const std::vector<ColourSource> sources = {
@@ -157,17 +159,21 @@ struct Packed {
     return false;
   }
 };
+using RefTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>, Packed,
+                                        3, uint32_t>;
+Packed PackedOf(const PointCloud7& cloud) {
+  Packed a;
+  for (const Point7& p : cloud.points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
+  return a;
+}
 
 void BM_NanoflannRadiusSearchOnly(benchmark::State& state) {
   const Clouds& c = Shared();
-  Packed a;
-  for (const Point7& p : c.cloud[0].points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
-  using Tree =
-      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>,
-                                          Packed, 3, uint32_t>;
+  const Packed a = PackedOf(c.cloud[0]);
   size_t found = 0;
   for (auto _ : state) {
-    Tree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    RefTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree.buildIndex();
     std::vector<std::pair<uint32_t, float>> matches;
     found = 0;
@@ -186,13 +192,9 @@ BENCHMARK(BM_NanoflannRadiusSearchOnly)->Unit(benchmark::kMillisecond)->UseRealT
 // A within 2 cm, the tree built beforehand.
 void BM_NanoflannBuildOnly(benchmark::State& state) {
   const Clouds& c = Shared();
-  Packed a;
-  for (const Point7& p : c.cloud[0].points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
-  using Tree =
-      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>,
-                                          Packed, 3, uint32_t>;
+  const Packed a = PackedOf(c.cloud[0]);
   for (auto _ : state) {
-    Tree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    RefTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
     tree.buildIndex();
     benchmark::DoNotOptimize(tree.vAcc.data());
   }
@@ -201,12 +203,8 @@ BENCHMARK(BM_NanoflannBuildOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_NanoflannKnn4SearchOnly(benchmark::State& state) {
   const Clouds& c = Shared();
-  Packed a;
-  for (const Point7& p : c.cloud[0].points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
-  using Tree =
-      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>,
-                                          Packed, 3, uint32_t>;
-  Tree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const Packed a = PackedOf(c.cloud[0]);
+  RefTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
   uint32_t idx[4];
   float d2[4];

@@ -224,6 +224,11 @@ inline void CheckYamlShape(const std::string& text, const std::string& source) {
     }
     in_header = false;
     if (first == 0 && line.compare(0, 3, "...") == 0 && seen_key) {
+      // OpenCV's parser loops forever on some text after '...' on its line (found by fuzzing:
+      // "...-: 3").
+      if (line.find_first_not_of(' ', 3) != std::string::npos) {
+        fail(number, "nothing may follow '...' on its line");
+      }
       ended = true;
       continue;
     }
