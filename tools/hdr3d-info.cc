@@ -95,6 +95,7 @@ std::string Describe(const std::string& path, json* info) {
       s << "hdr3d-oni-frames v1, camera " << log.camera << ", " << log.streams.size()
         << " stream(s), " << frames << " frame(s)";
     } else {
+      CheckYamlText(text, path);  // a malformed file: say where
       throw InputError(path, "format",
                        "not a hdr3d YAML file (need format: hdr3d-rig, hdr3d-response, "
                        "hdr3d-depth-model, hdr3d-virtual-camera, hdr3d-scene, hdr3d-frame, "

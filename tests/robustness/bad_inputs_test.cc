@@ -449,6 +449,11 @@ TEST(BadInputs, Info) {
       cases.push_back({"{G}/rig.yaml " + f.file, 2, f.file, exr ? "EXR" : f.reason, f.need});
     }
   }
+  // A YAML file of a shape the readers refuse (tab indentation): the line and the reason, not
+  // just "not a hdr3d YAML file".
+  const std::string tabs =
+      std::string(HDR3D_SOURCE_DIR) + "/tests/bad-inputs/rig_yaml/tab-indentation.yaml";
+  cases.push_back({tabs, 2, tabs, "line 7: a line at column 0 must start a top-level key"});
   cases.push_back({"{B}/empty.pcd", 2, "{B}/empty.pcd", "not a PCD file"});
   cases.push_back({"{B}/magic.pcd", 2, "{B}/magic.pcd", "PCD"});
   cases.push_back({"{B}/dir.pcd", 2, "{B}/dir.pcd", "directory"});

@@ -183,6 +183,10 @@ void WriteVirtualCameraYaml(const std::string& path, const VirtualCamera& camera
   WriteFileAtomically(path, FormatVirtualCameraYaml(camera));
 }
 
+void CheckYamlText(const std::string& text, const std::string& source) {
+  CheckYamlShape(text, source);
+}
+
 std::string SniffYamlFormat(const std::string& text) {
   try {
     CheckYamlShape(text, "");  // OpenCV's parser can hang on other shapes (yaml_detail.h)

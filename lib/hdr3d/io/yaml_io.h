@@ -39,5 +39,9 @@ std::string FormatVirtualCameraYaml(const VirtualCamera& camera);
 // The value of the top-level `format` key of a hdr3d YAML text ("hdr3d-rig", ...), or "" when
 // the text is not a hdr3d YAML file. Never throws.
 std::string SniffYamlFormat(const std::string& text);
+// Throws InputError naming `source` and the line when `text` is not of the shape every hdr3d
+// YAML reader requires before OpenCV sees it (docs/robustness.md): the reason SniffYamlFormat
+// found no format, for a file that has one.
+void CheckYamlText(const std::string& text, const std::string& source);
 
 }  // namespace hdr3d
