@@ -119,42 +119,6 @@ class Eq4 {
   bool identity_;
 };
 
-// Writes a back-projected point: position and certainty, the rest from `fresh` (a
-// default-constructed point: no light) but for the camera id.
-inline void WritePoint(const Point7& fresh, float x, float y, float z, float certainty,
-                       uint16_t camera_id, Point7* q) {
-  q->x = x, q->y = y, q->z = z;
-  q->light_r = fresh.light_r, q->light_g = fresh.light_g, q->light_b = fresh.light_b;
-  q->exposure_k = fresh.exposure_k;
-  q->certainty = certainty;
-  q->light_certainty = fresh.light_certainty;
-  q->camera_id = camera_id;
-  q->red = fresh.red, q->green = fresh.green, q->blue = fresh.blue;
-}
-
-}  // namespace
-
-void BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_from_depth,
-                 uint16_t camera_id, const BackProjectOptions& options, PointCloud7* out,
-                 std::vector<uint32_t>* pixel_of_point) {
-  const Eq4 eq4(depth, rays, ref_from_depth, options);
-  const size_t count = eq4.Count();
-  out->points.resize(count);
-  Point7* next = out->points.data();
-  if (pixel_of_point) pixel_of_point->resize(count);
-  uint32_t* next_pixel = pixel_of_point ? pixel_of_point->data() : nullptr;
-  const Point7 fresh;
-  eq4.Emit([&](float x, float y, float z, float certainty, size_t i) {
-    // Field by field: a copy of a Point7 assembled on the stack costs a store-forwarding stall.
-    WritePoint(fresh, x, y, z, certainty, camera_id, next++);
-    if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
-  });
-}
-
-namespace {
-
-constexpr int kBlock = 256;
-
 // Four floats in one SSE register (GCC / Clang vector extension: one vector operation on x86,
 // lowered to scalar operations on targets without 16-byte vectors).
 typedef float Vec4 __attribute__((vector_size(16)));
@@ -181,6 +145,43 @@ inline void SetLight(const Light& l, Point7* p) {
   std::memcpy(reinterpret_cast<char*>(p) + offsetof(Point7, light_r), &l.rgbk, sizeof l.rgbk);
   p->light_certainty = l.certainty;
 }
+
+// A default-constructed point, and its light (none).
+const Point7 kFreshPoint;
+const Light kNoLight = LightOf(kFreshPoint);
+
+// Writes a back-projected point, every field once (field by field: a copy of a Point7 assembled
+// on the stack costs a store-forwarding stall): position, certainty, camera id, `light`, and a
+// default point's display colour.
+inline void WritePoint(float x, float y, float z, float certainty, uint16_t camera_id,
+                       const Light& light, Point7* q) {
+  q->x = x, q->y = y, q->z = z;
+  SetLight(light, q);
+  q->certainty = certainty;
+  q->camera_id = camera_id;
+  q->red = kFreshPoint.red, q->green = kFreshPoint.green, q->blue = kFreshPoint.blue;
+}
+
+}  // namespace
+
+void BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_from_depth,
+                 uint16_t camera_id, const BackProjectOptions& options, PointCloud7* out,
+                 std::vector<uint32_t>* pixel_of_point) {
+  const Eq4 eq4(depth, rays, ref_from_depth, options);
+  const size_t count = eq4.Count();
+  out->points.resize(count);
+  Point7* next = out->points.data();
+  if (pixel_of_point) pixel_of_point->resize(count);
+  uint32_t* next_pixel = pixel_of_point ? pixel_of_point->data() : nullptr;
+  eq4.Emit([&](float x, float y, float z, float certainty, size_t i) {
+    WritePoint(x, y, z, certainty, camera_id, kNoLight, next++);
+    if (next_pixel) *next_pixel++ = static_cast<uint32_t>(i);
+  });
+}
+
+namespace {
+
+constexpr int kBlock = 256;
 
 // Pass 2 of RegisterColour for one source.
 struct ColourPass {
@@ -360,7 +361,7 @@ class Registration {
   }
 
  private:
-  // Per source: where each point lands, as arrays (pass 2 vectorises over them).
+  // Per source: where each point lands (pass 1 writes them a block at a time, vectorised).
   struct Projection {
     std::vector<float> u, v, z;  // z = 0 (and u = v = 0): not in the image
   };
@@ -439,11 +440,11 @@ std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelR
                                              std::vector<uint32_t>* pixel_of_point) {
   const Eq4 eq4(depth, rays, ref_from_depth, bp_options);
   const size_t n = eq4.Count();
-  // The positions and certainties as arrays, reused between calls: pass 1 reads them without
-  // gathering from the 44-byte points, and pass 2 writes each point once.
   // The sources are checked (Registration) before anything is written: on a throw, `out` and
   // `pixel_of_point` are unchanged.
   Registration reg(sources, options, n);
+  // The positions and certainties as arrays, reused between calls: pass 1 reads them without
+  // gathering from the 44-byte points, and pass 2 writes each point once.
   thread_local std::vector<float> x, y, z, c;
   x.resize(n), y.resize(n), z.resize(n), c.resize(n);
   if (pixel_of_point) pixel_of_point->resize(n);
@@ -462,14 +463,10 @@ std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelR
   }
   out->points.resize(n);
   Point7* points = out->points.data();
-  const Point7 fresh;
-  const Light none = LightOf(fresh);
   for (size_t i = 0; i < n; ++i) {
-    Light l = none;
+    Light l = kNoLight;
     reg.Colour(i, &l);
-    Point7* q = points + i;
-    WritePoint(fresh, x[i], y[i], z[i], c[i], camera_id, q);
-    SetLight(l, q);
+    WritePoint(x[i], y[i], z[i], c[i], camera_id, l, points + i);
   }
   return reg.stats();
 }
