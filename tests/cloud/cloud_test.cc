@@ -308,6 +308,24 @@ bool SameBits(const Point7& a, const Point7& b) {
          a.green == b.green && a.blue == b.blue;
 }
 
+// How many points of two clouds of the same size differ in any bit (SameBits).
+size_t DifferingPoints(const PointCloud7& a, const PointCloud7& b) {
+  size_t differ = 0;
+  for (size_t i = 0; i < a.size(); ++i) differ += !SameBits(a.points[i], b.points[i]);
+  return differ;
+}
+
+// The statistics of the colour sources, equal field by field.
+void ExpectSameStats(const std::vector<ColourStats>& got, const std::vector<ColourStats>& expected,
+                     const std::string& context) {
+  ASSERT_EQ(got.size(), expected.size()) << context;
+  for (size_t s = 0; s < got.size(); ++s) {
+    EXPECT_EQ(got[s].coloured, expected[s].coloured) << context << ", source " << s;
+    EXPECT_EQ(got[s].off_image, expected[s].off_image) << context << ", source " << s;
+    EXPECT_EQ(got[s].occluded, expected[s].occluded) << context << ", source " << s;
+  }
+}
+
 // Several sources in one call: the same bits as one call per source in order (with extra
 // occluders and a grey source among them), and the same statistics.
 TEST(RegisterColour, SeveralSourcesAtOnceEqualOneCallPerSource) {
@@ -333,19 +351,11 @@ TEST(RegisterColour, SeveralSourcesAtOnceEqualOneCallPerSource) {
   }
   const std::vector<ColourStats> stats = RegisterColour(sources, o, &at_once);
   ASSERT_EQ(stats.size(), sources.size());
-  for (size_t s = 0; s < sources.size(); ++s) {
-    EXPECT_EQ(stats[s].coloured, expected[s].coloured) << s;
-    EXPECT_EQ(stats[s].off_image, expected[s].off_image) << s;
-    EXPECT_EQ(stats[s].occluded, expected[s].occluded) << s;
-  }
+  ExpectSameStats(stats, expected, "at once");
   EXPECT_GT(stats[1].coloured, 10000u);
   EXPECT_GT(stats[1].occluded + stats[1].off_image, 1000u);
   ASSERT_EQ(at_once.size(), one_by_one.size());
-  size_t differ = 0;
-  for (size_t i = 0; i < at_once.size(); ++i) {
-    differ += !SameBits(at_once.points[i], one_by_one.points[i]);
-  }
-  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(DifferingPoints(at_once, one_by_one), 0u);
   EXPECT_THROW(RegisterColour({{&grey, 1, nullptr, Pose::Identity()}}, o, &at_once), InputError);
 }
 
@@ -379,17 +389,10 @@ TEST(BackProjectColoured, EqualsBackProjectThenRegisterColour) {
         p.depth[c], rays, cam.ref_from_depth, c, range, sources, o, &fused, &fused_pixels);
     ASSERT_EQ(fused.size(), expected.size()) << c;
     EXPECT_GT(fused.size(), 20000u) << c;
-    size_t differ = 0;
-    for (size_t i = 0; i < fused.size(); ++i)
-      differ += !SameBits(fused.points[i], expected.points[i]);
-    EXPECT_EQ(differ, 0u) << c;
+    EXPECT_EQ(DifferingPoints(fused, expected), 0u) << c;
     EXPECT_EQ(fused_pixels, pixels) << c;
     ASSERT_EQ(stats.size(), sources.size());
-    for (size_t s = 0; s < sources.size(); ++s) {
-      EXPECT_EQ(stats[s].coloured, expected_stats[s].coloured) << c << " " << s;
-      EXPECT_EQ(stats[s].off_image, expected_stats[s].off_image) << c << " " << s;
-      EXPECT_EQ(stats[s].occluded, expected_stats[s].occluded) << c << " " << s;
-    }
+    ExpectSameStats(stats, expected_stats, "camera " + std::to_string(c));
     std::printf("camera %d: %zu points; coloured / off-image / occluded per source:", c,
                 fused.size());
     for (const ColourStats& s : stats)
@@ -410,10 +413,7 @@ TEST(BackProjectColoured, EqualsBackProjectThenRegisterColour) {
     o.extra_occluders = &fused;
     BackProjectColoured(p.depth[0], rays, cam.ref_from_depth, 0, {}, sources, o, &fused);
     ASSERT_EQ(fused.size(), expected.size());
-    size_t differ = 0;
-    for (size_t i = 0; i < fused.size(); ++i)
-      differ += !SameBits(fused.points[i], expected.points[i]);
-    EXPECT_EQ(differ, 0u);
+    EXPECT_EQ(DifferingPoints(fused, expected), 0u);
   }
   // A bad source: InputError, and neither output touched.
   PointCloud7 out = p.cloud[1];
@@ -476,9 +476,9 @@ ColourStats PlainRegisterColour(const RadianceImage& radiance, double exposure_k
     const float fu = l.u - u0, fv = l.v - v0;
     const float wt[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
     const int tu[4] = {u0, u1, u0, u1}, tv[4] = {v0, v0, v1, v1};
-    float cs[4], sum_c = 0;
+    float cs[4];
     for (int t = 0; t < 4; ++t) cs[t] = radiance.certainty(tv[t], tu[t]) * wt[t];
-    sum_c = cs[0] + cs[1] + cs[2] + cs[3];
+    const float sum_c = cs[0] + cs[1] + cs[2] + cs[3];
     auto tap = [&](int t, int c) {
       return radiance.light.ptr<float>(tv[t])[tu[t] * ch + (ch == 3 ? c : 0)];
     };
@@ -575,23 +575,15 @@ TEST(RegisterColour, EqualsAPlainReference) {
                 s0.coloured, s0.off_image, s0.occluded, s1.coloured, s1.off_image, s1.occluded);
     EXPECT_GT(s0.occluded, 500u);
     EXPECT_GT(s0.off_image, 500u);
-    size_t certain = 0, bound = 0, none = 0;
+    size_t certain = 0, bound = 0;
     for (const Point7& p : plain.points) {
       certain += p.light_certainty > 0;
       bound += p.light_certainty == 0 && p.light_r > 0;
-      none += p.light_certainty == 0 && p.light_r == 0;
     }
     EXPECT_GT(certain, 500u);
     EXPECT_GT(bound, 10u);  // the uncertain patch: the brighter-bound branch
-    ASSERT_EQ(s.size(), 2u);
-    EXPECT_EQ(s[0].coloured, s0.coloured);
-    EXPECT_EQ(s[0].off_image, s0.off_image);
-    EXPECT_EQ(s[0].occluded, s0.occluded);
-    EXPECT_EQ(s[1].coloured, s1.coloured);
-    size_t differ = 0;
-    for (size_t i = 0; i < cloud.size(); ++i)
-      differ += !SameBits(one_call.points[i], plain.points[i]);
-    EXPECT_EQ(differ, 0u) << "splat " << splat;
+    ExpectSameStats(s, {s0, s1}, "splat " + std::to_string(splat));
+    EXPECT_EQ(DifferingPoints(one_call, plain), 0u) << "splat " << splat;
   }
 }
 
