@@ -4,11 +4,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include <nanoflann.hpp>
-
 #include "bench_clouds.h"
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/cloud/packed_points.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
@@ -149,31 +148,15 @@ void BM_MergeCloudsCopyOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_MergeCloudsCopyOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Reference: nanoflann alone, tree build plus a 2 cm radius search of every point of B in A.
-struct Packed {
-  std::vector<float> xyz;
-  size_t kdtree_get_point_count() const { return xyz.size() / 3; }
-  float kdtree_get_pt(uint32_t i, size_t dim) const { return xyz[3 * size_t{i} + dim]; }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox&) const {
-    return false;
-  }
-};
-using RefTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Packed, float>, Packed,
-                                        3, uint32_t>;
-Packed PackedOf(const PointCloud7& cloud) {
-  Packed a;
-  for (const Point7& p : cloud.points) a.xyz.insert(a.xyz.end(), {p.x, p.y, p.z});
-  return a;
-}
+// Reference: nanoflann alone, tree build plus a 2 cm radius search of every point of B in A,
+// through the library's own dataset adaptor and tree type (cloud/packed_points.h).
 
 void BM_NanoflannRadiusSearchOnly(benchmark::State& state) {
   const Clouds& c = Shared();
-  const Packed a = PackedOf(c.cloud[0]);
+  const PackedPoints a(c.cloud[0]);
   size_t found = 0;
   for (auto _ : state) {
-    RefTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    PackedKdTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree.buildIndex();
     std::vector<std::pair<uint32_t, float>> matches;
     found = 0;
@@ -192,9 +175,9 @@ BENCHMARK(BM_NanoflannRadiusSearchOnly)->Unit(benchmark::kMillisecond)->UseRealT
 // A within 2 cm, the tree built beforehand.
 void BM_NanoflannBuildOnly(benchmark::State& state) {
   const Clouds& c = Shared();
-  const Packed a = PackedOf(c.cloud[0]);
+  const PackedPoints a(c.cloud[0]);
   for (auto _ : state) {
-    RefTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    PackedKdTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
     tree.buildIndex();
     benchmark::DoNotOptimize(tree.vAcc.data());
   }
@@ -203,8 +186,8 @@ BENCHMARK(BM_NanoflannBuildOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_NanoflannKnn4SearchOnly(benchmark::State& state) {
   const Clouds& c = Shared();
-  const Packed a = PackedOf(c.cloud[0]);
-  RefTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const PackedPoints a(c.cloud[0]);
+  PackedKdTree tree(3, a, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
   uint32_t idx[4];
   float d2[4];

@@ -1,6 +1,6 @@
 #pragma once
-// Internal to lib/ (includes nanoflann): a cloud's positions packed x y z, as nanoflann's dataset
-// adaptor, and the k-d tree over them (merge-cloud, ICP, cloud scoring).
+// Internal to lib/ and its benchmarks (includes nanoflann): a cloud's positions packed x y z, as
+// nanoflann's dataset adaptor, and the k-d tree over them (merge-cloud, ICP, cloud scoring).
 
 #include <cstdint>
 #include <nanoflann.hpp>
