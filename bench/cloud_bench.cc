@@ -7,6 +7,7 @@
 #include "bench_clouds.h"
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/cloud/morton_kdtree.h"
 #include "hdr3d/cloud/packed_points.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"
@@ -207,5 +208,54 @@ void BM_NanoflannKnn4SearchOnly(benchmark::State& state) {
   state.counters["neighbours_per_point"] = double(found) / double(c.cloud[1].size());
 }
 BENCHMARK(BM_NanoflannKnn4SearchOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same two for the merge's own tree (cloud/morton_kdtree.h): build, and the 4 nearest within
+// 2 cm of every point of B.
+void BM_MortonKdTreeBuildOnly(benchmark::State& state) {
+  const Clouds& c = Shared();
+  MortonKdTree tree;
+  for (auto _ : state) {
+    tree.Build(c.cloud[0]);
+    benchmark::DoNotOptimize(tree);
+  }
+}
+BENCHMARK(BM_MortonKdTreeBuildOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Arg 0: B in its own (image) order, as nanoflann's search above; arg 1: in the tree's Morton
+// order (MortonKdTree::Order, its cost included), as the merge searches.
+void BM_MortonKdTreeKnn4SearchOnly(benchmark::State& state) {
+  const Clouds& c = Shared();
+  MortonKdTree tree;
+  tree.Build(c.cloud[0]);
+  constexpr int kPacket = MortonKdTree::kPacket;
+  uint32_t idx[4 * kPacket];
+  float d2[4 * kPacket], x[kPacket], y[kPacket], z[kPacket], r2[kPacket];
+  int count[kPacket];
+  std::fill_n(r2, kPacket, 0.02f * 0.02f);
+  size_t found = 0;
+  const std::vector<Point7>& b = c.cloud[1].points;
+  std::vector<uint32_t> order(b.size());
+  for (size_t j = 0; j < b.size(); ++j) order[j] = static_cast<uint32_t>(j);
+  for (auto _ : state) {
+    if (state.range(0) == 1) tree.Order(c.cloud[1], &order);
+    found = 0;
+    for (size_t j0 = 0; j0 < b.size(); j0 += kPacket) {
+      const int m = static_cast<int>(std::min<size_t>(kPacket, b.size() - j0));
+      for (int q = 0; q < m; ++q) {
+        const Point7& p = b[order[j0 + q]];
+        x[q] = p.x, y[q] = p.y, z[q] = p.z;
+      }
+      tree.NearestPacket(x, y, z, r2, m, 4, idx, d2, count);
+      for (int q = 0; q < m; ++q) found += count[q];
+    }
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["neighbours_per_point"] = double(found) / double(c.cloud[1].size());
+}
+BENCHMARK(BM_MortonKdTreeKnn4SearchOnly)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace

@@ -17,6 +17,7 @@ add_library(hdr3d STATIC
   hdr3d/cloud/point_cloud7.cc
   hdr3d/cloud/backproject.cc
   hdr3d/cloud/merge_cloud.cc
+  hdr3d/cloud/morton_kdtree.cc
   hdr3d/cloud/icp.cc
   hdr3d/render/render.cc
   hdr3d/io/atomic_file.cc
@@ -54,7 +55,7 @@ target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
 set_source_files_properties(hdr3d/cloud/merge_cloud.cc PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 set_source_files_properties(hdr3d/camera/fast_projector.cc hdr3d/cloud/backproject.cc
-  hdr3d/render/render.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+  hdr3d/cloud/morton_kdtree.cc hdr3d/render/render.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 target_link_libraries(hdr3d
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)

@@ -726,14 +726,12 @@ TEST(MergeClouds, FusesByCertaintyAndPrefersTheBetterLightMatch) {
   EXPECT_EQ(m.points[1].camera_id, 0);
 }
 
-// The projective association (block-vectorised, with sentinel pixels) against a plain
-// reference written from the documentation: per base camera a grid of the nearest base point per
-// depth pixel, the (2r + 1)^2 window around each point's nearest pixel, the eq. 10-11 score in
-// double, ties to the lower index; then the documented running-mean fusion. The base has points
-// of both cameras (two grids); the next cloud has points behind the cameras, off the images and
-// on the image borders.
-PointCloud7 ReferenceProjectiveMerge(const PointCloud7& base, const PointCloud7& next,
-                                     const MergeCloudOptions& o, const Rig& rig) {
+// The merge written plainly from the documentation, with the candidates of each point of `next`
+// given by `candidates(b)` (base indices): the eq. 10-11 score in double, ties to the lower
+// index; then the documented running-mean fusion.
+template <class Candidates>
+PointCloud7 ReferenceMerge(const PointCloud7& base, const PointCloud7& next,
+                           const MergeCloudOptions& o, Candidates candidates) {
   auto sigma = [&](const Point7& p) {
     return std::min(o.max_radius_m,
                     PositionSigmaM(o.depth_model, p.certainty, o.disparity_sigma_codes));
@@ -742,6 +740,63 @@ PointCloud7 ReferenceProjectiveMerge(const PointCloud7& base, const PointCloud7&
     return std::sqrt(double(p.light_r) * p.light_r + double(p.light_g) * p.light_g +
                      double(p.light_b) * p.light_b);
   };
+  PointCloud7 out = base;
+  std::vector<float> best_c(base.size());
+  for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;
+  for (const Point7& b : next.points) {
+    const double e_b = sigma(b), n_b = b.light_certainty > 0 ? light_norm(b) : -1;
+    const double reach = 2 * o.sample_spacing_rad *
+                         std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
+    int best = -1;
+    double best_score = 1e300;
+    for (const int i : candidates(b)) {
+      const Point7& a = base.points[i];
+      const double e_a = sigma(a), n_a = a.light_certainty > 0 ? light_norm(a) : -1;
+      const double d = std::sqrt(double(a.x - b.x) * (a.x - b.x) + double(a.y - b.y) * (a.y - b.y) +
+                                 double(a.z - b.z) * (a.z - b.z));
+      const double es = e_a + e_b;
+      if (d > std::min(o.max_radius_m, o.gate_sigmas * es + reach)) continue;
+      double s = d;
+      if (n_a >= 0 && n_b >= 0 && o.s_c > 0) {
+        const double w = o.s_d_m / std::max(es, 1e-9), norm = std::max(n_a, n_b);
+        const double dq = std::sqrt(double(a.light_r - b.light_r) * (a.light_r - b.light_r) +
+                                    double(a.light_g - b.light_g) * (a.light_g - b.light_g) +
+                                    double(a.light_b - b.light_b) * (a.light_b - b.light_b));
+        const double l = norm > 0 ? o.light_scale_m * dq / norm : 0;
+        s = (w * d + o.s_c * l) / (w + o.s_c);
+      }
+      if (s < best_score || (s == best_score && i < best)) best_score = s, best = i;
+    }
+    if (best < 0) {
+      out.points.push_back(b);
+      continue;
+    }
+    Point7& a = out.points[best];
+    const float c = a.certainty + b.certainty;
+    if (c > 0) {
+      const float f = b.certainty / c;
+      a.x += f * (b.x - a.x), a.y += f * (b.y - a.y), a.z += f * (b.z - a.z);
+    }
+    a.certainty = c;
+    const float lc = a.light_certainty + b.light_certainty;
+    if (lc > 0) {
+      const float f = b.light_certainty / lc;
+      a.light_r += f * (b.light_r - a.light_r), a.light_g += f * (b.light_g - a.light_g);
+      a.light_b += f * (b.light_b - a.light_b), a.exposure_k += f * (b.exposure_k - a.exposure_k);
+    }
+    a.light_certainty = lc;
+    if (b.certainty > best_c[best]) best_c[best] = b.certainty, a.camera_id = b.camera_id;
+  }
+  return out;
+}
+
+// The projective association (block-vectorised, with sentinel pixels) against the plain
+// reference: per base camera a grid of the nearest base point per depth pixel, and as a point's
+// candidates the (2r + 1)^2 window around its nearest pixel in every grid. The base has points
+// of both cameras (two grids); the next cloud has points behind the cameras, off the images and
+// on the image borders.
+PointCloud7 ReferenceProjectiveMerge(const PointCloud7& base, const PointCloud7& next,
+                                     const MergeCloudOptions& o, const Rig& rig) {
   struct Grid {
     uint16_t id;
     int w, h;
@@ -768,16 +823,9 @@ PointCloud7 ReferenceProjectiveMerge(const PointCloud7& base, const PointCloud7&
     const size_t at = size_t(vi) * g->w + ui;
     if (z < g->z[at]) g->z[at] = z, g->index[at] = int(i);
   }
-  PointCloud7 out = base;
-  std::vector<float> best_c(base.size());
-  for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;
   const int r = o.projective_window_px;
-  for (const Point7& b : next.points) {
-    const double e_b = sigma(b), n_b = b.light_certainty > 0 ? light_norm(b) : -1;
-    const double reach = 2 * o.sample_spacing_rad *
-                         std::sqrt(double(b.x) * b.x + double(b.y) * b.y + double(b.z) * b.z);
-    int best = -1;
-    double best_score = 1e300;
+  return ReferenceMerge(base, next, o, [&](const Point7& b) {
+    std::vector<int> found;
     for (const Grid& g : grids) {
       const FastProjector proj(rig.cameras[g.id].depth, rig.cameras[g.id].ref_from_depth.Inverse());
       float u, v, z;
@@ -788,48 +836,26 @@ PointCloud7 ReferenceProjectiveMerge(const PointCloud7& base, const PointCloud7&
         for (int uu = uc - r; uu <= uc + r; ++uu) {
           if (uu < 0 || vv < 0 || uu >= g.w || vv >= g.h) continue;
           const int i = g.index[size_t(vv) * g.w + uu];
-          if (i < 0) continue;
-          const Point7& a = base.points[i];
-          const double e_a = sigma(a), n_a = a.light_certainty > 0 ? light_norm(a) : -1;
-          const double d =
-              std::sqrt(double(a.x - b.x) * (a.x - b.x) + double(a.y - b.y) * (a.y - b.y) +
-                        double(a.z - b.z) * (a.z - b.z));
-          const double es = e_a + e_b;
-          if (d > std::min(o.max_radius_m, o.gate_sigmas * es + reach)) continue;
-          double s = d;
-          if (n_a >= 0 && n_b >= 0 && o.s_c > 0) {
-            const double w = o.s_d_m / std::max(es, 1e-9), norm = std::max(n_a, n_b);
-            const double dq = std::sqrt(double(a.light_r - b.light_r) * (a.light_r - b.light_r) +
-                                        double(a.light_g - b.light_g) * (a.light_g - b.light_g) +
-                                        double(a.light_b - b.light_b) * (a.light_b - b.light_b));
-            const double l = norm > 0 ? o.light_scale_m * dq / norm : 0;
-            s = (w * d + o.s_c * l) / (w + o.s_c);
-          }
-          if (s < best_score || (s == best_score && i < best)) best_score = s, best = i;
+          if (i >= 0) found.push_back(i);
         }
       }
     }
-    if (best < 0) {
-      out.points.push_back(b);
-      continue;
-    }
-    Point7& a = out.points[best];
-    const float c = a.certainty + b.certainty;
-    if (c > 0) {
-      const float f = b.certainty / c;
-      a.x += f * (b.x - a.x), a.y += f * (b.y - a.y), a.z += f * (b.z - a.z);
-    }
-    a.certainty = c;
-    const float lc = a.light_certainty + b.light_certainty;
-    if (lc > 0) {
-      const float f = b.light_certainty / lc;
-      a.light_r += f * (b.light_r - a.light_r), a.light_g += f * (b.light_g - a.light_g);
-      a.light_b += f * (b.light_b - a.light_b), a.exposure_k += f * (b.exposure_k - a.exposure_k);
-    }
-    a.light_certainty = lc;
-    if (b.certainty > best_c[best]) best_c[best] = b.certainty, a.camera_id = b.camera_id;
+    return found;
+  });
+}
+
+// Counts the points of `merged` that differ from `reference` beyond float rounding.
+size_t DifferingFromReference(const PointCloud7& merged, const PointCloud7& reference) {
+  size_t differ = 0;
+  for (size_t i = 0; i < merged.size(); ++i) {
+    const Point7 &m = merged.points[i], &e = reference.points[i];
+    const double dp = std::max({std::abs(m.x - e.x), std::abs(m.y - e.y), std::abs(m.z - e.z)});
+    const double dl = std::max({std::abs(m.light_r - e.light_r), std::abs(m.light_g - e.light_g),
+                                std::abs(m.light_b - e.light_b)});
+    differ += dp > 1e-6 || dl > 1e-6 * std::max(1.f, std::abs(e.light_g)) ||
+              m.certainty != e.certainty || m.camera_id != e.camera_id;
   }
-  return out;
+  return differ;
 }
 
 TEST(MergeClouds, ProjectiveAssociationMatchesAPlainReference) {
@@ -879,15 +905,7 @@ TEST(MergeClouds, ProjectiveAssociationMatchesAPlainReference) {
     const PointCloud7 merged = MergeClouds({base, next}, o, &stats, &p.rig);
     const PointCloud7 reference = ReferenceProjectiveMerge(base, next, o, p.rig);
     ASSERT_EQ(merged.size(), reference.size()) << "window " << r;
-    size_t differ = 0;
-    for (size_t i = 0; i < merged.size(); ++i) {
-      const Point7 &m = merged.points[i], &e = reference.points[i];
-      const double dp = std::max({std::abs(m.x - e.x), std::abs(m.y - e.y), std::abs(m.z - e.z)});
-      const double dl = std::max({std::abs(m.light_r - e.light_r), std::abs(m.light_g - e.light_g),
-                                  std::abs(m.light_b - e.light_b)});
-      differ += dp > 1e-6 || dl > 1e-6 * std::max(1.f, std::abs(e.light_g)) ||
-                m.certainty != e.certainty || m.camera_id != e.camera_id;
-    }
+    const size_t differ = DifferingFromReference(merged, reference);
     std::printf("window %d: %zu + %zu points -> %zu (matched %zu); %zu differ from the reference\n",
                 r, base.size(), next.size(), merged.size(), stats.matched, differ);
     EXPECT_GT(stats.matched, next.size() / 3);
@@ -960,6 +978,70 @@ struct FullPair {
 const FullPair& SharedFullPair() {
   static const FullPair* p = new FullPair();
   return *p;
+}
+
+// The k-d association (a Morton-ordered k-d tree searched in packets, cloud/morton_kdtree.h)
+// against the plain reference with, as a point's candidates, its max_candidates nearest base
+// points within the documented search radius by brute force (ties to the lower index). The search
+// radius min(max_radius_m, 3 gate_sigmas e_b + reach) is computed in float, as the merge does.
+TEST(MergeClouds, KdTreeAssociationMatchesAPlainReference) {
+  const FullPair& p = SharedFullPair();
+  PointCloud7 base, next;
+  // A band of camera 0's rows (dense: several candidates within reach) and every 8th point of
+  // camera 1 (both cameras at k = 1, Kinect depth).
+  const size_t mid = p.noisy[0].size() / 2;
+  base.points.assign(p.noisy[0].points.begin() + mid, p.noisy[0].points.begin() + mid + 12000);
+  for (size_t i = 0; i < p.noisy[1].size(); i += 8) next.points.push_back(p.noisy[1].points[i]);
+  for (size_t i = 0; i < base.size(); i += 5) {  // partners 1 mm away, and exact duplicates
+    Point7 q = base.points[i];
+    q.z += i % 2 ? 0.001f : 0.f;
+    next.points.push_back(q);
+  }
+  Point7 far;
+  far.z = 50, far.certainty = 100;
+  next.points.push_back(far);
+  PointCloud7 with_k1;
+  for (int k : {1, 4, 16}) {
+    MergeCloudOptions o;
+    o.max_candidates = k;
+    o.depth_model = p.model;
+    MergeCloudStats stats;
+    const PointCloud7 merged = MergeClouds({base, next}, o, &stats);
+    const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
+    const PointCloud7 reference = ReferenceMerge(base, next, o, [&](const Point7& b) {
+      const float c = b.certainty, codes = float(o.disparity_sigma_codes);
+      const float cap = float(o.max_radius_m);
+      const float e_b = c > 0 ? std::min(cap, paper ? codes / c : 1 / std::sqrt(c)) : cap;
+      const float reach =
+          float(2 * o.sample_spacing_rad) * std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
+      const float radius = std::min(cap, float(o.gate_sigmas) * 3 * e_b + reach);
+      std::vector<std::pair<float, int>> near;
+      for (size_t i = 0; i < base.size(); ++i) {
+        const Point7& a = base.points[i];
+        const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+        const float d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 < radius * radius) near.push_back({d2, int(i)});
+      }
+      std::sort(near.begin(), near.end());
+      std::vector<int> found;
+      for (size_t c2 = 0; c2 < near.size() && c2 < size_t(k); ++c2)
+        found.push_back(near[c2].second);
+      return found;
+    });
+    ASSERT_EQ(merged.size(), reference.size()) << "k " << k;
+    const size_t differ = DifferingFromReference(merged, reference);
+    std::printf("k %d: %zu + %zu points -> %zu (matched %zu); %zu differ from the reference\n", k,
+                base.size(), next.size(), merged.size(), stats.matched, differ);
+    EXPECT_GT(stats.matched, base.size() / 2);
+    EXPECT_LE(differ, merged.size() / 10000) << "k " << k;  // near-ties of float and double
+    if (k == 1) {
+      with_k1 = merged;
+    } else {  // more candidates find better partners: the limit k is exercised
+      const size_t other = DifferingFromReference(merged, with_k1);
+      std::printf("  %zu points differ from the merge with k 1\n", other);
+      EXPECT_GT(other, merged.size() / 100) << "k " << k;
+    }
+  }
 }
 
 TEST(ColouredIcp, UndoesAKnownDriftOfTheSecondCamera) {

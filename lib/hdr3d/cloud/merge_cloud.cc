@@ -8,7 +8,7 @@
 #include <string>
 
 #include "hdr3d/camera/fast_projector.h"
-#include "hdr3d/cloud/packed_points.h"
+#include "hdr3d/cloud/morton_kdtree.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/target_clones.h"
 
@@ -180,42 +180,50 @@ void FillAux(const PointCloud7& cloud, const MergeCloudOptions& o, Aux* aux) {
 void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCloud7& next,
                      const Aux& aux_next, const MergeCloudOptions& o, std::vector<int32_t>* partner,
                      std::vector<float>* score) {
-  thread_local PackedPoints packed;  // reused: a 30 FPS loop should not fault in fresh pages
-  packed.Assign(base);
-  PackedKdTree tree(3, packed, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-  tree.buildIndex();
+  thread_local MortonKdTree tree;  // reused: a 30 FPS loop should not fault in fresh pages
+  tree.Build(base);
   const Scorer scorer(o);
   const int kmax = o.max_candidates;
-  std::vector<uint32_t> idx(kmax);
-  std::vector<float> d2(kmax);
-  const nanoflann::SearchParams params(32, 0, false);
-  for (size_t j = 0; j < next.size(); ++j) {
-    const Point7& b = next.points[j];
-    const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
-    const float reach = float(2 * o.sample_spacing_rad) * range;
-    const float e_b = aux_next.e[j], n_b = aux_next.norm[j];
-    // e_a is about e_b for the same surface point; search a little wider, gate exactly.
-    const float radius = std::min(float(o.max_radius_m), float(o.gate_sigmas) * 3 * e_b + reach);
-    nanoflann::KNNResultSet<float, uint32_t> result(kmax);
-    result.init(idx.data(), d2.data());
-    d2[kmax - 1] = radius * radius;  // prune everything beyond the radius
-    const float query[3] = {b.x, b.y, b.z};
-    tree.findNeighbors(result, query, params);
-    int32_t best = -1;
-    float best_score = std::numeric_limits<float>::infinity();
-    for (size_t c = 0; c < result.size(); ++c) {
-      const uint32_t i = idx[c];
-      const Point7& a = base.points[i];
-      const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-      const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach,
-                             dx * dx + dy * dy + dz * dz);
-      if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
-        best_score = s;
-        best = static_cast<int32_t>(i);
-      }
+  constexpr int kPacket = MortonKdTree::kPacket;
+  uint32_t idx[kPacket * 64];
+  float d2[kPacket * 64], qx[kPacket], qy[kPacket], qz[kPacket], r2[kPacket], reach[kPacket];
+  int found[kPacket];
+  // Packets of points of `next` consecutive in the tree's Morton order (neighbours in space).
+  thread_local std::vector<uint32_t> order;
+  tree.Order(next, &order);
+  for (size_t j0 = 0; j0 < next.size(); j0 += kPacket) {
+    const int m = static_cast<int>(std::min<size_t>(kPacket, next.size() - j0));
+    for (int q = 0; q < m; ++q) {
+      const size_t j = order[j0 + q];
+      const Point7& b = next.points[j];
+      const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
+      reach[q] = float(2 * o.sample_spacing_rad) * range;
+      // e_a is about e_b for the same surface point; search a little wider, gate exactly.
+      const float radius =
+          std::min(float(o.max_radius_m), float(o.gate_sigmas) * 3 * aux_next.e[j] + reach[q]);
+      qx[q] = b.x, qy[q] = b.y, qz[q] = b.z, r2[q] = radius * radius;
     }
-    (*partner)[j] = best;
-    (*score)[j] = best >= 0 ? best_score : 0.f;
+    tree.NearestPacket(qx, qy, qz, r2, m, kmax, idx, d2, found);
+    for (int q = 0; q < m; ++q) {
+      const size_t j = order[j0 + q];
+      const Point7& b = next.points[j];
+      const float e_b = aux_next.e[j], n_b = aux_next.norm[j];
+      int32_t best = -1;
+      float best_score = std::numeric_limits<float>::infinity();
+      for (int c = 0; c < found[q]; ++c) {
+        const uint32_t i = idx[q * kmax + c];
+        const Point7& a = base.points[i];
+        const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+        const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach[q],
+                               dx * dx + dy * dy + dz * dz);
+        if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
+          best_score = s;
+          best = static_cast<int32_t>(i);
+        }
+      }
+      (*partner)[j] = best;
+      (*score)[j] = best >= 0 ? best_score : 0.f;
+    }
   }
 }
 

@@ -20,7 +20,7 @@ double PositionSigmaM(const DepthModel& model, double certainty, double disparit
 
 struct MergeCloudOptions {
   enum class Association {
-    kKdTree,      // candidates from a k-d tree (nanoflann) over the base cloud, any geometry
+    kKdTree,      // candidates from a k-d tree over the base cloud (morton_kdtree.h), any geometry
     kProjective,  // candidates from the base cloud's own depth images (needs the rig): O(n)
   };
   Association association = Association::kKdTree;

@@ -1,0 +1,409 @@
+#include "hdr3d/cloud/morton_kdtree.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include "hdr3d/core/target_clones.h"
+
+namespace hdr3d {
+
+namespace {
+
+constexpr int kBitsPerAxis = 16;
+constexpr int kCodeBits = 3 * kBitsPerAxis;
+
+// The bits of v (16 of them) spread to every third bit.
+inline uint64_t Spread(uint64_t v) {
+  v &= 0xffff;
+  v = (v | v << 32) & 0x1f00000000ffffull;
+  v = (v | v << 16) & 0x1f0000ff0000ffull;
+  v = (v | v << 8) & 0x100f00f00f00f00full;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+
+// LSD radix sort of (code, payload) pairs by code, 8 bits at a time; a digit that every code
+// shares is skipped. Stable, so that equal codes keep their order.
+template <class T>
+void RadixSort(std::vector<uint64_t>* code, std::vector<T>* payload, std::vector<uint64_t>* code_tmp,
+               std::vector<T>* payload_tmp) {
+  const size_t n = code->size();
+  if (n == 0) return;
+  code_tmp->resize(n);
+  payload_tmp->resize(n);
+  for (int shift = 0; shift < kCodeBits; shift += 8) {
+    size_t count[257] = {};
+    const uint64_t* c = code->data();
+    for (size_t i = 0; i < n; ++i) ++count[((c[i] >> shift) & 0xff) + 1];
+    if (count[((c[0] >> shift) & 0xff) + 1] == n) continue;
+    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+    for (size_t i = 0; i < n; ++i) {
+      const size_t to = count[(c[i] >> shift) & 0xff]++;
+      (*code_tmp)[to] = c[i];
+      (*payload_tmp)[to] = (*payload)[i];
+    }
+    code->swap(*code_tmp);
+    payload->swap(*payload_tmp);
+  }
+}
+
+}  // namespace
+
+void MortonKdTree::Order(const PointCloud7& queries, std::vector<uint32_t>* order) const {
+  thread_local std::vector<uint64_t> code, code_tmp;
+  thread_local std::vector<uint32_t> order_tmp;
+  const size_t n = queries.size();
+  code.resize(n);
+  order->resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Point7& p = queries.points[i];
+    const bool finite = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    code[i] = finite ? CodeOf(p.x, p.y, p.z) : 0;
+    (*order)[i] = static_cast<uint32_t>(i);
+  }
+  RadixSort(&code, order, &code_tmp, &order_tmp);
+}
+
+void MortonKdTree::Build(const PointCloud7& cloud) {
+  entry_.clear();
+  nodes_.clear();
+  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                 std::numeric_limits<float>::infinity()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  entry_.reserve(cloud.size());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Point7& p = cloud.points[i];
+    if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) continue;
+    entry_.push_back({p.x, p.y, p.z, static_cast<uint32_t>(i)});
+    lo[0] = std::min(lo[0], p.x), hi[0] = std::max(hi[0], p.x);
+    lo[1] = std::min(lo[1], p.y), hi[1] = std::max(hi[1], p.y);
+    lo[2] = std::min(lo[2], p.z), hi[2] = std::max(hi[2], p.z);
+  }
+  const size_t n = entry_.size();
+  if (n >= Node::kInner) throw std::length_error("MortonKdTree: more than 2^31 points");
+  x_.resize(n), y_.resize(n), z_.resize(n), index_.resize(n);
+  if (n == 0) return;
+
+  // Quantise over a cube (so that a bit splits a cell at its midpoint, in all three axes alike)
+  // around the bulk of the points: the 0.1 and 99.9 percentiles of a sample of them, widened by
+  // half their range, within the bounding box. A few far outliers would otherwise make the cells
+  // so large that the codes no longer order the cloud; beyond the cube they fall in its edge
+  // cells (still found: the code only shapes the tree, the nodes' boxes are exact). In double:
+  // the extent of floats may overflow a float.
+  const size_t stride = std::max<size_t>(1, n / 4096);
+  thread_local std::vector<float> sample;
+  double origin[3], extent = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    sample.clear();
+    for (size_t i = 0; i < n; i += stride) {
+      const Entry& e = entry_[i];
+      sample.push_back(axis == 0 ? e.x : axis == 1 ? e.y : e.z);
+    }
+    const size_t tail = sample.size() / 1000;
+    std::nth_element(sample.begin(), sample.begin() + tail, sample.end());
+    const double low = sample[tail];
+    std::nth_element(sample.begin(), sample.end() - 1 - tail, sample.end());
+    const double high = sample[sample.size() - 1 - tail];
+    const double widen = 0.5 * (high - low);
+    origin[axis] = std::max<double>(lo[axis], low - widen);
+    extent = std::max(extent, std::min<double>(hi[axis], high + widen) - origin[axis]);
+  }
+  scale_ = extent > 0 ? ((1 << kBitsPerAxis) - 1) / extent : 0;
+  std::copy(origin, origin + 3, origin_);
+  code_.resize(n);
+  for (size_t i = 0; i < n; ++i) code_[i] = CodeOf(entry_[i].x, entry_[i].y, entry_[i].z);
+
+  RadixSort(&code_, &entry_, &code_tmp_, &entry_tmp_);
+
+  nodes_.reserve(4 * n / kLeafSize + 16);
+  BuildNode(0, static_cast<uint32_t>(n), kCodeBits - 1);
+  for (size_t i = 0; i < n; ++i) {
+    x_[i] = entry_[i].x, y_[i] = entry_[i].y, z_[i] = entry_[i].z;
+    index_[i] = entry_[i].index;
+  }
+}
+
+// The Morton code of the cell of a finite position (clamped to the grid: a query may lie outside).
+uint64_t MortonKdTree::CodeOf(float x, float y, float z) const {
+  auto cell = [this](float v, int axis) {
+    const double c = (double(v) - origin_[axis]) * scale_;
+    return static_cast<uint64_t>(std::clamp(c, 0.0, double((1 << kBitsPerAxis) - 1)));
+  };
+  return Spread(cell(x, 0)) | Spread(cell(y, 1)) << 1 | Spread(cell(z, 2)) << 2;
+}
+
+uint32_t MortonKdTree::BuildNode(uint32_t begin, uint32_t end, int bit) {
+  // The codes of [begin, end) agree above `bit`; those with `bit` set come last. A bit that all
+  // or none of them have does not split them: go on to the next.
+  uint32_t mid = begin;
+  while (end - begin > uint32_t(kLeafSize) && bit >= 0) {
+    const uint64_t mask = uint64_t{1} << bit;
+    mid = static_cast<uint32_t>(
+        std::partition_point(code_.begin() + begin, code_.begin() + end,
+                             [mask](uint64_t c) { return (c & mask) == 0; }) -
+        code_.begin());
+    if (mid != begin && mid != end) break;
+    --bit;
+  }
+  if (end - begin > uint32_t(kLeafSize) && bit < 0) return SplitAtMedian(begin, end);
+  const uint32_t node = static_cast<uint32_t>(nodes_.size());
+  nodes_.push_back({});
+  if (end - begin <= uint32_t(kLeafSize)) {
+    Node& leaf = nodes_[node];
+    std::fill(leaf.lo, leaf.lo + 3, std::numeric_limits<float>::infinity());
+    std::fill(leaf.hi, leaf.hi + 3, -std::numeric_limits<float>::infinity());
+    for (uint32_t i = begin; i < end; ++i) {
+      const Entry& e = entry_[i];
+      leaf.lo[0] = std::min(leaf.lo[0], e.x), leaf.hi[0] = std::max(leaf.hi[0], e.x);
+      leaf.lo[1] = std::min(leaf.lo[1], e.y), leaf.hi[1] = std::max(leaf.hi[1], e.y);
+      leaf.lo[2] = std::min(leaf.lo[2], e.z), leaf.hi[2] = std::max(leaf.hi[2], e.z);
+    }
+    leaf.begin_or_second = begin;
+    leaf.end = end;
+    return node;
+  }
+  BuildNode(begin, mid, bit - 1);  // node + 1
+  const uint32_t second = BuildNode(mid, end, bit - 1);
+  Node& inner = nodes_[node];
+  const Node& a = nodes_[node + 1];
+  const Node& b = nodes_[second];
+  for (int axis = 0; axis < 3; ++axis) {
+    inner.lo[axis] = std::min(a.lo[axis], b.lo[axis]);
+    inner.hi[axis] = std::max(a.hi[axis], b.hi[axis]);
+  }
+  inner.begin_or_second = second;
+  inner.end = Node::kInner + uint32_t(bit);
+  return node;
+}
+
+// For a cell of more than kLeafSize points that the code can no longer split (points closer
+// than 1/65535 of the cloud's extent, e.g. beside a far outlier): the median of its longest axis.
+uint32_t MortonKdTree::SplitAtMedian(uint32_t begin, uint32_t end) {
+  float lo[3] = {entry_[begin].x, entry_[begin].y, entry_[begin].z};
+  float hi[3] = {lo[0], lo[1], lo[2]};
+  for (uint32_t i = begin; i < end; ++i) {
+    const Entry& e = entry_[i];
+    lo[0] = std::min(lo[0], e.x), hi[0] = std::max(hi[0], e.x);
+    lo[1] = std::min(lo[1], e.y), hi[1] = std::max(hi[1], e.y);
+    lo[2] = std::min(lo[2], e.z), hi[2] = std::max(hi[2], e.z);
+  }
+  int axis = 0;
+  for (int a = 1; a < 3; ++a) {
+    if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+  }
+  const uint32_t mid = begin + (end - begin) / 2;
+  auto key = [axis](const Entry& e) { return axis == 0 ? e.x : axis == 1 ? e.y : e.z; };
+  std::nth_element(entry_.begin() + begin, entry_.begin() + mid, entry_.begin() + end,
+                   [&](const Entry& a, const Entry& b) {
+                     return key(a) < key(b) || (key(a) == key(b) && a.index < b.index);
+                   });
+  const uint32_t node = static_cast<uint32_t>(nodes_.size());
+  nodes_.push_back({});
+  BuildNode(begin, mid, -1);  // node + 1
+  const uint32_t second = BuildNode(mid, end, -1);
+  Node& inner = nodes_[node];
+  std::copy(lo, lo + 3, inner.lo);
+  std::copy(hi, hi + 3, inner.hi);
+  inner.begin_or_second = second;
+  inner.end = Node::kInner + Node::kMedian;
+  return node;
+}
+
+namespace {
+
+constexpr int kLanes = MortonKdTree::kPacket;
+
+// The packet search over the tree's arrays (a free function, for target_clones), in GCC's
+// vector extensions: one lane per query (two SSE registers in the baseline clone, one AVX
+// register in the other). bound[l] is query l's inclusive bound on d2: below its radius while it
+// holds fewer than k points, then the d2 of its k-th (a point at that d2 is taken only with a
+// lower index). A lane with bound -1 takes nothing.
+// (Lanes pass between inlined helpers only: the ABI note of -Wpsabi does not apply.)
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef float Lanes __attribute__((vector_size(4 * kLanes)));
+typedef int32_t LaneMask __attribute__((vector_size(4 * kLanes)));
+
+// Reductions over the lanes by halving (three shuffles for eight lanes).
+template <class V, class Op>
+inline V Reduce(V v, Op op) {
+  static_assert(kLanes == 8);
+  v = op(v, __builtin_shuffle(v, LaneMask{4, 5, 6, 7, 0, 1, 2, 3}));
+  v = op(v, __builtin_shuffle(v, LaneMask{2, 3, 0, 1, 6, 7, 4, 5}));
+  return op(v, __builtin_shuffle(v, LaneMask{1, 0, 3, 2, 5, 4, 7, 6}));
+}
+// The lanes of a mask as bits.
+inline unsigned Bits(const LaneMask& m) {
+  const LaneMask bit = {1, 2, 4, 8, 16, 32, 64, 128};
+  return unsigned(Reduce(m & bit, [](LaneMask a, LaneMask b) { return a | b; })[0]);
+}
+
+HDR3D_CLONES void SearchPacket(const MortonKdNode* nodes, const float* px, const float* py,
+                               const float* pz, const uint32_t* pindex, const float* x,
+                               const float* y, const float* z, float* bound_io, int k,
+                               uint32_t* index, float* d2, int* count, const uint32_t* start,
+                               int starts) {
+  Lanes qx, qy, qz, bound;
+  for (int l = 0; l < kLanes; ++l) qx[l] = x[l], qy[l] = y[l], qz[l] = z[l], bound[l] = bound_io[l];
+  const Lanes zero = {};
+  const LaneMask lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  auto box_d2 = [&](const MortonKdNode& node) {
+    Lanes dx = node.lo[0] - qx, dy = node.lo[1] - qy, dz = node.lo[2] - qz;
+    const Lanes ex = qx - node.hi[0], ey = qy - node.hi[1], ez = qz - node.hi[2];
+    dx = dx > ex ? dx : ex, dy = dy > ey ? dy : ey, dz = dz > ez ? dz : ez;
+    dx = dx > zero ? dx : zero, dy = dy > zero ? dy : zero, dz = dz > zero ? dz : zero;
+    return dx * dx + dy * dy + dz * dz;
+  };
+  // Whether any lane reaches the box, and the smallest distance of a lane that does.
+  const Lanes inf = zero + std::numeric_limits<float>::infinity();
+  auto reaches = [&](Lanes d, float* nearest) {
+    const LaneMask in = d <= bound;
+    *nearest = Reduce(in ? d : inf, [](Lanes a, Lanes b) { return a < b ? a : b; })[0];
+    return *nearest < std::numeric_limits<float>::infinity();  // (bounds are finite)
+  };
+  // The start nodes (at most one per level), then one entry per level at most: the depth is at
+  // most 48 bits + 32 median splits.
+  uint32_t stack[256];
+  int top = 0;
+  for (int s = 0; s < starts; ++s) stack[top++] = start[s];
+  while (top > 0) {
+    uint32_t n = stack[--top];
+    float near_a, near_b;
+    if (!reaches(box_d2(nodes[n]), &near_a)) continue;
+    bool leaf = true;
+    while (nodes[n].end >= MortonKdNode::kInner) {
+      const uint32_t a = n + 1, b = nodes[n].begin_or_second;
+      const bool ra = reaches(box_d2(nodes[a]), &near_a);
+      const bool rb = reaches(box_d2(nodes[b]), &near_b);
+      if (ra && rb) {
+        const bool a_first = near_a <= near_b;
+        stack[top++] = a_first ? b : a;  // tested again when taken
+        n = a_first ? a : b;
+      } else if (ra || rb) {
+        n = ra ? a : b;
+      } else {
+        leaf = false;
+        break;
+      }
+    }
+    if (!leaf) continue;
+    for (uint32_t i = nodes[n].begin_or_second; i < nodes[n].end; ++i) {
+      const Lanes dx = px[i] - qx, dy = py[i] - qy, dz = pz[i] - qz;
+      const Lanes dd = dx * dx + dy * dy + dz * dz;
+      unsigned taken = Bits(dd <= bound);
+      if (taken == 0) continue;
+      float dl[kLanes];
+      std::memcpy(dl, &dd, sizeof dl);
+      const uint32_t id = pindex[i];
+      do {
+        const int l = __builtin_ctz(taken);
+        taken &= taken - 1;
+        const float d = dl[l];
+        uint32_t* li = index + l * k;
+        float* ld = d2 + l * k;
+        const bool full = count[l] == k;
+        if (full && d == ld[k - 1] && id > li[k - 1]) continue;
+        int at = full ? k - 1 : count[l]++;
+        while (at > 0 && (ld[at - 1] > d || (ld[at - 1] == d && li[at - 1] > id))) {
+          ld[at] = ld[at - 1];
+          li[at] = li[at - 1];
+          --at;
+        }
+        ld[at] = d;
+        li[at] = id;
+        // The lane's new bound, set in the register (a store to one lane of a vector in memory
+        // and the vector's reload would stall on store forwarding).
+        if (count[l] == k) bound = lane == l ? zero + ld[k - 1] : bound;
+      } while (taken != 0);
+    }
+  }
+  for (int l = 0; l < kLanes; ++l) bound_io[l] = bound[l];
+}
+
+}  // namespace
+
+void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
+                                 const float* radius2, int m, int k, uint32_t* index, float* d2,
+                                 int* count) const {
+  m = std::clamp(m, 0, kPacket);
+  for (int q = 0; q < m; ++q) count[q] = 0;
+  if (nodes_.empty() || m == 0 || k < 1) return;
+  // Lanes beyond m, and queries that can take nothing, copy a query and take nothing (bound -1).
+  float qx[kLanes], qy[kLanes], qz[kLanes], bound[kLanes];
+  int lane_count[kLanes];
+  thread_local std::vector<uint32_t> lane_index;
+  thread_local std::vector<float> lane_d2;
+  lane_index.resize(size_t(kLanes) * k);
+  lane_d2.resize(size_t(kLanes) * k);
+  for (int l = 0; l < kLanes; ++l) {
+    const int q = l < m ? l : 0;
+    const bool ok = l < m && radius2[q] > 0 && std::isfinite(x[q]) && std::isfinite(y[q]) &&
+                    std::isfinite(z[q]);
+    qx[l] = ok ? x[q] : 0.f;
+    qy[l] = ok ? y[q] : 0.f;
+    qz[l] = ok ? z[q] : 0.f;
+    // d2 < radius2 as an inclusive bound: the float just below radius2 (+inf stays +inf).
+    // (An infinite radius becomes the largest float: bounds stay finite.)
+    bound[l] = ok ? std::nextafter(std::min(radius2[q], std::numeric_limits<float>::max()), 0.f) : -1.f;
+    lane_count[l] = 0;
+  }
+  // Lanes that take nothing sit on an active query, so that they do not widen the packet.
+  for (int l = 0; l < kLanes; ++l) {
+    if (bound[l] >= 0) {
+      for (int o = 0; o < kLanes; ++o) {
+        if (bound[o] < 0) qx[o] = qx[l], qy[o] = qy[l], qz[o] = qz[l];
+      }
+      break;
+    }
+  }
+  // Where to start: from the root, follow the code bits that all the packet's queries share,
+  // as deep as they go; the search then takes the node reached first, and after it the other
+  // children passed on the way, the deepest first (each skipped when beyond every bound). Every
+  // node is under one of them, and the nearest points are mostly under the first: their bounds
+  // tighten at once, and the walk does not test both children of each node on the way down.
+  uint64_t first = 0, differ = 0;
+  bool any = false;
+  for (int l = 0; l < kLanes; ++l) {
+    if (bound[l] < 0) continue;
+    const uint64_t c = CodeOf(qx[l], qy[l], qz[l]);
+    differ |= any ? c ^ first : 0;
+    if (!any) first = c, any = true;
+  }
+  if (!any) {
+    for (int q = 0; q < m; ++q) count[q] = 0;
+    return;
+  }
+  const int shared_above = differ == 0 ? -1 : 63 - __builtin_clzll(differ);  // bits > this agree
+  uint32_t start[128];
+  int starts = 0;
+  uint32_t n = 0;
+  for (;;) {
+    const Node& node = nodes_[n];
+    if (node.end < Node::kInner) break;
+    const uint32_t bit = node.end - Node::kInner;
+    if (bit == Node::kMedian || int(bit) <= shared_above) break;
+    const bool second = (first >> bit) & 1;
+    start[starts++] = second ? n + 1 : node.begin_or_second;
+    n = second ? node.begin_or_second : n + 1;
+  }
+  start[starts++] = n;
+  SearchPacket(nodes_.data(), x_.data(), y_.data(), z_.data(), index_.data(), qx, qy, qz, bound, k,
+               lane_index.data(), lane_d2.data(), lane_count, start, starts);
+  for (int q = 0; q < m; ++q) {
+    count[q] = lane_count[q];
+    std::copy_n(lane_index.data() + size_t(q) * k, lane_count[q], index + size_t(q) * k);
+    std::copy_n(lane_d2.data() + size_t(q) * k, lane_count[q], d2 + size_t(q) * k);
+  }
+}
+
+int MortonKdTree::Nearest(float x, float y, float z, float radius2, int k, uint32_t* index,
+                          float* d2) const {
+  int count = 0;
+  NearestPacket(&x, &y, &z, &radius2, 1, k, index, d2, &count);
+  return count;
+}
+
+}  // namespace hdr3d
