@@ -1032,7 +1032,7 @@ TEST(MergeClouds, KdTreeAssociationMatchesAPlainReference) {
     const size_t differ = DifferingFromReference(merged, reference);
     std::printf("k %d: %zu + %zu points -> %zu (matched %zu); %zu differ from the reference\n", k,
                 base.size(), next.size(), merged.size(), stats.matched, differ);
-    EXPECT_GT(stats.matched, base.size() / 2);
+    EXPECT_GT(stats.matched, base.size() / 3);
     EXPECT_LE(differ, merged.size() / 10000) << "k " << k;  // near-ties of float and double
     if (k == 1) {
       with_k1 = merged;

@@ -45,7 +45,8 @@ struct Scorer {
   // The same operations as ScoreCandidates (the projective association), and no early exit: a
   // bound computed otherwise can round above the score and so reject a tie, which would make
   // the choice depend on the order of the candidates.
-  float operator()(const Point7& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
+  template <class A>  // a Point7 or a BaseRecord
+  float operator()(const A& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
                    float reach_b, float d2) const {
     const float es = e_a + e_b;
     const float gate = std::min(max_radius, gate_sigmas * es + reach_b);
@@ -177,15 +178,40 @@ void FillAux(const PointCloud7& cloud, const MergeCloudOptions& o, Aux* aux) {
 }
 
 // For every point of `next`, the index of its best partner in `base` (or -1) and the score.
-void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCloud7& next,
-                     const Aux& aux_next, const MergeCloudOptions& o, std::vector<int32_t>* partner,
+// A base point as the k-d association's scorer reads it, in the tree's order (a search's
+// candidates then lie in a few consecutive records, not all over the 44-byte points of `base`).
+struct BaseRecord {
+  float x, y, z, light_r, light_g, light_b, e, norm;
+};
+
+void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Aux& aux_next,
+                     const MergeCloudOptions& o, std::vector<int32_t>* partner,
                      std::vector<float>* score) {
   thread_local MortonKdTree tree;  // reused: a 30 FPS loop should not fault in fresh pages
+  thread_local std::vector<BaseRecord> records;
   tree.Build(base);
+  {
+    const std::vector<uint32_t>& slots = tree.slot_index();
+    const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
+    const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
+    records.resize(slots.size());
+    constexpr size_t kAhead = 16;
+    for (size_t s = 0; s < slots.size(); ++s) {
+      if (s + kAhead < slots.size()) {
+        const char* ahead = reinterpret_cast<const char*>(&base.points[slots[s + kAhead]]);
+        __builtin_prefetch(ahead);
+        __builtin_prefetch(ahead + sizeof(Point7) - 1);
+      }
+      const Point7& a = base.points[slots[s]];
+      const float e = paper ? SigmaOf<true>(a.certainty, sigma_codes, cap)
+                            : SigmaOf<false>(a.certainty, sigma_codes, cap);
+      records[s] = {a.x, a.y, a.z, a.light_r, a.light_g, a.light_b, e, LightNormOf(a)};
+    }
+  }
   const Scorer scorer(o);
   const int kmax = o.max_candidates;
   constexpr int kPacket = MortonKdTree::kPacket;
-  uint32_t idx[kPacket * 64];
+  uint32_t idx[kPacket * 64], slot[kPacket * 64];
   float d2[kPacket * 64], qx[kPacket], qy[kPacket], qz[kPacket], r2[kPacket], reach[kPacket];
   int found[kPacket];
   // Packets of points of `next` consecutive in the tree's Morton order (neighbours in space).
@@ -194,6 +220,11 @@ void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCl
   for (size_t j0 = 0; j0 < next.size(); j0 += kPacket) {
     const int m = static_cast<int>(std::min<size_t>(kPacket, next.size() - j0));
     for (int q = 0; q < m; ++q) {
+      if (j0 + 2 * kPacket + q < next.size()) {  // (the next packets' points, ahead)
+        const char* ahead = reinterpret_cast<const char*>(&next.points[order[j0 + 2 * kPacket + q]]);
+        __builtin_prefetch(ahead);
+        __builtin_prefetch(ahead + sizeof(Point7) - 1);
+      }
       const size_t j = order[j0 + q];
       const Point7& b = next.points[j];
       const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
@@ -203,7 +234,7 @@ void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCl
           std::min(float(o.max_radius_m), float(o.gate_sigmas) * 3 * aux_next.e[j] + reach[q]);
       qx[q] = b.x, qy[q] = b.y, qz[q] = b.z, r2[q] = radius * radius;
     }
-    tree.NearestPacket(qx, qy, qz, r2, m, kmax, idx, d2, found);
+    tree.NearestPacket(qx, qy, qz, r2, m, kmax, idx, d2, found, slot);
     for (int q = 0; q < m; ++q) {
       const size_t j = order[j0 + q];
       const Point7& b = next.points[j];
@@ -212,10 +243,9 @@ void AssociateKdTree(const PointCloud7& base, const Aux& aux_base, const PointCl
       float best_score = std::numeric_limits<float>::infinity();
       for (int c = 0; c < found[q]; ++c) {
         const uint32_t i = idx[q * kmax + c];
-        const Point7& a = base.points[i];
+        const BaseRecord& a = records[slot[q * kmax + c]];
         const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-        const float s = scorer(a, aux_base.e[i], aux_base.norm[i], b, e_b, n_b, reach[q],
-                               dx * dx + dy * dy + dz * dz);
+        const float s = scorer(a, a.e, a.norm, b, e_b, n_b, reach[q], dx * dx + dy * dy + dz * dz);
         if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
           best_score = s;
           best = static_cast<int32_t>(i);
@@ -468,7 +498,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
 // Merges `next` into `base`, writing the result to `out` (which must be neither).
 void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
               const Rig* rig, MergeCloudStats* stats, PointCloud7* out) {
-  thread_local Aux aux_base, aux_next;
+  thread_local Aux aux_next;
   thread_local std::vector<float> score, best_c;
   thread_local std::vector<int32_t> partner;
   out->points.clear();
@@ -486,9 +516,8 @@ void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloud
     partner.assign(next.size(), -1);
     score.assign(next.size(), 0.f);
     if (!base.points.empty()) {
-      FillAux(base, o, &aux_base);
       FillAux(next, o, &aux_next);
-      AssociateKdTree(base, aux_base, next, aux_next, o, &partner, &score);
+      AssociateKdTree(base, next, aux_next, o, &partner, &score);
     }
     out->points.assign(base.points.begin(), base.points.end());
     for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;

@@ -227,6 +227,9 @@ constexpr int kLanes = MortonKdTree::kPacket;
 typedef float Lanes __attribute__((vector_size(4 * kLanes)));
 typedef int32_t LaneMask __attribute__((vector_size(4 * kLanes)));
 
+constexpr int kMaxK = 64;
+constexpr int32_t kNone = std::numeric_limits<int32_t>::max();  // no point (indices < 2^31)
+
 // Reductions over the lanes by halving (three shuffles for eight lanes).
 template <class V, class Op>
 inline V Reduce(V v, Op op) {
@@ -243,13 +246,16 @@ inline unsigned Bits(const LaneMask& m) {
 
 HDR3D_CLONES void SearchPacket(const MortonKdNode* nodes, const float* px, const float* py,
                                const float* pz, const uint32_t* pindex, const float* x,
-                               const float* y, const float* z, float* bound_io, int k,
-                               uint32_t* index, float* d2, int* count, const uint32_t* start,
+                               const float* y, const float* z, const float* bound_in, int k,
+                               Lanes* sd, LaneMask* sid, LaneMask* sslot, const uint32_t* start,
                                int starts) {
   Lanes qx, qy, qz, bound;
-  for (int l = 0; l < kLanes; ++l) qx[l] = x[l], qy[l] = y[l], qz[l] = z[l], bound[l] = bound_io[l];
+  for (int l = 0; l < kLanes; ++l) qx[l] = x[l], qy[l] = y[l], qz[l] = z[l], bound[l] = bound_in[l];
   const Lanes zero = {};
-  const LaneMask lane = {0, 1, 2, 3, 4, 5, 6, 7};
+  // Each lane's k best so far, as k sorted registers of (d2, index, slot): unfilled ones hold
+  // (its bound, kNone), which every point within the bound precedes.
+  const LaneMask none = LaneMask{} + kNone;
+  for (int c = 0; c < k; ++c) sd[c] = bound, sid[c] = none, sslot[c] = LaneMask{};
   auto box_d2 = [&](const MortonKdNode& node) {
     Lanes dx = node.lo[0] - qx, dy = node.lo[1] - qy, dz = node.lo[2] - qz;
     const Lanes ex = qx - node.hi[0], ey = qy - node.hi[1], ez = qz - node.hi[2];
@@ -293,51 +299,35 @@ HDR3D_CLONES void SearchPacket(const MortonKdNode* nodes, const float* px, const
     for (uint32_t i = nodes[n].begin_or_second; i < nodes[n].end; ++i) {
       const Lanes dx = px[i] - qx, dy = py[i] - qy, dz = pz[i] - qz;
       const Lanes dd = dx * dx + dy * dy + dz * dz;
-      unsigned taken = Bits(dd <= bound);
-      if (taken == 0) continue;
-      float dl[kLanes];
-      std::memcpy(dl, &dd, sizeof dl);
-      const uint32_t id = pindex[i];
-      do {
-        const int l = __builtin_ctz(taken);
-        taken &= taken - 1;
-        const float d = dl[l];
-        uint32_t* li = index + l * k;
-        float* ld = d2 + l * k;
-        const bool full = count[l] == k;
-        if (full && d == ld[k - 1] && id > li[k - 1]) continue;
-        int at = full ? k - 1 : count[l]++;
-        while (at > 0 && (ld[at - 1] > d || (ld[at - 1] == d && li[at - 1] > id))) {
-          ld[at] = ld[at - 1];
-          li[at] = li[at - 1];
-          --at;
-        }
-        ld[at] = d;
-        li[at] = id;
-        // The lane's new bound, set in the register (a store to one lane of a vector in memory
-        // and the vector's reload would stall on store forwarding).
-        if (count[l] == k) bound = lane == l ? zero + ld[k - 1] : bound;
-      } while (taken != 0);
+      if (Bits(dd <= bound) == 0) continue;
+      // Insert (dd, index, slot) into every lane's sorted registers at once, branch-free (a
+      // lane beyond its bound, or tied there with a higher index, passes through unchanged).
+      Lanes xd = dd;
+      LaneMask xid = LaneMask{} + int32_t(pindex[i]), xslot = LaneMask{} + int32_t(i);
+      for (int c = 0; c < k; ++c) {
+        const LaneMask before = (xd < sd[c]) | ((xd == sd[c]) & (xid < sid[c]));
+        const Lanes d_c = sd[c];
+        const LaneMask id_c = sid[c], slot_c = sslot[c];
+        sd[c] = before ? xd : d_c, xd = before ? d_c : xd;
+        sid[c] = before ? xid : id_c, xid = before ? id_c : xid;
+        sslot[c] = before ? xslot : slot_c, xslot = before ? slot_c : xslot;
+      }
+      bound = sd[k - 1];
     }
   }
-  for (int l = 0; l < kLanes; ++l) bound_io[l] = bound[l];
 }
 
 }  // namespace
 
 void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
                                  const float* radius2, int m, int k, uint32_t* index, float* d2,
-                                 int* count) const {
+                                 int* count, uint32_t* slot) const {
   m = std::clamp(m, 0, kPacket);
   for (int q = 0; q < m; ++q) count[q] = 0;
   if (nodes_.empty() || m == 0 || k < 1) return;
   // Lanes beyond m, and queries that can take nothing, copy a query and take nothing (bound -1).
   float qx[kLanes], qy[kLanes], qz[kLanes], bound[kLanes];
-  int lane_count[kLanes];
-  thread_local std::vector<uint32_t> lane_index;
-  thread_local std::vector<float> lane_d2;
-  lane_index.resize(size_t(kLanes) * k);
-  lane_d2.resize(size_t(kLanes) * k);
+  k = std::min(k, kMaxK);
   for (int l = 0; l < kLanes; ++l) {
     const int q = l < m ? l : 0;
     const bool ok = l < m && radius2[q] > 0 && std::isfinite(x[q]) && std::isfinite(y[q]) &&
@@ -348,7 +338,6 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
     // d2 < radius2 as an inclusive bound: the float just below radius2 (+inf stays +inf).
     // (An infinite radius becomes the largest float: bounds stay finite.)
     bound[l] = ok ? std::nextafter(std::min(radius2[q], std::numeric_limits<float>::max()), 0.f) : -1.f;
-    lane_count[l] = 0;
   }
   // Lanes that take nothing sit on an active query, so that they do not widen the packet.
   for (int l = 0; l < kLanes; ++l) {
@@ -390,12 +379,18 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
     n = second ? node.begin_or_second : n + 1;
   }
   start[starts++] = n;
+  Lanes sd[kMaxK];
+  LaneMask sid[kMaxK], sslot[kMaxK];
   SearchPacket(nodes_.data(), x_.data(), y_.data(), z_.data(), index_.data(), qx, qy, qz, bound, k,
-               lane_index.data(), lane_d2.data(), lane_count, start, starts);
+               sd, sid, sslot, start, starts);
   for (int q = 0; q < m; ++q) {
-    count[q] = lane_count[q];
-    std::copy_n(lane_index.data() + size_t(q) * k, lane_count[q], index + size_t(q) * k);
-    std::copy_n(lane_d2.data() + size_t(q) * k, lane_count[q], d2 + size_t(q) * k);
+    int c = 0;
+    for (; c < k && sid[c][q] != kNone; ++c) {
+      index[size_t(q) * k + c] = uint32_t(sid[c][q]);
+      d2[size_t(q) * k + c] = sd[c][q];
+      if (slot != nullptr) slot[size_t(q) * k + c] = uint32_t(sslot[c][q]);
+    }
+    count[q] = c;
   }
 }
 

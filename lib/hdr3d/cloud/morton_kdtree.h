@@ -49,9 +49,15 @@ class MortonKdTree {
   int Nearest(float x, float y, float z, float radius2, int k, uint32_t* index, float* d2) const;
 
   // The same for the m <= kPacket queries (x[q], y[q], z[q]) with radius2[q], in one walk: query
-  // q's results are index[q * k + c], d2[q * k + c] for c < count[q]. 1 <= k <= 64.
+  // q's results are index[q * k + c], d2[q * k + c] for c < count[q]; and, when `slot` is given,
+  // slot[q * k + c], their places in the tree's order (see slot_index).
   void NearestPacket(const float* x, const float* y, const float* z, const float* radius2, int m,
-                     int k, uint32_t* index, float* d2, int* count) const;
+                     int k, uint32_t* index, float* d2, int* count,
+                     uint32_t* slot = nullptr) const;
+
+  // The cloud index of the point in each slot, in the tree's order (a leaf's points are
+  // consecutive slots): per-point data gathered in this order is read contiguously by a search.
+  const std::vector<uint32_t>& slot_index() const { return index_; }
 
   // The indices of `queries` in the Morton order of this tree's cells (stable; a point with a
   // non-finite coordinate counts as in the first cell): packets of consecutive queries in this
