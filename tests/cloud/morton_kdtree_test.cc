@@ -60,7 +60,8 @@ PointCloud7 TestCloud(std::mt19937* rng) {
   for (int i = 0; i < 300; ++i) cloud.points.push_back(cloud.points[(i * 7919) % 10800]);
   for (int i = 0; i < 5; ++i)
     for (int j = 0; j < 5; ++j)
-      for (int l = 0; l < 5; ++l) cloud.points.push_back(At(0.01f * i, 0.01f * j, 1.0f + 0.01f * l));
+      for (int l = 0; l < 5; ++l)
+        cloud.points.push_back(At(0.01f * i, 0.01f * j, 1.0f + 0.01f * l));
   for (int i = 0; i < 100; ++i) cloud.points.push_back(At(0.1f, -0.1f, 2.0f));
   cloud.points.push_back(At(1e6f, 0, 0));
   cloud.points.push_back(At(0, -3e7f, 0));
@@ -102,7 +103,8 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
     for (size_t q0 = 0; q0 < queries.size(); q0 += 5) {
       // Packets of 1 to 8 consecutive queries (neighbours, as the merge makes them), each with
       // its own radius.
-      const int m = std::min<int>(1 + int(q0 / 5) % MortonKdTree::kPacket, int(queries.size() - q0));
+      const int m =
+          std::min<int>(1 + int(q0 / 5) % MortonKdTree::kPacket, int(queries.size() - q0));
       float x[MortonKdTree::kPacket], y[MortonKdTree::kPacket], z[MortonKdTree::kPacket],
           r2[MortonKdTree::kPacket];
       for (int q = 0; q < m; ++q) {

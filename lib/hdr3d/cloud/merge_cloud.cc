@@ -24,12 +24,6 @@ double PositionSigmaM(const DepthModel& model, double certainty, double disparit
 
 namespace {
 
-// Per point, precomputed once: the position uncertainty e (metres, capped at max_radius_m) and
-// the norm of the light (-1 when the light is not certain: the light term then drops out).
-struct Aux {
-  std::vector<float> e, norm;
-};
-
 struct Scorer {
   float max_radius, gate_sigmas, s_d, s_c, light_scale;
   explicit Scorer(const MergeCloudOptions& o)
@@ -154,46 +148,26 @@ inline float LightNormOf(const Point7& p) {
   return p.light_certainty > 0 ? std::sqrt(r * r + g * g + b * b) : -1.f;
 }
 
-template <bool kPaper>
-HDR3D_CLONES void FillAuxLoop(const Point7* __restrict p, size_t n, float sigma_codes,
-                              float max_radius, float* __restrict e, float* __restrict norm) {
-  for (size_t i = 0; i < n; ++i) {
-    e[i] = SigmaOf<kPaper>(p[i].certainty, sigma_codes, max_radius);
-    norm[i] = LightNormOf(p[i]);
-  }
-}
-
-void FillAux(const PointCloud7& cloud, const MergeCloudOptions& o, Aux* aux) {
-  aux->e.resize(cloud.size());
-  aux->norm.resize(cloud.size());
-  const float sigma = static_cast<float>(o.disparity_sigma_codes);
-  const float cap = static_cast<float>(o.max_radius_m);
-  if (o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper) {
-    FillAuxLoop<true>(cloud.points.data(), cloud.size(), sigma, cap, aux->e.data(),
-                      aux->norm.data());
-  } else {
-    FillAuxLoop<false>(cloud.points.data(), cloud.size(), sigma, cap, aux->e.data(),
-                       aux->norm.data());
-  }
-}
-
-// For every point of `next`, the index of its best partner in `base` (or -1) and the score.
 // A base point as the k-d association's scorer reads it, in the tree's order (a search's
 // candidates then lie in a few consecutive records, not all over the 44-byte points of `base`).
 struct BaseRecord {
   float x, y, z, light_r, light_g, light_b, e, norm;
 };
 
-void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Aux& aux_next,
-                     const MergeCloudOptions& o, std::vector<int32_t>* partner,
-                     std::vector<float>* score) {
+// For every point of `next`, the index of its best partner in `base` (or -1) and the score.
+void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
+                     std::vector<int32_t>* partner, std::vector<float>* score) {
   thread_local MortonKdTree tree;  // reused: a 30 FPS loop should not fault in fresh pages
   thread_local std::vector<BaseRecord> records;
   tree.Build(base);
+  const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
+  const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
+  auto sigma_of = [&](float certainty) {
+    return paper ? SigmaOf<true>(certainty, sigma_codes, cap)
+                 : SigmaOf<false>(certainty, sigma_codes, cap);
+  };
   {
     const std::vector<uint32_t>& slots = tree.slot_index();
-    const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
-    const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
     records.resize(slots.size());
     constexpr size_t kAhead = 16;
     for (size_t s = 0; s < slots.size(); ++s) {
@@ -203,49 +177,63 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Aux
         __builtin_prefetch(ahead + sizeof(Point7) - 1);
       }
       const Point7& a = base.points[slots[s]];
-      const float e = paper ? SigmaOf<true>(a.certainty, sigma_codes, cap)
-                            : SigmaOf<false>(a.certainty, sigma_codes, cap);
-      records[s] = {a.x, a.y, a.z, a.light_r, a.light_g, a.light_b, e, LightNormOf(a)};
+      records[s] = {a.x,           a.y, a.z, a.light_r, a.light_g, a.light_b, sigma_of(a.certainty),
+                    LightNormOf(a)};
     }
   }
   const Scorer scorer(o);
   const int kmax = o.max_candidates;
   constexpr int kPacket = MortonKdTree::kPacket;
-  uint32_t idx[kPacket * 64], slot[kPacket * 64];
-  float d2[kPacket * 64], qx[kPacket], qy[kPacket], qz[kPacket], r2[kPacket], reach[kPacket];
-  int found[kPacket];
-  // Packets of points of `next` consecutive in the tree's Morton order (neighbours in space).
+  // Packets of points of `next` consecutive in the tree's Morton order (neighbours in space),
+  // pipelined: packet p + 1 is searched while the records of packet p's candidates, prefetched
+  // when its search ended, arrive; then p is scored.
+  struct Packet {
+    size_t j0 = 0;
+    int m = 0;
+    uint32_t idx[kPacket * 64], slot[kPacket * 64];
+    float d2[kPacket * 64], x[kPacket], y[kPacket], z[kPacket], r2[kPacket];
+    float e[kPacket], norm[kPacket], reach[kPacket];
+    int found[kPacket];
+  };
+  thread_local Packet packets[2];
   thread_local std::vector<uint32_t> order;
   tree.Order(next, &order);
-  for (size_t j0 = 0; j0 < next.size(); j0 += kPacket) {
-    const int m = static_cast<int>(std::min<size_t>(kPacket, next.size() - j0));
-    for (int q = 0; q < m; ++q) {
+  auto search = [&](size_t j0, Packet* p) {
+    p->j0 = j0;
+    p->m = static_cast<int>(std::min<size_t>(kPacket, next.size() - j0));
+    for (int q = 0; q < p->m; ++q) {
       if (j0 + 2 * kPacket + q < next.size()) {  // (the next packets' points, ahead)
-        const char* ahead = reinterpret_cast<const char*>(&next.points[order[j0 + 2 * kPacket + q]]);
+        const char* ahead =
+            reinterpret_cast<const char*>(&next.points[order[j0 + 2 * kPacket + q]]);
         __builtin_prefetch(ahead);
         __builtin_prefetch(ahead + sizeof(Point7) - 1);
       }
-      const size_t j = order[j0 + q];
-      const Point7& b = next.points[j];
+      const Point7& b = next.points[order[j0 + q]];
       const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
-      reach[q] = float(2 * o.sample_spacing_rad) * range;
+      p->reach[q] = float(2 * o.sample_spacing_rad) * range;
+      p->e[q] = sigma_of(b.certainty);
+      p->norm[q] = LightNormOf(b);
       // e_a is about e_b for the same surface point; search a little wider, gate exactly.
-      const float radius =
-          std::min(float(o.max_radius_m), float(o.gate_sigmas) * 3 * aux_next.e[j] + reach[q]);
-      qx[q] = b.x, qy[q] = b.y, qz[q] = b.z, r2[q] = radius * radius;
+      const float radius = std::min(cap, float(o.gate_sigmas) * 3 * p->e[q] + p->reach[q]);
+      p->x[q] = b.x, p->y[q] = b.y, p->z[q] = b.z, p->r2[q] = radius * radius;
     }
-    tree.NearestPacket(qx, qy, qz, r2, m, kmax, idx, d2, found, slot);
-    for (int q = 0; q < m; ++q) {
-      const size_t j = order[j0 + q];
+    tree.NearestPacket(p->x, p->y, p->z, p->r2, p->m, kmax, p->idx, p->d2, p->found, p->slot);
+    for (int q = 0; q < p->m; ++q) {
+      for (int c = 0; c < p->found[q]; ++c) __builtin_prefetch(&records[p->slot[q * kmax + c]]);
+    }
+  };
+  auto score_packet = [&](const Packet& p) {
+    for (int q = 0; q < p.m; ++q) {
+      const size_t j = order[p.j0 + q];
       const Point7& b = next.points[j];
-      const float e_b = aux_next.e[j], n_b = aux_next.norm[j];
       int32_t best = -1;
       float best_score = std::numeric_limits<float>::infinity();
-      for (int c = 0; c < found[q]; ++c) {
-        const uint32_t i = idx[q * kmax + c];
-        const BaseRecord& a = records[slot[q * kmax + c]];
+      for (int c = 0; c < p.found[q]; ++c) {
+        const uint32_t i = p.idx[q * kmax + c];
+        const BaseRecord& a = records[p.slot[q * kmax + c]];
         const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-        const float s = scorer(a, a.e, a.norm, b, e_b, n_b, reach[q], dx * dx + dy * dy + dz * dz);
+        const float s =
+            scorer(a, a.e, a.norm, b, p.e[q], p.norm[q], p.reach[q], dx * dx + dy * dy + dz * dz);
         if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
           best_score = s;
           best = static_cast<int32_t>(i);
@@ -254,7 +242,14 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Aux
       (*partner)[j] = best;
       (*score)[j] = best >= 0 ? best_score : 0.f;
     }
+  };
+  int current = 0;
+  for (size_t j0 = 0; j0 < next.size(); j0 += kPacket) {
+    search(j0, &packets[current]);
+    if (j0 > 0) score_packet(packets[1 - current]);
+    current = 1 - current;
   }
+  if (!next.points.empty()) score_packet(packets[1 - current]);
 }
 
 // A base point as the projective association's scorer reads it: eight planes of the grid, so
@@ -364,7 +359,7 @@ HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restric
   }
 }
 
-// Needs no Aux: e and the light norm are computed where a point is read anyway (the clouds are
+// e and the light norm are computed where a point is read anyway (the clouds are
 // ~10 MB each, and every pass over them costs about a millisecond).
 // Each block of `next` is fused as soon as it is associated, while it is in the cache (the
 // grids hold copies of the base points, so fusing into `out` does not change what later blocks
@@ -498,7 +493,6 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
 // Merges `next` into `base`, writing the result to `out` (which must be neither).
 void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
               const Rig* rig, MergeCloudStats* stats, PointCloud7* out) {
-  thread_local Aux aux_next;
   thread_local std::vector<float> score, best_c;
   thread_local std::vector<int32_t> partner;
   out->points.clear();
@@ -516,8 +510,7 @@ void MergeTwo(const PointCloud7& base, const PointCloud7& next, const MergeCloud
     partner.assign(next.size(), -1);
     score.assign(next.size(), 0.f);
     if (!base.points.empty()) {
-      FillAux(next, o, &aux_next);
-      AssociateKdTree(base, next, aux_next, o, &partner, &score);
+      AssociateKdTree(base, next, o, &partner, &score);
     }
     out->points.assign(base.points.begin(), base.points.end());
     for (size_t i = 0; i < base.size(); ++i) best_c[i] = base.points[i].certainty;

@@ -29,8 +29,8 @@ inline uint64_t Spread(uint64_t v) {
 // LSD radix sort of (code, payload) pairs by code, 8 bits at a time; a digit that every code
 // shares is skipped. Stable, so that equal codes keep their order.
 template <class T>
-void RadixSort(std::vector<uint64_t>* code, std::vector<T>* payload, std::vector<uint64_t>* code_tmp,
-               std::vector<T>* payload_tmp) {
+void RadixSort(std::vector<uint64_t>* code, std::vector<T>* payload,
+               std::vector<uint64_t>* code_tmp, std::vector<T>* payload_tmp) {
   const size_t n = code->size();
   if (n == 0) return;
   code_tmp->resize(n);
@@ -112,8 +112,9 @@ void MortonKdTree::Build(const PointCloud7& cloud) {
     origin[axis] = std::max<double>(lo[axis], low - widen);
     extent = std::max(extent, std::min<double>(hi[axis], high + widen) - origin[axis]);
   }
-  scale_ = extent > 0 ? ((1 << kBitsPerAxis) - 1) / extent : 0;
-  std::copy(origin, origin + 3, origin_);
+  scale_ = float(std::min<double>(extent > 0 ? ((1 << kBitsPerAxis) - 1) / extent : 0,
+                                  std::numeric_limits<float>::max()));
+  for (int axis = 0; axis < 3; ++axis) origin_[axis] = float(origin[axis]);
   code_.resize(n);
   for (size_t i = 0; i < n; ++i) code_[i] = CodeOf(entry_[i].x, entry_[i].y, entry_[i].z);
 
@@ -130,8 +131,8 @@ void MortonKdTree::Build(const PointCloud7& cloud) {
 // The Morton code of the cell of a finite position (clamped to the grid: a query may lie outside).
 uint64_t MortonKdTree::CodeOf(float x, float y, float z) const {
   auto cell = [this](float v, int axis) {
-    const double c = (double(v) - origin_[axis]) * scale_;
-    return static_cast<uint64_t>(std::clamp(c, 0.0, double((1 << kBitsPerAxis) - 1)));
+    const float c = (v - origin_[axis]) * scale_;  // (an overflow, or inf * 0, clamps too)
+    return static_cast<uint64_t>(c > 0 ? std::min(c, float((1 << kBitsPerAxis) - 1)) : 0.f);
   };
   return Spread(cell(x, 0)) | Spread(cell(y, 1)) << 1 | Spread(cell(z, 2)) << 2;
 }
@@ -142,10 +143,10 @@ uint32_t MortonKdTree::BuildNode(uint32_t begin, uint32_t end, int bit) {
   uint32_t mid = begin;
   while (end - begin > uint32_t(kLeafSize) && bit >= 0) {
     const uint64_t mask = uint64_t{1} << bit;
-    mid = static_cast<uint32_t>(
-        std::partition_point(code_.begin() + begin, code_.begin() + end,
-                             [mask](uint64_t c) { return (c & mask) == 0; }) -
-        code_.begin());
+    mid =
+        static_cast<uint32_t>(std::partition_point(code_.begin() + begin, code_.begin() + end,
+                                                   [mask](uint64_t c) { return (c & mask) == 0; }) -
+                              code_.begin());
     if (mid != begin && mid != end) break;
     --bit;
   }
@@ -337,7 +338,8 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
     qz[l] = ok ? z[q] : 0.f;
     // d2 < radius2 as an inclusive bound: the float just below radius2 (+inf stays +inf).
     // (An infinite radius becomes the largest float: bounds stay finite.)
-    bound[l] = ok ? std::nextafter(std::min(radius2[q], std::numeric_limits<float>::max()), 0.f) : -1.f;
+    bound[l] =
+        ok ? std::nextafter(std::min(radius2[q], std::numeric_limits<float>::max()), 0.f) : -1.f;
   }
   // Lanes that take nothing sit on an active query, so that they do not widen the packet.
   for (int l = 0; l < kLanes; ++l) {

@@ -52,8 +52,7 @@ class MortonKdTree {
   // q's results are index[q * k + c], d2[q * k + c] for c < count[q]; and, when `slot` is given,
   // slot[q * k + c], their places in the tree's order (see slot_index).
   void NearestPacket(const float* x, const float* y, const float* z, const float* radius2, int m,
-                     int k, uint32_t* index, float* d2, int* count,
-                     uint32_t* slot = nullptr) const;
+                     int k, uint32_t* index, float* d2, int* count, uint32_t* slot = nullptr) const;
 
   // The cloud index of the point in each slot, in the tree's order (a leaf's points are
   // consecutive slots): per-point data gathered in this order is read contiguously by a search.
@@ -77,8 +76,8 @@ class MortonKdTree {
   uint32_t BuildNode(uint32_t begin, uint32_t end, int bit);
   uint32_t SplitAtMedian(uint32_t begin, uint32_t end);
 
-  double origin_[3] = {0, 0, 0}, scale_ = 0;  // cell = (position - origin) * scale
-  std::vector<uint64_t> code_, code_tmp_;     // sorted; the code of the points' cells
+  float origin_[3] = {0, 0, 0}, scale_ = 0;  // cell = (position - origin) * scale
+  std::vector<uint64_t> code_, code_tmp_;    // sorted; the code of the points' cells
   std::vector<Entry> entry_, entry_tmp_;
   std::vector<float> x_, y_, z_;
   std::vector<uint32_t> index_;
