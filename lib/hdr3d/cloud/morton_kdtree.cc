@@ -26,8 +26,12 @@ inline uint64_t Spread(uint64_t v) {
   return v;
 }
 
-// LSD radix sort of (code, payload) pairs by code, 8 bits at a time; a digit that every code
-// shares is skipped. Stable, so that equal codes keep their order.
+// LSD radix sort of (code, payload) pairs by code, kDigitBits at a time, the histograms of all
+// digits counted in one pass; a digit that every code shares is skipped. Stable, so that equal
+// codes keep their order.
+constexpr int kDigitBits = 8, kDigits = (kCodeBits + kDigitBits - 1) / kDigitBits;
+constexpr uint32_t kDigitMask = (1u << kDigitBits) - 1;
+
 template <class T>
 void RadixSort(std::vector<uint64_t>* code, std::vector<T>* payload,
                std::vector<uint64_t>* code_tmp, std::vector<T>* payload_tmp) {
@@ -35,16 +39,31 @@ void RadixSort(std::vector<uint64_t>* code, std::vector<T>* payload,
   if (n == 0) return;
   code_tmp->resize(n);
   payload_tmp->resize(n);
-  for (int shift = 0; shift < kCodeBits; shift += 8) {
-    size_t count[257] = {};
-    const uint64_t* c = code->data();
-    for (size_t i = 0; i < n; ++i) ++count[((c[i] >> shift) & 0xff) + 1];
-    if (count[((c[0] >> shift) & 0xff) + 1] == n) continue;
-    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+  thread_local std::vector<uint32_t> counts;
+  counts.assign(size_t(kDigits) << kDigitBits, 0);
+  const uint64_t* c = code->data();
+  for (size_t i = 0; i < n; ++i) {
+    for (int d = 0; d < kDigits; ++d)
+      ++counts[(size_t(d) << kDigitBits) + ((c[i] >> (d * kDigitBits)) & kDigitMask)];
+  }
+  for (int d = 0; d < kDigits; ++d) {
+    uint32_t* count = counts.data() + (size_t(d) << kDigitBits);
+    const int shift = d * kDigitBits;
+    c = code->data();
+    if (count[(c[0] >> shift) & kDigitMask] == n) continue;
+    uint32_t sum = 0;
+    for (uint32_t v = 0; v <= kDigitMask; ++v) {
+      const uint32_t here = count[v];
+      count[v] = sum;
+      sum += here;
+    }
+    uint64_t* to_code = code_tmp->data();
+    T* to_payload = payload_tmp->data();
+    const T* from_payload = payload->data();
     for (size_t i = 0; i < n; ++i) {
-      const size_t to = count[(c[i] >> shift) & 0xff]++;
-      (*code_tmp)[to] = c[i];
-      (*payload_tmp)[to] = (*payload)[i];
+      const uint32_t to = count[(c[i] >> shift) & kDigitMask]++;
+      to_code[to] = c[i];
+      to_payload[to] = from_payload[i];
     }
     code->swap(*code_tmp);
     payload->swap(*payload_tmp);
@@ -74,16 +93,18 @@ void MortonKdTree::Build(const PointCloud7& cloud) {
   float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
                  std::numeric_limits<float>::infinity()};
   float hi[3] = {-lo[0], -lo[1], -lo[2]};
-  entry_.reserve(cloud.size());
+  entry_.resize(cloud.size());
+  Entry* entry = entry_.data();
+  size_t n = 0;
   for (size_t i = 0; i < cloud.size(); ++i) {
     const Point7& p = cloud.points[i];
     if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) continue;
-    entry_.push_back({p.x, p.y, p.z, static_cast<uint32_t>(i)});
+    entry[n++] = {p.x, p.y, p.z, static_cast<uint32_t>(i)};
     lo[0] = std::min(lo[0], p.x), hi[0] = std::max(hi[0], p.x);
     lo[1] = std::min(lo[1], p.y), hi[1] = std::max(hi[1], p.y);
     lo[2] = std::min(lo[2], p.z), hi[2] = std::max(hi[2], p.z);
   }
-  const size_t n = entry_.size();
+  entry_.resize(n);
   if (n >= Node::kInner) throw std::length_error("MortonKdTree: more than 2^31 points");
   x_.resize(n), y_.resize(n), z_.resize(n), index_.resize(n);
   if (n == 0) return;
