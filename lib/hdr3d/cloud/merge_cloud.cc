@@ -24,40 +24,6 @@ double PositionSigmaM(const DepthModel& model, double certainty, double disparit
 
 namespace {
 
-struct Scorer {
-  float max_radius, gate_sigmas, s_d, s_c, light_scale;
-  explicit Scorer(const MergeCloudOptions& o)
-      : max_radius(float(o.max_radius_m)),
-        gate_sigmas(float(o.gate_sigmas)),
-        s_d(float(o.s_d_m)),
-        s_c(float(o.s_c)),
-        light_scale(float(o.light_scale_m)) {}
-  // Eq. 10-11 score of the pair, or a negative value when it fails the gate. With w = s_d / es
-  // (es = e_a + e_b), I = (w d + c l) / (w + c) = (s_d d + c es l) / (s_d + c es), and with
-  // l = light_scale |dq| / norm, one division:
-  //   I = (s_d d norm + c es light_scale |dq|) / ((s_d + c es) norm).
-  // The same operations as ScoreCandidates (the projective association), and no early exit: a
-  // bound computed otherwise can round above the score and so reject a tie, which would make
-  // the choice depend on the order of the candidates.
-  template <class A>  // a Point7 or a BaseRecord
-  float operator()(const A& a, float e_a, float n_a, const Point7& b, float e_b, float n_b,
-                   float reach_b, float d2) const {
-    const float es = e_a + e_b;
-    const float gate = std::min(max_radius, gate_sigmas * es + reach_b);
-    if (!(d2 <= gate * gate)) return -1;
-    const float d = std::sqrt(d2);
-    if (n_a < 0 || n_b < 0 || s_c <= 0) return d;
-    const float c_es = s_c * std::max(es, 1e-9f);
-    const float denominator = s_d + c_es;
-    const float sd_d = s_d * d;
-    const float norm = std::max(n_a, n_b);
-    if (!(norm > 0)) return sd_d / denominator;
-    const float dr = a.light_r - b.light_r, dg = a.light_g - b.light_g, db = a.light_b - b.light_b;
-    const float dq = std::sqrt(dr * dr + dg * dg + db * db);
-    return (sd_d * norm + c_es * light_scale * dq) / (denominator * norm);
-  }
-};
-
 void CheckOptions(const MergeCloudOptions& o) {
   auto positive = [](double v, const char* field) {
     if (!(std::isfinite(v) && v > 0)) throw InputError("merge-cloud options", field, "must be > 0");
@@ -148,112 +114,9 @@ inline float LightNormOf(const Point7& p) {
   return p.light_certainty > 0 ? std::sqrt(r * r + g * g + b * b) : -1.f;
 }
 
-// A base point as the k-d association's scorer reads it, in the tree's order (a search's
-// candidates then lie in a few consecutive records, not all over the 44-byte points of `base`).
-struct BaseRecord {
-  float x, y, z, light_r, light_g, light_b, e, norm;
-};
-
-// For every point of `next`, the index of its best partner in `base` (or -1) and the score.
-void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
-                     std::vector<int32_t>* partner, std::vector<float>* score) {
-  thread_local MortonKdTree tree;  // reused: a 30 FPS loop should not fault in fresh pages
-  thread_local std::vector<BaseRecord> records;
-  tree.Build(base);
-  const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
-  const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
-  auto sigma_of = [&](float certainty) {
-    return paper ? SigmaOf<true>(certainty, sigma_codes, cap)
-                 : SigmaOf<false>(certainty, sigma_codes, cap);
-  };
-  {
-    const std::vector<uint32_t>& slots = tree.slot_index();
-    records.resize(slots.size());
-    constexpr size_t kAhead = 16;
-    for (size_t s = 0; s < slots.size(); ++s) {
-      if (s + kAhead < slots.size()) {
-        const char* ahead = reinterpret_cast<const char*>(&base.points[slots[s + kAhead]]);
-        __builtin_prefetch(ahead);
-        __builtin_prefetch(ahead + sizeof(Point7) - 1);
-      }
-      const Point7& a = base.points[slots[s]];
-      records[s] = {a.x,           a.y, a.z, a.light_r, a.light_g, a.light_b, sigma_of(a.certainty),
-                    LightNormOf(a)};
-    }
-  }
-  const Scorer scorer(o);
-  const int kmax = o.max_candidates;
-  constexpr int kPacket = MortonKdTree::kPacket;
-  // Packets of points of `next` consecutive in the tree's Morton order (neighbours in space),
-  // pipelined: packet p + 1 is searched while the records of packet p's candidates, prefetched
-  // when its search ended, arrive; then p is scored.
-  struct Packet {
-    size_t j0 = 0;
-    int m = 0;
-    uint32_t idx[kPacket * 64], slot[kPacket * 64];
-    float d2[kPacket * 64], x[kPacket], y[kPacket], z[kPacket], r2[kPacket];
-    float e[kPacket], norm[kPacket], reach[kPacket];
-    int found[kPacket];
-  };
-  thread_local Packet packets[2];
-  thread_local std::vector<uint32_t> order;
-  tree.Order(next, &order);
-  auto search = [&](size_t j0, Packet* p) {
-    p->j0 = j0;
-    p->m = static_cast<int>(std::min<size_t>(kPacket, next.size() - j0));
-    for (int q = 0; q < p->m; ++q) {
-      if (j0 + 2 * kPacket + q < next.size()) {  // (the next packets' points, ahead)
-        const char* ahead =
-            reinterpret_cast<const char*>(&next.points[order[j0 + 2 * kPacket + q]]);
-        __builtin_prefetch(ahead);
-        __builtin_prefetch(ahead + sizeof(Point7) - 1);
-      }
-      const Point7& b = next.points[order[j0 + q]];
-      const float range = std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z);
-      p->reach[q] = float(2 * o.sample_spacing_rad) * range;
-      p->e[q] = sigma_of(b.certainty);
-      p->norm[q] = LightNormOf(b);
-      // e_a is about e_b for the same surface point; search a little wider, gate exactly.
-      const float radius = std::min(cap, float(o.gate_sigmas) * 3 * p->e[q] + p->reach[q]);
-      p->x[q] = b.x, p->y[q] = b.y, p->z[q] = b.z, p->r2[q] = radius * radius;
-    }
-    tree.NearestPacket(p->x, p->y, p->z, p->r2, p->m, kmax, p->idx, p->d2, p->found, p->slot);
-    for (int q = 0; q < p->m; ++q) {
-      for (int c = 0; c < p->found[q]; ++c) __builtin_prefetch(&records[p->slot[q * kmax + c]]);
-    }
-  };
-  auto score_packet = [&](const Packet& p) {
-    for (int q = 0; q < p.m; ++q) {
-      const size_t j = order[p.j0 + q];
-      const Point7& b = next.points[j];
-      int32_t best = -1;
-      float best_score = std::numeric_limits<float>::infinity();
-      for (int c = 0; c < p.found[q]; ++c) {
-        const uint32_t i = p.idx[q * kmax + c];
-        const BaseRecord& a = records[p.slot[q * kmax + c]];
-        const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-        const float s =
-            scorer(a, a.e, a.norm, b, p.e[q], p.norm[q], p.reach[q], dx * dx + dy * dy + dz * dz);
-        if (s >= 0 && (s < best_score || (s == best_score && int32_t(i) < best))) {
-          best_score = s;
-          best = static_cast<int32_t>(i);
-        }
-      }
-      (*partner)[j] = best;
-      (*score)[j] = best >= 0 ? best_score : 0.f;
-    }
-  };
-  int current = 0;
-  for (size_t j0 = 0; j0 < next.size(); j0 += kPacket) {
-    search(j0, &packets[current]);
-    if (j0 > 0) score_packet(packets[1 - current]);
-    current = 1 - current;
-  }
-  if (!next.points.empty()) score_packet(packets[1 - current]);
-}
-
-// A base point as the projective association's scorer reads it: eight planes of the grid, so
-// that the scorer gathers each field with one indexed load per point (vectorised).
+// A base point as the scorer reads it: eight planes (of the projective association's pixel grid,
+// or in the k-d tree's order), so that it gathers each field with one indexed load per point
+// (vectorised).
 enum Field { kX, kY, kZ, kLightR, kLightG, kLightB, kSigma, kLightNorm, kFields };
 
 // One pixel grid per camera id of the base cloud: the nearest base point per depth pixel.
@@ -282,18 +145,21 @@ struct ScoreParams {
   float max_radius, gate_sigmas, s_d, s_c, light_scale;
 };
 
-// Fills q's point fields and resets its best candidates for p[0, m): position, light, e, light
-// norm, reach. Vectorised (the sqrt and division of every point in one pass).
+// Fills q's point fields and resets its best candidates for p[0, m) (or p[order[0, m)]):
+// position, light, e, light norm, reach. Vectorised (the sqrt and division of every point in one
+// pass).
 // Two loops: a scalar gather into q (GCC does not vectorise loads of the 44-byte records), then
 // the arithmetic over q's arrays, vectorised. q->e and q->norm hold the certainties meanwhile.
 template <bool kPaper>
-HDR3D_CLONES void PrepareBlock(const Point7* __restrict p, int m, float sigma_codes, float cap,
-                               float reach_per_m, QueryBlock* __restrict q) {
+HDR3D_CLONES void PrepareBlock(const Point7* __restrict points, const uint32_t* order, int m,
+                               float sigma_codes, float cap, float reach_per_m,
+                               QueryBlock* __restrict q) {
   for (int k = 0; k < m; ++k) {
-    q->x[k] = p[k].x, q->y[k] = p[k].y, q->z[k] = p[k].z;
-    q->light_r[k] = p[k].light_r, q->light_g[k] = p[k].light_g, q->light_b[k] = p[k].light_b;
-    q->e[k] = p[k].certainty;
-    q->norm[k] = p[k].light_certainty;
+    const Point7& p = points[order ? order[k] : uint32_t(k)];
+    q->x[k] = p.x, q->y[k] = p.y, q->z[k] = p.z;
+    q->light_r[k] = p.light_r, q->light_g[k] = p.light_g, q->light_b[k] = p.light_b;
+    q->e[k] = p.certainty;
+    q->norm[k] = p.light_certainty;
   }
   for (int k = 0; k < m; ++k) {
     const float x = q->x[k], y = q->y[k], z = q->z[k];
@@ -307,9 +173,13 @@ HDR3D_CLONES void PrepareBlock(const Point7* __restrict p, int m, float sigma_co
   }
 }
 
-// Scorer's arithmetic without its early exit, branch-free so that it vectorises over the block:
-// point jb of `q` meets the base point in pixel[jb] of a grid (index -1: none) and keeps it when
-// it passes the gate and scores lower (ties: the lower index), as Scorer's callers do.
+// The eq. 10-11 score, branch-free so that it vectorises over the block: point jb of `q` meets
+// the base point at pixel[jb] of the planes (index -1: none) and keeps it when it passes the gate
+// and scores lower (ties: the lower index, so that the choice does not depend on the order of
+// the candidates). With w = s_d / es (es = e_a + e_b), I = (w d + c l) / (w + c) =
+// (s_d d + c es l) / (s_d + c es), and with l = light_scale |dq| / norm, one division:
+//   I = (s_d d norm + c es light_scale |dq|) / ((s_d + c es) norm).
+// No early exit: a bound computed otherwise can round above the score and so reject a tie.
 HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restrict index,
                                   const float* __restrict planes, size_t plane_size,
                                   const int32_t* __restrict pixel, int m,
@@ -359,6 +229,97 @@ HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restric
   }
 }
 
+// For every point of `next`, the index of its best partner in `base` (or -1) and the score: a
+// k-d tree over the base (MortonKdTree), the points of `next` taken kBlock at a time in the
+// tree's Morton order (neighbours in space: the searches, a packet at a time, and the candidates'
+// records stay in the cache), each block's candidates scored like the projective association's.
+void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
+                     std::vector<int32_t>* partner, std::vector<float>* score) {
+  thread_local MortonKdTree tree;  // reused: a 30 FPS loop should not fault in fresh pages
+  thread_local std::vector<float> planes;
+  thread_local std::vector<int32_t> index_of_slot;
+  tree.Build(base);
+  const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
+  const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
+  const float reach_per_m = float(2 * o.sample_spacing_rad);
+  // The planes in the tree's order, and a sentinel slot (no point) at the end.
+  const std::vector<uint32_t>& slots = tree.slot_index();
+  const size_t n = slots.size(), plane_size = n + 1;
+  planes.resize(kFields * plane_size);
+  index_of_slot.resize(plane_size);
+  {
+    constexpr size_t kAhead = 16;
+    for (size_t s = 0; s < n; ++s) {
+      if (s + kAhead < n) {
+        const char* ahead = reinterpret_cast<const char*>(&base.points[slots[s + kAhead]]);
+        __builtin_prefetch(ahead);
+        __builtin_prefetch(ahead + sizeof(Point7) - 1);
+      }
+      const Point7& a = base.points[slots[s]];
+      float* plane = planes.data() + s;
+      plane[kX * plane_size] = a.x;
+      plane[kY * plane_size] = a.y;
+      plane[kZ * plane_size] = a.z;
+      plane[kLightR * plane_size] = a.light_r;
+      plane[kLightG * plane_size] = a.light_g;
+      plane[kLightB * plane_size] = a.light_b;
+      plane[kSigma * plane_size] = paper ? SigmaOf<true>(a.certainty, sigma_codes, cap)
+                                         : SigmaOf<false>(a.certainty, sigma_codes, cap);
+      plane[kLightNorm * plane_size] = LightNormOf(a);
+      index_of_slot[s] = static_cast<int32_t>(slots[s]);
+    }
+    for (int f = 0; f < kFields; ++f) {
+      planes[f * plane_size + n] = std::numeric_limits<float>::quiet_NaN();
+    }
+    index_of_slot[n] = -1;
+  }
+  const ScoreParams params{float(o.max_radius_m), float(o.gate_sigmas), float(o.s_d_m),
+                           float(o.s_c), float(o.light_scale_m)};
+  const int kmax = o.max_candidates;
+  constexpr int kPacket = MortonKdTree::kPacket;
+  thread_local std::vector<uint32_t> order;
+  thread_local std::vector<int32_t> candidate;  // [c][jb]: slot of candidate c of point jb
+  candidate.resize(size_t(kmax) * kBlock);
+  tree.Order(next, &order);
+  QueryBlock q;
+  uint32_t index[kPacket * 64], slot[kPacket * 64];
+  float d2[kPacket * 64], r2[kPacket];
+  int found[kPacket];
+  for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
+    const int m = static_cast<int>(std::min<size_t>(kBlock, next.size() - j0));
+    if (paper) {
+      PrepareBlock<true>(next.points.data(), &order[j0], m, sigma_codes, cap, reach_per_m, &q);
+    } else {
+      PrepareBlock<false>(next.points.data(), &order[j0], m, sigma_codes, cap, reach_per_m, &q);
+    }
+    for (int p0 = 0; p0 < m; p0 += kPacket) {
+      const int pm = std::min(kPacket, m - p0);
+      // e_a is about e_b for the same surface point; search a little wider, gate exactly.
+      for (int k = 0; k < pm; ++k) {
+        const float radius =
+            std::min(cap, float(o.gate_sigmas) * 3 * q.e[p0 + k] + q.reach[p0 + k]);
+        r2[k] = radius * radius;
+      }
+      tree.NearestPacket(q.x + p0, q.y + p0, q.z + p0, r2, pm, kmax, index, d2, found, slot);
+      for (int k = 0; k < pm; ++k) {
+        for (int c = 0; c < kmax; ++c) {
+          candidate[size_t(c) * kBlock + p0 + k] =
+              c < found[k] ? static_cast<int32_t>(slot[k * kmax + c]) : static_cast<int32_t>(n);
+        }
+      }
+    }
+    for (int c = 0; c < kmax; ++c) {
+      ScoreCandidates(params, index_of_slot.data(), planes.data(), plane_size,
+                      candidate.data() + size_t(c) * kBlock, m, &q);
+    }
+    for (int k = 0; k < m; ++k) {
+      const size_t j = order[j0 + k];
+      (*partner)[j] = q.best[k];
+      (*score)[j] = q.best[k] >= 0 ? q.best_score[k] : 0.f;
+    }
+  }
+}
+
 // e and the light norm are computed where a point is read anyway (the clouds are
 // ~10 MB each, and every pass over them costs about a millisecond).
 // Each block of `next` is fused as soon as it is associated, while it is in the cache (the
@@ -372,9 +333,9 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
   const float reach_per_m = float(2 * o.sample_spacing_rad);
   auto prepare = [&](const Point7* p, int m, QueryBlock* q) {
     if (paper) {
-      PrepareBlock<true>(p, m, sigma_codes, cap, reach_per_m, q);
+      PrepareBlock<true>(p, nullptr, m, sigma_codes, cap, reach_per_m, q);
     } else {
-      PrepareBlock<false>(p, m, sigma_codes, cap, reach_per_m, q);
+      PrepareBlock<false>(p, nullptr, m, sigma_codes, cap, reach_per_m, q);
     }
   };
   // Reused between calls, as a 30 FPS loop needs (fresh pages cost ~1 ms per VGA grid).
