@@ -15,15 +15,20 @@ namespace {
 constexpr int kBitsPerAxis = 16;
 constexpr int kCodeBits = 3 * kBitsPerAxis;
 
+// The bits of a byte spread to every third bit, for each byte value.
+struct SpreadTable {
+  uint64_t bits[256];
+  constexpr SpreadTable() : bits() {
+    for (int v = 0; v < 256; ++v) {
+      for (int b = 0; b < 8; ++b) bits[v] |= uint64_t((v >> b) & 1) << (3 * b);
+    }
+  }
+};
+constexpr SpreadTable kSpread;
+
 // The bits of v (16 of them) spread to every third bit.
-inline uint64_t Spread(uint64_t v) {
-  v &= 0xffff;
-  v = (v | v << 32) & 0x1f00000000ffffull;
-  v = (v | v << 16) & 0x1f0000ff0000ffull;
-  v = (v | v << 8) & 0x100f00f00f00f00full;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-  v = (v | v << 2) & 0x1249249249249249ull;
-  return v;
+inline uint64_t Spread(uint32_t v) {
+  return kSpread.bits[v & 0xff] | kSpread.bits[(v >> 8) & 0xff] << 24;
 }
 
 // LSD radix sort of (code, payload) pairs by code, kDigitBits at a time, the histograms of all
@@ -71,6 +76,15 @@ void RadixSort(std::vector<uint64_t>* code, std::vector<T>* payload,
 }
 
 }  // namespace
+
+// The Morton code of the cell of a finite position (clamped to the grid: a query may lie outside).
+inline uint64_t MortonKdTree::CodeOf(float x, float y, float z) const {
+  auto cell = [this](float v, int axis) {
+    const float c = (v - origin_[axis]) * scale_;  // (an overflow, or inf * 0, clamps too)
+    return static_cast<uint32_t>(c > 0 ? std::min(c, float((1 << kBitsPerAxis) - 1)) : 0.f);
+  };
+  return Spread(cell(x, 0)) | Spread(cell(y, 1)) << 1 | Spread(cell(z, 2)) << 2;
+}
 
 void MortonKdTree::Order(const PointCloud7& queries, std::vector<uint32_t>* order) const {
   thread_local std::vector<uint64_t> code, code_tmp;
@@ -147,15 +161,6 @@ void MortonKdTree::Build(const PointCloud7& cloud) {
     x_[i] = entry_[i].x, y_[i] = entry_[i].y, z_[i] = entry_[i].z;
     index_[i] = entry_[i].index;
   }
-}
-
-// The Morton code of the cell of a finite position (clamped to the grid: a query may lie outside).
-uint64_t MortonKdTree::CodeOf(float x, float y, float z) const {
-  auto cell = [this](float v, int axis) {
-    const float c = (v - origin_[axis]) * scale_;  // (an overflow, or inf * 0, clamps too)
-    return static_cast<uint64_t>(c > 0 ? std::min(c, float((1 << kBitsPerAxis) - 1)) : 0.f);
-  };
-  return Spread(cell(x, 0)) | Spread(cell(y, 1)) << 1 | Spread(cell(z, 2)) << 2;
 }
 
 uint32_t MortonKdTree::BuildNode(uint32_t begin, uint32_t end, int bit) {
