@@ -8,6 +8,10 @@
 
 #include "hdr3d/core/target_clones.h"
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 namespace hdr3d {
 
 namespace {
@@ -265,10 +269,18 @@ inline V Reduce(V v, Op op) {
   v = op(v, __builtin_shuffle(v, LaneMask{2, 3, 0, 1, 6, 7, 4, 5}));
   return op(v, __builtin_shuffle(v, LaneMask{1, 0, 3, 2, 5, 4, 7, 6}));
 }
-// The lanes of a mask as bits.
+// The lanes of a mask as bits: SSE's movemask of each half where there is SSE (the baseline of
+// x86-64, so in both clones), else by a reduction.
 inline unsigned Bits(const LaneMask& m) {
+#if defined(__SSE2__)
+  __m128 lo, hi;
+  std::memcpy(&lo, &m, sizeof lo);
+  std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof lo, sizeof hi);
+  return unsigned(_mm_movemask_ps(lo)) | unsigned(_mm_movemask_ps(hi)) << 4;
+#else
   const LaneMask bit = {1, 2, 4, 8, 16, 32, 64, 128};
   return unsigned(Reduce(m & bit, [](LaneMask a, LaneMask b) { return a | b; })[0]);
+#endif
 }
 
 HDR3D_CLONES void SearchPacket(const MortonKdNode* nodes, const float* px, const float* py,
