@@ -96,7 +96,7 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
   queries.push_back(At(0, 0, -kInf));
   const float radii2[] = {0, 1e-6f, 4e-4f, 0.01f, 1.f, 1e16f, kInf, kNaN, -1};
   size_t checked = 0, found_total = 0, full = 0;
-  for (int k : {1, 4, 8, 64}) {
+  for (int k : {1, 4, 8, 64, 65}) {  // (65: at most 64 results, at a stride of 65)
     std::vector<uint32_t> index(MortonKdTree::kPacket * k);
     std::vector<float> d2(MortonKdTree::kPacket * k);
     int count[MortonKdTree::kPacket];
@@ -114,7 +114,7 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
       }
       tree.NearestPacket(x, y, z, r2, m, k, index.data(), d2.data(), count);
       for (int q = 0; q < m; ++q) {
-        const auto expected = BruteForce(cloud, x[q], y[q], z[q], r2[q], k);
+        const auto expected = BruteForce(cloud, x[q], y[q], z[q], r2[q], std::min(k, 64));
         ASSERT_EQ(size_t(count[q]), expected.size())
             << "query " << q0 + q << " (" << x[q] << ", " << y[q] << ", " << z[q] << "), radius2 "
             << r2[q] << ", k " << k << ", packet of " << m;
@@ -130,7 +130,7 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
         for (int c = 0; c < count[q]; ++c) ASSERT_EQ(one_index[c], index[q * k + c]);
         ++checked;
         found_total += expected.size();
-        full += expected.size() == size_t(k);
+        full += expected.size() == size_t(std::min(k, 64));
       }
     }
   }

@@ -108,6 +108,8 @@ void MortonKdTree::Order(const PointCloud7& queries, std::vector<uint32_t>* orde
 void MortonKdTree::Build(const PointCloud7& cloud) {
   entry_.clear();
   nodes_.clear();
+  std::fill(origin_, origin_ + 3, 0.f);
+  scale_ = 0;
   float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
                  std::numeric_limits<float>::infinity()};
   float hi[3] = {-lo[0], -lo[1], -lo[2]};
@@ -250,27 +252,36 @@ constexpr int kLanes = MortonKdTree::kPacket;
 
 // The packet search over the tree's arrays (a free function, for target_clones), in GCC's
 // vector extensions: one lane per query (two SSE registers in the baseline clone, one AVX
-// register in the other). bound[l] is query l's inclusive bound on d2: below its radius while it
-// holds fewer than k points, then the d2 of its k-th (a point at that d2 is taken only with a
-// lower index). A lane with bound -1 takes nothing.
-// (Lanes pass between inlined helpers only: the ABI note of -Wpsabi does not apply.)
-#pragma GCC diagnostic ignored "-Wpsabi"
+// register in the other), from the nodes start[0, starts) (the last first). bound_in[l] is query
+// l's inclusive bound on d2 (-1: it takes nothing); sd, sid and sslot receive each lane's k best
+// as k sorted registers of (d2, index, slot), unfilled ones (bound, kNone, 0). A lane's bound is
+// its k-th d2 (a point at that d2 is taken only with a lower index).
 typedef float Lanes __attribute__((vector_size(4 * kLanes)));
 typedef int32_t LaneMask __attribute__((vector_size(4 * kLanes)));
 
 constexpr int kMaxK = 64;
 constexpr int32_t kNone = std::numeric_limits<int32_t>::max();  // no point (indices < 2^31)
 
-// Reductions over the lanes by halving (three shuffles for eight lanes).
-template <class V, class Op>
-inline V Reduce(V v, Op op) {
+// Reductions over the lanes by halving (three shuffles for eight lanes). __builtin_shufflevector:
+// clang, and GCC from 12 (Debian 12's); older GCC has __builtin_shuffle.
+#if defined(__clang__) || __GNUC__ >= 12
+#define HDR3D_SHUFFLE(v, ...) __builtin_shufflevector(v, v, __VA_ARGS__)
+#else
+#define HDR3D_SHUFFLE(v, ...) __builtin_shuffle(v, LaneMask{__VA_ARGS__})
+#endif
+// (Vectors pass by reference: by value, their ABI would differ between the clones.)
+inline float MinLane(const Lanes& v) {
   static_assert(kLanes == 8);
-  v = op(v, __builtin_shuffle(v, LaneMask{4, 5, 6, 7, 0, 1, 2, 3}));
-  v = op(v, __builtin_shuffle(v, LaneMask{2, 3, 0, 1, 6, 7, 4, 5}));
-  return op(v, __builtin_shuffle(v, LaneMask{1, 0, 3, 2, 5, 4, 7, 6}));
+  Lanes m = v, t = HDR3D_SHUFFLE(m, 4, 5, 6, 7, 0, 1, 2, 3);
+  m = m < t ? m : t;
+  t = HDR3D_SHUFFLE(m, 2, 3, 0, 1, 6, 7, 4, 5);
+  m = m < t ? m : t;
+  t = HDR3D_SHUFFLE(m, 1, 0, 3, 2, 5, 4, 7, 6);
+  m = m < t ? m : t;
+  return m[0];
 }
 // The lanes of a mask as bits: SSE's movemask of each half where there is SSE (the baseline of
-// x86-64, so in both clones), else by a reduction.
+// x86-64, so in both clones), else lane by lane.
 inline unsigned Bits(const LaneMask& m) {
 #if defined(__SSE2__)
   __m128 lo, hi;
@@ -278,8 +289,9 @@ inline unsigned Bits(const LaneMask& m) {
   std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof lo, sizeof hi);
   return unsigned(_mm_movemask_ps(lo)) | unsigned(_mm_movemask_ps(hi)) << 4;
 #else
-  const LaneMask bit = {1, 2, 4, 8, 16, 32, 64, 128};
-  return unsigned(Reduce(m & bit, [](LaneMask a, LaneMask b) { return a | b; })[0]);
+  unsigned bits = 0;
+  for (int l = 0; l < kLanes; ++l) bits |= unsigned(m[l] & 1) << l;
+  return bits;
 #endif
 }
 
@@ -291,22 +303,20 @@ HDR3D_CLONES void SearchPacket(const MortonKdNode* nodes, const float* px, const
   Lanes qx, qy, qz, bound;
   for (int l = 0; l < kLanes; ++l) qx[l] = x[l], qy[l] = y[l], qz[l] = z[l], bound[l] = bound_in[l];
   const Lanes zero = {};
-  // Each lane's k best so far, as k sorted registers of (d2, index, slot): unfilled ones hold
-  // (its bound, kNone), which every point within the bound precedes.
+  // Each lane's k best so far: unfilled ones hold (its bound, kNone), which every point within
+  // the bound precedes.
   const LaneMask none = LaneMask{} + kNone;
   for (int c = 0; c < k; ++c) sd[c] = bound, sid[c] = none, sslot[c] = LaneMask{};
-  auto box_d2 = [&](const MortonKdNode& node) {
+  // Whether any lane reaches the node's box, and the smallest distance of a lane that does.
+  const Lanes inf = zero + std::numeric_limits<float>::infinity();
+  auto reaches = [&](const MortonKdNode& node, float* nearest) {
     Lanes dx = node.lo[0] - qx, dy = node.lo[1] - qy, dz = node.lo[2] - qz;
     const Lanes ex = qx - node.hi[0], ey = qy - node.hi[1], ez = qz - node.hi[2];
     dx = dx > ex ? dx : ex, dy = dy > ey ? dy : ey, dz = dz > ez ? dz : ez;
     dx = dx > zero ? dx : zero, dy = dy > zero ? dy : zero, dz = dz > zero ? dz : zero;
-    return dx * dx + dy * dy + dz * dz;
-  };
-  // Whether any lane reaches the box, and the smallest distance of a lane that does.
-  const Lanes inf = zero + std::numeric_limits<float>::infinity();
-  auto reaches = [&](Lanes d, float* nearest) {
-    const LaneMask in = d <= bound;
-    *nearest = Reduce(in ? d : inf, [](Lanes a, Lanes b) { return a < b ? a : b; })[0];
+    const Lanes d = dx * dx + dy * dy + dz * dz;
+    const Lanes in = d <= bound ? d : inf;
+    *nearest = MinLane(in);
     return *nearest < std::numeric_limits<float>::infinity();  // (bounds are finite)
   };
   // The start nodes (at most one per level), then one entry per level at most: the depth is at
@@ -317,12 +327,12 @@ HDR3D_CLONES void SearchPacket(const MortonKdNode* nodes, const float* px, const
   while (top > 0) {
     uint32_t n = stack[--top];
     float near_a, near_b;
-    if (!reaches(box_d2(nodes[n]), &near_a)) continue;
+    if (!reaches(nodes[n], &near_a)) continue;
     bool leaf = true;
     while (nodes[n].end >= MortonKdNode::kInner) {
       const uint32_t a = n + 1, b = nodes[n].begin_or_second;
-      const bool ra = reaches(box_d2(nodes[a]), &near_a);
-      const bool rb = reaches(box_d2(nodes[b]), &near_b);
+      const bool ra = reaches(nodes[a], &near_a);
+      const bool rb = reaches(nodes[b], &near_b);
       if (ra && rb) {
         const bool a_first = near_a <= near_b;
         stack[top++] = a_first ? b : a;  // tested again when taken
@@ -366,7 +376,7 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
   if (nodes_.empty() || m == 0 || k < 1) return;
   // Lanes beyond m, and queries that can take nothing, copy a query and take nothing (bound -1).
   float qx[kLanes], qy[kLanes], qz[kLanes], bound[kLanes];
-  k = std::min(k, kMaxK);
+  const int kk = std::min(k, kMaxK);  // (k stays the stride of the results)
   for (int l = 0; l < kLanes; ++l) {
     const int q = l < m ? l : 0;
     const bool ok = l < m && radius2[q] > 0 && std::isfinite(x[q]) && std::isfinite(y[q]) &&
@@ -374,8 +384,8 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
     qx[l] = ok ? x[q] : 0.f;
     qy[l] = ok ? y[q] : 0.f;
     qz[l] = ok ? z[q] : 0.f;
-    // d2 < radius2 as an inclusive bound: the float just below radius2 (+inf stays +inf).
-    // (An infinite radius becomes the largest float: bounds stay finite.)
+    // d2 < radius2 as an inclusive bound: the float just below radius2 (an infinite radius2
+    // counts as the largest float: bounds stay finite).
     bound[l] =
         ok ? std::nextafter(std::min(radius2[q], std::numeric_limits<float>::max()), 0.f) : -1.f;
   }
@@ -421,11 +431,11 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
   start[starts++] = n;
   Lanes sd[kMaxK];
   LaneMask sid[kMaxK], sslot[kMaxK];
-  SearchPacket(nodes_.data(), x_.data(), y_.data(), z_.data(), index_.data(), qx, qy, qz, bound, k,
+  SearchPacket(nodes_.data(), x_.data(), y_.data(), z_.data(), index_.data(), qx, qy, qz, bound, kk,
                sd, sid, sslot, start, starts);
   for (int q = 0; q < m; ++q) {
     int c = 0;
-    for (; c < k && sid[c][q] != kNone; ++c) {
+    for (; c < kk && sid[c][q] != kNone; ++c) {
       index[size_t(q) * k + c] = uint32_t(sid[c][q]);
       d2[size_t(q) * k + c] = sd[c][q];
       if (slot != nullptr) slot[size_t(q) * k + c] = uint32_t(sslot[c][q]);

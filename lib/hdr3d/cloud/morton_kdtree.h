@@ -7,9 +7,11 @@
 // more than kLeafSize points (cells that cannot be split further are split at the median of their
 // longest axis). Every node keeps the tight box of its points; leaves hold their points
 // contiguously, in structure-of-arrays form. A search takes a packet of up to kPacket queries
-// (neighbours in the cloud's order are mostly neighbours in space) and walks the tree once for
-// all of them, a node's box tested against every query at once (vectorised); it visits the
-// nearer child first and skips a node whose box is beyond every query's current bound.
+// (best neighbours in space: consecutive in Order) and walks the tree once for all of them, from
+// the deepest node whose cell holds them all, then up through the other children on the way
+// there; a node's box is tested against every query at once and each point inserted into every
+// query's k best at once (vectorised, branch-free); it visits the nearer child first and skips a
+// node whose box is beyond every query's current bound.
 //
 // Written by hand, though nanoflann (also used here, by ICP and the cloud scores) has a k-d tree:
 // on the benchmark's clouds (bench/cloud_bench.cc: 235k points, the 4 nearest within 2 cm of
@@ -50,7 +52,8 @@ class MortonKdTree {
 
   // The same for the m <= kPacket queries (x[q], y[q], z[q]) with radius2[q], in one walk: query
   // q's results are index[q * k + c], d2[q * k + c] for c < count[q]; and, when `slot` is given,
-  // slot[q * k + c], their places in the tree's order (see slot_index).
+  // slot[q * k + c], their places in the tree's order (see slot_index). At most 64 results per
+  // query (a larger k keeps its stride).
   void NearestPacket(const float* x, const float* y, const float* z, const float* radius2, int m,
                      int k, uint32_t* index, float* d2, int* count, uint32_t* slot = nullptr) const;
 
