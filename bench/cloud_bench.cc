@@ -1,6 +1,7 @@
 // 7-D point clouds: back-projection with colour registration of a VGA frame, and the 3-D merge
-// of two real-size clouds (k-d tree and projective association), beside bare nanoflann searches
-// of the same clouds for reference (and PCL's in pcl_reference_bench.cc). One core, in-process.
+// of two real-size clouds (k-d tree and projective association); the merge's own k-d tree
+// (MortonKdTree) alone, beside bare nanoflann searches of the same clouds for reference (and
+// PCL's in pcl_reference_bench.cc). One core, in-process.
 
 #include <benchmark/benchmark.h>
 
