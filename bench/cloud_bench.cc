@@ -5,6 +5,9 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <random>
+
 #include "bench_clouds.h"
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/merge_cloud.h"
@@ -124,6 +127,26 @@ BENCHMARK(BM_MergeCloudsKdTree)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The same clouds with their points in random order (clouds from other tools, e.g. subsampled or
+// filtered ones, need not be in image order): the merge takes the queries in its tree's order,
+// so it should not slow down much.
+void BM_MergeCloudsKdTreeShuffled(benchmark::State& state) {
+  const Clouds& c = Shared();
+  PointCloud7 a = c.cloud[0], b = c.cloud[1];
+  std::mt19937 rng(1);
+  std::shuffle(a.points.begin(), a.points.end(), rng);
+  std::shuffle(b.points.begin(), b.points.end(), rng);
+  MergeCloudOptions o;
+  MergeCloudStats stats;
+  PointCloud7 out;
+  for (auto _ : state) {
+    MergeClouds({&a, &b}, o, &out, &stats);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["matched"] = double(stats.matched);
+}
+BENCHMARK(BM_MergeCloudsKdTreeShuffled)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_MergeCloudsProjective(benchmark::State& state) {
   const Clouds& c = Shared();
