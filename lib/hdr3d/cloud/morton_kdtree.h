@@ -37,7 +37,7 @@ struct MortonKdNode {
 
 class MortonKdTree {
  public:
-  static constexpr int kLeafSize = 16;
+  static constexpr int kLeafSize = 32;
   static constexpr int kPacket = 8;
 
   // (Re)builds the tree over the positions of `cloud`, reusing the memory of an earlier build
