@@ -154,12 +154,16 @@ template <bool kPaper>
 HDR3D_CLONES void PrepareBlock(const Point7* __restrict points, const uint32_t* order, int m,
                                float sigma_codes, float cap, float reach_per_m,
                                QueryBlock* __restrict q) {
-  for (int k = 0; k < m; ++k) {
-    const Point7& p = points[order ? order[k] : uint32_t(k)];
+  auto gather = [&](int k, const Point7& p) {
     q->x[k] = p.x, q->y[k] = p.y, q->z[k] = p.z;
     q->light_r[k] = p.light_r, q->light_g[k] = p.light_g, q->light_b[k] = p.light_b;
     q->e[k] = p.certainty;
     q->norm[k] = p.light_certainty;
+  };
+  if (order != nullptr) {
+    for (int k = 0; k < m; ++k) gather(k, points[order[k]]);
+  } else {
+    for (int k = 0; k < m; ++k) gather(k, points[k]);
   }
   for (int k = 0; k < m; ++k) {
     const float x = q->x[k], y = q->y[k], z = q->z[k];

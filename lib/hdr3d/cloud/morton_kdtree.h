@@ -15,7 +15,7 @@
 //
 // Written by hand, though nanoflann (also used here, by ICP and the cloud scores) has a k-d tree:
 // on the benchmark's clouds (bench/cloud_bench.cc: 235k points, the 4 nearest within 2 cm of
-// each of 218k) nanoflann 1.4.2 takes 36 ms to build and 78 ms to search, this 6.5 and 38; and
+// each of 218k) nanoflann 1.4.2 takes 36 ms to build and 79 ms to search, this 6.2 and 37; and
 // its results do not depend on the traversal order (equal distances: the lower index first).
 
 #include <cstdint>
