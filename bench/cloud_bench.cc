@@ -195,9 +195,8 @@ void BM_NanoflannRadiusSearchOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_NanoflannRadiusSearchOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The share of the k-d merge's budget that building its tree takes (leaf size 16, as
-// AssociateKdTree), and the search alone: nanoflann's 4-nearest search of every point of B in
-// A within 2 cm, the tree built beforehand.
+// nanoflann's build alone (leaf size 16, as the k-d merge used before it had its own tree), and
+// its 4-nearest search of every point of B in A within 2 cm, the tree built beforehand.
 void BM_NanoflannBuildOnly(benchmark::State& state) {
   const Clouds& c = Shared();
   const PackedPoints a(c.cloud[0]);

@@ -1,6 +1,7 @@
 #pragma once
 // Internal to lib/ and its benchmarks (includes nanoflann): a cloud's positions packed x y z, as
-// nanoflann's dataset adaptor, and the k-d tree over them (merge-cloud, ICP, cloud scoring).
+// nanoflann's dataset adaptor, and the k-d tree over them (ICP, cloud scoring, and the
+// benchmarks' references; merge-cloud has its own tree, morton_kdtree.h).
 
 #include <cstdint>
 #include <nanoflann.hpp>
