@@ -108,11 +108,6 @@ inline float SigmaOf(float certainty, float sigma_codes, float cap) {
   const float sigma = kPaper ? sigma_codes / certainty : 1 / std::sqrt(certainty);
   return certainty > 0 ? std::min(cap, sigma) : cap;
 }
-// The norm of a point's light, or -1 when its light is not certain.
-inline float LightNormOf(const Point7& p) {
-  const float r = p.light_r, g = p.light_g, b = p.light_b;
-  return p.light_certainty > 0 ? std::sqrt(r * r + g * g + b * b) : -1.f;
-}
 
 // A base point as the scorer reads it: eight planes (of the projective association's pixel grid,
 // or in the k-d tree's order), so that it gathers each field with one indexed load per point
@@ -170,11 +165,40 @@ HDR3D_CLONES void PrepareBlock(const Point7* __restrict points, const uint32_t* 
     const float r = q->light_r[k], g = q->light_g[k], b = q->light_b[k];
     q->reach[k] = reach_per_m * std::sqrt(x * x + y * y + z * z);
     q->e[k] = SigmaOf<kPaper>(q->e[k], sigma_codes, cap);
-    const float norm = std::sqrt(r * r + g * g + b * b);  // LightNormOf, branch-free
+    // The light's norm, or -1 when the light is not certain (the light term then drops out).
+    const float norm = std::sqrt(r * r + g * g + b * b);
     q->norm[k] = q->norm[k] > 0 ? norm : -1.f;
     q->best_score[k] = std::numeric_limits<float>::infinity();
     q->best[k] = -1;
   }
+}
+
+// PrepareBlock with the options' depth model and scales.
+void Prepare(const MergeCloudOptions& o, const Point7* points, const uint32_t* order, int m,
+             QueryBlock* q) {
+  const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
+  const float reach_per_m = float(2 * o.sample_spacing_rad);
+  if (o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper) {
+    PrepareBlock<true>(points, order, m, sigma_codes, cap, reach_per_m, q);
+  } else {
+    PrepareBlock<false>(points, order, m, sigma_codes, cap, reach_per_m, q);
+  }
+}
+
+// Point k of `q` into the planes at `at` (planes `stride` floats apart), as the scorer reads it.
+inline void StorePlanes(const QueryBlock& q, int k, float* at, size_t stride) {
+  at[kX * stride] = q.x[k];
+  at[kY * stride] = q.y[k];
+  at[kZ * stride] = q.z[k];
+  at[kLightR * stride] = q.light_r[k];
+  at[kLightG * stride] = q.light_g[k];
+  at[kLightB * stride] = q.light_b[k];
+  at[kSigma * stride] = q.e[k];
+  at[kLightNorm * stride] = q.norm[k];
+}
+// The sentinel at `at` (no point; its index is -1): NaN in every plane.
+inline void StoreSentinel(float* at, size_t stride) {
+  for (int f = 0; f < kFields; ++f) at[f * stride] = std::numeric_limits<float>::quiet_NaN();
 }
 
 // The eq. 10-11 score, branch-free so that it vectorises over the block: point jb of `q` meets
@@ -243,40 +267,23 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Mer
   thread_local std::vector<float> planes;
   thread_local std::vector<int32_t> index_of_slot;
   tree.Build(base);
-  const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
-  const float sigma_codes = float(o.disparity_sigma_codes), cap = float(o.max_radius_m);
-  const float reach_per_m = float(2 * o.sample_spacing_rad);
+  const float cap = float(o.max_radius_m);
   // The planes in the tree's order, and a sentinel slot (no point) at the end.
   const std::vector<uint32_t>& slots = tree.slot_index();
   const size_t n = slots.size(), plane_size = n + 1;
   planes.resize(kFields * plane_size);
   index_of_slot.resize(plane_size);
-  {
-    constexpr size_t kAhead = 16;
-    for (size_t s = 0; s < n; ++s) {
-      if (s + kAhead < n) {
-        const char* ahead = reinterpret_cast<const char*>(&base.points[slots[s + kAhead]]);
-        __builtin_prefetch(ahead);
-        __builtin_prefetch(ahead + sizeof(Point7) - 1);
-      }
-      const Point7& a = base.points[slots[s]];
-      float* plane = planes.data() + s;
-      plane[kX * plane_size] = a.x;
-      plane[kY * plane_size] = a.y;
-      plane[kZ * plane_size] = a.z;
-      plane[kLightR * plane_size] = a.light_r;
-      plane[kLightG * plane_size] = a.light_g;
-      plane[kLightB * plane_size] = a.light_b;
-      plane[kSigma * plane_size] = paper ? SigmaOf<true>(a.certainty, sigma_codes, cap)
-                                         : SigmaOf<false>(a.certainty, sigma_codes, cap);
-      plane[kLightNorm * plane_size] = LightNormOf(a);
-      index_of_slot[s] = static_cast<int32_t>(slots[s]);
+  QueryBlock q;  // the block of base points, then of `next`
+  for (size_t s0 = 0; s0 < n; s0 += kBlock) {
+    const int m = static_cast<int>(std::min<size_t>(kBlock, n - s0));
+    Prepare(o, base.points.data(), &slots[s0], m, &q);
+    for (int k = 0; k < m; ++k) {
+      StorePlanes(q, k, planes.data() + s0 + k, plane_size);
+      index_of_slot[s0 + k] = static_cast<int32_t>(slots[s0 + k]);
     }
-    for (int f = 0; f < kFields; ++f) {
-      planes[f * plane_size + n] = std::numeric_limits<float>::quiet_NaN();
-    }
-    index_of_slot[n] = -1;
   }
+  StoreSentinel(planes.data() + n, plane_size);
+  index_of_slot[n] = -1;
   const ScoreParams params{float(o.max_radius_m), float(o.gate_sigmas), float(o.s_d_m),
                            float(o.s_c), float(o.light_scale_m)};
   const int kmax = o.max_candidates;
@@ -285,17 +292,12 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Mer
   thread_local std::vector<int32_t> candidate;  // [c][jb]: slot of candidate c of point jb
   candidate.resize(size_t(kmax) * kBlock);
   tree.Order(next, &order);
-  QueryBlock q;
   uint32_t index[kPacket * 64], slot[kPacket * 64];
   float d2[kPacket * 64], r2[kPacket];
   int found[kPacket];
   for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
     const int m = static_cast<int>(std::min<size_t>(kBlock, next.size() - j0));
-    if (paper) {
-      PrepareBlock<true>(next.points.data(), &order[j0], m, sigma_codes, cap, reach_per_m, &q);
-    } else {
-      PrepareBlock<false>(next.points.data(), &order[j0], m, sigma_codes, cap, reach_per_m, &q);
-    }
+    Prepare(o, next.points.data(), &order[j0], m, &q);
     for (int p0 = 0; p0 < m; p0 += kPacket) {
       const int pm = std::min(kPacket, m - p0);
       // e_a is about e_b for the same surface point; search a little wider, gate exactly.
@@ -331,17 +333,6 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Mer
 // see). Copies the base into `out` (empty, with capacity for both) and sets best_c on the way.
 void MergeProjective(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
                      const Rig& rig, PointCloud7* out, std::vector<float>* best_c, Fusion* fusion) {
-  const bool paper = o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper;
-  const float sigma_codes = static_cast<float>(o.disparity_sigma_codes);
-  const float cap = static_cast<float>(o.max_radius_m);
-  const float reach_per_m = float(2 * o.sample_spacing_rad);
-  auto prepare = [&](const Point7* p, int m, QueryBlock* q) {
-    if (paper) {
-      PrepareBlock<true>(p, nullptr, m, sigma_codes, cap, reach_per_m, q);
-    } else {
-      PrepareBlock<false>(p, nullptr, m, sigma_codes, cap, reach_per_m, q);
-    }
-  };
   // Reused between calls, as a 30 FPS loop needs (fresh pages cost ~1 ms per VGA grid).
   thread_local std::vector<Grid> grid_store;
   size_t grids = 0;
@@ -372,9 +363,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
     g.z.assign(pixels, std::numeric_limits<float>::infinity());
     g.plane_size = pixels + 1;
     g.planes.resize(kFields * g.plane_size);
-    for (int f = 0; f < kFields; ++f) {
-      g.planes[f * g.plane_size + pixels] = std::numeric_limits<float>::quiet_NaN();
-    }
+    StoreSentinel(g.planes.data() + pixels, g.plane_size);
     return g;
   };
   float bu[kBlock], bv[kBlock], bd[kBlock];
@@ -386,7 +375,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
     while (end < base.size() && end - i < size_t(kBlock) && base.points[end].camera_id == id) ++end;
     Grid& g = grid_of(id, i);
     const int m = static_cast<int>(end - i);
-    prepare(&base.points[i], m, &q);
+    Prepare(o, &base.points[i], nullptr, m, &q);
     out->points.insert(out->points.end(), base.points.begin() + i, base.points.begin() + end);
     for (size_t k = i; k < end; ++k) (*best_c)[k] = base.points[k].certainty;
     g.projector.ProjectMany(q.x, q.y, q.z, m, bu, bv, bd);
@@ -402,16 +391,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
       if (z < g.z[at]) {
         g.z[at] = z;
         g.index[at] = static_cast<int32_t>(i + k);
-        float* plane = g.planes.data() + at;
-        const size_t stride = g.plane_size;
-        plane[kX * stride] = q.x[k];
-        plane[kY * stride] = q.y[k];
-        plane[kZ * stride] = q.z[k];
-        plane[kLightR * stride] = q.light_r[k];
-        plane[kLightG * stride] = q.light_g[k];
-        plane[kLightB * stride] = q.light_b[k];
-        plane[kSigma * stride] = q.e[k];
-        plane[kLightNorm * stride] = q.norm[k];
+        StorePlanes(q, k, g.planes.data() + at, g.plane_size);
       }
     }
     i = end;
@@ -424,7 +404,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
   int32_t pixel[kBlock], u_centre[kBlock], v_centre[kBlock];
   for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
     const int m = static_cast<int>(std::min<size_t>(kBlock, next.size() - j0));
-    prepare(&next.points[j0], m, &q);
+    Prepare(o, &next.points[j0], nullptr, m, &q);
     for (size_t k = 0; k < grids; ++k) {
       const Grid& g = grid_store[k];
       g.projector.ProjectMany(q.x, q.y, q.z, m, bu, bv, bd);
