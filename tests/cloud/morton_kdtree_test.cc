@@ -99,6 +99,7 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
   for (int k : {1, 4, 8, 64, 65}) {  // (65: at most 64 results, at a stride of 65)
     std::vector<uint32_t> index(MortonKdTree::kPacket * k);
     std::vector<float> d2(MortonKdTree::kPacket * k);
+    std::vector<uint32_t> slot(MortonKdTree::kPacket * k);
     int count[MortonKdTree::kPacket];
     for (size_t q0 = 0; q0 < queries.size(); q0 += 5) {
       // Packets of 1 to 8 consecutive queries (neighbours, as the merge makes them), each with
@@ -112,7 +113,7 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
         x[q] = p.x, y[q] = p.y, z[q] = p.z;
         r2[q] = radii2[(q0 + 3 * q + k) % std::size(radii2)];
       }
-      tree.NearestPacket(x, y, z, r2, m, k, index.data(), d2.data(), count);
+      tree.NearestPacket(x, y, z, r2, m, k, index.data(), d2.data(), count, slot.data());
       for (int q = 0; q < m; ++q) {
         const auto expected = BruteForce(cloud, x[q], y[q], z[q], r2[q], std::min(k, 64));
         ASSERT_EQ(size_t(count[q]), expected.size())
@@ -121,6 +122,7 @@ TEST(MortonKdTree, NearestEqualsABruteForceSearch) {
         for (int c = 0; c < count[q]; ++c) {
           ASSERT_EQ(index[q * k + c], expected[c].second) << "query " << q0 + q << " #" << c;
           ASSERT_EQ(d2[q * k + c], expected[c].first) << "query " << q0 + q << " #" << c;
+          ASSERT_EQ(tree.slot_index()[slot[q * k + c]], expected[c].second);  // (the merge's)
         }
         // The single query gives the same.
         std::vector<uint32_t> one_index(k);

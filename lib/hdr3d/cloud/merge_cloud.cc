@@ -292,7 +292,7 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Mer
   thread_local std::vector<int32_t> candidate;  // [c][jb]: slot of candidate c of point jb
   candidate.resize(size_t(kmax) * kBlock);
   tree.Order(next, &order);
-  uint32_t index[kPacket * 64], slot[kPacket * 64];
+  uint32_t slot[kPacket * 64];
   float d2[kPacket * 64], r2[kPacket];
   int found[kPacket];
   for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
@@ -306,7 +306,7 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Mer
             std::min(cap, float(o.gate_sigmas) * 3 * q.e[p0 + k] + q.reach[p0 + k]);
         r2[k] = radius * radius;
       }
-      tree.NearestPacket(q.x + p0, q.y + p0, q.z + p0, r2, pm, kmax, index, d2, found, slot);
+      tree.NearestPacket(q.x + p0, q.y + p0, q.z + p0, r2, pm, kmax, nullptr, d2, found, slot);
       for (int k = 0; k < pm; ++k) {
         for (int c = 0; c < kmax; ++c) {
           candidate[size_t(c) * kBlock + p0 + k] =

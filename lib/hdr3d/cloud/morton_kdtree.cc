@@ -169,6 +169,17 @@ void MortonKdTree::Build(const PointCloud7& cloud) {
   }
 }
 
+// The tight box of entries [begin, end) (not empty).
+void MortonKdTree::BoxOf(uint32_t begin, uint32_t end, float* lo, float* hi) const {
+  lo[0] = hi[0] = entry_[begin].x, lo[1] = hi[1] = entry_[begin].y, lo[2] = hi[2] = entry_[begin].z;
+  for (uint32_t i = begin + 1; i < end; ++i) {
+    const Entry& e = entry_[i];
+    lo[0] = std::min(lo[0], e.x), hi[0] = std::max(hi[0], e.x);
+    lo[1] = std::min(lo[1], e.y), hi[1] = std::max(hi[1], e.y);
+    lo[2] = std::min(lo[2], e.z), hi[2] = std::max(hi[2], e.z);
+  }
+}
+
 uint32_t MortonKdTree::BuildNode(uint32_t begin, uint32_t end, int bit) {
   // The codes of [begin, end) agree above `bit`; those with `bit` set come last. A bit that all
   // or none of them have does not split them: go on to the next.
@@ -187,14 +198,7 @@ uint32_t MortonKdTree::BuildNode(uint32_t begin, uint32_t end, int bit) {
   nodes_.push_back({});
   if (end - begin <= uint32_t(kLeafSize)) {
     Node& leaf = nodes_[node];
-    std::fill(leaf.lo, leaf.lo + 3, std::numeric_limits<float>::infinity());
-    std::fill(leaf.hi, leaf.hi + 3, -std::numeric_limits<float>::infinity());
-    for (uint32_t i = begin; i < end; ++i) {
-      const Entry& e = entry_[i];
-      leaf.lo[0] = std::min(leaf.lo[0], e.x), leaf.hi[0] = std::max(leaf.hi[0], e.x);
-      leaf.lo[1] = std::min(leaf.lo[1], e.y), leaf.hi[1] = std::max(leaf.hi[1], e.y);
-      leaf.lo[2] = std::min(leaf.lo[2], e.z), leaf.hi[2] = std::max(leaf.hi[2], e.z);
-    }
+    BoxOf(begin, end, leaf.lo, leaf.hi);
     leaf.begin_or_second = begin;
     leaf.end = end;
     return node;
@@ -216,14 +220,8 @@ uint32_t MortonKdTree::BuildNode(uint32_t begin, uint32_t end, int bit) {
 // For a cell of more than kLeafSize points that the code can no longer split (points closer
 // than 1/65535 of the cloud's extent, e.g. beside a far outlier): the median of its longest axis.
 uint32_t MortonKdTree::SplitAtMedian(uint32_t begin, uint32_t end) {
-  float lo[3] = {entry_[begin].x, entry_[begin].y, entry_[begin].z};
-  float hi[3] = {lo[0], lo[1], lo[2]};
-  for (uint32_t i = begin; i < end; ++i) {
-    const Entry& e = entry_[i];
-    lo[0] = std::min(lo[0], e.x), hi[0] = std::max(hi[0], e.x);
-    lo[1] = std::min(lo[1], e.y), hi[1] = std::max(hi[1], e.y);
-    lo[2] = std::min(lo[2], e.z), hi[2] = std::max(hi[2], e.z);
-  }
+  float lo[3], hi[3];
+  BoxOf(begin, end, lo, hi);
   int axis = 0;
   for (int a = 1; a < 3; ++a) {
     if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
@@ -411,10 +409,7 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
     differ |= any ? c ^ first : 0;
     if (!any) first = c, any = true;
   }
-  if (!any) {
-    for (int q = 0; q < m; ++q) count[q] = 0;
-    return;
-  }
+  if (!any) return;                                                          // (counts are 0)
   const int shared_above = differ == 0 ? -1 : 63 - __builtin_clzll(differ);  // bits > this agree
   uint32_t start[128];
   int starts = 0;
@@ -436,7 +431,7 @@ void MortonKdTree::NearestPacket(const float* x, const float* y, const float* z,
   for (int q = 0; q < m; ++q) {
     int c = 0;
     for (; c < kk && sid[c][q] != kNone; ++c) {
-      index[size_t(q) * k + c] = uint32_t(sid[c][q]);
+      if (index != nullptr) index[size_t(q) * k + c] = uint32_t(sid[c][q]);
       d2[size_t(q) * k + c] = sd[c][q];
       if (slot != nullptr) slot[size_t(q) * k + c] = uint32_t(sslot[c][q]);
     }

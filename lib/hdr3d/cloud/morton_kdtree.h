@@ -51,9 +51,9 @@ class MortonKdTree {
   int Nearest(float x, float y, float z, float radius2, int k, uint32_t* index, float* d2) const;
 
   // The same for the m <= kPacket queries (x[q], y[q], z[q]) with radius2[q], in one walk: query
-  // q's results are index[q * k + c], d2[q * k + c] for c < count[q]; and, when `slot` is given,
-  // slot[q * k + c], their places in the tree's order (see slot_index). At most 64 results per
-  // query (a larger k keeps its stride).
+  // q's results are d2[q * k + c] for c < count[q], with index[q * k + c] unless `index` is null,
+  // and slot[q * k + c], their places in the tree's order (see slot_index), when `slot` is given.
+  // At most 64 results per query (a larger k keeps its stride).
   void NearestPacket(const float* x, const float* y, const float* z, const float* radius2, int m,
                      int k, uint32_t* index, float* d2, int* count, uint32_t* slot = nullptr) const;
 
@@ -76,6 +76,7 @@ class MortonKdTree {
   };
 
   uint64_t CodeOf(float x, float y, float z) const;
+  void BoxOf(uint32_t begin, uint32_t end, float* lo, float* hi) const;
   uint32_t BuildNode(uint32_t begin, uint32_t end, int bit);
   uint32_t SplitAtMedian(uint32_t begin, uint32_t end);
 
