@@ -5,6 +5,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <opencv2/core.hpp>
 #include <string>
@@ -90,10 +91,13 @@ class NodeReader {
     const std::string field = Join(path, key);
     cv::Mat m;
     if (n.isSeq()) {
-      if (static_cast<int>(n.size()) != rows * cols) {
-        throw InputError(source_, field,
-                         "expected " + std::to_string(rows * cols) + " numbers, got " +
-                             std::to_string(n.size()));
+      // In 64 bits: a declared row count can make rows * cols overflow an int (found by
+      // fuzzing: an ONI frame log declaring count: 32147483648).
+      const int64_t numbers = int64_t{rows} * cols;
+      if (static_cast<int64_t>(n.size()) != numbers) {
+        throw InputError(
+            source_, field,
+            "expected " + std::to_string(numbers) + " numbers, got " + std::to_string(n.size()));
       }
       m = cv::Mat1d(rows, cols);
       int i = 0;
