@@ -32,15 +32,21 @@ struct FootprintModel {
 
 // What the block loops need.
 struct FrameConstants {
-  double r[9], t[3];  // camera_from_ref
-  double fx, fy, skew, cx, cy, k1, k2, p1, p2, k3;
-  double half_scale;  // splat_scale / 2
+  float r[9], t[3];  // camera_from_ref
+  float fx, fy, skew, cx, cy, k1, k2, p1, p2, k3;
+  float half_scale;  // splat_scale / 2
   float h_min, h_max;
   float width, height;
   float spacing_rad;                           // used when there is no rig
   const FootprintModel* footprints = nullptr;  // per rig camera; null = no rig
   size_t rig_cameras = 0;
 };
+
+// Z in the virtual camera's frame; both passes evaluate it by these same float operations, so
+// pass 2 sees exactly the depths pass 1 put in the front.
+inline float CameraZ(const FrameConstants& c, float x, float y, float z) {
+  return c.r[6] * x + c.r[7] * y + c.r[8] * z + c.t[2];
+}
 
 // Structure-of-arrays scratch for one block.
 struct Block {
@@ -76,10 +82,12 @@ constexpr uint32_t kOffsetMask = kSecondColumn - 1;
 // What becomes of a point.
 enum Kind : uint8_t { kDrawn = 0, kNoCertainty = 1, kBehind = 2, kOutside = 3 };
 
-// Asks for the record `ahead` records after `p` (integer arithmetic: it may lie past the end).
+// Asks for the record `ahead` records after `p` (integer arithmetic: it may lie past the end),
+// as non-temporal: each pass reads a record once, and keeping the 26 MB of a 600k-point cloud out
+// of the shared cache leaves it to the depth and sum buffers (about 7% faster).
 inline void Prefetch(const Point7* p, size_t ahead) {
   __builtin_prefetch(
-      reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(p) + ahead * sizeof(Point7)));
+      reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(p) + ahead * sizeof(Point7)), 0, 0);
 }
 
 // ceil / floor of a float in [-1, 32768], branch-free (vectorisable, no libm call).
@@ -123,62 +131,71 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
   // Gather (scalar): positions out of the 44-byte records, certainty, footprint. Each point
   // also asks for the record one block ahead (the hardware prefetcher alone leaves this loop
   // waiting for memory).
-  for (int i = 0; i < m; ++i) {
-    Prefetch(points + i, kBlock);
-    const Point7& p = points[i];
-    blk->x[i] = p.x;
-    blk->y[i] = p.y;
-    blk->z[i] = p.z;
-    blk->has_certainty[i] =
-        static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
-  }
   if (c.footprints != nullptr) {
-    uint16_t largest_id = 0;
-    for (int i = 0; i < m; ++i) largest_id = std::max(largest_id, points[i].camera_id);
-    if (largest_id >= c.rig_cameras) {
+    // Camera ids past the rig's read its last camera's model here, and are reported below.
+    const uint32_t last = static_cast<uint32_t>(c.rig_cameras - 1);
+    uint32_t largest_id = 0;
+    for (int i = 0; i < m; ++i) {
+      Prefetch(points + i, kBlock);
+      const Point7& p = points[i];
+      const float x = p.x, y = p.y, z = p.z;
+      blk->x[i] = x;
+      blk->y[i] = y;
+      blk->z[i] = z;
+      blk->has_certainty[i] =
+          static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
+      const uint32_t id = p.camera_id;
+      largest_id = std::max(largest_id, id);
+      const FootprintModel& f = c.footprints[std::min(id, last)];
+      blk->footprint_m[i] = std::abs(f.ax * x + f.ay * y + f.az * z + f.b);
+    }
+    if (largest_id > last) {
       // (Not thrown here: with GCC 12 an exception from a target_clones function terminated the
       // program.)
       for (int i = 0; i < m; ++i) {
-        if (points[i].camera_id >= c.rig_cameras) return i;
+        if (points[i].camera_id > last) return i;
       }
-    }
-    for (int i = 0; i < m; ++i) {
-      const FootprintModel& f = c.footprints[points[i].camera_id];
-      blk->footprint_m[i] = std::abs(f.ax * blk->x[i] + f.ay * blk->y[i] + f.az * blk->z[i] + f.b);
     }
   } else {
     for (int i = 0; i < m; ++i) {
-      const float x = blk->x[i], y = blk->y[i], z = blk->z[i];
+      Prefetch(points + i, kBlock);
+      const Point7& p = points[i];
+      const float x = p.x, y = p.y, z = p.z;
+      blk->x[i] = x;
+      blk->y[i] = y;
+      blk->z[i] = z;
+      blk->has_certainty[i] =
+          static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
       blk->footprint_m[i] = c.spacing_rad * std::sqrt(x * x + y * y + z * z);
     }
   }
-  // Projection (vectorised): camera_from_ref * p, then CameraModel::Project's arithmetic
-  // (Distort, NormalisedToPixel) in double, bit for bit. Points behind the camera give
-  // cam_z <= 0 and meaningless u, v; the caller drops them.
-  const double r00 = c.r[0], r01 = c.r[1], r02 = c.r[2], r10 = c.r[3], r11 = c.r[4], r12 = c.r[5],
-               r20 = c.r[6], r21 = c.r[7], r22 = c.r[8];
-  const double t0 = c.t[0], t1 = c.t[1], t2 = c.t[2];
-  const double k1 = c.k1, k2 = c.k2, k3 = c.k3, p1 = c.p1, p2 = c.p2;
-  const double fx = c.fx, fy = c.fy, skew = c.skew, cx = c.cx, cy = c.cy;
-  const double half_scale = c.half_scale;
+  // Projection (vectorised, float): camera_from_ref * p, then CameraModel::Project's model
+  // (Distort, NormalisedToPixel). Points behind the camera give cam_z <= 0 and meaningless u, v;
+  // the caller drops them.
+  const float r00 = c.r[0], r01 = c.r[1], r02 = c.r[2], r10 = c.r[3], r11 = c.r[4], r12 = c.r[5];
+  const float t0 = c.t[0], t1 = c.t[1];
+  const float k1 = c.k1, k2 = c.k2, k3 = c.k3, p1 = c.p1, p2 = c.p2;
+  const float fx = c.fx, fy = c.fy, skew = c.skew, cx = c.cx, cy = c.cy;
+  const float half_scale = c.half_scale;
   for (int i = 0; i < m; ++i) {
-    const double px = blk->x[i], py = blk->y[i], pz = blk->z[i];
-    const double cam_x = r00 * px + r01 * py + r02 * pz + t0;
-    const double cam_y = r10 * px + r11 * py + r12 * pz + t1;
-    const double cam_z = r20 * px + r21 * py + r22 * pz + t2;
-    const double x = cam_x / cam_z, y = cam_y / cam_z;
-    const double r2 = x * x + y * y;
-    const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-    const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-    blk->u[i] = static_cast<float>(fx * xd + skew * yd + cx);
-    blk->v[i] = static_cast<float>(fy * yd + cy);
-    blk->cam_z[i] = static_cast<float>(cam_z);
+    const float px = blk->x[i], py = blk->y[i], pz = blk->z[i];
+    const float cam_x = r00 * px + r01 * py + r02 * pz + t0;
+    const float cam_y = r10 * px + r11 * py + r12 * pz + t1;
+    const float cam_z = CameraZ(c, px, py, pz);
+    const float inv_z = 1.0f / cam_z;
+    const float x = cam_x * inv_z, y = cam_y * inv_z;
+    const float r2 = x * x + y * y;
+    const float radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const float xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+    const float yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+    blk->u[i] = fx * xd + skew * yd + cx;
+    blk->v[i] = fy * yd + cy;
+    blk->cam_z[i] = cam_z;
     // Local scale of the distortion: the mean of its radial and tangential stretch.
-    const double stretch = radial + r2 * (k1 + r2 * (2 * k2 + 3 * k3 * r2));
-    const double half_per_m = half_scale * std::abs(stretch) / cam_z;
-    blk->half_x_per_m[i] = static_cast<float>(half_per_m * fx);
-    blk->half_y_per_m[i] = static_cast<float>(half_per_m * fy);
+    const float stretch = radial + r2 * (k1 + r2 * (2 * k2 + 3 * k3 * r2));
+    const float half_per_m = half_scale * std::abs(stretch) * inv_z;
+    blk->half_x_per_m[i] = half_per_m * fx;
+    blk->half_y_per_m[i] = half_per_m * fy;
   }
   // Splat geometry (vectorised): half-widths, the covered pixel range, the tent weights. The
   // bounds are clamped to [-1, size] first (which also maps NaN to -1), so that the conversions
@@ -272,14 +289,11 @@ inline void Add(float* acc, const Vec8& values, float w, bool joins) {
 HDR3D_CLONES void AccumulateSmall(const SplatView& splats, size_t n, const Point7* points,
                                   const FrameConstants& c, const float* threshold, size_t stride,
                                   float* sums) {
-  const double r20 = c.r[6], r21 = c.r[7], r22 = c.r[8], t2 = c.t[2];
   for (size_t j = 0; j < n; ++j) {
     Prefetch(points + j, 48);  // the records pass 2 reads next
     const uint32_t packed = splats.packed[j];
     const Point7& p = points[j];
-    // Z again, by ProjectBlock's arithmetic (cheaper than storing it).
-    const double px = p.x, py = p.y, pz = p.z;
-    const float z = static_cast<float>(r20 * px + r21 * py + r22 * pz + t2);
+    const float z = CameraZ(c, p.x, p.y, p.z);  // again (cheaper than storing it)
     const float w0 = splats.w[0][j] * kWeightUnit, w1 = splats.w[1][j] * kWeightUnit;
     Vec8 values;
     Values(p, z, &values);
@@ -477,23 +491,25 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
 
   FrameConstants fc;
   const Pose camera_from_ref = camera.ref_from_camera.Inverse();
+  auto to_float = [](double v) { return static_cast<float>(v); };
   for (int row = 0; row < 3; ++row) {
-    for (int col = 0; col < 3; ++col) fc.r[3 * row + col] = camera_from_ref.rotation(row, col);
-    fc.t[row] = camera_from_ref.translation[row];
+    for (int col = 0; col < 3; ++col)
+      fc.r[3 * row + col] = to_float(camera_from_ref.rotation(row, col));
+    fc.t[row] = to_float(camera_from_ref.translation[row]);
   }
   const Intrinsics& k = model.intrinsics();
   const Distortion& d = model.distortion();
-  fc.fx = k.fx;
-  fc.fy = k.fy;
-  fc.skew = k.skew;
-  fc.cx = k.cx;
-  fc.cy = k.cy;
-  fc.k1 = d.k1;
-  fc.k2 = d.k2;
-  fc.k3 = d.k3;
-  fc.p1 = d.p1;
-  fc.p2 = d.p2;
-  fc.half_scale = 0.5 * options_.splat_scale;
+  fc.fx = to_float(k.fx);
+  fc.fy = to_float(k.fy);
+  fc.skew = to_float(k.skew);
+  fc.cx = to_float(k.cx);
+  fc.cy = to_float(k.cy);
+  fc.k1 = to_float(d.k1);
+  fc.k2 = to_float(d.k2);
+  fc.k3 = to_float(d.k3);
+  fc.p1 = to_float(d.p1);
+  fc.p2 = to_float(d.p2);
+  fc.half_scale = to_float(0.5 * options_.splat_scale);
   fc.h_min = static_cast<float>(options_.min_splat_radius_px);
   fc.h_max = static_cast<float>(options_.max_splat_radius_px);
   fc.width = static_cast<float>(width);
@@ -575,9 +591,12 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   // Pass 2: tent-weighted, certainty-weighted sums of the points near the front surface.
   // The resolve below leaves the sums zero again, so a renderer reused for the next frame skips
   // this pass over the buffer (15 MB at 800 x 600).
-  if (!sums_zero_ || sums_.size() != buffer_pixels * 8) sums_.assign(buffer_pixels * 8, 0.0f);
+  // A pixel's 8 sums are 32 bytes: aligned to 64, none straddles two cache lines.
+  if (!sums_zero_ || sums_.size() != buffer_pixels * 8 + 16)
+    sums_.assign(buffer_pixels * 8 + 16, 0.0f);
   sums_zero_ = false;
-  float* const sums = sums_.data();
+  float* const sums =
+      reinterpret_cast<float*>((reinterpret_cast<uintptr_t>(sums_.data()) + 63) & ~uintptr_t{63});
   AccumulateSmall(all, n, cloud.points.data(), fc, front, stride, sums);
   for (const LargeSplat& s : large) {
     Vec8 values;
