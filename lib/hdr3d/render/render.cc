@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 
@@ -267,10 +268,30 @@ void NearestDepth(const uint32_t* packed, const float* zs, int m, size_t stride,
 }
 
 // The eight sums a point adds to a pixel it joins, per unit of weight: [c, c Z, l, 1 (the
-// count), l q_B, l q_G, l q_R, 0].
+// count), l q_B, l q_G, l q_R, 0], l = max(light certainty, 0). From one load of the record's
+// eight floats from light_r on, [r, g, b, k, c, l, -, -] (the last two lanes are the camera id,
+// the display colour and padding: never used), as [c, c, r, r, b, g, r, r] * [1, Z, 0, 0, l, l,
+// l, 0] + [0, 0, l, 1, 0, 0, 0, 0] (light is finite, so r * 0 adds nothing): the products of the
+// plain formula, in fewer instructions.
+static_assert(offsetof(Point7, light_g) == offsetof(Point7, light_r) + 4 &&
+                  offsetof(Point7, light_b) == offsetof(Point7, light_r) + 8 &&
+                  offsetof(Point7, certainty) == offsetof(Point7, light_r) + 16 &&
+                  offsetof(Point7, light_certainty) == offsetof(Point7, light_r) + 20 &&
+                  offsetof(Point7, light_r) + 8 * sizeof(float) <= sizeof(Point7),
+              "Values loads eight floats from light_r");
 inline void Values(const Point7& p, float z, Vec8* values) {
-  const float c = p.certainty, l = p.light_certainty > 0 ? p.light_certainty : 0.0f;
-  *values = Vec8{c, c * z, l, 1.0f, l * p.light_b, l * p.light_g, l * p.light_r, 0.0f};
+  Vec8 v;
+  std::memcpy(&v, &p.light_r, sizeof(v));
+  const float l = p.light_certainty > 0 ? p.light_certainty : 0.0f;
+#if defined(__clang__) || __GNUC__ >= 12
+  const Vec8 picked = __builtin_shufflevector(v, v, 4, 4, 0, 0, 2, 1, 0, 0);
+#else
+  typedef int Vec8i __attribute__((vector_size(32)));
+  const Vec8 picked = __builtin_shuffle(v, Vec8i{4, 4, 0, 0, 2, 1, 0, 0});
+#endif
+  const Vec8 scale = {1.0f, z, 0.0f, 0.0f, l, l, l, 0.0f};
+  const Vec8 offset = {0.0f, 0.0f, l, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+  *values = picked * scale + offset;
 }
 
 // Adds `values` with weight w to the sums at `acc` when it joins (the count lane gets 1).
