@@ -25,6 +25,10 @@ typedef float Vec8 __attribute__((vector_size(32)));
 // Points per block: each block is projected in one branch-free loop whose outputs stay in L1.
 constexpr int kBlock = 256;
 
+// Pass 2 sums a band of 2^kBandShift image rows at a time, in a buffer that stays in L2.
+constexpr int kBandShift = 4, kBandRows = 1 << kBandShift;
+constexpr uint32_t kNoBand = 0xffffffffu;  // points not drawn as a small splat
+
 // Footprint of a point in metres, |a . p + b|: its depth in its source depth sensor / that
 // sensor's fx.
 struct FootprintModel {
@@ -56,7 +60,8 @@ struct Block {
   float u[kBlock], v[kBlock], cam_z[kBlock], half_x_per_m[kBlock], half_y_per_m[kBlock];
   int x0[kBlock], y0[kBlock], nx[kBlock], ny[kBlock];
   float du[kBlock], dv[kBlock], support_x[kBlock], support_y[kBlock];
-  int kind[kBlock];  // a Kind
+  int kind[kBlock];       // a Kind
+  uint32_t band[kBlock];  // band of rows of a small splat's first row; kNoBand for other points
 };
 
 // The splats of all points, structure of arrays indexed like the cloud.
@@ -245,6 +250,7 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
         (static_cast<uint32_t>(blk->y0[i]) * stride + static_cast<uint32_t>(blk->x0[i])) |
         (nx == 2 ? kSecondColumn : 0u) | (ny == 2 ? kSecondRow : 0u);
     out.packed[i] = small ? offset : dummy;
+    blk->band[i] = small ? static_cast<uint32_t>(blk->y0[i]) >> kBandShift : kNoBand;
     blk->has_certainty[i] = small;  // reused: 1 for a small splat
   }
   SplatWeights(m, blk->has_certainty, blk->nx, blk->ny, blk->du, blk->dv, blk->support_x,
@@ -304,12 +310,13 @@ inline void Add(float* acc, const Vec8& values, float w, bool joins) {
   std::memcpy(acc, &sum, sizeof(sum));
 }
 
-// Pass 2 over the small splats: every point joins the pixels of its splat where it lies within
-// the depth tolerance of the front (`threshold`), eight sums per pixel (Values): one 8-float
-// operation per pixel with AVX2, two with SSE2.
+// Pass 2 over n consecutive small splats of one band: every point joins the pixels of its splat
+// where it lies within the depth tolerance of the front (`threshold`), eight sums per pixel
+// (Values) in the band's buffer `sums`, whose first pixel is the image buffer's pixel `base`:
+// one 8-float operation per pixel with AVX2, two with SSE2.
 HDR3D_CLONES void AccumulateSmall(const SplatView& splats, size_t n, const Point7* points,
                                   const FrameConstants& c, const float* threshold, size_t stride,
-                                  float* sums) {
+                                  size_t base, float* sums) {
   for (size_t j = 0; j < n; ++j) {
     Prefetch(points + j, 48);  // the records pass 2 reads next
     const uint32_t packed = splats.packed[j];
@@ -320,7 +327,7 @@ HDR3D_CLONES void AccumulateSmall(const SplatView& splats, size_t n, const Point
     Values(p, z, &values);
     const size_t offset = packed & kOffsetMask;
     const float* const thr = threshold + offset;
-    float* const acc = sums + 8 * offset;
+    float* const acc = sums + 8 * (offset - base);
     Add(acc, values, w0, (w0 > 0) & (z <= thr[0]));
     Add(acc + 8, values, w1, (w1 > 0) & (z <= thr[1]));
     if (packed & kSecondRow) {
@@ -563,6 +570,8 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   // rows), with weight 0.
   const uint32_t dummy = static_cast<uint32_t>(height * stride);
   std::vector<LargeSplat> large;
+  runs_.clear();
+  Run run{0, 0, kNoBand};
 
   // Projection and pass 1 (the nearest Z at every pixel), a block at a time.
   front_.assign(buffer_pixels, kInf);
@@ -580,6 +589,20 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
                            " but the rig has " + std::to_string(fc.rig_cameras) + " camera(s)");
     }
     NearestDepth(out.packed, blk.cam_z, m, stride, front);
+    // The runs of points in one band (a block of points in image order mostly lies in one).
+    int changes = 0;
+    for (int i = 1; i < m; ++i) changes += static_cast<int>(blk.band[i] != blk.band[i - 1]);
+    if (changes == 0 && blk.band[0] == run.band) {
+      run.count += m;
+    } else {
+      for (int i = 0; i < m; ++i) {
+        if (blk.band[i] != run.band) {
+          if (run.band != kNoBand) runs_.push_back(run);
+          run = {static_cast<uint32_t>(first + i), 0, blk.band[i]};
+        }
+        ++run.count;
+      }
+    }
     size_t kinds[4] = {0, 0, 0, 0}, small = 0;
     for (int i = 0; i < m; ++i) {
       ++kinds[blk.kind[i]];
@@ -599,6 +622,7 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
     }
   }
 
+  if (run.band != kNoBand) runs_.push_back(run);
   for (const LargeSplat& s : large) {
     for (int j = 0; j < s.ny; ++j) {
       float* row = front + (s.y0 + j) * stride + s.x0;
@@ -609,30 +633,47 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   const float grow = static_cast<float>(1 + options_.depth_tolerance);
   for (size_t j = 0; j < buffer_pixels; ++j) front[j] *= grow;
 
-  // Pass 2: tent-weighted, certainty-weighted sums of the points near the front surface.
-  // The resolve below leaves the sums zero again, so a renderer reused for the next frame skips
-  // this pass over the buffer (15 MB at 800 x 600).
-  // A pixel's 8 sums are 32 bytes: aligned to 64, none straddles two cache lines.
-  if (!sums_zero_ || sums_.size() != buffer_pixels * 8 + 16)
-    sums_.assign(buffer_pixels * 8 + 16, 0.0f);
-  sums_zero_ = false;
-  float* const sums =
-      reinterpret_cast<float*>((reinterpret_cast<uintptr_t>(sums_.data()) + 63) & ~uintptr_t{63});
-  AccumulateSmall(all, n, cloud.points.data(), fc, front, stride, sums);
-  for (const LargeSplat& s : large) {
-    Vec8 values;
-    Values(cloud.points[s.index], s.z, &values);
-    for (int j = 0; j < s.ny; ++j) {
-      const float wy = 1 - std::abs(j - s.dv) * s.support_y;
-      for (int i = 0; i < s.nx; ++i) {
-        const size_t o = (s.y0 + j) * stride + s.x0 + i;
-        const float w = wy * (1 - std::abs(i - s.du) * s.support_x);
-        Add(sums + 8 * o, values, w, s.z <= front[o]);
+  // Pass 2 and the output planes, a band of kBandRows image rows at a time: the band's sums
+  // (8 per pixel; 350 KB at VGA) stay in L2, where sums over the whole image (10 MB) would be
+  // fetched from memory by each sweep of the cloud over the image and again by the resolve.
+  // Per band: its runs of small splats in cloud order, then the large splats that overlap it in
+  // cloud order. A small splat's second row may be the next band's first: it is summed in the
+  // buffer's extra row, which the next band starts from. So each pixel's sums are a fixed
+  // order of its contributions: the same bytes every run, on every machine.
+  const int bands = (height + kBandRows - 1) >> kBandShift;
+  band_first_.assign(bands + 1, 0);
+  for (const Run& r : runs_) ++band_first_[r.band + 1];
+  for (int b = 0; b < bands; ++b) band_first_[b + 1] += band_first_[b];
+  band_runs_.resize(runs_.size());
+  {
+    std::vector<uint32_t> next(band_first_.begin(), band_first_.end() - 1);
+    for (const Run& r : runs_) band_runs_[next[r.band]++] = r;
+  }
+  // The large splats overlapping each band (band_large_first_[b] .. [b + 1] in band_large_).
+  band_large_first_.assign(bands + 1, 0);
+  for (const LargeSplat& sp : large) {
+    for (int b = sp.y0 >> kBandShift; b <= (sp.y0 + sp.ny - 1) >> kBandShift; ++b) {
+      ++band_large_first_[b + 1];
+    }
+  }
+  for (int b = 0; b < bands; ++b) band_large_first_[b + 1] += band_large_first_[b];
+  band_large_.resize(band_large_first_[bands]);
+  {
+    std::vector<uint32_t> next(band_large_first_.begin(), band_large_first_.end() - 1);
+    for (size_t l = 0; l < large.size(); ++l) {
+      for (int b = large[l].y0 >> kBandShift; b <= (large[l].y0 + large[l].ny - 1) >> kBandShift;
+           ++b) {
+        band_large_[next[b]++] = static_cast<uint32_t>(l);
       }
     }
   }
 
-  // The output planes.
+  // The band's buffer: kBandRows + 1 rows of the image buffer's stride, 8 sums per pixel, 32
+  // bytes aligned to 64 (no pixel straddles two cache lines).
+  const size_t band_floats = 8 * stride * (kBandRows + 1);
+  sums_.assign(band_floats + 16, 0.0f);
+  float* const sums =
+      reinterpret_cast<float*>((reinterpret_cast<uintptr_t>(sums_.data()) + 63) & ~uintptr_t{63});
   RenderResult& r = *result;
   r.depth.depth_m.create(height, width);
   r.depth.certainty.create(height, width);
@@ -642,17 +683,42 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   r.radiance.certainty.create(height, width);
   r.coverage.create(height, width);
   size_t covered = 0, contributions = 0;
-  for (int yy = 0; yy < height; ++yy) {
-    float* const row = sums + 8 * static_cast<size_t>(yy) * stride;
-    ResolveRow(row, width, r.depth.depth_m.ptr<float>(yy), r.depth.certainty.ptr<float>(yy),
-               r.depth.count.ptr<uint8_t>(yy), r.radiance.light.ptr<float>(yy),
-               r.radiance.certainty.ptr<float>(yy), r.coverage.ptr<uint16_t>(yy), &covered,
-               &contributions);
-    std::memset(row, 0, 8 * stride * sizeof(float));  // (with the spare column; still cached)
+  for (int b = 0; b < bands; ++b) {
+    const int row0 = b << kBandShift, rows = std::min(kBandRows, height - row0);
+    const size_t base = static_cast<size_t>(row0) * stride;
+    for (uint32_t k = band_first_[b]; k < band_first_[b + 1]; ++k) {
+      const Run& run_k = band_runs_[k];
+      const size_t f = run_k.first;
+      const SplatView splats{all.packed + f,
+                             {all.w[0] + f, all.w[1] + f, all.w[2] + f, all.w[3] + f}};
+      AccumulateSmall(splats, run_k.count, cloud.points.data() + f, fc, front, stride, base, sums);
+    }
+    for (uint32_t k = band_large_first_[b]; k < band_large_first_[b + 1]; ++k) {
+      const LargeSplat& sp = large[band_large_[k]];
+      Vec8 values;
+      Values(cloud.points[sp.index], sp.z, &values);
+      const int j0 = std::max(0, row0 - sp.y0), j1 = std::min(sp.ny, row0 + rows - sp.y0);
+      for (int j = j0; j < j1; ++j) {
+        const float wy = 1 - std::abs(j - sp.dv) * sp.support_y;
+        const size_t o = static_cast<size_t>(sp.y0 + j) * stride + sp.x0;
+        for (int i = 0; i < sp.nx; ++i) {
+          const float w = wy * (1 - std::abs(i - sp.du) * sp.support_x);
+          Add(sums + 8 * (o + i - base), values, w, sp.z <= front[o + i]);
+        }
+      }
+    }
+    for (int j = 0; j < rows; ++j) {
+      const int yy = row0 + j;
+      ResolveRow(sums + 8 * static_cast<size_t>(j) * stride, width, r.depth.depth_m.ptr<float>(yy),
+                 r.depth.certainty.ptr<float>(yy), r.depth.count.ptr<uint8_t>(yy),
+                 r.radiance.light.ptr<float>(yy), r.radiance.certainty.ptr<float>(yy),
+                 r.coverage.ptr<uint16_t>(yy), &covered, &contributions);
+    }
+    // The next band starts from the extra row's sums (its first row), the rest zero.
+    const size_t row_floats = 8 * stride;
+    std::memcpy(sums, sums + kBandRows * row_floats, row_floats * sizeof(float));
+    std::memset(sums + row_floats, 0, kBandRows * row_floats * sizeof(float));
   }
-  std::memset(sums + 8 * static_cast<size_t>(height) * stride, 0,
-              8 * (buffer_pixels - static_cast<size_t>(height) * stride) * sizeof(float));
-  sums_zero_ = true;
   stats.contributions = contributions;
   stats.covered_pixels = covered;
   if (options_.fill_holes_px > 0) {

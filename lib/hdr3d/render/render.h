@@ -43,9 +43,10 @@
 //     weighted mean of the window's certainties, 0 for empty pixels), lower than their
 //     neighbours'. It reads only rendered pixels (one pass).
 //
-// Same input, same output: the sums run in the cloud's point order, and the hot loops, compiled
-// for AVX2 and for SSE2 (the CPU picks at load time), perform the same IEEE operations, so every
-// machine gives the same bytes. Speed: bench/render_bench.cc.
+// Same input, same output: pass 2 runs over bands of 16 image rows (so that their sums stay in
+// cache), each band's points in cloud order, and the hot loops, compiled for AVX2 and for SSE2
+// (the CPU picks at load time), perform the same IEEE operations, so every machine gives the
+// same bytes. Speed: bench/render_bench.cc.
 
 #include <opencv2/core/mat.hpp>
 #include <string>
@@ -133,8 +134,14 @@ class CloudRenderer {
   std::vector<uint32_t> packed_;
   std::vector<uint16_t> splat_w_[4];
   std::vector<float> front_;  // pass 1: nearest Z, then the pass-2 threshold
-  std::vector<float> sums_;   // pass 2: 8 sums per pixel
-  bool sums_zero_ = false;    // sums_ is all zero (the resolve leaves it so)
+  std::vector<float> sums_;   // pass 2: 8 sums per pixel of a band of rows
+  // Pass 2's order (render.cc): runs of consecutive points whose small splats start in one band
+  // of rows, those runs by band, and the large splats overlapping each band.
+  struct Run {
+    uint32_t first, count, band;
+  };
+  std::vector<Run> runs_, band_runs_;
+  std::vector<uint32_t> band_first_, band_large_first_, band_large_;
 };
 
 // How much of an 8-bit display image (CV_8UC3 or CV_8UC1) is clipped, over the pixels `mask`
