@@ -62,6 +62,8 @@ struct Block {
   float du[kBlock], dv[kBlock], support_x[kBlock], support_y[kBlock];
   int kind[kBlock];       // a Kind
   uint32_t band[kBlock];  // band of rows of a small splat's first row; kNoBand for other points
+  // The block's tallies: points of each Kind, small splats, changes of band between neighbours.
+  int kinds[4], small, band_changes;
 };
 
 // The splats of all points, structure of arrays indexed like the cloud.
@@ -255,6 +257,23 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
   }
   SplatWeights(m, blk->has_certainty, blk->nx, blk->ny, blk->du, blk->dv, blk->support_x,
                blk->support_y, out.w[0], out.w[1], out.w[2], out.w[3]);
+  // Tallies (vectorised sums; a histogram indexed by kind would wait on its own stores).
+  int drawn = 0, no_certainty = 0, behind = 0, outside = 0, small = 0, changes = 0;
+  for (int i = 0; i < m; ++i) {
+    const int kind = blk->kind[i];
+    drawn += static_cast<int>(kind == kDrawn);
+    no_certainty += static_cast<int>(kind == kNoCertainty);
+    behind += static_cast<int>(kind == kBehind);
+    outside += static_cast<int>(kind == kOutside);
+    small += blk->has_certainty[i];
+  }
+  for (int i = 1; i < m; ++i) changes += static_cast<int>(blk->band[i] != blk->band[i - 1]);
+  blk->kinds[kDrawn] = drawn;
+  blk->kinds[kNoCertainty] = no_certainty;
+  blk->kinds[kBehind] = behind;
+  blk->kinds[kOutside] = outside;
+  blk->small = small;
+  blk->band_changes = changes;
   return -1;
 }
 
@@ -590,9 +609,7 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
     }
     NearestDepth(out.packed, blk.cam_z, m, stride, front);
     // The runs of points in one band (a block of points in image order mostly lies in one).
-    int changes = 0;
-    for (int i = 1; i < m; ++i) changes += static_cast<int>(blk.band[i] != blk.band[i - 1]);
-    if (changes == 0 && blk.band[0] == run.band) {
+    if (blk.band_changes == 0 && blk.band[0] == run.band) {
       run.count += m;
     } else {
       for (int i = 0; i < m; ++i) {
@@ -603,16 +620,11 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
         ++run.count;
       }
     }
-    size_t kinds[4] = {0, 0, 0, 0}, small = 0;
-    for (int i = 0; i < m; ++i) {
-      ++kinds[blk.kind[i]];
-      small += blk.has_certainty[i];  // (reused by ProjectBlock: 1 for a small splat)
-    }
-    stats.no_certainty += kinds[kNoCertainty];
-    stats.behind += kinds[kBehind];
-    stats.outside += kinds[kOutside];
-    stats.drawn += kinds[kDrawn];
-    if (small < kinds[kDrawn]) {
+    stats.no_certainty += blk.kinds[kNoCertainty];
+    stats.behind += blk.kinds[kBehind];
+    stats.outside += blk.kinds[kOutside];
+    stats.drawn += blk.kinds[kDrawn];
+    if (blk.small < blk.kinds[kDrawn]) {
       for (int i = 0; i < m; ++i) {
         if (blk.kind[i] != kDrawn || blk.has_certainty[i]) continue;
         large.push_back({static_cast<uint32_t>(first + i), blk.x0[i], blk.y0[i], blk.nx[i],
