@@ -339,7 +339,7 @@ class Registration {
 
   // Pass 2 for point i: each source in order (as calls one source at a time would):
   // visibility, then certainty-weighted bilinear light.
-  void Colour(size_t i, Light* l) {
+  __attribute__((always_inline)) void Colour(size_t i, Light* l) {
     for (size_t s = 0; s < n_sources_; ++s) {
       const Projection& pr = proj_[s];
       if (passes_[s].channels == 3) {
