@@ -131,6 +131,17 @@ HDR3D_CLONES __attribute__((noinline)) void SplatWeights(
   }
 }
 
+// ProjectBlock's gather of point i: its position and whether it has a certainty, into `blk`.
+inline const Point7& Gather(const Point7* points, int i, Block* blk) {
+  Prefetch(points + i, kBlock);
+  const Point7& p = points[i];
+  blk->x[i] = p.x;
+  blk->y[i] = p.y;
+  blk->z[i] = p.z;
+  blk->has_certainty[i] = static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
+  return p;
+}
+
 // Projects m points of the cloud from `points` on, lays out their splats in `blk`, and writes
 // the small ones to `out` (already offset to the first). Returns -1, or with a rig the first
 // point whose camera id the rig does not have (then nothing is written).
@@ -144,18 +155,11 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
     const uint32_t last = static_cast<uint32_t>(c.rig_cameras - 1);
     uint32_t largest_id = 0;
     for (int i = 0; i < m; ++i) {
-      Prefetch(points + i, kBlock);
-      const Point7& p = points[i];
-      const float x = p.x, y = p.y, z = p.z;
-      blk->x[i] = x;
-      blk->y[i] = y;
-      blk->z[i] = z;
-      blk->has_certainty[i] =
-          static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
+      const Point7& p = Gather(points, i, blk);
       const uint32_t id = p.camera_id;
       largest_id = std::max(largest_id, id);
       const FootprintModel& f = c.footprints[std::min(id, last)];
-      blk->footprint_m[i] = std::abs(f.ax * x + f.ay * y + f.az * z + f.b);
+      blk->footprint_m[i] = std::abs(f.ax * p.x + f.ay * p.y + f.az * p.z + f.b);
     }
     if (largest_id > last) {
       // (Not thrown here: with GCC 12 an exception from a target_clones function terminated the
@@ -166,15 +170,8 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
     }
   } else {
     for (int i = 0; i < m; ++i) {
-      Prefetch(points + i, kBlock);
-      const Point7& p = points[i];
-      const float x = p.x, y = p.y, z = p.z;
-      blk->x[i] = x;
-      blk->y[i] = y;
-      blk->z[i] = z;
-      blk->has_certainty[i] =
-          static_cast<int>(p.certainty > 0) & static_cast<int>(p.certainty < kInf);
-      blk->footprint_m[i] = c.spacing_rad * std::sqrt(x * x + y * y + z * z);
+      const Point7& p = Gather(points, i, blk);
+      blk->footprint_m[i] = c.spacing_rad * std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
     }
   }
   // Projection (vectorised, float): camera_from_ref * p, then CameraModel::Project's model
