@@ -260,21 +260,15 @@ typedef int32_t LaneMask __attribute__((vector_size(4 * kLanes)));
 constexpr int kMaxK = 64;
 constexpr int32_t kNone = std::numeric_limits<int32_t>::max();  // no point (indices < 2^31)
 
-// Reductions over the lanes by halving (three shuffles for eight lanes). __builtin_shufflevector:
-// clang, and GCC from 12 (Debian 12's); older GCC has __builtin_shuffle.
-#if defined(__clang__) || __GNUC__ >= 12
-#define HDR3D_SHUFFLE(v, ...) __builtin_shufflevector(v, v, __VA_ARGS__)
-#else
-#define HDR3D_SHUFFLE(v, ...) __builtin_shuffle(v, LaneMask{__VA_ARGS__})
-#endif
+// Reductions over the lanes by halving (three shuffles for eight lanes).
 // (Vectors pass by reference: by value, their ABI would differ between the clones.)
 inline float MinLane(const Lanes& v) {
   static_assert(kLanes == 8);
-  Lanes m = v, t = HDR3D_SHUFFLE(m, 4, 5, 6, 7, 0, 1, 2, 3);
+  Lanes m = v, t = __builtin_shufflevector(m, m, 4, 5, 6, 7, 0, 1, 2, 3);
   m = m < t ? m : t;
-  t = HDR3D_SHUFFLE(m, 2, 3, 0, 1, 6, 7, 4, 5);
+  t = __builtin_shufflevector(m, m, 2, 3, 0, 1, 6, 7, 4, 5);
   m = m < t ? m : t;
-  t = HDR3D_SHUFFLE(m, 1, 0, 3, 2, 5, 4, 7, 6);
+  t = __builtin_shufflevector(m, m, 1, 0, 3, 2, 5, 4, 7, 6);
   m = m < t ? m : t;
   return m[0];
 }

@@ -305,12 +305,7 @@ inline void Values(const Point7& p, float z, Vec8* values) {
   Vec8 v;
   std::memcpy(&v, &p.light_r, sizeof(v));
   const float l = p.light_certainty > 0 ? p.light_certainty : 0.0f;
-#if defined(__clang__) || __GNUC__ >= 12
   const Vec8 picked = __builtin_shufflevector(v, v, 4, 4, 0, 0, 2, 1, 0, 0);
-#else
-  typedef int Vec8i __attribute__((vector_size(32)));
-  const Vec8 picked = __builtin_shuffle(v, Vec8i{4, 4, 0, 0, 2, 1, 0, 0});
-#endif
   const Vec8 scale = {1.0f, z, 0.0f, 0.0f, l, l, l, 0.0f};
   const Vec8 offset = {0.0f, 0.0f, l, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f};
   *values = picked * scale + offset;
