@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/target_clones.h"
@@ -272,6 +273,26 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
   blk->small = small;
   blk->band_changes = changes;
   return -1;
+}
+
+// A counting sort by band of rows: item i of n goes to every band in bands_of(i) = [first band,
+// last band]; band b's items are then (*items)[(*first)[b] .. (*first)[b + 1]), in item order.
+template <class BandsOf>
+void SortByBand(size_t n, int bands, BandsOf bands_of, std::vector<uint32_t>* first,
+                std::vector<uint32_t>* items) {
+  first->assign(bands + 1, 0);
+  for (size_t i = 0; i < n; ++i) {
+    const std::pair<int, int> range = bands_of(i);
+    for (int b = range.first; b <= range.second; ++b) ++(*first)[b + 1];
+  }
+  for (int b = 0; b < bands; ++b) (*first)[b + 1] += (*first)[b];
+  items->resize((*first)[bands]);
+  std::vector<uint32_t> next(first->begin(), first->end() - 1);
+  for (size_t i = 0; i < n; ++i) {
+    const std::pair<int, int> range = bands_of(i);
+    for (int b = range.first; b <= range.second; ++b)
+      (*items)[next[b]++] = static_cast<uint32_t>(i);
+  }
 }
 
 // Pass 1 over the small splats of a block: the nearest Z at every pixel (the flags give the 2 x 2
@@ -645,32 +666,17 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   // buffer's extra row, which the next band starts from. So each pixel's sums are a fixed
   // order of its contributions: the same bytes every run, on every machine.
   const int bands = (height + kBandRows - 1) >> kBandShift;
-  band_first_.assign(bands + 1, 0);
-  for (const Run& r : runs_) ++band_first_[r.band + 1];
-  for (int b = 0; b < bands; ++b) band_first_[b + 1] += band_first_[b];
-  band_runs_.resize(runs_.size());
-  {
-    std::vector<uint32_t> next(band_first_.begin(), band_first_.end() - 1);
-    for (const Run& r : runs_) band_runs_[next[r.band]++] = r;
-  }
-  // The large splats overlapping each band (band_large_first_[b] .. [b + 1] in band_large_).
-  band_large_first_.assign(bands + 1, 0);
-  for (const LargeSplat& sp : large) {
-    for (int b = sp.y0 >> kBandShift; b <= (sp.y0 + sp.ny - 1) >> kBandShift; ++b) {
-      ++band_large_first_[b + 1];
-    }
-  }
-  for (int b = 0; b < bands; ++b) band_large_first_[b + 1] += band_large_first_[b];
-  band_large_.resize(band_large_first_[bands]);
-  {
-    std::vector<uint32_t> next(band_large_first_.begin(), band_large_first_.end() - 1);
-    for (size_t l = 0; l < large.size(); ++l) {
-      for (int b = large[l].y0 >> kBandShift; b <= (large[l].y0 + large[l].ny - 1) >> kBandShift;
-           ++b) {
-        band_large_[next[b]++] = static_cast<uint32_t>(l);
-      }
-    }
-  }
+  SortByBand(
+      runs_.size(), bands,
+      [&](size_t k) { return std::pair<int, int>(runs_[k].band, runs_[k].band); }, &band_first_,
+      &band_runs_);
+  SortByBand(
+      large.size(), bands,
+      [&](size_t l) {
+        return std::pair<int, int>(large[l].y0 >> kBandShift,
+                                   (large[l].y0 + large[l].ny - 1) >> kBandShift);
+      },
+      &band_large_first_, &band_large_);
 
   // The band's buffer: kBandRows + 1 rows of the image buffer's stride, 8 sums per pixel, 32
   // bytes aligned to 64 (no pixel straddles two cache lines).
@@ -691,7 +697,7 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
     const int row0 = b << kBandShift, rows = std::min(kBandRows, height - row0);
     const size_t base = static_cast<size_t>(row0) * stride;
     for (uint32_t k = band_first_[b]; k < band_first_[b + 1]; ++k) {
-      const Run& run_k = band_runs_[k];
+      const Run& run_k = runs_[band_runs_[k]];
       const size_t f = run_k.first;
       const SplatView splats{all.packed + f,
                              {all.w[0] + f, all.w[1] + f, all.w[2] + f, all.w[3] + f}};

@@ -136,12 +136,12 @@ class CloudRenderer {
   std::vector<float> front_;  // pass 1: nearest Z, then the pass-2 threshold
   std::vector<float> sums_;   // pass 2: 8 sums per pixel of a band of rows
   // Pass 2's order (render.cc): runs of consecutive points whose small splats start in one band
-  // of rows, those runs by band, and the large splats overlapping each band.
+  // of rows; by band, the runs (indices into runs_) and the large splats overlapping it.
   struct Run {
     uint32_t first, count, band;
   };
-  std::vector<Run> runs_, band_runs_;
-  std::vector<uint32_t> band_first_, band_large_first_, band_large_;
+  std::vector<Run> runs_;
+  std::vector<uint32_t> band_first_, band_runs_, band_large_first_, band_large_;
 };
 
 // How much of an 8-bit display image (CV_8UC3 or CV_8UC1) is clipped, over the pixels `mask`
