@@ -324,7 +324,8 @@ static_assert(offsetof(Point7, light_g) == offsetof(Point7, light_r) + 4 &&
               "Values loads eight floats from light_r");
 inline void Values(const Point7& p, float z, Vec8* values) {
   Vec8 v;
-  std::memcpy(&v, &p.light_r, sizeof(v));
+  // (From the record's address: the 32 bytes span several members.)
+  std::memcpy(&v, reinterpret_cast<const char*>(&p) + offsetof(Point7, light_r), sizeof(v));
   const float l = p.light_certainty > 0 ? p.light_certainty : 0.0f;
   const Vec8 picked = __builtin_shufflevector(v, v, 4, 4, 0, 0, 2, 1, 0, 0);
   const Vec8 scale = {1.0f, z, 0.0f, 0.0f, l, l, l, 0.0f};
