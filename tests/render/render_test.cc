@@ -673,17 +673,18 @@ TEST(Render, EqualsAPlainReference) {
   }
   struct Case {
     const char* name;
+    int camera;
     RigSensor sensor;
     Pose sensor_from_virtual;
   };
   Pose nearer;  // 1.2 m into the room and turned: large splats, across bands of rows
   nearer.translation = {0.2, 0.1, 1.2};
   nearer.rotation = RotationFromDegrees({6, -10, 15});
-  for (const Case& c : {Case{"camera 0's colour sensor", RigSensor::kColour, Pose::Identity()},
-                        Case{"camera 1's depth sensor", RigSensor::kDepth, Pose::Identity()},
-                        Case{"nearer, turned", RigSensor::kColour, nearer}}) {
+  for (const Case& c : {Case{"camera 0's colour sensor", 0, RigSensor::kColour, Pose::Identity()},
+                        Case{"camera 1's depth sensor", 1, RigSensor::kDepth, Pose::Identity()},
+                        Case{"nearer, turned", 0, RigSensor::kColour, nearer}}) {
     const VirtualCamera view =
-        VirtualCameraFromRig(room.rig, c.name[7] == '1' ? 1 : 0, c.sensor, c.sensor_from_virtual);
+        VirtualCameraFromRig(room.rig, c.camera, c.sensor, c.sensor_from_virtual);
     const RenderResult r = RenderCloud(cloud, view, &room.rig, RenderOptions{});
     size_t large = 0;
     const RenderResult ref = PlainRender(cloud, view, room.rig, RenderOptions{}, &large);
