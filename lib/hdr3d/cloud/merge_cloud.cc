@@ -109,9 +109,11 @@ inline float SigmaOf(float certainty, float sigma_codes, float cap) {
   return certainty > 0 ? std::min(cap, sigma) : cap;
 }
 
-// A base point as the scorer reads it: eight planes (of the projective association's pixel grid,
-// or in the k-d tree's order), so that it gathers each field with one indexed load per point
-// (vectorised).
+// A base point as the scorer reads it: a record of eight floats (in the projective
+// association's pixel grid, or in the k-d tree's order). The scorer gathers each field with one
+// indexed load per point (vectorised); a candidate's fields share one 32-byte record, so a
+// window of candidates touches a few cache lines, not eight per row (one per field, as with a
+// plane per field).
 enum Field { kX, kY, kZ, kLightR, kLightG, kLightB, kSigma, kLightNorm, kFields };
 
 // One pixel grid per camera id of the base cloud: the nearest base point per depth pixel.
@@ -121,8 +123,7 @@ struct Grid {
   int w, h;
   std::vector<int32_t> index;  // -1: no base point
   std::vector<float> z;
-  std::vector<float> planes;  // kFields planes of (pixels + 1) floats, valid where index >= 0
-  size_t plane_size;
+  std::vector<float> records;  // (pixels + 1) records of kFields floats, valid where index >= 0
 };
 
 // Points are projected kBlock at a time (FastProjector::ProjectMany, vectorised).
@@ -185,50 +186,52 @@ void Prepare(const MergeCloudOptions& o, const Point7* points, const uint32_t* o
   }
 }
 
-// Point k of `q` into the planes at `at` (planes `stride` floats apart), as the scorer reads it.
-inline void StorePlanes(const QueryBlock& q, int k, float* at, size_t stride) {
-  at[kX * stride] = q.x[k];
-  at[kY * stride] = q.y[k];
-  at[kZ * stride] = q.z[k];
-  at[kLightR * stride] = q.light_r[k];
-  at[kLightG * stride] = q.light_g[k];
-  at[kLightB * stride] = q.light_b[k];
-  at[kSigma * stride] = q.e[k];
-  at[kLightNorm * stride] = q.norm[k];
+// Point k of `q` into the record at `at`, as the scorer reads it.
+inline void StoreRecord(const QueryBlock& q, int k, float* at) {
+  at[kX] = q.x[k];
+  at[kY] = q.y[k];
+  at[kZ] = q.z[k];
+  at[kLightR] = q.light_r[k];
+  at[kLightG] = q.light_g[k];
+  at[kLightB] = q.light_b[k];
+  at[kSigma] = q.e[k];
+  at[kLightNorm] = q.norm[k];
 }
-// The sentinel at `at` (no point; its index is -1): NaN in every plane.
-inline void StoreSentinel(float* at, size_t stride) {
-  for (int f = 0; f < kFields; ++f) at[f * stride] = std::numeric_limits<float>::quiet_NaN();
+// The sentinel record at `at` (no point; its index is -1): NaN in every field.
+inline void StoreSentinel(float* at) {
+  for (int f = 0; f < kFields; ++f) at[f] = std::numeric_limits<float>::quiet_NaN();
 }
 
 // The eq. 10-11 score, branch-free so that it vectorises over the block: point jb of `q` meets
-// the base point at pixel[jb] of the planes (index -1: none) and keeps it when it passes the gate
+// the base point in record pixel[jb] (index -1: none) and keeps it when it passes the gate
 // and scores lower (ties: the lower index, so that the choice does not depend on the order of
 // the candidates). With w = s_d / es (es = e_a + e_b), I = (w d + c l) / (w + c) =
 // (s_d d + c es l) / (s_d + c es), and with l = light_scale |dq| / norm, one division:
 //   I = (s_d d norm + c es light_scale |dq|) / ((s_d + c es) norm).
 // No early exit: a bound computed otherwise can round above the score and so reject a tie.
 HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restrict index,
-                                  const float* __restrict planes, size_t plane_size,
-                                  const int32_t* __restrict pixel, int m,
-                                  QueryBlock* __restrict q) {
+                                  const float* __restrict records, const int32_t* __restrict pixel,
+                                  int m, QueryBlock* __restrict q) {
   // Every operation is unconditional, ?: only selects between computed values (GCC does not
   // if-convert a division or sqrt under a condition, since it may trap; this file is compiled
-  // with -fno-trapping-math -fno-math-errno for it). The candidates are read a gather per field.
-  const float* __restrict px = planes + kX * plane_size;
-  const float* __restrict py = planes + kY * plane_size;
-  const float* __restrict pz = planes + kZ * plane_size;
-  const float* __restrict pr = planes + kLightR * plane_size;
-  const float* __restrict pg = planes + kLightG * plane_size;
-  const float* __restrict pb = planes + kLightB * plane_size;
-  const float* __restrict pe = planes + kSigma * plane_size;
-  const float* __restrict pn = planes + kLightNorm * plane_size;
+  // with -fno-trapping-math -fno-math-errno for it). The candidates are read a gather per field,
+  // through a pointer per field: GCC 12 does not vectorise the loop when the loads are
+  // written as fields of one record pointer.
+  const float* __restrict rx = records + kX;
+  const float* __restrict ry = records + kY;
+  const float* __restrict rz = records + kZ;
+  const float* __restrict rr = records + kLightR;
+  const float* __restrict rg = records + kLightG;
+  const float* __restrict rb = records + kLightB;
+  const float* __restrict re = records + kSigma;
+  const float* __restrict rn = records + kLightNorm;
   const bool light_on = p.s_c > 0;
   for (int jb = 0; jb < m; ++jb) {
     const int32_t at = pixel[jb];
     const int32_t i = index[at];
-    const float ax = px[at], ay = py[at], az = pz[at], ar = pr[at], ag = pg[at], ab = pb[at],
-                ae = pe[at], an = pn[at];
+    const int32_t o = at * kFields;
+    const float ax = rx[o], ay = ry[o], az = rz[o], ar = rr[o], ag = rg[o], ab = rb[o], ae = re[o],
+                an = rn[o];
     const float dx = ax - q->x[jb], dy = ay - q->y[jb], dz = az - q->z[jb];
     const float d2 = dx * dx + dy * dy + dz * dz;
     const float es = ae + q->e[jb];
@@ -264,25 +267,30 @@ HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restric
 void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const MergeCloudOptions& o,
                      std::vector<int32_t>* partner, std::vector<float>* score) {
   thread_local MortonKdTree tree;  // reused: a 30 FPS loop should not fault in fresh pages
-  thread_local std::vector<float> planes;
+  thread_local std::vector<float> records;
   thread_local std::vector<int32_t> index_of_slot;
   tree.Build(base);
   const float cap = float(o.max_radius_m);
-  // The planes in the tree's order, and a sentinel slot (no point) at the end.
+  // The records in the tree's order, and a sentinel slot (no point) at the end.
   const std::vector<uint32_t>& slots = tree.slot_index();
-  const size_t n = slots.size(), plane_size = n + 1;
-  planes.resize(kFields * plane_size);
-  index_of_slot.resize(plane_size);
+  const size_t n = slots.size();
+  if (n >= size_t(std::numeric_limits<int32_t>::max() / kFields)) {  // (record offsets)
+    throw InputError("merge-cloud", "base cloud",
+                     "has " + std::to_string(n) + " points; the k-d association takes at most " +
+                         std::to_string(std::numeric_limits<int32_t>::max() / kFields - 1));
+  }
+  records.resize(kFields * (n + 1));
+  index_of_slot.resize(n + 1);
   QueryBlock q;  // the block of base points, then of `next`
   for (size_t s0 = 0; s0 < n; s0 += kBlock) {
     const int m = static_cast<int>(std::min<size_t>(kBlock, n - s0));
     Prepare(o, base.points.data(), &slots[s0], m, &q);
     for (int k = 0; k < m; ++k) {
-      StorePlanes(q, k, planes.data() + s0 + k, plane_size);
+      StoreRecord(q, k, records.data() + (s0 + k) * kFields);
       index_of_slot[s0 + k] = static_cast<int32_t>(slots[s0 + k]);
     }
   }
-  StoreSentinel(planes.data() + n, plane_size);
+  StoreSentinel(records.data() + n * kFields);
   index_of_slot[n] = -1;
   const ScoreParams params{float(o.max_radius_m), float(o.gate_sigmas), float(o.s_d_m),
                            float(o.s_c), float(o.light_scale_m)};
@@ -315,7 +323,7 @@ void AssociateKdTree(const PointCloud7& base, const PointCloud7& next, const Mer
       }
     }
     for (int c = 0; c < kmax; ++c) {
-      ScoreCandidates(params, index_of_slot.data(), planes.data(), plane_size,
+      ScoreCandidates(params, index_of_slot.data(), records.data(),
                       candidate.data() + size_t(c) * kBlock, m, &q);
     }
     for (int k = 0; k < m; ++k) {
@@ -347,7 +355,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
     }
     const RigCamera& cam = rig.cameras[id];
     const FastProjector projector(cam.depth, cam.ref_from_depth.Inverse());
-    if (grids == grid_store.size()) grid_store.push_back({id, projector, 0, 0, {}, {}, {}, 0});
+    if (grids == grid_store.size()) grid_store.push_back({id, projector, 0, 0, {}, {}, {}});
     Grid& g = grid_store[grids++];
     g.id = id;
     g.projector = projector;
@@ -355,15 +363,14 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
     g.h = cam.depth.height();
     // One more pixel: the sentinel that window pixels outside the image read (no point).
     const size_t pixels = size_t(g.w) * g.h;
-    if (pixels >= size_t(std::numeric_limits<int32_t>::max())) {
+    if (pixels >= size_t(std::numeric_limits<int32_t>::max() / kFields)) {  // (record offsets)
       throw InputError("merge-cloud", "rig",
                        "depth sensor " + std::to_string(id) + " is too large");
     }
     g.index.assign(pixels + 1, -1);
     g.z.assign(pixels, std::numeric_limits<float>::infinity());
-    g.plane_size = pixels + 1;
-    g.planes.resize(kFields * g.plane_size);
-    StoreSentinel(g.planes.data() + pixels, g.plane_size);
+    g.records.resize(kFields * (pixels + 1));
+    StoreSentinel(g.records.data() + pixels * kFields);
     return g;
   };
   float bu[kBlock], bv[kBlock], bd[kBlock];
@@ -391,7 +398,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
       if (z < g.z[at]) {
         g.z[at] = z;
         g.index[at] = static_cast<int32_t>(i + k);
-        StorePlanes(q, k, g.planes.data() + at, g.plane_size);
+        StoreRecord(q, k, g.records.data() + at * kFields);
       }
     }
     i = end;
@@ -427,7 +434,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
             const bool in = uu >= 0 && vv >= 0 && uu < g.w && vv < g.h;
             pixel[jb] = in ? vv * g.w + uu : sentinel;
           }
-          ScoreCandidates(params, g.index.data(), g.planes.data(), g.plane_size, pixel, m, &q);
+          ScoreCandidates(params, g.index.data(), g.records.data(), pixel, m, &q);
         }
       }
     }
