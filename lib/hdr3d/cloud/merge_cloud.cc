@@ -202,61 +202,110 @@ inline void StoreSentinel(float* at) {
   for (int f = 0; f < kFields; ++f) at[f] = std::numeric_limits<float>::quiet_NaN();
 }
 
-// The eq. 10-11 score, branch-free so that it vectorises over the block: point jb of `q` meets
-// the base point in record pixel[jb] (index -1: none) and keeps it when it passes the gate
-// and scores lower (ties: the lower index, so that the choice does not depend on the order of
-// the candidates). With w = s_d / es (es = e_a + e_b), I = (w d + c l) / (w + c) =
-// (s_d d + c es l) / (s_d + c es), and with l = light_scale |dq| / norm, one division:
+// The base points' records, read through a pointer per field: GCC 12 does not vectorise the
+// scoring loops when the loads are written as fields of one record pointer.
+struct Records {
+  const float *x, *y, *z, *r, *g, *b, *e, *n;
+  explicit Records(const float* records)
+      : x(records + kX),
+        y(records + kY),
+        z(records + kZ),
+        r(records + kLightR),
+        g(records + kLightG),
+        b(records + kLightB),
+        e(records + kSigma),
+        n(records + kLightNorm) {}
+};
+
+// A point of `next` as the scorer reads it (QueryBlock's fields of one point).
+struct Query {
+  float x, y, z, light_r, light_g, light_b, e, norm, reach;
+};
+inline Query QueryOf(const QueryBlock& q, int jb) {
+  return {q.x[jb],       q.y[jb], q.z[jb],    q.light_r[jb], q.light_g[jb],
+          q.light_b[jb], q.e[jb], q.norm[jb], q.reach[jb]};
+}
+
+// The eq. 10-11 score of the candidate in record `at` (index[at] -1: none) for point `a`, which
+// keeps it when it passes the gate and scores lower than (best_score, best) (ties: the lower
+// index, so that the choice does not depend on the order of the candidates). Branch-free, so
+// that the loops over a block vectorise. With w = s_d / es (es = e_a + e_b),
+// I = (w d + c l) / (w + c) = (s_d d + c es l) / (s_d + c es), and with
+// l = light_scale |dq| / norm, one division:
 //   I = (s_d d norm + c es light_scale |dq|) / ((s_d + c es) norm).
 // No early exit: a bound computed otherwise can round above the score and so reject a tie.
+// Every operation is unconditional, ?: only selects between computed values (GCC does not
+// if-convert a division or sqrt under a condition, since it may trap; this file is compiled
+// with -fno-trapping-math -fno-math-errno for it). The candidate is read a gather per field.
+__attribute__((always_inline)) inline void Score(const ScoreParams& p, const Query& a,
+                                                 const int32_t* __restrict index,
+                                                 const Records& rec, int32_t at, float* best_score,
+                                                 int32_t* best) {
+  const int32_t i = index[at];
+  const int32_t o = at * kFields;
+  const float bx = rec.x[o], by = rec.y[o], bz = rec.z[o], br = rec.r[o], bg = rec.g[o],
+              bb = rec.b[o], be = rec.e[o], bn = rec.n[o];
+  const float dx = bx - a.x, dy = by - a.y, dz = bz - a.z;
+  const float d2 = dx * dx + dy * dy + dz * dz;
+  const float es = be + a.e;
+  const float gate = std::min(p.max_radius, p.gate_sigmas * es + a.reach);
+  const bool pass = (i >= 0) & (d2 <= gate * gate);
+  const float d = std::sqrt(d2);
+  const float c_es = p.s_c * std::max(es, 1e-9f);
+  const float denominator = p.s_d + c_es;
+  const float sd_d = p.s_d * d;
+  const float norm = std::max(bn, a.norm);
+  const float dr = br - a.light_r, dg = bg - a.light_g, db = bb - a.light_b;
+  const float dq = std::sqrt(dr * dr + dg * dg + db * db);
+  const float with_light = sd_d * norm + c_es * p.light_scale * dq;
+  const float scaled_denominator = denominator * norm;
+  const bool has_norm = norm > 0;
+  const float numerator = has_norm ? with_light : sd_d;
+  const float divisor = has_norm ? scaled_denominator : denominator;
+  const float ratio = numerator / divisor;
+  const bool lit = (p.s_c > 0) & (bn >= 0) & (a.norm >= 0);
+  const float s = lit ? ratio : d;
+  const bool better = pass & ((s < *best_score) | ((s == *best_score) & (i < *best)));
+  *best_score = better ? s : *best_score;
+  *best = better ? i : *best;
+}
+
+// Score for every point jb of `q` and its candidate in record pixel[jb].
 HDR3D_CLONES void ScoreCandidates(const ScoreParams& p, const int32_t* __restrict index,
                                   const float* __restrict records, const int32_t* __restrict pixel,
                                   int m, QueryBlock* __restrict q) {
-  // Every operation is unconditional, ?: only selects between computed values (GCC does not
-  // if-convert a division or sqrt under a condition, since it may trap; this file is compiled
-  // with -fno-trapping-math -fno-math-errno for it). The candidates are read a gather per field,
-  // through a pointer per field: GCC 12 does not vectorise the loop when the loads are
-  // written as fields of one record pointer.
-  const float* __restrict rx = records + kX;
-  const float* __restrict ry = records + kY;
-  const float* __restrict rz = records + kZ;
-  const float* __restrict rr = records + kLightR;
-  const float* __restrict rg = records + kLightG;
-  const float* __restrict rb = records + kLightB;
-  const float* __restrict re = records + kSigma;
-  const float* __restrict rn = records + kLightNorm;
-  const bool light_on = p.s_c > 0;
+  const Records rec(records);
   for (int jb = 0; jb < m; ++jb) {
-    const int32_t at = pixel[jb];
-    const int32_t i = index[at];
-    const int32_t o = at * kFields;
-    const float ax = rx[o], ay = ry[o], az = rz[o], ar = rr[o], ag = rg[o], ab = rb[o], ae = re[o],
-                an = rn[o];
-    const float dx = ax - q->x[jb], dy = ay - q->y[jb], dz = az - q->z[jb];
-    const float d2 = dx * dx + dy * dy + dz * dz;
-    const float es = ae + q->e[jb];
-    const float gate = std::min(p.max_radius, p.gate_sigmas * es + q->reach[jb]);
-    const bool pass = (i >= 0) & (d2 <= gate * gate);
-    const float d = std::sqrt(d2);
-    const float c_es = p.s_c * std::max(es, 1e-9f);
-    const float denominator = p.s_d + c_es;
-    const float sd_d = p.s_d * d;
-    const float norm = std::max(an, q->norm[jb]);
-    const float dr = ar - q->light_r[jb], dg = ag - q->light_g[jb], db = ab - q->light_b[jb];
-    const float dq = std::sqrt(dr * dr + dg * dg + db * db);
-    const float with_light = sd_d * norm + c_es * p.light_scale * dq;
-    const float scaled_denominator = denominator * norm;
-    const bool has_norm = norm > 0;
-    const float numerator = has_norm ? with_light : sd_d;
-    const float divisor = has_norm ? scaled_denominator : denominator;
-    const float ratio = numerator / divisor;
-    const bool lit = light_on & (an >= 0) & (q->norm[jb] >= 0);
-    const float s = lit ? ratio : d;
-    const float best_score = q->best_score[jb];
-    const int32_t best = q->best[jb];
-    const bool better = pass & ((s < best_score) | ((s == best_score) & (i < best)));
-    q->best_score[jb] = better ? s : best_score;
-    q->best[jb] = better ? i : best;
+    Score(p, QueryOf(*q, jb), index, rec, pixel[jb], &q->best_score[jb], &q->best[jb]);
+  }
+}
+
+// Score for every point jb of `q` and the candidates of the (2R+1)^2 pixels of a w x h grid
+// around pixel (u_centre[jb], v_centre[jb]), row by row; pixels outside the grid read the
+// sentinel record (no point). The point's fields and best candidate stay in registers across
+// its window.
+template <int R>
+HDR3D_CLONES void ScoreWindow(const ScoreParams& p, const int32_t* __restrict index,
+                              const float* __restrict records, const int32_t* __restrict u_centre,
+                              const int32_t* __restrict v_centre, int w, int h, int m,
+                              QueryBlock* __restrict q) {
+  const Records rec(records);
+  const int32_t sentinel = w * h;
+  for (int jb = 0; jb < m; ++jb) {
+    const Query a = QueryOf(*q, jb);
+    float best_score = q->best_score[jb];
+    int32_t best = q->best[jb];
+#pragma GCC unroll 7
+    for (int dv = -R; dv <= R; ++dv) {
+#pragma GCC unroll 7
+      for (int du = -R; du <= R; ++du) {
+        const int uu = u_centre[jb] + du, vv = v_centre[jb] + dv;
+        const bool in = uu >= 0 && vv >= 0 && uu < w && vv < h;
+        Score(p, a, index, rec, in ? vv * w + uu : sentinel, &best_score, &best);
+      }
+    }
+    q->best_score[jb] = best_score;
+    q->best[jb] = best;
   }
 }
 
@@ -408,7 +457,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
   const ScoreParams params{float(o.max_radius_m), float(o.gate_sigmas), float(o.s_d_m),
                            float(o.s_c), float(o.light_scale_m)};
   const int r = o.projective_window_px;
-  int32_t pixel[kBlock], u_centre[kBlock], v_centre[kBlock];
+  int32_t u_centre[kBlock], v_centre[kBlock];
   for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
     const int m = static_cast<int>(std::min<size_t>(kBlock, next.size() - j0));
     Prepare(o, &next.points[j0], nullptr, m, &q);
@@ -426,17 +475,11 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
         u_centre[jb] = ok ? static_cast<int>(uf + 0.5f + shift) - (r + 1) : -2 - r;
         v_centre[jb] = ok ? static_cast<int>(vf + 0.5f + shift) - (r + 1) : -2 - r;
       }
-      const int32_t sentinel = g.w * g.h;
-      for (int dv = -r; dv <= r; ++dv) {
-        for (int du = -r; du <= r; ++du) {
-          for (int jb = 0; jb < m; ++jb) {
-            const int uu = u_centre[jb] + du, vv = v_centre[jb] + dv;
-            const bool in = uu >= 0 && vv >= 0 && uu < g.w && vv < g.h;
-            pixel[jb] = in ? vv * g.w + uu : sentinel;
-          }
-          ScoreCandidates(params, g.index.data(), g.records.data(), pixel, m, &q);
-        }
-      }
+      const auto window = r == 0   ? ScoreWindow<0>
+                          : r == 1 ? ScoreWindow<1>
+                          : r == 2 ? ScoreWindow<2>
+                                   : ScoreWindow<3>;  // (CheckOptions: r in 0..3)
+      window(params, g.index.data(), g.records.data(), u_centre, v_centre, g.w, g.h, m, &q);
     }
     fusion->Block(&next.points[j0], m, q.best, q.best_score);
   }
