@@ -350,6 +350,29 @@ class Registration {
     }
   }
 
+  // After the last Project and before Colour: with splat_px 1, each depth buffer holds at
+  // (u0, v0) the nearest of the points there; every point's 2 x 2 square (u0..u0+1, v0..v0+1,
+  // within the image) then takes its depth by a min over the 2 x 2 pixels up and left of each
+  // pixel: the same buffer, bit for bit, as writing each point's square (a min over the same
+  // depths), in two vectorised passes instead of three more scattered writes per point.
+  void DilateDepthBuffers() {
+    if (splat_ != 1) return;
+    thread_local std::vector<float> column_min;
+    for (size_t s = 0; s < n_sources_; ++s) {
+      const int w = zbuf_[s].cols, h = zbuf_[s].rows;
+      column_min.resize(w);
+      float* const zb = zbuf_[s].ptr<float>(0);
+      float* const t = column_min.data();
+      for (int v = h - 1; v >= 0; --v) {  // bottom up: row v - 1 is read before it changes
+        float* const row = zb + size_t(v) * w;
+        const float* const above = v > 0 ? row - w : row;
+        for (int u = 0; u < w; ++u) t[u] = std::min(row[u], above[u]);
+        row[0] = t[0];
+        for (int u = 1; u < w; ++u) row[u] = std::min(t[u], t[u - 1]);
+      }
+    }
+  }
+
   std::vector<ColourStats> stats() const {
     std::vector<ColourStats> stats(n_sources_);
     for (size_t s = 0; s < n_sources_; ++s) {
@@ -385,13 +408,9 @@ class Registration {
         if (keep) out_u[k] = in ? u : 0, out_v[k] = in ? v : 0, out_z[k] = in ? zc : 0;
         if (!in) continue;
         const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
-        if (splat_ == 1) {
-          const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? w : 0;
+        if (splat_ == 1) {  // the pixel (u0, v0) only; DilateDepthBuffers spreads it
           float* z00 = zb + size_t(v0) * w + u0;
           z00[0] = std::min(z00[0], zc);
-          z00[du] = std::min(z00[du], zc);
-          z00[dv] = std::min(z00[dv], zc);
-          z00[dv + du] = std::min(z00[dv + du], zc);
           continue;
         }
         const int u1 = std::min(w - 1, u0 + splat_), v1 = std::min(h - 1, v0 + splat_);
@@ -423,6 +442,7 @@ std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources
   if (options.extra_occluders) {
     reg.Project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
   }
+  reg.DilateDepthBuffers();
   Point7* points = cloud->points.data();
   for (size_t i = 0; i < n; ++i) {
     Light l = LightOf(points[i]);
@@ -461,6 +481,7 @@ std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelR
   if (options.extra_occluders && options.extra_occluders != out) {
     reg.Project(options.extra_occluders->points.data(), options.extra_occluders->size(), false);
   }
+  reg.DilateDepthBuffers();
   out->points.resize(n);
   Point7* points = out->points.data();
   for (size_t i = 0; i < n; ++i) {
