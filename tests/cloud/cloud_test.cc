@@ -510,7 +510,8 @@ ColourStats PlainRegisterColour(const RadianceImage& radiance, double exposure_k
 
 // The library's colour registration (both forms) against the plain reference, bit for bit, on
 // a small distorted colour camera: points that land on the last row and column and the last
-// pixel, off the image, behind the camera and behind one another; taps of zero certainty
+// pixel, off the image, behind the camera and behind one another (also across the first column
+// and the first row, where the depth buffer's squares are clipped); taps of zero certainty
 // (certain, partly and wholly uncertain samples); a 3-channel light image that is a view into a
 // larger one (rows not contiguous) and a grey one; a second source fusing into the first's light.
 TEST(RegisterColour, EqualsAPlainReference) {
@@ -554,6 +555,21 @@ TEST(RegisterColour, EqualsAPlainReference) {
     Eigen::Vector3d ray;
     ASSERT_TRUE(colour.Unproject(px, &ray));
     for (double z : {0.7, 1.3, 2.9}) {
+      const Eigen::Vector3d r = ref_from_colour * (z * ray);
+      Point7 p;
+      p.x = float(r.x()), p.y = float(r.y()), p.z = float(r.z());
+      p.certainty = 1;
+      cloud.points.push_back(p);
+    }
+  }
+  // Pairs at the first column and the first row: a near point whose square covers the pixel
+  // that a far one reads (its square's lower / right half), so that the far one is hidden.
+  for (const auto& pair : {std::make_pair(Eigen::Vector2d(0.2, 9.6), Eigen::Vector2d(0.3, 10.4)),
+                           std::make_pair(Eigen::Vector2d(9.6, 0.2), Eigen::Vector2d(10.4, 0.3))}) {
+    for (const auto& [px, z] :
+         {std::make_pair(pair.first, 0.7), std::make_pair(pair.second, 2.0)}) {
+      Eigen::Vector3d ray;
+      ASSERT_TRUE(colour.Unproject(px, &ray));
       const Eigen::Vector3d r = ref_from_colour * (z * ray);
       Point7 p;
       p.x = float(r.x()), p.y = float(r.y()), p.z = float(r.z());
