@@ -112,7 +112,8 @@ std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources
 // BackProject into `out` followed by RegisterColour(sources, options, out): the same cloud and
 // statistics, bit for bit, in one pass that writes each point once instead of writing it,
 // reading it back to project it and reading and writing it again to colour it (the form for a
-// live loop: 5.5 ms against 6.5 ms for the two calls, one VGA frame and one source). Throws
+// live loop: 5.3 / 5.5 ms against 5.5 / 6.0 ms for the two calls, min / median of 20 runs
+// interleaved in one process, one VGA frame of 235k points and one source). Throws
 // InputError as the two would; then `out` and `pixel_of_point` are unchanged.
 std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelRays& rays,
                                              const Pose& ref_from_depth, uint16_t camera_id,
