@@ -452,11 +452,15 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
     }
     i = end;
   }
-  // Every point of `next`, a block at a time, projected into every grid; then, per window
-  // offset, the candidate in that pixel for the whole block at once (ScoreCandidates).
+  // Every point of `next`, a block at a time, projected into every grid; then every point's
+  // window of candidates in that grid (ScoreWindow).
   const ScoreParams params{float(o.max_radius_m), float(o.gate_sigmas), float(o.s_d_m),
                            float(o.s_c), float(o.light_scale_m)};
   const int r = o.projective_window_px;
+  const auto score_window = r == 0   ? ScoreWindow<0>
+                            : r == 1 ? ScoreWindow<1>
+                            : r == 2 ? ScoreWindow<2>
+                                     : ScoreWindow<3>;  // (CheckOptions: r in 0..3)
   int32_t u_centre[kBlock], v_centre[kBlock];
   for (size_t j0 = 0; j0 < next.size(); j0 += kBlock) {
     const int m = static_cast<int>(std::min<size_t>(kBlock, next.size() - j0));
@@ -475,11 +479,7 @@ void MergeProjective(const PointCloud7& base, const PointCloud7& next, const Mer
         u_centre[jb] = ok ? static_cast<int>(uf + 0.5f + shift) - (r + 1) : -2 - r;
         v_centre[jb] = ok ? static_cast<int>(vf + 0.5f + shift) - (r + 1) : -2 - r;
       }
-      const auto window = r == 0   ? ScoreWindow<0>
-                          : r == 1 ? ScoreWindow<1>
-                          : r == 2 ? ScoreWindow<2>
-                                   : ScoreWindow<3>;  // (CheckOptions: r in 0..3)
-      window(params, g.index.data(), g.records.data(), u_centre, v_centre, g.w, g.h, m, &q);
+      score_window(params, g.index.data(), g.records.data(), u_centre, v_centre, g.w, g.h, m, &q);
     }
     fusion->Block(&next.points[j0], m, q.best, q.best_score);
   }
