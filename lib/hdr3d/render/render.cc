@@ -587,7 +587,9 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
                             static_cast<float>(depth_from_ref.rotation(2, 2) / f),
                             static_cast<float>(depth_from_ref.translation.z() / f)});
     }
-    fc.footprints = footprints.data();
+    // (A rig without cameras gives no models: then the footprint falls back to the spacing, as
+    // without a rig; ProjectBlock reads the last model for out-of-range ids, so needs one.)
+    fc.footprints = footprints.empty() ? nullptr : footprints.data();
     fc.rig_cameras = footprints.size();
   }
 
