@@ -7,6 +7,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/response.cc
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
+  hdr3d/photometric/response_fit.cc
   hdr3d/photometric/comparagram.cc
   hdr3d/photometric/merge_radiance.cc
   hdr3d/depth/depth_model.cc
@@ -27,6 +28,7 @@ add_library(hdr3d STATIC
   hdr3d/io/image_io.cc
   hdr3d/io/scene_io.cc
   hdr3d/io/frame_io.cc
+  hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
   hdr3d/synth/simulate.cc
   hdr3d/synth/boards.cc

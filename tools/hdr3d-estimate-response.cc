@@ -1,5 +1,6 @@
-// hdr3d-estimate-response: the colour response f^-1 of a camera from a Wyckoff set (Robertson),
-// or the distance response of its depth sensor (paper eq. 6) from raw codes at known distances.
+// hdr3d-estimate-response: the colour response f^-1 of a camera from a Wyckoff set (noise-weighted
+// least squares by default, Robertson or Debevec on request), with the sensor's noise model, or
+// the distance response of its depth sensor (paper eq. 6) from raw codes at known distances.
 
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -12,6 +13,7 @@
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
 #include "hdr3d/photometric/response_estimation.h"
 
 namespace {
@@ -44,17 +46,22 @@ void FromCapture(const std::string& dir, const std::string& camera, std::vector<
 int main(int argc, char** argv) {
   tool::Tool t("hdr3d-estimate-response",
                "Estimate a camera's response. --kind colour (default): the inverse response "
-               "f^-1 per channel with its certainty from a Wyckoff set (one static scene at "
-               "several known exposures) by Robertson's method, for 8- to 16-bit images. --kind "
-               "distance: alpha and beta of r = 1/(alpha d + beta) (paper eq. 6), or the scale "
-               "of metric depth, from raw depth images and true depth maps.");
+               "f^-1 per channel with its certainty and the sensor's noise model (shot, read, "
+               "relative; fitted to the set) from a Wyckoff set (one static scene at several "
+               "known exposures), for 8- to 16-bit images, every channel normalised at the full "
+               "well (f^-1 = 1 at the top code: a grey surface stays grey), optionally white "
+               "balanced. A fit that did not converge or saw a narrow range of codes is reported "
+               "on stderr (one line each) and in the report. --kind distance: alpha and beta of "
+               "r = 1/(alpha d + beta) (paper eq. 6), or the scale of metric depth, from raw "
+               "depth images and true depth maps.");
   std::string kind = "colour", capture, camera, exposures_text, exposure_file, mask_text, out, plot;
   std::vector<std::string> images, raw, truth;
-  int bits = 0, stride = 1, iterations = 30, invalid_code = -1;
+  int bits = 0, stride = 1, iterations = 0, invalid_code = -1;
   double threshold = 0.01;
-  std::string encoding = "disparity", method = "robertson";
-  int refine_rounds = 0, samples = 70;
-  double lambda = 10;
+  std::string encoding = "disparity", method = "noise-wls", white_balance = "none", grey_patch;
+  int refine_rounds = 0, samples = 70, samples_per_code = NoiseWlsOptions().samples_per_code;
+  double lambda = 10, smoothness = NoiseWlsOptions().smoothness,
+         tolerance = NoiseWlsOptions().tolerance;
   CLI::App& app = t.app();
   app.add_option("--kind", kind, "colour or distance")
       ->check(CLI::IsMember({"colour", "distance"}))
@@ -73,11 +80,36 @@ int main(int argc, char** argv) {
                  "colour: B,G,R of a fill colour to ignore wherever any image shows it (e.g. "
                  "0,0,255 for the memorial set's blue border)");
   app.add_option("--method", method,
-                 "colour: robertson (maximum likelihood over every pixel; OpenCV's "
-                 "CalibrateRobertson generalised to 16 bits) or debevec (least squares over "
-                 "sampled pixels with a smoothness term)")
-      ->check(CLI::IsMember({"robertson", "debevec"}))
+                 "colour: noise-wls (Debevec & Malik's log-domain least squares over samples "
+                 "stratified by code, reweighted by each sample's signal-to-noise ratio under the "
+                 "noise model fitted to the set, until the curve settles; robust on glare, dark "
+                 "and few-exposure sets: docs/tools.md), robertson (OpenCV's CalibrateRobertson "
+                 "generalised to 16 bits; fails on glare scenes) or debevec (OpenCV's "
+                 "CalibrateDebevec: --samples pixels on a grid)")
+      ->check(CLI::IsMember({"noise-wls", "robertson", "debevec"}))
       ->capture_default_str();
+  app.add_option("--samples-per-code", samples_per_code,
+                 "colour, noise-wls: pixels showing each code (in any image) at most")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  app.add_option("--smoothness", smoothness,
+                 "colour, noise-wls: weight of the second-difference term, relative to the data "
+                 "weight per code")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 1e9));
+  app.add_option("--tolerance", tolerance,
+                 "colour, noise-wls: converged when no well-observed code's ln f^-1 moves more "
+                 "than this between rounds")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-9, 1.0));
+  app.add_option("--white-balance", white_balance,
+                 "colour: none; grey-world (the mean light of the Wyckoff set's merge is grey); "
+                 "grey-patch (the mean light of --grey-patch is grey). The gains are multiplied "
+                 "into f^-1 and recorded in the file")
+      ->check(CLI::IsMember({"none", "grey-world", "grey-patch"}))
+      ->capture_default_str();
+  app.add_option("--grey-patch", grey_patch,
+                 "colour, --white-balance grey-patch: X,Y,W,H of a grey surface, pixels");
   app.add_option("--refine-exposures", refine_rounds,
                  "colour, robertson: treat the exposures as approximate and refine them over N "
                  "rounds (the ratio of the longest to the shortest is kept: images alone fix "
@@ -93,8 +125,9 @@ int main(int argc, char** argv) {
                  "colour: use every n-th row and column (1 = every pixel; 2 is 4x faster)")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
-  app.add_option("--max-iterations", iterations, "colour: Robertson iterations at most")
-      ->capture_default_str()
+  app.add_option("--max-iterations", iterations,
+                 "colour: iterations at most (robertson; noise-wls: reweighting rounds, default "
+                 "8)")
       ->check(CLI::Range(1, 10000));
   app.add_option("--threshold", threshold,
                  "colour: stop a channel when the sum over all codes of |change| of f^-1 "
@@ -208,14 +241,47 @@ int main(int argc, char** argv) {
           about_exposures ? (exposure_file.empty() ? "--exposures" : exposure_file) : files.front(),
           e.reason());
     }
+    if (white_balance == "grey-patch" && grey_patch.empty()) {
+      throw InputError("--grey-patch", "needed with --white-balance grey-patch");
+    }
+    if (!grey_patch.empty() && white_balance != "grey-patch") {
+      throw InputError("--grey-patch", "needs --white-balance grey-patch");
+    }
+    cv::Rect patch;
+    if (!grey_patch.empty()) {
+      if (std::sscanf(grey_patch.c_str(), "%d,%d,%d,%d", &patch.x, &patch.y, &patch.width,
+                      &patch.height) != 4 ||
+          patch.width <= 0 || patch.height <= 0 || patch.x < 0 || patch.y < 0 ||
+          patch.x + patch.width > set.images[0].cols ||
+          patch.y + patch.height > set.images[0].rows) {
+        throw InputError("--grey-patch", "expected X,Y,W,H inside the " +
+                                             std::to_string(set.images[0].cols) + "x" +
+                                             std::to_string(set.images[0].rows) + " images");
+      }
+    }
+    if (method != "noise-wls" &&
+        (samples_per_code != NoiseWlsOptions().samples_per_code ||
+         smoothness != NoiseWlsOptions().smoothness || tolerance != NoiseWlsOptions().tolerance)) {
+      throw InputError("--method",
+                       "--samples-per-code, --smoothness and --tolerance need "
+                       "--method noise-wls");
+    }
     RobertsonOptions options;
-    options.max_iterations = iterations;
+    options.max_iterations = iterations > 0 ? iterations : 30;
     options.threshold = threshold;
     options.sample_stride = stride;
     const auto start = std::chrono::steady_clock::now();
     std::vector<double> exposures = set.exposures;
     ResponseEstimate estimate;
-    if (method == "debevec") {
+    if (method == "noise-wls") {
+      if (refine_rounds > 0) throw InputError("--refine-exposures", "needs --method robertson");
+      NoiseWlsOptions w;
+      w.samples_per_code = samples_per_code;
+      w.smoothness = smoothness;
+      w.tolerance = tolerance;
+      if (iterations > 0) w.max_iterations = iterations;
+      estimate = EstimateResponseNoiseWls(set, w);
+    } else if (method == "debevec") {
       if (refine_rounds > 0) throw InputError("--refine-exposures", "needs --method robertson");
       DebevecOptions d;
       d.samples = samples;
@@ -228,6 +294,36 @@ int main(int argc, char** argv) {
     }
     t.Time("estimate",
            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    std::vector<std::string> warnings = AssessEstimate(estimate);
+    if (!estimate.response.noise.known()) {
+      // Robertson and Debevec fit no noise model: fit it to the same set with their curve.
+      WyckoffSet refined = set;
+      refined.exposures = exposures;
+      try {
+        estimate.response.noise = EstimateNoise(refined, estimate.response);
+      } catch (const InputError& e) {
+        warnings.push_back("no noise model fitted (" + e.reason() +
+                           "): merges will assume a nominal sensor");
+      }
+    }
+    for (size_t c = 0; c < estimate.clip_measured.size(); ++c) {
+      if (!estimate.clip_measured[c]) {
+        warnings.push_back(std::string("channel ") +
+                           (estimate.response.channels() == 3 ? "RGB"[c] : 'Y') +
+                           ": too few pixels near the clip to measure the full well; the "
+                           "normalisation (colour balance) is extrapolated");
+      }
+    }
+    std::vector<double> gains;
+    if (white_balance != "none") {
+      if (estimate.response.channels() != 3) {
+        throw InputError("--white-balance", "needs 3-channel images");
+      }
+      const RadianceImage merged = MergeRadiance(set.images, exposures, estimate.response);
+      gains = WhiteBalanceGains(merged.light, merged.certainty, patch);
+      ApplyWhiteBalance(&estimate.response, gains,
+                        white_balance == "grey-patch" ? "grey-patch " + grey_patch : white_balance);
+    }
     WriteResponseYaml(out, estimate.response);
     if (!plot.empty()) WriteImage(plot, DrawResponse(estimate.response));
     std::vector<double> ratios;  // k_i / k_0
@@ -236,23 +332,40 @@ int main(int argc, char** argv) {
     const char* names[] = {"R", "G", "B"};
     const Response& r = estimate.response;
     for (int c = 0; c < r.channels(); ++c) {
-      channels.push_back({{"channel", r.channels() == 3 ? names[c] : "Y"},
-                          {"unobserved_codes", estimate.unobserved[c]},
-                          {"inverse_at_quarter", r.inverse[c][r.levels() / 4]},
-                          {"inverse_at_three_quarters", r.inverse[c][3 * r.levels() / 4]},
-                          {"inverse_at_top", r.inverse[c][r.levels() - 1]}});
+      channels.push_back(
+          {{"channel", r.channels() == 3 ? names[c] : "Y"},
+           {"lowest_observed", estimate.lowest_observed[c]},
+           {"highest_observed", estimate.highest_observed[c]},
+           {"clip_measured", c < int(estimate.clip_measured.size()) && estimate.clip_measured[c]},
+           {"unobserved_codes", estimate.unobserved[c]},
+           {"inverse_at_quarter", r.inverse[c][r.levels() / 4]},
+           {"inverse_at_three_quarters", r.inverse[c][3 * r.levels() / 4]},
+           {"inverse_at_top", r.inverse[c][r.levels() - 1]}});
     }
     t.report()["parameters"] = {{"method", method},
                                 {"refine_exposures", refine_rounds},
                                 {"samples", samples},
                                 {"lambda", lambda},
+                                {"samples_per_code", samples_per_code},
+                                {"smoothness", smoothness},
+                                {"tolerance", tolerance},
                                 {"max_iterations", iterations},
                                 {"threshold", threshold},
                                 {"sample_stride", stride},
+                                {"white_balance", white_balance},
+                                {"grey_patch", grey_patch},
                                 {"bits", r.bits}};
     t.report()["results"] = {{"method", method},
                              {"iterations", estimate.iterations},
                              {"final_change", estimate.final_change},
+                             {"converged", estimate.converged},
+                             {"warnings", warnings},
+                             {"noise",
+                              {{"shot", r.noise.shot},
+                               {"read", r.noise.read},
+                               {"relative", r.noise.relative},
+                               {"source", r.noise.source}}},
+                             {"white_balance_gains", gains},
                              {"channels", channels},
                              {"exposures_given", set.exposures},
                              {"exposures", exposures},
@@ -265,5 +378,6 @@ int main(int argc, char** argv) {
                ": filled by interpolation (listed in the report)");
       }
     }
+    for (const std::string& w : warnings) t.Warn(w);
   });
 }

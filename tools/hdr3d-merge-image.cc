@@ -1,5 +1,5 @@
 // hdr3d-merge-image: differently exposed images of one colour sensor -> one HDR radiance EXR
-// (paper §IV-B), the certainty-weighted mean of q_i = f^-1(p_i) / k_i.
+// (paper §IV-B), the noise-optimal (inverse-variance) mean of q_i = f^-1(p_i) / k_i.
 
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -21,12 +21,16 @@ int main(int argc, char** argv) {
   tool::Tool t("hdr3d-merge-image",
                "Merge differently exposed images of one colour sensor into a radiance EXR (R G B "
                "light q = f^-1(p)/k, relative units, plus certainty): per pixel the mean of the "
-               "per-exposure estimates weighted by the response's certainty times k^2 "
-               "(Robertson's maximum-likelihood weights). Two exposures of 8-bit images merge "
-               "through a precomputed comparametric table (the same result, faster).");
+               "per-exposure estimates weighted by the inverse of their variance under the "
+               "response's noise model (shot, read and quantisation noise; a nominal sensor when "
+               "the response carries none), with samples whose noise reaches the clip level "
+               "treated as clipped; the certainty written is that inverse variance (1 / q^2). "
+               "Two exposures of 8-bit images merge through a precomputed comparametric table "
+               "(the same result, faster).");
   std::vector<std::string> images, frames;
-  std::string exposures_text, response_path, out, tonemap_path, op_name = "reinhard";
-  double key = 0.18, gamma = 2.2, saturation = 1.0;
+  std::string exposures_text, exposure_file, response_path, out, tonemap_path, op_name = "reinhard",
+                                                                               weighting = "noise";
+  double key = 0.18, gamma = 2.2, saturation = 1.0, clip_sigmas = 3;
   CLI::App& app = t.app();
   app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
   app.add_option("--frames", frames,
@@ -34,8 +38,22 @@ int main(int argc, char** argv) {
                  "colour images and colour.exposure_k are used");
   app.add_option("--exposures", exposures_text,
                  "Comma-separated exposures k (or times in s, fractions allowed), one per image");
+  app.add_option("--exposure-file", exposure_file,
+                 "Exposures one per line (decimal or fraction 1/32; '#' comments), one per image");
   app.add_option("--response", response_path, "Response YAML (hdr3d-estimate-response)")
       ->required();
+  app.add_option("--weighting", weighting,
+                 "noise: inverse variance under the response's noise model (the default); "
+                 "certainty: the response's certainty table times k^2 (hdr3d before 2026-12); "
+                 "hat: Debevec & Malik's hat on the code, a weighted mean of ln q (OpenCV's "
+                 "MergeDebevec)")
+      ->check(CLI::IsMember({"noise", "certainty", "hat"}))
+      ->capture_default_str();
+  app.add_option("--clip-sigmas", clip_sigmas,
+                 "noise weighting: a code whose noise band (this many standard deviations) "
+                 "reaches the clip level counts as clipped")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
   app.add_option("-o,--out", out, "Output radiance EXR")->required();
   app.add_option("--tonemap", tonemap_path,
                  "Also write a tonemapped 8-bit PNG (as hdr3d-tonemap: by default Reinhard's "
@@ -75,10 +93,22 @@ int main(int argc, char** argv) {
       }
     } else {
       files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
-      std::string lines = exposures_text;
-      std::replace(lines.begin(), lines.end(), ',', '\n');
-      if (exposures_text.empty()) throw InputError("--exposures", "give one exposure per image");
-      exposures = ParseExposureList(lines, "--exposures");
+      if (!exposure_file.empty() && !exposures_text.empty()) {
+        throw InputError("--exposures", "give --exposures or --exposure-file, not both");
+      }
+      if (!exposure_file.empty()) {
+        exposures = ParseExposureList(ReadFileBytes(exposure_file, 1 << 20), exposure_file);
+      } else {
+        std::string lines = exposures_text;
+        std::replace(lines.begin(), lines.end(), ',', '\n');
+        if (exposures_text.empty()) {
+          throw InputError("--exposures", "give one exposure per image (or --exposure-file)");
+        }
+        exposures = ParseExposureList(lines, "--exposures");
+      }
+    }
+    if (!frames.empty() && (!exposures_text.empty() || !exposure_file.empty())) {
+      throw InputError("--frames", "take their exposures from the frames: no --exposures");
     }
     if (files.empty()) throw InputError("images", "no images given");
     if (files.size() != exposures.size()) {
@@ -87,6 +117,7 @@ int main(int argc, char** argv) {
     }
     std::vector<std::string> inputs = files;
     inputs.push_back(response_path);
+    if (!exposure_file.empty()) inputs.push_back(exposure_file);
     std::vector<std::string> outputs = {out};
     if (!tonemap_path.empty()) outputs.push_back(tonemap_path);
     t.DeclareIO(inputs, outputs);
@@ -103,7 +134,12 @@ int main(int argc, char** argv) {
     };
     t.Time("read", seconds(start_read));
     auto start = std::chrono::steady_clock::now();
-    const RadianceImage radiance = MergeRadiance(mats, exposures, response);
+    MergeRadianceOptions merge;
+    merge.weighting = weighting == "hat"         ? MergeRadianceOptions::Weighting::kHat
+                      : weighting == "certainty" ? MergeRadianceOptions::Weighting::kCertainty
+                                                 : MergeRadianceOptions::Weighting::kNoiseOptimal;
+    merge.clip_sigmas = clip_sigmas;
+    const RadianceImage radiance = MergeRadiance(mats, exposures, response, merge);
     t.Time("merge", seconds(start));
     start = std::chrono::steady_clock::now();
     WriteRadianceExr(out, radiance);
@@ -117,6 +153,9 @@ int main(int argc, char** argv) {
       t.Time("write_tonemap", seconds(start));
     }
     t.report()["parameters"] = {{"exposures", exposures},
+                                {"weighting", weighting},
+                                {"clip_sigmas", clip_sigmas},
+                                {"noise_model", response.EffectiveNoise().source},
                                 {"operator", op_name},
                                 {"key", key},
                                 {"gamma", gamma},

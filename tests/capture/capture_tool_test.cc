@@ -282,7 +282,7 @@ TEST_F(CaptureTool, RecordsAnAlternatingSequenceThatMergesAndPlaysBack) {
         const cv::Vec3b a = colour[i].at<cv::Vec3b>(y, x), b = colour[i + 1].at<cv::Vec3b>(y, x);
         for (int c = 0; c < 3; ++c) {
           if (a[c] < 10 || a[c] > 245 || b[c] < 10 || b[c] > 245) continue;
-          const double gamma = scene_.sensor.colour_gamma[2 - c];  // B G R in memory
+          const double gamma = scene_.sensor.colour_curve.gamma[2 - c];  // B G R in memory
           sum_long += std::pow(a[c] / 255.0, gamma);
           sum_short += std::pow(b[c] / 255.0, gamma);
           ++n;

@@ -118,13 +118,18 @@ TEST(ExposureRatio, MemorialPairOneStopApartShowsTwo) {
     mask.setTo(0, blue);
   }
   set.mask = mask;
-  const Response response = EstimateResponseRobertson(set, {}).response;
-  // memorial0068 (1/4 s) and memorial0069 (1/8 s): k2 / k1 = 0.5.
-  const RatioEstimate r = EstimateExposureRatio(set.images[7], set.images[8], mask, response);
-  std::cout << "memorial0068 vs memorial0069: ratio " << r.ratio << " (expected 0.5), spread "
-            << r.spread << ", " << r.pixels << " samples\n";
-  // Nominal film shutter times, not measured ones: allow 3%.
-  EXPECT_NEAR(r.ratio, 0.5, 0.5 * 0.03);
+  const Response response = EstimateResponseNoiseWls(set, {}).response;
+  // Consecutive exposures 1 stop apart: k2 / k1 = 0.5 nominal, memorial0061 (32 s) to 0068
+  // (1/4 s); in the shorter ones the scene sinks into the film's fog. These are nominal shutter
+  // times of a film camera, not measured ones: the errors of neighbouring pairs alternate in
+  // sign (an exposure a little long makes one ratio high and the next low), so allow 2.5%.
+  std::cout << "memorial consecutive pairs, ratio k2/k1 (nominal 0.5):";
+  for (int i = 0; i < 7; ++i) {
+    const RatioEstimate r = EstimateExposureRatio(set.images[i], set.images[i + 1], mask, response);
+    std::cout << " " << r.ratio;
+    EXPECT_NEAR(r.ratio, 0.5, 0.5 * 0.025) << "memorial" << 61 + i << " vs " << 62 + i;
+  }
+  std::cout << "\n";
   ComparagramOptions o;
   o.use_fill_colour = true;
   o.fill_colour = cv::Scalar(0, 0, 255);

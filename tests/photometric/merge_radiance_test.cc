@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/photo.hpp>
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/eval/score.h"
@@ -112,18 +113,33 @@ TEST(MergeRadiance, SingleExposureTableAgreesWithThePerPixelPathAndTheResponse) 
                      "tile at " + std::to_string(x0) + ", " + std::to_string(y0));
     }
   }
+  // The former weighting: certainty(p) from the response's table.
+  MergeRadianceOptions by_certainty;
+  by_certainty.weighting = MergeRadianceOptions::Weighting::kCertainty;
+  const RadianceImage old_weights = MergeRadiance({image}, {k}, response, by_certainty);
+  const ResponseNoise noise = response.EffectiveNoise();
+  ASSERT_EQ(noise.source, "synthetic ground truth");
   for (int y = 0; y < 64; ++y) {
     for (int x = 0; x < 64; ++x) {
-      double certainty = 0;
+      double certainty = 0, inverse_variance = 0;
       for (int c = 0; c < 3; ++c) {
         const int p = image.at<cv::Vec3b>(y, x)[c], rc = response.ChannelForBgrIndex(c);
         const double q = response.inverse[rc][p] / k;
         EXPECT_NEAR(whole.light.at<cv::Vec3f>(y, x)[c], q, 1e-6 * q + 1e-30)
             << "code " << p << " channel " << c;
+        EXPECT_NEAR(old_weights.light.at<cv::Vec3f>(y, x)[c], q, 1e-6 * q + 1e-30);
         certainty += response.certainty[rc][p];
         clipped += response.certainty[rc][p] == 0;
+        // Noise-optimal: 1 / var(q) = k^2 / var(x), unless the code's noise band reaches the
+        // clip (3 sigma), where the sample counts as clipped.
+        const double x_p = response.inverse[rc][p];
+        const double var = noise.Variance(x_p, response.CodeWidth(rc, p));
+        if (p > 0 && x_p + 3 * std::sqrt(var) < response.ClipLevel(rc)) {
+          inverse_variance += k * k / var;
+        }
       }
-      EXPECT_NEAR(whole.certainty(y, x), certainty / 3, 1e-6);
+      EXPECT_NEAR(old_weights.certainty(y, x), certainty / 3, 1e-6);
+      EXPECT_NEAR(whole.certainty(y, x), inverse_variance / 3, 1e-4 * inverse_variance / 3);
     }
   }
   EXPECT_GT(clipped, 0);  // the clipped-code fallback was exercised
@@ -319,7 +335,7 @@ TEST(MergeRadiance, MemorialAgreesWithDebevecsOwnRadianceMap) {
     mask.setTo(0, blue);
   }
   set.mask = mask;
-  const Response response = EstimateResponseRobertson(set, {}).response;
+  const Response response = EstimateResponseNoiseWls(set, {}).response;
   const RadianceImage merged = MergeRadiance(set.images, set.exposures, response);
   // A real pair (memorial0063 and memorial0066, 3 stops apart): the comparametric table gives
   // the general merge's bits.
@@ -361,7 +377,54 @@ TEST(MergeRadiance, MemorialAgreesWithDebevecsOwnRadianceMap) {
   const double r = (n * sab - sa * sb) / std::sqrt((n * saa - sa * sa) * (n * sbb - sb * sb));
   std::cout << "memorial: log-luminance correlation with memorial.hdr " << r << " over " << n
             << " pixels\n";
-  EXPECT_GE(r, 0.995);
+  EXPECT_GE(r, 0.996);
+
+  // Self-consistency: each exposure's codes predicted from the merged light times its k through
+  // the response, against the codes it shows (unclipped samples); no worse than OpenCV's
+  // MergeRobertson through OpenCV's own CalibrateRobertson response on the same images.
+  std::vector<float> times(set.exposures.begin(), set.exposures.end());
+  cv::Mat cv_response, cv_merged;
+  cv::createCalibrateRobertson()->process(set.images, cv_response, times);
+  cv::createMergeRobertson()->process(set.images, cv_merged, times, cv_response);
+  std::vector<std::vector<float>> cv_inverse(3, std::vector<float>(256));  // B G R
+  for (int c = 0; c < 3; ++c) {
+    for (int p = 0; p < 256; ++p) {
+      const float v = cv_response.at<cv::Vec3f>(p)[c];  // NaN at codes OpenCV never saw
+      cv_inverse[c][p] = std::max(std::isfinite(v) ? v : 0.0f, p > 0 ? cv_inverse[c][p - 1] : 0);
+    }
+  }
+  const std::vector<std::vector<float>> our_inverse = {response.inverse[2], response.inverse[1],
+                                                       response.inverse[0]};
+  auto consistency = [&](const cv::Mat& light, const std::vector<std::vector<float>>& inverse) {
+    double sq = 0;
+    long long count = 0;
+    for (size_t i = 0; i < set.images.size(); ++i) {
+      for (int y = 0; y < light.rows; ++y) {
+        for (int x = 0; x < light.cols; ++x) {
+          if (!mask(y, x)) continue;
+          const cv::Vec3b code = set.images[i].at<cv::Vec3b>(y, x);
+          const cv::Vec3f q = light.at<cv::Vec3f>(y, x);
+          for (int c = 0; c < 3; ++c) {
+            if (code[c] == 0 || code[c] == 255) continue;
+            const std::vector<float>& f = inverse[c];
+            const float target = static_cast<float>(q[c] * set.exposures[i]);
+            int p = static_cast<int>(std::lower_bound(f.begin(), f.end(), target) - f.begin());
+            if (p > 0 && (p == 256 || target - f[p - 1] < f[p] - target)) --p;
+            p = std::min(p, 255);
+            sq += double(p - code[c]) * (p - code[c]);
+            ++count;
+          }
+        }
+      }
+    }
+    return std::sqrt(sq / count);
+  };
+  const double ours = consistency(merged.light, our_inverse);
+  const double opencv = consistency(cv_merged, cv_inverse);
+  std::cout << "memorial self-consistency (RMS code error of each exposure predicted from the "
+               "merge): hdr3d "
+            << ours << ", OpenCV MergeRobertson " << opencv << "\n";
+  EXPECT_LE(ours, opencv);
 }
 
 }  // namespace

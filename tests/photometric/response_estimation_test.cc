@@ -79,12 +79,15 @@ TEST(Robertson, MatchesOpenCvOnTheMemorialSetAndStaysMonotonic) {
   EXPECT_LT(worst, 1e-3) << "at code " << worst_code;
   // The monotonic fit moves the well-observed codes (32..254) by little; the sparse dark codes
   // (OpenCV leaves 9 of them NaN in red) are where it has to work.
+  // (The response is normalised at the full well, the raw table at the middle code: compare
+  // shapes, both scaled to 1 at code 128.)
   double moved = 0;
   int moved_code = 0;
   for (int c = 0; c < 3; ++c) {
+    const double scale = ours.raw_inverse[c][128] / ours.response.inverse[c][128];
     for (int p = 32; p < 255; ++p) {
-      const double m =
-          std::abs(ours.response.inverse[c][p] - ours.raw_inverse[c][p]) / ours.raw_inverse[c][p];
+      const double m = std::abs(ours.response.inverse[c][p] * scale - ours.raw_inverse[c][p]) /
+                       ours.raw_inverse[c][p];
       if (m > moved) {
         moved = m;
         moved_code = p;
@@ -113,8 +116,11 @@ TEST(Robertson, AgreesWithOpenCvsReferenceTable) {
       continue;
     }
     const float ref[3] = {r, g, b};
-    for (int c = 0; c < 3; ++c)
-      worst = std::max(worst, double(std::abs(ours.response.inverse[c][row] - ref[c])));
+    // OpenCV's table is normalised near 1 at code 128, ours at the full well: compare shapes.
+    for (int c = 0; c < 3; ++c) {
+      const double ours_at_128 = ours.raw_inverse[c][128] / ours.response.inverse[c][128];
+      worst = std::max(worst, std::abs(ours.response.inverse[c][row] * ours_at_128 - ref[c]));
+    }
   }
   std::cout << "max |ours - calibrate_robertson.csv| over codes 20..250: " << worst << "\n";
   // OpenCV's own test asks 0.1 against its newer test images; Debian's OpenCV 4.6 itself gives

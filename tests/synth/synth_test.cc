@@ -261,14 +261,14 @@ TEST(Synth, ColourFollowsTheTrueResponseExactlyWithoutNoise) {
         for (int ch = 0; ch < 3; ++ch) {  // B G R
           const double x = k * truth.radiance(v, u)[ch];
           const int rgb = 2 - ch;
-          const int expected = static_cast<int>(
-              std::lround(std::pow(std::min(1.0, x), 1.0 / scene.sensor.colour_gamma[rgb]) * 255));
+          const int expected = static_cast<int>(std::lround(
+              std::pow(std::min(1.0, x), 1.0 / scene.sensor.colour_curve.gamma[rgb]) * 255));
           const int code = frame.colour.at<cv::Vec3b>(v, u)[ch];
           ASSERT_EQ(code, expected) << u << "," << v;
           if (code == 255) ++clipped;
           // The true inverse response maps the code back to the light, to within quantisation.
           if (code > 0 && code < 255) {
-            const double g = scene.sensor.colour_gamma[rgb];
+            const double g = scene.sensor.colour_curve.gamma[rgb];
             EXPECT_LE(std::pow((code - 0.5) / 255, g), x * (1 + 1e-6));
             EXPECT_GE(std::pow((code + 0.5) / 255, g), x * (1 - 1e-6));
             EXPECT_NEAR(response.inverse[rgb][code], std::pow(code / 255.0, g), 1e-6);

@@ -30,10 +30,16 @@ TEST(EstimateResponseTool, SynthWyckoffCaptureToResponseAndDistanceModel) {
                               " --camera kinect0 -o " + dir / "response.yaml --plot " +
                               dir / "response.png --report " + dir / "report.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.err, "");
+  // The bulb-room's warm light never clips the blue channel enough to measure its full well:
+  // the tool says so, in one line, and nothing else.
+  EXPECT_EQ(r.err,
+            "hdr3d-estimate-response: warning: channel B: too few pixels near the clip to "
+            "measure the full well; the normalisation (colour balance) is extrapolated\n");
   const Response response = ReadResponseYaml(dir / "response.yaml");
   EXPECT_EQ(response.bits, 8);
-  EXPECT_EQ(response.method, "robertson");
+  EXPECT_EQ(response.method, "noise-wls");
+  EXPECT_TRUE(response.noise.known());
+  EXPECT_EQ(response.observed_runs.size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(dir / "response.png"));
   const std::string report = test::ReadText(dir / "report.json");
   EXPECT_NE(report.find("\"exposure_ratios\""), std::string::npos);

@@ -215,7 +215,22 @@ Scene ParseSceneYaml(const std::string& text, const std::string& source) {
     if (!node.isMap()) throw InputError(source, path, "expected a mapping");
     synth::SensorModel& s = scene.sensor;
     if (Has(node, "colour_bits")) s.colour_bits = r.Int(node, "colour_bits", path);
-    s.colour_gamma = OptionalVec3(r, node, "colour_gamma", path, s.colour_gamma);
+    synth::ColourCurve& curve = s.colour_curve;
+    curve.gamma = OptionalVec3(r, node, "colour_gamma", path, curve.gamma);
+    if (Has(node, "colour_response")) {
+      const cv::FileNode cr = node["colour_response"];
+      const std::string crp = "sensor.colour_response";
+      if (!cr.isMap()) throw InputError(source, crp, "expected a mapping");
+      curve.model =
+          synth::ParseColourCurveModel(r.String(cr, "model", crp), source, crp + ".model");
+      curve.gamma = OptionalVec3(r, cr, "gamma", crp, curve.gamma);
+      curve.a = OptionalVec3(r, cr, "a", crp, curve.a);
+      curve.b = OptionalVec3(r, cr, "b", crp, curve.b);
+      curve.c = OptionalVec3(r, cr, "c", crp, curve.c);
+      curve.h1 = OptionalVec3(r, cr, "h1", crp, curve.h1);
+      curve.h2 = OptionalVec3(r, cr, "h2", crp, curve.h2);
+      curve.h3 = OptionalVec3(r, cr, "h3", crp, curve.h3);
+    }
     s.full_well_e = Optional(r, node, "full_well_e", path, s.full_well_e);
     s.read_noise_e = Optional(r, node, "read_noise_e", path, s.read_noise_e);
     s.ir_full_well_e = Optional(r, node, "ir_full_well_e", path, s.ir_full_well_e);
@@ -296,7 +311,19 @@ std::string FormatSceneYaml(const Scene& scene) {
   fs << "sensor"
      << "{";
   fs << "colour_bits" << s.colour_bits;
-  WriteVec(fs, "colour_gamma", s.colour_gamma);
+  const synth::ColourCurve& curve = s.colour_curve;
+  WriteVec(fs, "colour_gamma", curve.gamma);
+  fs << "colour_response"
+     << "{";
+  fs << "model" << synth::ToString(curve.model);
+  WriteVec(fs, "gamma", curve.gamma);
+  WriteVec(fs, "a", curve.a);
+  WriteVec(fs, "b", curve.b);
+  WriteVec(fs, "c", curve.c);
+  WriteVec(fs, "h1", curve.h1);
+  WriteVec(fs, "h2", curve.h2);
+  WriteVec(fs, "h3", curve.h3);
+  fs << "}";
   fs << "full_well_e" << s.full_well_e << "read_noise_e" << s.read_noise_e;
   fs << "ir_full_well_e" << s.ir_full_well_e << "ir_read_noise_e" << s.ir_read_noise_e;
   fs << "ir_dark_threshold" << s.ir_dark_threshold << "ir_min_contrast" << s.ir_min_contrast;

@@ -71,6 +71,20 @@ void WriteRigYaml(const std::string& path, const Rig& rig) {
 
 // --- response --------------------------------------------------------------------------------
 
+namespace {
+
+bool Has(const cv::FileNode& node, const std::string& key) {
+  const cv::FileNode n = node[key];
+  return !n.empty() && !n.isNone();
+}
+
+// observed_R, observed_G, observed_B (or observed_Y): the runs of observed codes per channel.
+std::string ObservedKey(int channels, int c) {
+  return channels == 3 ? std::string("observed_") + "RGB"[c] : std::string("observed_Y");
+}
+
+}  // namespace
+
 std::string FormatResponseYaml(const Response& response) {
   response.Validate("response");
   cv::FileStorage fs = OpenForWriting("hdr3d-response");
@@ -86,6 +100,21 @@ std::string FormatResponseYaml(const Response& response) {
     }
   }
   fs << "inverse" << inverse << "certainty" << certainty;
+  if (response.noise.known()) {
+    fs << "noise_shot" << response.noise.shot << "noise_read" << response.noise.read;
+    fs << "noise_relative" << response.noise.relative;
+    fs << "noise_source" << SafeString(response.noise.source, "noise_source");
+  }
+  if (!response.normalisation.empty()) {
+    fs << "normalisation" << SafeString(response.normalisation, "normalisation");
+  }
+  if (!response.white_balance_gains.empty()) {
+    fs << "white_balance" << SafeString(response.white_balance, "white_balance");
+    fs << "white_balance_gains" << response.white_balance_gains;
+  }
+  for (int c = 0; c < static_cast<int>(response.observed_runs.size()); ++c) {
+    fs << ObservedKey(response.channels(), c) << response.observed_runs[c];
+  }
   return Release(fs);
 }
 
@@ -115,6 +144,41 @@ Response ParseResponseYaml(const std::string& text, const std::string& source) {
       response.inverse[c][p] = static_cast<float>(inverse(c, p));
       response.certainty[c][p] = static_cast<float>(certainty(c, p));
     }
+  }
+  if (Has(root, "noise_shot") || Has(root, "noise_read") || Has(root, "noise_source")) {
+    response.noise.shot = r.Real(root, "noise_shot", "");
+    response.noise.read = r.Real(root, "noise_read", "");
+    response.noise.relative = r.OptionalReal(root, "noise_relative", "", 0.0);
+    response.noise.source = r.String(root, "noise_source", "");
+    if (response.noise.source.empty()) {
+      throw InputError(source, "noise_source", "must not be empty");
+    }
+  }
+  if (Has(root, "normalisation")) response.normalisation = r.String(root, "normalisation", "");
+  if (Has(root, "white_balance_gains") || Has(root, "white_balance")) {
+    response.white_balance = r.String(root, "white_balance", "");
+    response.white_balance_gains = r.Numbers(root, "white_balance_gains", "");
+  }
+  for (int c = 0; c < n; ++c) {
+    const std::string key = ObservedKey(n, c);
+    if (!Has(root, key)) {
+      if (c > 0 && !response.observed_runs.empty()) {
+        throw InputError(source, key, "missing: give the observed codes of every channel or none");
+      }
+      continue;
+    }
+    if (c > 0 && response.observed_runs.empty()) {
+      throw InputError(source, ObservedKey(n, 0),
+                       "missing: give the observed codes of every channel or none");
+    }
+    std::vector<int> runs;
+    for (double v : r.Numbers(root, key, "")) {
+      if (v != std::floor(v) || v < 0 || v >= response.levels()) {
+        throw InputError(source, key, "expected codes 0.." + std::to_string(response.levels() - 1));
+      }
+      runs.push_back(static_cast<int>(v));
+    }
+    response.observed_runs.push_back(runs);
   }
   response.Validate(source);
   return response;

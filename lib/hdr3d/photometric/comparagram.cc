@@ -106,9 +106,12 @@ Comparagram ComputeComparagram(const cv::Mat& in1, const cv::Mat& in2, const cv:
 }
 
 RatioEstimate EstimateExposureRatio(const cv::Mat& in1, const cv::Mat& in2, const cv::Mat1b& mask,
-                                    const Response& response, double min_certainty) {
+                                    const Response& response, double clip_sigmas) {
   CheckPair(in1, in2, mask);
   if (in1.depth() == CV_32F) throw InputError("images", "exposure ratios need integer codes");
+  if (!std::isfinite(clip_sigmas) || clip_sigmas < 0) {
+    throw InputError("clip_sigmas", "must be finite and >= 0");
+  }
   const cv::Mat a = in1.isContinuous() ? in1 : in1.clone();
   const cv::Mat b = in2.isContinuous() ? in2 : in2.clone();
   const int n = a.channels();
@@ -116,32 +119,129 @@ RatioEstimate EstimateExposureRatio(const cv::Mat& in1, const cv::Mat& in2, cons
     throw InputError("--response", "has " + std::to_string(response.channels()) +
                                        " channel(s), the images " + std::to_string(n));
   }
-  std::vector<double> logs;
-  for (int p = 0; p < a.rows * a.cols; ++p) {
+  const int levels = response.levels(), top = levels - 1;
+  const ResponseNoise noise = response.EffectiveNoise();
+  // Per channel and code: x = f^-1(p), its standard deviation, and whether a brighter-image
+  // sample at p may be used (not clipped, its noise band below the clip level).
+  std::vector<std::vector<double>> x(n, std::vector<double>(levels)), sd = x;
+  std::vector<std::vector<char>> usable(n, std::vector<char>(levels));
+  for (int ch = 0; ch < n; ++ch) {
+    const int c = response.ChannelForBgrIndex(ch);
+    for (int p = 0; p < levels; ++p) {
+      x[ch][p] = response.inverse[c][p];
+      sd[ch][p] = std::sqrt(noise.Variance(x[ch][p], response.CodeWidth(c, p)));
+      usable[ch][p] =
+          p > 0 && p < top && x[ch][p] + clip_sigmas * sd[ch][p] < response.ClipLevel(c);
+    }
+  }
+  const int pixels = a.rows * a.cols;
+  double sum_a = 0, sum_b = 0;
+  for (int p = 0; p < pixels; ++p) {
     if (!mask.empty() && !mask.ptr<uint8_t>()[p]) continue;
     for (int ch = 0; ch < n; ++ch) {
       const int za = static_cast<int>(Value(a, p * n + ch)),
                 zb = static_cast<int>(Value(b, p * n + ch));
-      if (za >= response.levels() || zb >= response.levels()) {
+      if (za >= levels || zb >= levels) {
         throw InputError("--response",
                          "codes exceed its " + std::to_string(response.bits) + " bits");
       }
-      const int c = response.ChannelForBgrIndex(ch);
-      if (response.certainty[c][za] < min_certainty || response.certainty[c][zb] < min_certainty)
-        continue;
-      const double qa = response.inverse[c][za], qb = response.inverse[c][zb];
-      if (qa > 0 && qb > 0) logs.push_back(std::log(qb / qa));
+      sum_a += x[ch][za];
+      sum_b += x[ch][zb];
+    }
+  }
+  // Samples are chosen by the brighter image alone: selecting by the darker image's own codes
+  // keeps only the dark samples that noise lifted and biases the ratio up.
+  const bool a_brighter = sum_a >= sum_b;
+  const cv::Mat& bright = a_brighter ? a : b;
+  const cv::Mat& dark = a_brighter ? b : a;
+  // ratio = dark / bright light. Each round keeps the samples
+  // whose brighter code is usable and whose darker light, predicted from it, stands clip_sigmas
+  // standard deviations above zero (so that the clamp at code 0 cannot bias it), above the
+  // darker image's floor (where a film's fog or a sensor's offset rules) and below the clip; the
+  // ratio of their sums of light is the estimate (unbiased: both sums are of unclamped samples,
+  // chosen without looking at the darker sample). Samples off the fit by more than 5 standard
+  // deviations (a moving object, a misregistered edge) are dropped as outliers.
+  if (!(sum_a > 0) || !(sum_b > 0))
+    throw InputError("images", "an image is black: no light to compare");
+  // The start: the median ratio over samples well inside the code range in both images (biased
+  // in a dark pair, but close enough to choose the samples by).
+  std::vector<double> logs;
+  for (int p = 0; p < pixels; ++p) {
+    if (!mask.empty() && !mask.ptr<uint8_t>()[p]) continue;
+    for (int ch = 0; ch < n; ++ch) {
+      const int zb = static_cast<int>(Value(bright, p * n + ch));
+      const int zd = static_cast<int>(Value(dark, p * n + ch));
+      if (zb < levels / 8 || zd < levels / 8 || !usable[ch][zb] || !usable[ch][zd]) continue;
+      if (x[ch][zb] > 0 && x[ch][zd] > 0) logs.push_back(std::log(x[ch][zd] / x[ch][zb]));
+    }
+  }
+  double ratio = a_brighter ? sum_b / sum_a : sum_a / sum_b;
+  if (!logs.empty()) {
+    std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
+    ratio = std::exp(logs[logs.size() / 2]);
+  }
+  // The darker image's floor per channel: its 5th-percentile code (a film's fog or a sensor's
+  // offset shows as a pile of pixels there) plus 1/16 of the codes.
+  std::vector<double> floor_x(n);
+  {
+    std::vector<std::vector<long long>> histogram(n, std::vector<long long>(levels, 0));
+    long long counted = 0;
+    for (int p = 0; p < pixels; ++p) {
+      if (!mask.empty() && !mask.ptr<uint8_t>()[p]) continue;
+      ++counted;
+      for (int ch = 0; ch < n; ++ch) ++histogram[ch][static_cast<int>(Value(dark, p * n + ch))];
+    }
+    for (int ch = 0; ch < n; ++ch) {
+      long long seen = 0;
+      int p5 = 0;
+      while (p5 < top && (seen += histogram[ch][p5]) < counted / 20) ++p5;
+      floor_x[ch] = x[ch][std::min(top, p5 + levels / 16)];
     }
   }
   RatioEstimate r;
-  r.pixels = static_cast<long long>(logs.size());
-  if (logs.empty()) throw InputError("images", "no pixel is well exposed in both images");
-  std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
-  const double median = logs[logs.size() / 2];
-  r.ratio = std::exp(median);
-  for (double& v : logs) v = std::abs(v - median);
-  std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
-  r.spread = logs[logs.size() / 2];
+  for (int round = 0; round < 3; ++round) {
+    double sb = 0, sd_sum = 0;
+    long long used = 0;
+    logs.clear();
+    for (int p = 0; p < pixels; ++p) {
+      if (!mask.empty() && !mask.ptr<uint8_t>()[p]) continue;
+      for (int ch = 0; ch < n; ++ch) {
+        const int zb = static_cast<int>(Value(bright, p * n + ch));
+        if (!usable[ch][zb]) continue;
+        const int c = response.ChannelForBgrIndex(ch);
+        const double predicted = ratio * x[ch][zb];
+        const double sigma = std::sqrt(noise.Variance(predicted, 0));
+        if (!(predicted > clip_sigmas * sigma) || !(predicted >= floor_x[ch]) ||
+            !(predicted + clip_sigmas * sigma < response.ClipLevel(c))) {
+          continue;
+        }
+        const int zd = static_cast<int>(Value(dark, p * n + ch));
+        const double xd = x[ch][zd];
+        const double spread = std::sqrt(sigma * sigma + ratio * ratio * sd[ch][zb] * sd[ch][zb] +
+                                        noise.Variance(xd, response.CodeWidth(c, zd)));
+        if (round > 0 && std::abs(xd - predicted) > 5 * spread) continue;
+        sb += x[ch][zb];
+        sd_sum += xd;
+        ++used;
+        if (xd > 0) logs.push_back(std::log(xd / x[ch][zb]));
+      }
+    }
+    if (used == 0 || !(sb > 0) || !(sd_sum > 0)) {
+      throw InputError("images",
+                       "no pixel is well exposed in the brighter image with light "
+                       "above the noise in the darker one");
+    }
+    ratio = sd_sum / sb;
+    r.pixels = used;
+  }
+  r.ratio = a_brighter ? ratio : 1 / ratio;
+  if (!logs.empty()) {
+    std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
+    const double median = logs[logs.size() / 2];
+    for (double& v : logs) v = std::abs(v - median);
+    std::nth_element(logs.begin(), logs.begin() + logs.size() / 2, logs.end());
+    r.spread = logs[logs.size() / 2];
+  }
   return r;
 }
 

@@ -42,18 +42,23 @@ struct ComparagramOptions {
 Comparagram ComputeComparagram(const cv::Mat& image1, const cv::Mat& image2, const cv::Mat1b& mask,
                                const ComparagramOptions& options);
 
-// Exposure ratio k2 / k1 between the two images through a known response: the median of
-// f^-1(b) / f^-1(a) over jointly valid, unclipped pixels whose certainty exceeds `min_certainty`
-// in both images (robust to the outliers a mis-registered pixel gives). Integer images only;
-// the response's bits must cover the codes.
+// Exposure ratio k2 / k1 between the two images through a known response, unbiased when one
+// image is dark: samples are chosen by the brighter image alone (its code unclipped, its noise
+// band below the clip level: clip_sigmas standard deviations of the response's noise model,
+// Response::EffectiveNoise), keeping those whose darker light, predicted through the current
+// ratio, lies clip_sigmas standard deviations above zero and below the clip; the ratio is the
+// ratio of the two images' sums of light f^-1(p) over those samples, iterated from the ratio of
+// the whole images' sums; samples more than 5 standard deviations off the fit (moving objects,
+// misregistered edges) are dropped. Integer images only; the response's bits must cover the
+// codes. Throws InputError when no sample qualifies.
 struct RatioEstimate {
-  double ratio = 0;   // k2 / k1
-  double spread = 0;  // median absolute deviation of log(ratio), natural log
-  long long pixels = 0;
+  double ratio = 0;      // k2 / k1
+  double spread = 0;     // median absolute deviation of log(ratio) over the samples, natural log
+  long long pixels = 0;  // (pixel, channel) samples used
 };
 RatioEstimate EstimateExposureRatio(const cv::Mat& image1, const cv::Mat& image2,
                                     const cv::Mat1b& mask, const Response& response,
-                                    double min_certainty = 0.1);
+                                    double clip_sigmas = 3);
 
 // The comparametric function a response and an exposure ratio predict: for each image-1 bin
 // centre a, the value b with f^-1(b) = ratio * f^-1(a) (NaN where that falls outside the

@@ -35,36 +35,89 @@ void CheckInputs(const std::vector<cv::Mat>& images, const std::vector<double>& 
   }
 }
 
-// Per image, OpenCV channel and code: the sample's weight certainty * k^2, weight * q, and its
-// share of the output certainty. Both merge methods read these same floats and add them in the
-// same order, which is what makes them bit-identical.
+// Per image, OpenCV channel and code, everything the merge of one sample needs. Both merge
+// methods read these same floats and add them in the same order, which is what makes them
+// bit-identical.
 struct CodeTables {
+  using Weighting = MergeRadianceOptions::Weighting;
+  Weighting weighting;
   size_t n = 0;
   int channels = 0, levels = 0;
-  std::vector<std::vector<float>> w, wq, cert;  // [image * channels + channel][code]
-  size_t darkest = 0, brightest = 0;            // fallback order for fully clipped samples
+  // [image * channels + channel][code]:
+  //   kCertainty, kHat: w the sample's weight, wq = w q, cert its output certainty share;
+  //   kNoiseOptimal: w the first pass's weight k^2 / var(x(p)) (0 when clipped), q = f^-1(p) / k,
+  //   rq the variance of x(p) but for shot noise (read + quantisation).
+  std::vector<std::vector<float>> w, wq, cert, q, rq;
+  std::vector<float> k2, shot_k, rel_k2;  // kNoiseOptimal, per image: k^2, shot k, relative k^2
+  size_t darkest = 0, brightest = 0;      // fallback order for fully clipped samples
 
-  CodeTables(const std::vector<double>& exposures, const Response& response, int image_channels)
-      : n(exposures.size()), channels(image_channels), levels(response.levels()) {
+  CodeTables(const std::vector<double>& exposures, const Response& response, int image_channels,
+             const MergeRadianceOptions& options)
+      : weighting(options.weighting),
+        n(exposures.size()),
+        channels(image_channels),
+        levels(response.levels()) {
+    if (!std::isfinite(options.clip_sigmas) || options.clip_sigmas < 0) {
+      throw InputError("merge options", "clip_sigmas", "must be finite and >= 0");
+    }
     const double k_max = *std::max_element(exposures.begin(), exposures.end());
-    w.resize(n * channels);
-    wq.resize(n * channels);
-    cert.resize(n * channels);
-    for (size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < channels; ++c) {
-        const int rc = response.ChannelForBgrIndex(c);
-        auto& a = w[i * channels + c];
-        auto& b = wq[i * channels + c];
-        auto& d = cert[i * channels + c];
-        a.resize(levels);
-        b.resize(levels);
-        d.resize(levels);
+    const ResponseNoise noise = response.EffectiveNoise();
+    const size_t tables = n * channels;
+    w.assign(tables, std::vector<float>(levels));
+    if (weighting == Weighting::kNoiseOptimal) {
+      q.assign(tables, std::vector<float>(levels));
+      rq.assign(tables, std::vector<float>(levels));
+      for (double k : exposures) {
+        k2.push_back(static_cast<float>(k * k));
+        shot_k.push_back(static_cast<float>(noise.shot * k));
+        rel_k2.push_back(static_cast<float>(noise.relative * k * k));
+      }
+    } else {
+      wq.assign(tables, std::vector<float>(levels));
+      cert.assign(tables, std::vector<float>(levels));
+    }
+    const int top = levels - 1;
+    for (int c = 0; c < channels; ++c) {
+      const int rc = response.ChannelForBgrIndex(c);
+      const std::vector<float>& inverse = response.inverse[rc];
+      const double clip = response.ClipLevel(rc);
+      // Read and quantisation variance per code, floored so that no weight is infinite.
+      std::vector<double> rest(levels), usable(levels);
+      for (int p = 0; p < levels; ++p) {
+        const double width = response.CodeWidth(rc, p);
+        rest[p] = std::max(noise.read + width * width / 12, 1e-14 * (clip * clip + 1e-30));
+        const double x = inverse[p];
+        const double sigma = std::sqrt(noise.shot * x + noise.relative * x * x + rest[p]);
+        usable[p] = p > 0 && p < top && x + options.clip_sigmas * sigma < clip;
+      }
+      for (size_t i = 0; i < n; ++i) {
+        const size_t t = i * channels + c;
         const double k = exposures[i];
         for (int p = 0; p < levels; ++p) {
-          const double ct = response.certainty[rc][p];
-          a[p] = static_cast<float>(ct * k * k);
-          b[p] = static_cast<float>(ct * k * k * response.inverse[rc][p] / k);
-          d[p] = static_cast<float>(ct * (k / k_max) * (k / k_max));
+          const double x = inverse[p];
+          switch (weighting) {
+            case Weighting::kNoiseOptimal:
+              q[t][p] = static_cast<float>(x / k);
+              rq[t][p] = static_cast<float>(rest[p]);
+              w[t][p] = usable[p] ? static_cast<float>(
+                                        k * k / (noise.shot * x + noise.relative * x * x + rest[p]))
+                                  : 0.0f;
+              break;
+            case Weighting::kCertainty: {
+              const double ct = response.certainty[rc][p];
+              w[t][p] = static_cast<float>(ct * k * k);
+              wq[t][p] = static_cast<float>(ct * k * k * x / k);
+              cert[t][p] = static_cast<float>(ct * (k / k_max) * (k / k_max));
+              break;
+            }
+            case Weighting::kHat: {
+              const double hat = x > 0 ? std::min(p, top - p) / (0.5 * top) : 0.0;
+              w[t][p] = static_cast<float>(hat);
+              wq[t][p] = hat > 0 ? static_cast<float>(hat * std::log(x / k)) : 0.0f;
+              cert[t][p] = static_cast<float>(hat);
+              break;
+            }
+          }
         }
       }
     }
@@ -73,19 +126,46 @@ struct CodeTables {
   }
 
   // The light of one channel of one pixel whose sample codes are code(i), i < n; adds its
-  // certainty share to *certainty. The single definition of the merge (both methods call it).
+  // certainty to *certainty. The single definition of the merge (both methods call it).
   template <typename CodeOf>
   float Light(int c, const CodeOf& code, const std::vector<double>& exposures,
               const Response& response, float* certainty) const {
-    float sw = 0, swq = 0, sc = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const int p = code(i);
-      sw += w[i * channels + c][p];
-      swq += wq[i * channels + c][p];
-      sc += cert[i * channels + c][p];
+    float sw = 0, swq = 0;
+    if (weighting == Weighting::kNoiseOptimal) {
+      for (size_t i = 0; i < n; ++i) {
+        const size_t t = i * channels + c;
+        const int p = code(i);
+        sw += w[t][p];
+        swq += w[t][p] * q[t][p];
+      }
+      if (sw > 0) {
+        // Second pass: each usable sample's variance at the pooled light q0 (x_i = k_i q0):
+        // shot k_i q0 + relative k_i^2 q0^2 + the read and quantisation part of its code.
+        const float q0 = swq / sw;
+        float sw2 = 0, swq2 = 0;
+        for (size_t i = 0; i < n; ++i) {
+          const size_t t = i * channels + c;
+          const int p = code(i);
+          const float wi =
+              w[t][p] > 0 ? k2[i] / ((shot_k[i] + rel_k2[i] * q0) * q0 + rq[t][p]) : 0.0f;
+          sw2 += wi;
+          swq2 += wi * q[t][p];
+        }
+        *certainty += sw2;
+        return swq2 / sw2;
+      }
+    } else {
+      float sc = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const size_t t = i * channels + c;
+        const int p = code(i);
+        sw += w[t][p];
+        swq += wq[t][p];
+        sc += cert[t][p];
+      }
+      *certainty += sc;
+      if (sw > 0) return weighting == Weighting::kHat ? std::exp(swq / sw) : swq / sw;
     }
-    *certainty += sc;
-    if (sw > 0) return swq / sw;
     // Clipped everywhere: a bound from the exposure nearest to unclipped.
     const size_t i = code(darkest) >= levels / 2 ? darkest : brightest;
     return static_cast<float>(response.inverse[response.ChannelForBgrIndex(c)][code(i)] /
@@ -94,10 +174,10 @@ struct CodeTables {
 };
 
 RadianceImage MergeGeneral(const std::vector<cv::Mat>& images, const std::vector<double>& exposures,
-                           const Response& response) {
+                           const Response& response, const MergeRadianceOptions& options) {
   const cv::Mat& first = images[0];
   const int channels = first.channels();
-  const CodeTables tables(exposures, response, channels);
+  const CodeTables tables(exposures, response, channels, options);
   const size_t n = images.size();
   const int levels = response.levels();
   RadianceImage out;
@@ -179,15 +259,17 @@ RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
   const bool table = options.method == MergeRadianceOptions::Method::kComparametricTable ||
                      (options.method == MergeRadianceOptions::Method::kAuto &&
                       MergeRadianceUsesTable(images, response));
-  if (!table) return MergeGeneral(images, exposures, response);
+  if (!table) return MergeGeneral(images, exposures, response, options);
   if (images.size() != 2) {
     throw InputError("images", "the comparametric table merges exactly two exposures");
   }
-  return ComparametricMergeTable(exposures[0], exposures[1], response).Merge(images[0], images[1]);
+  return ComparametricMergeTable(exposures[0], exposures[1], response, options)
+      .Merge(images[0], images[1]);
 }
 
 ComparametricMergeTable::ComparametricMergeTable(double exposure_1, double exposure_2,
-                                                 const Response& response) {
+                                                 const Response& response,
+                                                 const MergeRadianceOptions& options) {
   if (response.bits > 10) {
     throw InputError("--response", "the comparametric table takes at most 10 bits, not " +
                                        std::to_string(response.bits));
@@ -200,7 +282,7 @@ ComparametricMergeTable::ComparametricMergeTable(double exposure_1, double expos
   }
   levels_ = response.levels();
   channels_ = response.channels();
-  const CodeTables tables(exposures, response, channels_);
+  const CodeTables tables(exposures, response, channels_, options);
   entries_.resize(size_t(channels_) * levels_ * levels_);
   for (int c = 0; c < channels_; ++c) {
     for (int p1 = 0; p1 < levels_; ++p1) {

@@ -13,6 +13,26 @@
 namespace hdr3d {
 
 struct MergeRadianceOptions {
+  // How the samples of one pixel are weighted.
+  enum class Weighting {
+    // The default (Granados et al. 2010, Hasinoff et al. 2010): each sample's weight is the
+    // inverse variance of its estimate q_i = f^-1(p_i) / k_i under the response's noise model
+    // (Response::EffectiveNoise: shot, read and quantisation noise, divided by k_i^2), evaluated
+    // at the pixel's pooled light rather than at the sample's own noisy value (two passes), so
+    // that a low reading does not pull the weights its way. Hard cut: a code whose noise band,
+    // x + clip_sigmas * sigma(x), reaches the clip level (f^-1 of the top code), and code 0,
+    // count as clipped. Output certainty: the inverse variance of q (1 / q-units^2).
+    kNoiseOptimal,
+    // hdr3d's former weights, kept for comparison: certainty(p) * k^2 (the response's certainty
+    // table); output certainty sum_i certainty(p_i) (k_i / k_max)^2.
+    kCertainty,
+    // The plain baseline, Debevec & Malik's merge (OpenCV's MergeDebevec): the hat on the code,
+    // min(p, top - p), weighting ln q_i (a weighted geometric mean); output certainty
+    // sum_i hat(p_i) / (top / 2).
+    kHat,
+  };
+  Weighting weighting = Weighting::kNoiseOptimal;
+  double clip_sigmas = 3;  // kNoiseOptimal: the hard cut's width, in standard deviations
   enum class Method {
     kAuto,     // the comparametric table when it applies and pays (see MergeRadiance), else general
     kGeneral,  // per pixel, per exposure: two lookups and a sum (any number of exposures)
@@ -22,11 +42,11 @@ struct MergeRadianceOptions {
 };
 
 // images: same size and type, 8- or 16-bit, 1 or 3 channels (B G R), codes within the
-// response's bits; exposures k_i > 0. Weight of a sample: certainty(p) * k^2 (Robertson's
-// inverse-variance weighting of q = f^-1(p)/k). A pixel clipped in every exposure keeps the
-// bound its least-clipped sample gives (darkest image if bright, brightest if dark) with
-// certainty 0. The output certainty is sum_i certainty(p_i) (k_i / k_max)^2. Throws InputError
-// on mismatched inputs.
+// response's bits; exposures k_i > 0. Each channel of each pixel is the weighted mean of its
+// samples' q_i = f^-1(p_i) / k_i (weights: options.weighting). A pixel clipped in every exposure
+// keeps the bound its least-clipped sample gives (darkest image if bright, brightest if dark)
+// with certainty 0. The output certainty of a pixel is the mean over its channels of the
+// weighting's certainty. Throws InputError on mismatched inputs.
 //
 // Both methods give bit-identical results. kAuto takes the comparametric table for two
 // exposures of a response of at most 8 bits when the table (levels^2 entries per channel) is no
@@ -44,12 +64,13 @@ bool MergeRadianceUsesTable(const std::vector<cv::Mat>& images, const Response& 
 // precomputed (8-bit: 256 x 256 entries per channel, 0.5 MiB), so that merging is one lookup per
 // pixel and channel. Build it once per exposure pair and response, and merge many frames with it
 // (a light/dark video). The result is bit-identical to MergeRadiance({image_1, image_2},
-// {exposure_1, exposure_2}, response) with Method::kGeneral.
+// {exposure_1, exposure_2}, response, options) with Method::kGeneral.
 class ComparametricMergeTable {
  public:
   // Throws InputError for a response of more than 10 bits (16 MiB per channel) or exposures
   // that are not finite and > 0.
-  ComparametricMergeTable(double exposure_1, double exposure_2, const Response& response);
+  ComparametricMergeTable(double exposure_1, double exposure_2, const Response& response,
+                          const MergeRadianceOptions& options = {});
 
   // Images as for MergeRadiance, with the response's channel count. Throws InputError on
   // mismatched sizes or types, or codes beyond the response's bits.
@@ -61,7 +82,7 @@ class ComparametricMergeTable {
  private:
   struct Entry {
     float light;
-    float certainty;  // this channel's share: sum_i certainty(p_i) (k_i / k_max)^2
+    float certainty;  // this channel's certainty (MergeRadianceOptions::Weighting)
   };
   int levels_ = 0;
   int channels_ = 0;

@@ -1,5 +1,6 @@
 #include "hdr3d/photometric/response.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "hdr3d/core/error.h"
@@ -18,6 +19,28 @@ Response Response::Linear(int bits, int channels) {
   r.inverse.assign(channels, inverse);
   r.certainty.assign(channels, certainty);
   return r;
+}
+
+ResponseNoise Response::EffectiveNoise() const {
+  if (noise.known()) return noise;
+  double top = 0;
+  for (int c = 0; c < channels(); ++c) top = std::max(top, ClipLevel(c));
+  if (!(top > 0)) top = 1;
+  constexpr double kFullWellE = 5000, kReadNoiseE = 5;
+  ResponseNoise n;
+  n.shot = top / kFullWellE;
+  n.read = (top * kReadNoiseE / kFullWellE) * (top * kReadNoiseE / kFullWellE);
+  n.source = "nominal (full well 5000 e-, read noise 5 e-)";
+  return n;
+}
+
+double Response::CodeWidth(int c, int p) const {
+  const std::vector<float>& f = inverse[c];
+  const int last = levels() - 1;
+  if (last < 1) return 0;
+  if (p <= 0) return double(f[1]) - f[0];
+  if (p >= last) return double(f[last]) - f[last - 1];
+  return 0.5 * (double(f[p + 1]) - f[p - 1]);
 }
 
 void Response::Validate(const std::string& source) const {
@@ -55,6 +78,39 @@ void Response::Validate(const std::string& source) const {
       if (!std::isfinite(w) || w < 0) {
         throw InputError(source, "certainty[" + ch + "][" + std::to_string(p) + "]",
                          "must be finite and >= 0");
+      }
+    }
+  }
+  if (!std::isfinite(noise.shot) || noise.shot < 0 || !std::isfinite(noise.read) ||
+      noise.read < 0 || !std::isfinite(noise.relative) || noise.relative < 0) {
+    throw InputError(source, "noise", "shot, read and relative must be finite and >= 0");
+  }
+  if (!white_balance_gains.empty()) {
+    if (static_cast<int>(white_balance_gains.size()) != channels()) {
+      throw InputError(source, "white_balance_gains", "needs one gain per channel");
+    }
+    for (double g : white_balance_gains) {
+      if (!std::isfinite(g) || !(g > 0)) {
+        throw InputError(source, "white_balance_gains", "must be finite and > 0");
+      }
+    }
+  }
+  if (!observed_runs.empty()) {
+    if (static_cast<int>(observed_runs.size()) != channels()) {
+      throw InputError(source, "observed", "needs one list of runs per channel");
+    }
+    for (int c = 0; c < channels(); ++c) {
+      const std::vector<int>& runs = observed_runs[c];
+      if (runs.size() % 2 != 0) {
+        throw InputError(source, "observed[" + std::to_string(c) + "]",
+                         "runs come in pairs first, last");
+      }
+      for (size_t i = 0; i < runs.size(); ++i) {
+        const int lower = i == 0 ? 0 : runs[i - 1] + (i % 2 == 0 ? 2 : 0);
+        if (runs[i] < lower || runs[i] >= levels()) {
+          throw InputError(source, "observed[" + std::to_string(c) + "]",
+                           "runs must be increasing, apart, and within the codes");
+        }
       }
     }
   }

@@ -281,9 +281,12 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
     response.inverse[c] = f;
     estimate.iterations = std::max(estimate.iterations, iteration);
     estimate.final_change = std::max(estimate.final_change, change);
+    if (!(change < options.threshold)) estimate.converged = false;
   }
   estimate.raw_inverse = response.inverse;
   FinishResponse(counts, &response, &estimate.unobserved);
+  estimate.clip_measured = NormaliseAtClip(&response, &set);
+  RecordObservedCodes(counts, &estimate);
   return estimate;
 }
 
@@ -453,6 +456,8 @@ ResponseEstimate EstimateResponseDebevec(const WyckoffSet& set, const DebevecOpt
   // Codes no sample showed get their value by interpolation in FinishResponse (and are
   // listed), not from the smoothness term alone.
   FinishResponse(counts, &response, &estimate.unobserved);
+  estimate.clip_measured = NormaliseAtClip(&response, &set);
+  RecordObservedCodes(counts, &estimate);
   return estimate;
 }
 

@@ -30,8 +30,79 @@ struct ResponseEstimate {
   std::vector<std::vector<float>> raw_inverse;
   std::vector<std::vector<int>> unobserved;  // per channel (R G B order), codes never seen
   int iterations = 0;                        // iterative methods
-  double final_change = 0;                   // Robertson: mean |change| of f^-1 in the last step
+  double final_change = 0;  // Robertson: sum over codes of |change| of f^-1 in the last step;
+                            // noise-wls: largest |change| of ln f^-1 over well-observed codes
+  bool converged = true;    // iterative methods: the change fell below the tolerance
+  // Per channel (R G B order): the lowest and highest code any pixel showed (-1: none).
+  std::vector<int> lowest_observed, highest_observed;
+  // Per channel: the full-well normalisation measured the clip level (NormaliseAtClip with the
+  // set) rather than extrapolating it.
+  std::vector<bool> clip_measured;
 };
+
+// The checks an estimate is judged by before it is used: one line per problem (empty when none),
+// for the report and stderr: a fit that did not converge; a channel whose observed codes stop
+// well short of the clip (the top 1/16 of the codes unseen: the bright codes and the full-well
+// normalisation are extrapolated) or of the dark end (no code in the lowest 1/8 seen), or that
+// never saw a quarter of its codes.
+std::vector<std::string> AssessEstimate(const ResponseEstimate& estimate);
+
+// Fills estimate->unobserved, lowest/highest_observed and the response's observed_runs from the
+// per-channel (R G B) code counts of every pixel of the set.
+void RecordObservedCodes(const std::vector<std::vector<double>>& counts,
+                         ResponseEstimate* estimate);
+
+struct NoiseWlsOptions {
+  int samples_per_code = 64;  // pixels showing each code (in any image) at most, spread over
+                              // the image
+  double smoothness = 500;    // weight of the second-difference term, relative to the mean data
+                              // weight per code (8-bit spacing; scaled for other bit depths)
+  int max_iterations = 8;     // reweighting rounds at most (the first has hat weights)
+  double tolerance = 0.002;   // converged when no well-observed code's ln f^-1 moves more
+  int min_count = 20;         // a code is well observed with this many pixels showing it
+  int noise_pixels = 20000;   // pixels per exposure pair for the noise fit
+};
+
+// hdr3d's default (chosen by measurement on glare, dark and few-exposure scenes with gamma,
+// sigmoid and EMoR-like cameras, and the memorial set: docs/tools.md): Debevec & Malik's
+// least squares for ln f^-1 in the log domain, with
+//   - samples stratified so that every code has up to samples_per_code pixels
+//     (a grid of 70 pixels, OpenCV's default, leaves whole code ranges unseen);
+//   - reweighting: after a first round with Debevec's hat weights, each sample is weighted by
+//     its signal-to-noise ratio x / sigma(x) under the noise model fitted to the set itself
+//     (EstimateNoise), until the curve stops moving;
+//   - every round made monotonic and normalised at the full well (NormaliseAtClip).
+// More than 10 bits are fitted on 1024 knots with linear interpolation between them. The
+// response carries the fitted noise and the observed codes. Check AssessEstimate before use.
+ResponseEstimate EstimateResponseNoiseWls(const WyckoffSet& set, const NoiseWlsOptions& options);
+
+// The sensor noise (ResponseNoise: shot and read, in f^-1 units) from a Wyckoff set and its
+// response: for pixels unclipped in two consecutive exposures k_b > k_d, the variance of
+// f^-1(p_b) / k_b - f^-1(p_d) / k_d is (shot x_b + read + width_b^2/12) / k_b^2 + (the same for
+// d); robust variances over bins of light, then a least-squares fit of shot and read (>= 0).
+// `max_pixels` pixels per pair at most (a regular subsample). Throws InputError when too few
+// pixels qualify.
+ResponseNoise EstimateNoise(const WyckoffSet& set, const Response& response,
+                            int max_pixels = 200000);
+
+// One normalisation for every channel (a grey surface stays grey when the sensor's channels
+// share a full well): f^-1 of each channel scaled so that its clip level is 1, the top code's
+// value. The clip level is measured when `set` is given and shows enough pixels near it: the
+// light, predicted from darker well-exposed samples, at which a brighter exposure starts to
+// read the top code, plus half a code; otherwise ln f^-1 extrapolated one code beyond the last
+// unclipped code. Returns, per channel, whether the clip level was measured.
+std::vector<bool> NormaliseAtClip(Response* response, const WyckoffSet* set = nullptr);
+
+// White-balance gains (R G B, green = 1) that make the geometric mean light of `patch` (a grey
+// card; an empty rectangle = the whole image: grey-world) equal in every channel, over pixels
+// with certainty > 0 (certainty may be empty) and light > 0 in every channel. `light` is B G R
+// float, as a RadianceImage's. Throws InputError when no pixel qualifies.
+std::vector<double> WhiteBalanceGains(const cv::Mat& light, const cv::Mat1f& certainty,
+                                      const cv::Rect& patch);
+// Multiplies each channel's f^-1 by its gain and records the gains (composed with any earlier
+// ones) and `method` in the response.
+void ApplyWhiteBalance(Response* response, const std::vector<double>& gains,
+                       const std::string& method);
 
 struct RobertsonOptions {
   int max_iterations = 30;  // OpenCV's defaults

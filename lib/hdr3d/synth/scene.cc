@@ -331,9 +331,7 @@ void Scene::Validate(const std::string& source) const {
   if (s.colour_bits != 8 && s.colour_bits != 10 && s.colour_bits != 12 && s.colour_bits != 16) {
     throw InputError(source, "sensor.colour_bits", "must be 8, 10, 12 or 16");
   }
-  if (!(s.colour_gamma.minCoeff() > 0) || !s.colour_gamma.allFinite()) {
-    throw InputError(source, "sensor.colour_gamma", "must be > 0");
-  }
+  s.colour_curve.Validate(source, "sensor.colour_response");
   if (!(s.full_well_e > 0) || !(s.read_noise_e >= 0) || !(s.ir_full_well_e > 0) ||
       !(s.ir_read_noise_e >= 0)) {
     throw InputError(source, "sensor.full_well_e", "full wells must be > 0, read noise >= 0");

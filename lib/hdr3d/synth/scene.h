@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "hdr3d/depth/depth_model.h"
+#include "hdr3d/synth/colour_curve.h"
 
 namespace hdr3d::synth {
 
@@ -60,9 +61,9 @@ struct PointLight {
 // The sensors all cameras of the rig share.
 struct SensorModel {
   int colour_bits = 8;
-  Eigen::Vector3d colour_gamma{2.2, 2.2, 2.2};  // response f(x) = x^(1/gamma), per R G B
-  double full_well_e = 6000;                    // electrons at saturation (shot noise)
-  double read_noise_e = 3;                      // read noise, electrons RMS
+  ColourCurve colour_curve;   // the colour response f (colour_curve.h); a gamma of 2.2 by default
+  double full_well_e = 6000;  // electrons at saturation (shot noise)
+  double read_noise_e = 3;    // read noise, electrons RMS
   double ir_full_well_e = 4000;
   double ir_read_noise_e = 3;
   double ir_dark_threshold = 0.03;  // pattern signal below this (fraction of full scale): no depth

@@ -214,7 +214,9 @@ Frame SimulateCapture(const SensorModel& sensor, const CameraTruth& truth, const
   const int levels = (1 << sensor.colour_bits) - 1;
   const bool wide = sensor.colour_bits > 8;
   frame.colour.create(truth.radiance.size(), wide ? CV_16UC3 : CV_8UC3);
-  const Eigen::Vector3d inv_gamma = sensor.colour_gamma.cwiseInverse();
+  const ColourCurve& curve = sensor.colour_curve;
+  const bool gamma = curve.model == ColourCurve::Model::kGamma;
+  const Eigen::Vector3d inv_gamma = curve.gamma.cwiseInverse();
   cv::parallel_for_(cv::Range(0, truth.radiance.rows), [&](const cv::Range& r) {
     for (int v = r.start; v < r.end; ++v) {
       std::mt19937_64 rng(MixSeed(seed, 1, v));
@@ -223,8 +225,8 @@ Frame SimulateCapture(const SensorModel& sensor, const CameraTruth& truth, const
         for (int ch = 0; ch < 3; ++ch) {  // B G R
           const double x =
               Noisy(exposure.colour_k * q[ch], sensor.full_well_e, sensor.read_noise_e, rng);
-          const double gamma_inv = inv_gamma[2 - ch];
-          const double value = std::pow(std::clamp(x, 0.0, 1.0), gamma_inv);
+          const double value =
+              gamma ? std::pow(std::clamp(x, 0.0, 1.0), inv_gamma[2 - ch]) : curve.Apply(2 - ch, x);
           const int code = static_cast<int>(std::lround(value * levels));
           if (wide) {
             frame.colour.ptr<uint16_t>(v)[3 * u + ch] = static_cast<uint16_t>(code);
@@ -329,18 +331,38 @@ PointCloud7 TruePoints(const Scene& scene, const Rig& rig, const RigRays& rays, 
 Response TrueResponse(const SensorModel& sensor) {
   Response r;
   r.bits = sensor.colour_bits;
-  r.method = "synthetic ground truth: f(x) = x^(1/gamma)";
+  const ColourCurve& curve = sensor.colour_curve;
+  const bool gamma = curve.model == ColourCurve::Model::kGamma;
+  r.method = gamma ? "synthetic ground truth: f(x) = x^(1/gamma)"
+                   : std::string("synthetic ground truth: ") + ToString(curve.model) + " curve";
   const int levels = r.levels();
   r.inverse.assign(3, std::vector<float>(levels));
   r.certainty.assign(3, std::vector<float>(levels));
   for (int c = 0; c < 3; ++c) {
+    std::vector<double> slope(levels, 0.0);
+    double peak = 0;
     for (int p = 0; p < levels; ++p) {
       const double v = double(p) / (levels - 1);
-      r.inverse[c][p] = static_cast<float>(std::pow(v, sensor.colour_gamma[c]));
-      // dp / d(ln q) = p / gamma: grows with p (shot noise aside), 0 where clipped.
-      r.certainty[c][p] = (p == 0 || p == levels - 1) ? 0.0f : static_cast<float>(v);
+      const double x = gamma ? std::pow(v, curve.gamma[c]) : curve.Invert(c, v);
+      r.inverse[c][p] = static_cast<float>(x);
+      if (p > 0 && p < levels - 1) slope[p] = curve.LogSlope(c, x);
+      peak = std::max(peak, slope[p]);
+    }
+    for (int p = 0; p < levels; ++p) {
+      // dp / d(ln q), scaled to peak 1 (for a gamma: p / (levels - 1)); 0 where clipped.
+      r.certainty[c][p] =
+          (p == 0 || p == levels - 1 || !(peak > 0))
+              ? 0.0f
+              : static_cast<float>(gamma ? double(p) / (levels - 1) : slope[p] / peak);
     }
   }
+  // The sensor's noise in f^-1 units (fractions of the full well): Poisson electrons and read
+  // noise; quantisation follows from the table.
+  r.noise.shot = 1 / sensor.full_well_e;
+  r.noise.read =
+      (sensor.read_noise_e / sensor.full_well_e) * (sensor.read_noise_e / sensor.full_well_e);
+  r.noise.source = "synthetic ground truth";
+  r.normalisation = "full well: f^-1 = 1 at the top code in every channel";
   return r;
 }
 
