@@ -1,9 +1,12 @@
 // Response estimation on Debevec's memorial set (16 x 512x768, from ../shared/data/dev), ours
-// side by side with OpenCV's CalibrateRobertson and CalibrateDebevec on the same input.
+// (the default noise-wls, and Robertson) side by side with OpenCV's CalibrateRobertson and
+// CalibrateDebevec on the same input, one thread each. Goal (issue 20): noise-wls <= 0.1x
+// CalibrateRobertson and <= 1.5x CalibrateDebevec, measured interleaved in one process.
 
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/photo.hpp>
 
@@ -29,6 +32,33 @@ const WyckoffSet* Memorial() {
   }();
   return set;
 }
+
+// hdr3d's default estimate (noise-wls) at default settings.
+void BM_OursNoiseWls(benchmark::State& state) {
+  const WyckoffSet* set = Memorial();
+  if (set->images.size() != 16) return state.SkipWithError("memorial set absent");
+  for (auto _ : state) benchmark::DoNotOptimize(EstimateResponseNoiseWls(*set, {}));
+}
+BENCHMARK(BM_OursNoiseWls)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same with the set's pure-blue registration border masked (as hdr3d-estimate-response
+// --mask-colour 0,0,255 does; OpenCV has no mask).
+void BM_OursNoiseWlsMasked(benchmark::State& state) {
+  static const WyckoffSet masked = [] {
+    WyckoffSet s = *Memorial();
+    if (s.images.empty()) return s;
+    s.mask = cv::Mat1b(s.images[0].size(), 255);
+    for (const cv::Mat& im : s.images) {
+      cv::Mat hit;
+      cv::inRange(im, cv::Scalar(0, 0, 255), cv::Scalar(0, 0, 255), hit);
+      s.mask.setTo(0, hit);
+    }
+    return s;
+  }();
+  if (masked.images.size() != 16) return state.SkipWithError("memorial set absent");
+  for (auto _ : state) benchmark::DoNotOptimize(EstimateResponseNoiseWls(masked, {}));
+}
+BENCHMARK(BM_OursNoiseWlsMasked)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_OursRobertson(benchmark::State& state) {
   const WyckoffSet* set = Memorial();

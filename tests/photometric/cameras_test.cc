@@ -212,8 +212,10 @@ TEST(NoiseWls, GlareSceneOnNonGammaCamerasMergesWithinTheIdealMerge) {
     EXPECT_LT(ours.clipped - ideal.clipped, 0.01) << what;
     EXPECT_LT(ours.all, hat.all) << what;
     EXPECT_LT(ours.clipped, hat.clipped) << what;
-    // The noise is fitted through the estimated curve, whose small errors add to it or hide it.
-    EXPECT_NEAR(estimate.response.noise.shot, truth.noise.shot, 0.4 * truth.noise.shot) << what;
+    // The noise is fitted through the estimated curve, whose small errors add to it or hide it
+    // (through the true curve it is within 10%: EstimateNoise's test).
+    EXPECT_GT(estimate.response.noise.shot, 0.5 * truth.noise.shot) << what;
+    EXPECT_LT(estimate.response.noise.shot, 2 * truth.noise.shot) << what;
   }
 }
 

@@ -60,7 +60,7 @@ struct NoiseWlsOptions {
   int max_iterations = 8;     // reweighting rounds at most (the first has hat weights)
   double tolerance = 0.002;   // converged when no well-observed code's ln f^-1 moves more
   int min_count = 20;         // a code is well observed with this many pixels showing it
-  int noise_pixels = 20000;   // pixels per exposure pair for the noise fit
+  int noise_pixels = 60000;   // pixels for the noise fit, over all exposure pairs together
 };
 
 // hdr3d's default (chosen by measurement on glare, dark and few-exposure scenes with gamma,
@@ -80,10 +80,11 @@ ResponseEstimate EstimateResponseNoiseWls(const WyckoffSet& set, const NoiseWlsO
 // response: for pixels unclipped in two consecutive exposures k_b > k_d, the variance of
 // f^-1(p_b) / k_b - f^-1(p_d) / k_d is (shot x_b + read + width_b^2/12) / k_b^2 + (the same for
 // d); robust variances over bins of light, then a least-squares fit of shot and read (>= 0).
-// `max_pixels` pixels per pair at most (a regular subsample). Throws InputError when too few
+// `max_pixels` pixels over all pairs together at most (a regular subsample, at least 10000 per
+// pair). Throws InputError when too few
 // pixels qualify.
 ResponseNoise EstimateNoise(const WyckoffSet& set, const Response& response,
-                            int max_pixels = 200000);
+                            int max_pixels = 600000);
 
 // One normalisation for every channel (a grey surface stays grey when the sensor's channels
 // share a full well): f^-1 of each channel scaled so that its clip level is 1, the top code's

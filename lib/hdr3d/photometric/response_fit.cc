@@ -138,12 +138,23 @@ void MakeNonDecreasing(std::vector<double>* v, const std::vector<double>& w) {
   }
 }
 
+// The pairs of samples that say where one channel clips: a sample at or near the top code in
+// exposure i and the same pixel's next darker well-exposed sample (code zj in exposure j),
+// whose light predicts the first: x_i = f^-1(zj) k_i / k_j. Collected once per set and channel
+// (they do not depend on the curve).
+struct ClipPairs {
+  std::vector<uint16_t> dark_code;
+  std::vector<float> log_ratio;  // ln(k_i / k_j)
+  std::vector<uint8_t> clipped;  // the brighter sample reads the top code
+};
+
 // One channel's fit: the samples (pixel indices) and the current log inverse response.
 struct ChannelFit {
   int bgr = 0;
   std::vector<int> pixels;
   std::vector<double> g;       // ln f^-1 per code, in full-well units once normalised
   std::vector<double> weight;  // data weight per code (for the monotonic fit)
+  ClipPairs clip_pairs;        // for the full-well normalisation
 };
 
 // Solves Debevec & Malik's weighted least squares for ln f^-1 on `knots` knots with the
@@ -253,27 +264,19 @@ double ClipLogLevel(const std::vector<double>& g) {
   return g[top - 1] + std::max(0.0, slope);
 }
 
-// The clip level of one channel (ln f^-1 in the units of `g`, at the centre of the top code)
-// measured rather than extrapolated: a pixel's light predicted from a darker, well-exposed
-// sample (x = k_i f^-1(z_j) / k_j) says whether exposure i should clip; the light at which
-// predicted-clipped and predicted-unclipped samples are balanced (as many clipped samples below
-// it as unclipped ones above) is where the top code starts, half a code below its centre.
-// Returns false when too few samples lie near the clip (then the caller extrapolates).
-bool MeasureClipLogLevel(const WyckoffSet& set, int bgr, const std::vector<double>& g,
-                         double* clip_log) {
+ClipPairs CollectClipPairs(const WyckoffSet& set, int bgr, int levels) {
   const cv::Mat& first = set.images[0];
   const int channels = first.channels();
-  const int levels = static_cast<int>(g.size()), top = levels - 1;
+  const int top = levels - 1;
   const size_t n_images = set.images.size();
   std::vector<size_t> order(n_images);  // brightest first
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(),
             [&](size_t a, size_t b) { return set.exposures[a] > set.exposures[b]; });
-  const double guess = ClipLogLevel(g);
   const size_t pixels = first.total();
   const size_t step = std::max<size_t>(1, pixels / 150000);
-  std::vector<std::pair<double, bool>> samples;  // (ln predicted x, clipped)
   const int lo = std::max(1, levels / 16), hi = top - levels / 16;
+  ClipPairs pairs;
   for (size_t at = 0; at < pixels; at += step) {
     const int y = static_cast<int>(at / first.cols), x = static_cast<int>(at % first.cols);
     if (!set.mask.empty() && !set.mask(y, x)) continue;
@@ -285,48 +288,67 @@ bool MeasureClipLogLevel(const WyckoffSet& set, int bgr, const std::vector<doubl
         const size_t j = order[b];
         const int zj = CodeAt(set.images[j], at * channels + bgr);
         if (zj < lo || zj > hi) continue;
-        const double pred = g[zj] + std::log(set.exposures[i] / set.exposures[j]);
-        if (std::abs(pred - guess) < std::log(2.0)) samples.emplace_back(pred, zi == top);
+        pairs.dark_code.push_back(static_cast<uint16_t>(zj));
+        pairs.log_ratio.push_back(
+            static_cast<float>(std::log(set.exposures[i] / set.exposures[j])));
+        pairs.clipped.push_back(zi == top);
         break;
       }
     }
   }
-  long long clipped = 0;
-  for (const auto& s : samples) clipped += s.second;
-  const long long unclipped = static_cast<long long>(samples.size()) - clipped;
-  if (clipped < 50 || unclipped < 50) return false;
-  std::sort(samples.begin(), samples.end());
-  // The balance point is unbiased only where the scene's light is evenly spread (with more
-  // pixels on one side, the prediction noise pushes more of them across): each sample is
-  // weighted by the inverse of how many predictions share its bin of width 0.005 in ln x, so
-  // that the weighted spread is flat.
+  return pairs;
+}
+
+// The clip level of one channel (ln f^-1 in the units of `g`, at the centre of the top code)
+// measured rather than extrapolated: the light at which the predictions of clipped and unclipped
+// samples are balanced (as many clipped samples below it as unclipped ones above) is where the
+// top code starts, half a code below its centre. The balance point is unbiased only where the
+// scene's light is evenly spread (with more pixels on one side, the prediction noise pushes
+// more of them across): each prediction is weighted by the inverse of how many share its bin of
+// width 0.005 in ln x, so that the weighted spread is flat. Returns false when fewer than 50
+// clipped or unclipped samples lie within a factor 2 of the extrapolated level (then the
+// caller extrapolates).
+bool MeasureClipLogLevel(const ClipPairs& pairs, const std::vector<double>& g, double* clip_log) {
+  const int levels = static_cast<int>(g.size()), top = levels - 1;
+  const double guess = ClipLogLevel(g);
   constexpr double kBin = 0.005;
-  const int bins = static_cast<int>(2 * std::log(2.0) / kBin) + 1;
-  std::vector<double> in_bin(bins, 0.0);
-  auto bin_of = [&](double v) {
-    return std::clamp(static_cast<int>((v - guess + std::log(2.0)) / kBin), 0, bins - 1);
-  };
-  for (const auto& sm : samples) in_bin[bin_of(sm.first)] += 1;
-  // C(t): weight of clipped samples below t (rises), U(t): of unclipped above t (falls); the
-  // first t with C >= U.
+  const double half = std::log(2.0);
+  const int bins = static_cast<int>(2 * half / kBin) + 1;
+  std::vector<double> clipped(bins, 0.0), unclipped(bins, 0.0);
+  for (size_t k = 0; k < pairs.dark_code.size(); ++k) {
+    const double pred = g[pairs.dark_code[k]] + pairs.log_ratio[k] - guess;
+    if (!(std::abs(pred) < half)) continue;
+    const int bin = std::min(bins - 1, static_cast<int>((pred + half) / kBin));
+    (pairs.clipped[k] ? clipped : unclipped)[bin] += 1;
+  }
+  double n_clipped = 0, n_unclipped = 0;
+  for (int b = 0; b < bins; ++b) {
+    n_clipped += clipped[b];
+    n_unclipped += unclipped[b];
+  }
+  if (n_clipped < 50 || n_unclipped < 50) return false;
+  // Weighted: each occupied bin counts once, split between clipped and unclipped.
   double above_unclipped = 0;
-  for (const auto& sm : samples) {
-    if (!sm.second) above_unclipped += 1 / in_bin[bin_of(sm.first)];
+  for (int b = 0; b < bins; ++b) {
+    const double n = clipped[b] + unclipped[b];
+    if (n > 0) above_unclipped += unclipped[b] / n;
   }
   double below_clipped = 0;
-  double threshold = samples.back().first;
-  for (size_t k = 0; k < samples.size(); ++k) {
-    const double w = 1 / in_bin[bin_of(samples[k].first)];
-    if (samples[k].second) {
-      below_clipped += w;
-    } else {
-      above_unclipped -= w;
-    }
-    if (below_clipped >= above_unclipped) {
-      threshold = samples[k].first;
+  double threshold = half;
+  for (int b = 0; b < bins; ++b) {
+    const double n = clipped[b] + unclipped[b];
+    if (!(n > 0)) continue;
+    const double c = clipped[b] / n, u = unclipped[b] / n;
+    // Within the bin the balance moves linearly from (C, U) to (C + c, U - u).
+    if (below_clipped + c >= above_unclipped - u) {
+      const double f = (c + u) > 0 ? (above_unclipped - below_clipped) / (c + u) : 0.5;
+      threshold = -half + kBin * (b + std::clamp(f, 0.0, 1.0));
       break;
     }
+    below_clipped += c;
+    above_unclipped -= u;
   }
+  threshold += guess;
   // Half a code above the threshold, at the slope the curve has there: the code steps
   // d(ln f^-1) over the last 8 unclipped codes, fitted by a line and taken at top - 1/4.
   const int n = std::min(8, top - 2);
@@ -367,7 +389,10 @@ ResponseNoise FitNoise(const WyckoffSet& set, const Response& response, int max_
   std::sort(order.begin(), order.end(),
             [&](size_t a, size_t b) { return set.exposures[a] > set.exposures[b]; });
   const size_t pixels = first.total();
-  const size_t step = std::max<size_t>(1, pixels / std::max(1, max_pixels));
+  // max_pixels over all pairs together, at least 10000 per pair.
+  const size_t per_pair =
+      std::max<size_t>(10000, size_t(std::max(1, max_pixels)) / (order.size() - 1));
+  const size_t step = std::max<size_t>(1, pixels / per_pair);
   // Per (pair, channel, log-light bin): the differences d and the mean model terms.
   constexpr int kBins = 48;
   struct Bin {
@@ -483,7 +508,8 @@ std::vector<bool> NormaliseAtClip(Response* response, const WyckoffSet* set) {
     for (int p = 0; p < levels; ++p) g[p] = std::log(std::max(f[p], 1e-30f));
     double clip_log = ClipLogLevel(g);
     if (set != nullptr) {
-      measured[c] = MeasureClipLogLevel(*set, response->channels() == 3 ? 2 - c : 0, g, &clip_log);
+      const ClipPairs pairs = CollectClipPairs(*set, response->channels() == 3 ? 2 - c : 0, levels);
+      measured[c] = MeasureClipLogLevel(pairs, g, &clip_log);
     }
     const double clip = std::exp(clip_log);
     if (!(clip > 0) || !std::isfinite(clip)) continue;
@@ -535,6 +561,7 @@ ResponseEstimate EstimateResponseNoiseWls(const WyckoffSet& set, const NoiseWlsO
     ChannelFit& fit = fits[c];
     fit.bgr = channels == 3 ? 2 - c : 0;
     fit.pixels = std::move(samples[c]);
+    fit.clip_pairs = CollectClipPairs(set, fit.bgr, levels);
     if (fit.pixels.size() < 2) {
       throw InputError("images", "channel " + std::to_string(c) +
                                      ": too few pixels are unclipped in two or more images");
@@ -578,7 +605,7 @@ ResponseEstimate EstimateResponseNoiseWls(const WyckoffSet& set, const NoiseWlsO
       for (double& v : w) v += 1e-9;
       MakeNonDecreasing(&g, w);
       double clip = ClipLogLevel(g);
-      clip_measured[c] = MeasureClipLogLevel(set, fit.bgr, g, &clip);
+      clip_measured[c] = MeasureClipLogLevel(fit.clip_pairs, g, &clip);
       for (double& v : g) v -= clip;
       g[top] = std::max(0.0, g[top - 1]);
       if (iteration > 0) {
@@ -594,10 +621,22 @@ ResponseEstimate EstimateResponseNoiseWls(const WyckoffSet& set, const NoiseWlsO
           std::nth_element(held.begin(), held.begin() + held.size() / 2, held.end());
           median = held[held.size() / 2];
         }
+        // The shape's change, not the scale's: the full-well level is measured from a histogram
+        // of predictions and jitters by a few thousandths as the curve settles, which moves
+        // every code alike (and is refined by each round); remove the median move first.
+        std::vector<double> moves;
+        for (int z = 1; z < top; ++z) {
+          if (counts[c][z] >= options.min_count) moves.push_back(g[z] - fit.g[z]);
+        }
+        double shift = 0;
+        if (!moves.empty()) {
+          std::nth_element(moves.begin(), moves.begin() + moves.size() / 2, moves.end());
+          shift = moves[moves.size() / 2];
+        }
         for (int z = 1; z < top; ++z) {
           if (counts[c][z] < options.min_count || !(median > 0)) continue;
           const double share = std::min(1.0, fit.weight[z] / median);
-          change = std::max(change, share * std::abs(g[z] - fit.g[z]));
+          change = std::max(change, share * std::abs(g[z] - fit.g[z] - shift));
         }
       }
       fit.g = g;
