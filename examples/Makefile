@@ -94,10 +94,10 @@ $(OUT)/%.ply: $(OUT)/%.depth.exr $$(foreach c,$(CAMERAS),$(OUT)/$$(*D)/$$(c).rad
 	$(TOOLS)/hdr3d-backproject --rig $(RIG) --camera $(*F) --depth $< \
 	  $(foreach c,$(CAMERAS),--radiance $(c)=$(OUT)/$(*D)/$(c).radiance.exr) -o $@
 
-# One cloud per group (eq. 10-11).
-$(OUT)/%/merged.ply: $$(foreach c,$(CAMERAS),$(OUT)/$$*/$$(c).ply) $(DEPTH_MODEL)
+# One cloud per group (the order-free fusion; the rig gives each point's sensor origin).
+$(OUT)/%/merged.ply: $$(foreach c,$(CAMERAS),$(OUT)/$$*/$$(c).ply) $(DEPTH_MODEL) $(RIG)
 	$(TOOLS)/hdr3d-merge-cloud $(foreach c,$(CAMERAS),$(OUT)/$*/$(c).ply) \
-	  --depth-model $(DEPTH_MODEL) -o $@ --report $(@D)/merge-cloud.json
+	  --depth-model $(DEPTH_MODEL) --rig $(RIG) -o $@ --report $(@D)/merge-cloud.json
 
 # The view of the virtual camera: tonemapped PNG, radiance EXR, depth EXR and coverage.
 $(OUT)/%/view.png: $(OUT)/%/merged.ply $(VIEW) $(RIG)

@@ -61,9 +61,10 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   const nlohmann::json rep = nlohmann::json::parse(test::ReadText(dir / "kinect0.json"));
   ASSERT_EQ(rep["results"]["colour_sources"].size(), 2u);
   EXPECT_GT(rep["results"]["colour_sources"][1]["occluded"].get<int>(), 0);
-  const Result m = RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
-                                    " --depth-model " + cap / "nd/depth-model.yaml -o " +
-                                    dir / "merged.ply --report " + dir / "merge.json");
+  const Result m =
+      RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
+                       " --depth-model " + cap / "nd/depth-model.yaml --rig " +
+                       cap / "nd/rig.yaml -o " + dir / "merged.ply --report " + dir / "merge.json");
   ASSERT_EQ(m.exit_code, 0) << m.err;
   const PointCloud7 truth = ReadPly(cap / "nd/gt/points.ply");
   const PointCloud7 a = ReadPly(dir / "kinect0.ply"), b = ReadPly(dir / "kinect1.ply");
@@ -72,22 +73,30 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
                    sm = ScoreCloud(merged, truth);
   EXPECT_GT(sm.completeness, sa.completeness);
   EXPECT_GT(sm.completeness, sb.completeness);
-  EXPECT_LT(merged.size(), a.size() + b.size());
+  EXPECT_LE(merged.size(), a.size() + b.size());  // fused, every point kept (no --dedupe)
   EXPECT_LT(sm.light_log_median_abs, 0.05);
+  const Result dd = RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
+                                     " --depth-model " + cap / "nd/depth-model.yaml --rig " +
+                                     cap / "nd/rig.yaml --dedupe -o " + dir / "dedupe.ply");
+  ASSERT_EQ(dd.exit_code, 0) << dd.err;
+  const PointCloud7 deduped = ReadPly(dir / "dedupe.ply");
+  EXPECT_LT(deduped.size(), merged.size());
+  EXPECT_GT(ScoreCloud(deduped, truth).completeness, sa.completeness);
   const nlohmann::json mr = nlohmann::json::parse(test::ReadText(dir / "merge.json"));
   EXPECT_EQ(mr["results"]["points_out"].get<size_t>(), merged.size());
   EXPECT_EQ(mr["results"]["points_in"].get<size_t>(), a.size() + b.size());
-  EXPECT_GT(mr["results"]["matched_fraction"].get<double>(), 0.2);
+  // Over both clouds' points: most of kinect1's (the ND camera sees less) and their partners.
+  EXPECT_GT(mr["results"]["matched_fraction"].get<double>(), 0.1);
   // Deterministic: the same inputs give the same bytes; projective association also works.
-  ASSERT_EQ(
-      RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
-                       " --depth-model " + cap / "nd/depth-model.yaml -o " + dir / "again.ply")
-          .exit_code,
-      0);
+  ASSERT_EQ(RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
+                             " --depth-model " + cap / "nd/depth-model.yaml --rig " +
+                             cap / "nd/rig.yaml -o " + dir / "again.ply")
+                .exit_code,
+            0);
   EXPECT_EQ(test::ReadText(dir / "merged.ply"), test::ReadText(dir / "again.ply"));
   const Result p = RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "kinect1.ply" +
-                                    " --association projective --rig " + cap / "nd/rig.yaml -o " +
-                                    dir / "proj.ply");
+                                    " --method paper --association projective --rig " +
+                                    cap / "nd/rig.yaml -o " + dir / "proj.ply");
   ASSERT_EQ(p.exit_code, 0) << p.err;
   EXPECT_GT(ScoreCloud(ReadPly(dir / "proj.ply"), truth).completeness, sa.completeness);
   // --refine-icp (the tool's plumbing; the method's accuracy is ColouredIcp's test): kinect0's
@@ -97,8 +106,8 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   WritePly(dir / "shifted.ply", shifted);
   const Result icp =
       RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "shifted.ply" +
-                       " --depth-model " + cap / "nd/depth-model.yaml" + " --refine-icp -o " +
-                       dir / "icp.ply --report " + dir / "icp.json");
+                       " --depth-model " + cap / "nd/depth-model.yaml" +
+                       " --refine-icp --dedupe -o " + dir / "icp.ply --report " + dir / "icp.json");
   ASSERT_EQ(icp.exit_code, 0) << icp.err;
   EXPECT_EQ(icp.err, "");
   const nlohmann::json ir = nlohmann::json::parse(test::ReadText(dir / "icp.json"));
@@ -111,7 +120,8 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
       1e3 * ir["results"]["icp"][0]["rmse_m"].get<double>());
   EXPECT_NEAR(dx, -0.02, 0.001);
   EXPECT_EQ(ir["parameters"]["refine_icp"], true);
-  // Refined before the merge: the copy fuses into the base instead of doubling it.
+  // Refined before the merge: the copy lands on the base, and --dedupe keeps one of each pair
+  // instead of doubling it.
   EXPECT_LT(ReadPly(dir / "icp.ply").size(), a.size() + a.size() / 100);
 }
 

@@ -1,0 +1,427 @@
+#include "hdr3d/cloud/fuse_clouds.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <tuple>
+
+#include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/cloud/morton_kdtree.h"
+#include "hdr3d/core/error.h"
+
+namespace hdr3d {
+namespace {
+
+// One input point as fusion sees it: where its ray starts and points, its range along the ray,
+// and its uncertainty along and across the ray.
+struct Ray {
+  Eigen::Vector3d origin, dir;
+  double range = 0;
+  double sigma_r = 0, sigma_t = 0, footprint = 0;
+  uint32_t cloud = 0;
+};
+
+// d^T (Sigma_i + Sigma_j)^-1 d for two points' covariances sigma_t^2 I + (sigma_r^2 -
+// sigma_t^2) u u^T, by Sherman-Morrison twice: with c = sigma_ti^2 + sigma_tj^2, M1 = c I +
+// b_i u_i u_i^T (b = sigma_r^2 - sigma_t^2), M1^-1 x = x / c - beta u_i (u_i . x), beta =
+// b_i / (c (c + b_i)); then the rank-one update by b_j u_j u_j^T.
+double Mahalanobis2(const Ray& ri, const Ray& rj, const Eigen::Vector3d& d) {
+  const double ai = ri.sigma_t * ri.sigma_t, aj = rj.sigma_t * rj.sigma_t;
+  const double bi = ri.sigma_r * ri.sigma_r - ai, bj = rj.sigma_r * rj.sigma_r - aj;
+  const double c = ai + aj;
+  const double beta = bi / (c * (c + bi));
+  const double ud = ri.dir.dot(d), uu = ri.dir.dot(rj.dir), vd = rj.dir.dot(d);
+  const double dmd = d.squaredNorm() / c - beta * ud * ud;
+  const double dmv = vd / c - beta * ud * uu;
+  const double vmv = 1 / c - beta * uu * uu;
+  return dmd - bj * dmv * dmv / (1 + bj * vmv);
+}
+
+// Each point's partners, at most one per other cloud, in one flat array (a vector per point
+// would cost an allocation each for millions of points).
+class PartnerLists {
+ public:
+  PartnerLists(size_t points, size_t capacity)
+      : capacity_(capacity), count_(points, 0), slots_(points * capacity) {}
+  bool Add(size_t i, uint32_t j) {
+    if (count_[i] >= capacity_) return false;
+    slots_[i * capacity_ + count_[i]++] = j;
+    return true;
+  }
+  const uint32_t* begin(size_t i) const { return slots_.data() + i * capacity_; }
+  const uint32_t* end(size_t i) const { return begin(i) + count_[i]; }
+  bool empty(size_t i) const { return count_[i] == 0; }
+
+ private:
+  size_t capacity_;
+  std::vector<uint8_t> count_;
+  std::vector<uint32_t> slots_;
+};
+
+// Priority of a point for keeping it: smaller sigma_r first, then camera id, then position
+// (a total order that does not depend on the order of the inputs).
+bool Before(const Ray& ra, const Point7& a, const Ray& rb, const Point7& b) {
+  return std::make_tuple(ra.sigma_r, a.camera_id, a.x, a.y, a.z) <
+         std::make_tuple(rb.sigma_r, b.camera_id, b.x, b.y, b.z);
+}
+
+// Mixed pixels of one camera's points (indices `members` into all/rays), through its depth
+// sensor (see FuseCloudsOptions::drop_flying).
+void MarkFlying(const std::vector<Point7>& all, const std::vector<Ray>& rays,
+                const std::vector<size_t>& members, const RigCamera& cam, double jump_sigmas,
+                std::vector<char>* flying) {
+  const int w = cam.depth.width(), h = cam.depth.height();
+  std::vector<int64_t> at(size_t(w) * h, -1);
+  std::vector<double> inv(size_t(w) * h, 0.0);
+  const Pose depth_from_ref = cam.ref_from_depth.Inverse();
+  std::vector<std::pair<int, int>> pixel(members.size(), {-1, -1});
+  for (size_t m = 0; m < members.size(); ++m) {
+    const Point7& p = all[members[m]];
+    const Eigen::Vector3d x = depth_from_ref * Eigen::Vector3d(p.x, p.y, p.z);
+    Eigen::Vector2d px;
+    if (!(x.z() > 0) || !cam.depth.Project(x, &px)) continue;
+    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+    if (u < 0 || v < 0 || u >= w || v >= h) continue;
+    const size_t k = size_t(v) * w + u;
+    const double wi = 1 / x.z();
+    if (at[k] < 0 || wi > inv[k]) {  // the nearest point of the pixel
+      at[k] = static_cast<int64_t>(members[m]);
+      inv[k] = wi;
+    }
+    pixel[m] = {u, v};
+  }
+  const int dirs[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  for (size_t m = 0; m < members.size(); ++m) {
+    const auto [u, v] = pixel[m];
+    if (u < 0) continue;
+    const size_t k = size_t(v) * w + u;
+    if (at[k] != static_cast<int64_t>(members[m])) continue;  // hidden behind a nearer point
+    const Ray& r = rays[members[m]];
+    const double wi = inv[k];
+    // sigma of 1/z from sigma_r: d(1/z) = dz / z^2.
+    const double tau = jump_sigmas * r.sigma_r * wi * wi;
+    auto w_at = [&](int uu, int vv, double* out) {
+      if (uu < 0 || vv < 0 || uu >= w || vv >= h) return false;
+      const size_t kk = size_t(vv) * w + uu;
+      if (at[kk] < 0) return false;
+      *out = inv[kk];
+      return true;
+    };
+    for (const auto& d : dirs) {
+      double a1, a2, b1, b2;
+      if (!w_at(u - d[0], v - d[1], &a1) || !w_at(u - 2 * d[0], v - 2 * d[1], &a2) ||
+          !w_at(u + d[0], v + d[1], &b1) || !w_at(u + 2 * d[0], v + 2 * d[1], &b2)) {
+        continue;
+      }
+      const bool between = (wi - a1) * (wi - b1) < 0;
+      if (between && std::abs(wi - a1) > tau && std::abs(wi - b1) > tau &&
+          std::abs(a1 - a2) <= tau && std::abs(b1 - b2) <= tau) {
+        (*flying)[members[m]] = 1;
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void FuseCloudsOptions::Validate() const {
+  auto positive = [](double v, const char* field) {
+    if (!(std::isfinite(v) && v > 0)) throw InputError("fuse options", field, "must be > 0");
+  };
+  positive(disparity_sigma_codes, "disparity_sigma_codes");
+  positive(sample_spacing_rad, "sample_spacing_rad");
+  positive(gate_sigmas, "gate_sigmas");
+  positive(max_radius_m, "max_radius_m");
+  positive(max_move_sigmas, "max_move_sigmas");
+  positive(flying_jump_sigmas, "flying_jump_sigmas");
+  if (!(flying_weight > 0 && flying_weight <= 1)) {
+    throw InputError("fuse options", "flying_weight", "must be in (0, 1]");
+  }
+  if (max_candidates < 1 || max_candidates > 64) {
+    throw InputError("fuse options", "max_candidates", "must be in 1..64");
+  }
+  depth_model.Validate("fuse options: depth model");
+}
+
+PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const FuseCloudsOptions& o,
+                       const Rig* rig, const std::vector<Eigen::Vector3d>& origins,
+                       FuseCloudsStats* stats) {
+  o.Validate();
+  if (!origins.empty() && origins.size() != clouds.size()) {
+    throw InputError("fuse", "origins", "give one origin per cloud (or none)");
+  }
+  // Every point with its ray.
+  std::vector<Point7> all;
+  std::vector<Ray> rays;
+  size_t total = 0;
+  for (const PointCloud7* c : clouds) total += c->size();
+  all.reserve(total);
+  rays.reserve(total);
+  for (size_t ci = 0; ci < clouds.size(); ++ci) {
+    for (const Point7& p : clouds[ci]->points) {
+      Ray r;
+      if (rig != nullptr) {
+        if (p.camera_id >= rig->cameras.size()) {
+          throw InputError("fuse", "camera_id",
+                           "a point of cloud " + std::to_string(ci) + " has camera id " +
+                               std::to_string(p.camera_id) + " but the rig has " +
+                               std::to_string(rig->cameras.size()) + " cameras");
+        }
+        r.origin = rig->cameras[p.camera_id].ref_from_depth.translation;
+      } else {
+        r.origin = origins.empty() ? Eigen::Vector3d::Zero() : origins[ci];
+      }
+      const Eigen::Vector3d x(p.x, p.y, p.z);
+      const Eigen::Vector3d d = x - r.origin;
+      r.range = d.norm();
+      if (!(r.range > 0) || !std::isfinite(r.range)) continue;  // no ray: cannot be fused
+      r.dir = d / r.range;
+      r.footprint = r.range * o.sample_spacing_rad;
+      r.sigma_t = 0.5 * r.footprint;
+      r.sigma_r = std::min(o.max_radius_m,
+                           PositionSigmaM(o.depth_model, p.certainty, o.disparity_sigma_codes));
+      r.sigma_r = std::max(r.sigma_r, 1e-6);
+      r.cloud = static_cast<uint32_t>(ci);
+      all.push_back(p);
+      rays.push_back(r);
+    }
+  }
+  const size_t n = all.size();
+  FuseCloudsStats s;
+  s.points_in = total;
+
+  // Partners: per point and other cloud, the nearest within the gate.
+  PointCloud7 union_cloud;
+  union_cloud.points = all;
+  MortonKdTree tree;
+  tree.Build(union_cloud);
+  // Mixed pixels first, from the input positions: a flying point's sigma_r is inflated (by
+  // 1/sqrt(flying_weight)) so that it barely pulls its partners, and its certainties scaled by
+  // flying_weight, or it is dropped.
+  std::vector<char> flying(n, 0);
+  if (o.flying != FuseCloudsOptions::Flying::kKeep && rig != nullptr) {
+    std::vector<std::vector<size_t>> by_camera(rig->cameras.size());
+    for (size_t i = 0; i < n; ++i) by_camera[all[i].camera_id].push_back(i);
+    for (size_t c = 0; c < by_camera.size(); ++c) {
+      if (!by_camera[c].empty()) {
+        MarkFlying(all, rays, by_camera[c], rig->cameras[c], o.flying_jump_sigmas, &flying);
+      }
+    }
+    for (size_t i = 0; i < n; ++i) {
+      if (!flying[i]) continue;
+      ++s.flying;
+      rays[i].sigma_r /= std::sqrt(o.flying_weight);
+    }
+  }
+
+  const int k = o.max_candidates;
+  constexpr int kPacket = MortonKdTree::kPacket;
+  std::vector<uint32_t> found_index(size_t(k) * kPacket);
+  std::vector<float> found_d2(size_t(k) * kPacket);
+  // One partner per other cloud at most, and never more than the candidates examined.
+  PartnerLists partners(
+      n, std::max<size_t>(
+             1, std::min<size_t>(std::min<size_t>(clouds.size() - (clouds.size() > 1), size_t(k)),
+                                 255)));
+  const size_t n_clouds = clouds.size();
+  std::vector<double> best_m2(n_clouds);
+  std::vector<int64_t> best_j(n_clouds);
+  const double gate2 = o.gate_sigmas * o.gate_sigmas;
+  std::vector<uint32_t> query_order;
+  tree.Order(union_cloud, &query_order);
+  float qx[kPacket], qy[kPacket], qz[kPacket], qr2[kPacket];
+  int found[kPacket];
+  for (size_t q0 = 0; q0 < n; q0 += kPacket) {
+    const int pm = static_cast<int>(std::min<size_t>(kPacket, n - q0));
+    for (int q = 0; q < pm; ++q) {
+      const uint32_t i = query_order[q0 + q];
+      const Ray& ri = rays[i];
+      const double radius = std::min(
+          o.max_radius_m, 2 * o.gate_sigmas * std::max(ri.sigma_r, ri.sigma_t) + ri.footprint);
+      qx[q] = all[i].x;
+      qy[q] = all[i].y;
+      qz[q] = all[i].z;
+      qr2[q] = float(radius * radius);
+    }
+    tree.NearestPacket(qx, qy, qz, qr2, pm, k, found_index.data(), found_d2.data(), found);
+    for (int q = 0; q < pm; ++q) {
+      const uint32_t i = query_order[q0 + q];
+      const Ray& ri = rays[i];
+      const int m = found[q];
+      const uint32_t* candidates = found_index.data() + size_t(q) * k;
+      std::fill(best_m2.begin(), best_m2.end(), std::numeric_limits<double>::infinity());
+      std::fill(best_j.begin(), best_j.end(), -1);
+      const Eigen::Vector3d xi(all[i].x, all[i].y, all[i].z);
+      for (int c = 0; c < m; ++c) {
+        const uint32_t j = candidates[c];
+        const Ray& rj = rays[j];
+        if (rj.cloud == ri.cloud) continue;
+        const Eigen::Vector3d d = Eigen::Vector3d(all[j].x, all[j].y, all[j].z) - xi;
+        const double m2 = Mahalanobis2(ri, rj, d);
+        if (!(m2 <= gate2)) continue;
+        const int64_t prev = best_j[rj.cloud];
+        if (m2 < best_m2[rj.cloud] ||
+            (m2 == best_m2[rj.cloud] && prev >= 0 && Before(rj, all[j], rays[prev], all[prev]))) {
+          best_m2[rj.cloud] = m2;
+          best_j[rj.cloud] = j;
+        }
+      }
+      for (size_t c = 0; c < n_clouds; ++c) {
+        if (best_j[c] >= 0) partners.Add(i, static_cast<uint32_t>(best_j[c]));
+      }
+    }
+  }
+  // Symmetric: i is j's partner too, unless j already has one from i's cloud.
+  std::vector<std::pair<uint32_t, uint32_t>> reverse;
+  for (size_t i = 0; i < n; ++i) {
+    for (const uint32_t* pj = partners.begin(i); pj != partners.end(i); ++pj) {
+      const uint32_t j = *pj;
+      bool has = false;
+      for (const uint32_t* q = partners.begin(j); q != partners.end(j); ++q) {
+        has = has || rays[*q].cloud == rays[i].cloud;
+      }
+      if (!has) reverse.emplace_back(j, static_cast<uint32_t>(i));
+    }
+  }
+  // Several points of one cloud may choose the same j: keep the nearest of them (Mahalanobis),
+  // ties by priority, so that j still has one partner per cloud.
+  std::sort(reverse.begin(), reverse.end(), [&](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first < b.first;
+    if (rays[a.second].cloud != rays[b.second].cloud) {
+      return rays[a.second].cloud < rays[b.second].cloud;
+    }
+    const Eigen::Vector3d xj(all[a.first].x, all[a.first].y, all[a.first].z);
+    auto m2 = [&](uint32_t q) {
+      return Mahalanobis2(rays[a.first], rays[q],
+                          Eigen::Vector3d(all[q].x, all[q].y, all[q].z) - xj);
+    };
+    const double ma = m2(a.second), mb = m2(b.second);
+    if (ma != mb) return ma < mb;
+    return Before(rays[a.second], all[a.second], rays[b.second], all[b.second]);
+  });
+  for (size_t r = 0; r < reverse.size(); ++r) {
+    if (r > 0 && reverse[r].first == reverse[r - 1].first &&
+        rays[reverse[r].second].cloud == rays[reverse[r - 1].second].cloud) {
+      continue;
+    }
+    partners.Add(reverse[r].first, reverse[r].second);
+  }
+
+  // Fusion along each point's own ray, from the input values only (order-free).
+  std::vector<Point7> fused = all;
+  std::vector<double> moves;
+  for (size_t i = 0; i < n; ++i) {
+    if (partners.empty(i)) continue;
+    ++s.matched;
+    const Ray& ri = rays[i];
+    double precision = 1 / (ri.sigma_r * ri.sigma_r), sum = precision * ri.range;
+    double lc = all[i].light_certainty;
+    double lr = lc * all[i].light_r, lg = lc * all[i].light_g, lb = lc * all[i].light_b;
+    double le = lc * all[i].exposure_k;
+    for (const uint32_t* pj = partners.begin(i); pj != partners.end(i); ++pj) {
+      const uint32_t j = *pj;
+      const Ray& rj = rays[j];
+      const Eigen::Vector3d xj(all[j].x, all[j].y, all[j].z);
+      const Eigen::Vector3d rel = xj - ri.origin;
+      const double t = rel.dot(ri.dir);
+      const double lateral2 = (rel - t * ri.dir).squaredNorm();
+      const double cosine = ri.dir.dot(rj.dir);
+      const double along = rj.sigma_t * rj.sigma_t +
+                           (rj.sigma_r * rj.sigma_r - rj.sigma_t * rj.sigma_t) * cosine * cosine;
+      const double v = along + lateral2;
+      precision += 1 / v;
+      sum += t / v;
+      const double lj = all[j].light_certainty;
+      lc += lj;
+      lr += lj * all[j].light_r;
+      lg += lj * all[j].light_g;
+      lb += lj * all[j].light_b;
+      le += lj * all[j].exposure_k;
+    }
+    const double limit = o.max_move_sigmas * ri.sigma_r;
+    const double move = std::clamp(sum / precision - ri.range, -limit, limit);
+    const Eigen::Vector3d x = ri.origin + (ri.range + move) * ri.dir;
+    Point7& p = fused[i];
+    p.x = static_cast<float>(x.x());
+    p.y = static_cast<float>(x.y());
+    p.z = static_cast<float>(x.z());
+    moves.push_back(std::abs(move));
+    if (!flying[i]) s.max_move_sigmas = std::max(s.max_move_sigmas, std::abs(move) / ri.sigma_r);
+    // The combined sigma along the ray, back to the depth model's certainty units.
+    const double sigma = 1 / std::sqrt(precision);
+    p.certainty =
+        static_cast<float>(o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper
+                               ? o.disparity_sigma_codes / sigma
+                               : 1 / (sigma * sigma));
+    if (flying[i]) p.certainty *= static_cast<float>(o.flying_weight);
+    if (lc > 0) {
+      p.light_r = static_cast<float>(lr / lc);
+      p.light_g = static_cast<float>(lg / lc);
+      p.light_b = static_cast<float>(lb / lc);
+      p.exposure_k = static_cast<float>(le / lc);
+      p.light_certainty = static_cast<float>(lc);
+    }
+  }
+  if (!moves.empty()) {
+    std::nth_element(moves.begin(), moves.begin() + moves.size() / 2, moves.end());
+    s.median_move_m = moves[moves.size() / 2];
+  }
+
+  // Flying points without partners keep their position; their certainty is scaled here.
+  std::vector<char> drop(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    if (!flying[i]) continue;
+    if (o.flying == FuseCloudsOptions::Flying::kDrop) {
+      drop[i] = 1;
+    } else if (partners.empty(i)) {
+      fused[i].certainty *= static_cast<float>(o.flying_weight);
+      fused[i].light_certainty *= static_cast<float>(o.flying_weight);
+    } else {
+      fused[i].light_certainty *= static_cast<float>(o.flying_weight);
+    }
+  }
+
+  // One point per surface sample, greedily in priority order.
+  std::vector<uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](uint32_t a, uint32_t b) { return Before(rays[a], all[a], rays[b], all[b]); });
+  std::vector<char> kept(n, 0);
+  PointCloud7 out;
+  out.points.reserve(n);
+  for (uint32_t j : order) {
+    if (drop[j]) continue;
+    bool covered = false;
+    if (o.drop_redundant) {
+      const Ray& rj = rays[j];
+      const Eigen::Vector3d xj(fused[j].x, fused[j].y, fused[j].z);
+      const double tj = (xj - rj.origin).dot(rj.dir);
+      for (const uint32_t* pi = partners.begin(j); pi != partners.end(j); ++pi) {
+        const uint32_t i = *pi;
+        if (!kept[i]) continue;
+        const Eigen::Vector3d rel = Eigen::Vector3d(fused[i].x, fused[i].y, fused[i].z) - rj.origin;
+        const double t = rel.dot(rj.dir);
+        const double lateral = (rel - t * rj.dir).norm();
+        if (lateral <= 0.5 * rj.footprint && std::abs(t - tj) <= o.gate_sigmas * rj.sigma_r) {
+          covered = true;
+          break;
+        }
+      }
+    }
+    if (covered) {
+      ++s.dropped_redundant;
+      continue;
+    }
+    kept[j] = 1;
+    out.points.push_back(fused[j]);
+  }
+  s.points_out = out.size();
+  if (stats != nullptr) *stats = s;
+  return out;
+}
+
+}  // namespace hdr3d

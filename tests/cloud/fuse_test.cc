@@ -1,0 +1,354 @@
+// The order-free N-way cloud merge (fuse_clouds.h) against the naive baselines: each camera's own
+// cloud, and the plain union (concatenation) of the clouds. On hdr3d-synth's two-camera ND pair
+// (bulb room and glare scene) with ground truth, and on the Redwood frames with their poses.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "hdr3d/cloud/backproject.h"
+#include "hdr3d/cloud/fuse_clouds.h"
+#include "hdr3d/depth/depth_map.h"
+#include "hdr3d/eval/score.h"
+#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/scene_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/render/render.h"
+#include "hdr3d/synth/simulate.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+const std::string kExamples = std::string(HDR3D_SOURCE_DIR) + "/examples";
+
+// The paper's two-camera ND set-up: camera 1 behind an ND filter of 1/4, each camera's cloud
+// coloured by its own colour camera, and the true depth each depth sensor should see.
+struct NdScene {
+  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  synth::Scene scene;
+  PointCloud7 cloud[2];
+  PointCloud7 true_points;  // both cameras' true surface points where structured light measures
+  cv::Mat1f true_depth[2];  // each depth sensor's true Z (0 = no surface)
+  cv::Mat1b measurable[2];
+
+  explicit NdScene(const std::string& name) {
+    scene = ReadSceneYaml(kExamples + "/scenes/" + name + ".yaml");
+    const synth::RigRays rays(rig);
+    const Response response = synth::TrueResponse(scene.sensor);
+    const double k[2] = {1, 0.25};
+    for (int c = 0; c < 2; ++c) {
+      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, c, 1);
+      const synth::Frame frame =
+          synth::SimulateCapture(scene.sensor, truth, {k[c], k[c], true}, synth::MixSeed(7, c));
+      const DepthMap depth = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
+      const RadianceImage radiance = MergeRadiance({frame.colour}, {k[c]}, response);
+      const RigCamera& cam = rig.cameras[c];
+      cloud[c] = BackProject(depth, PixelRays(cam.depth), cam.ref_from_depth, c);
+      RegisterColour(radiance, k[c], cam.colour, cam.ref_from_colour().Inverse(), {}, &cloud[c]);
+      true_depth[c] = truth.depth_m.clone();
+      measurable[c] = truth.measurable.clone();
+      const PointCloud7 t = synth::TruePoints(scene, rig, rays, c);
+      size_t i = 0;
+      for (int v = 0; v < truth.depth_m.rows; ++v) {
+        for (int u = 0; u < truth.depth_m.cols; ++u) {
+          if (truth.depth_m(v, u) > 0) {
+            if (truth.measurable(v, u)) true_points.points.push_back(t.points[i]);
+            ++i;
+          }
+        }
+      }
+    }
+  }
+};
+
+const NdScene& Scene(const std::string& name) {
+  static std::map<std::string, const NdScene*> scenes;
+  auto it = scenes.find(name);
+  if (it == scenes.end()) it = scenes.emplace(name, new NdScene(name)).first;
+  return *it->second;
+}
+
+PointCloud7 Concat(const std::vector<const PointCloud7*>& clouds) {
+  PointCloud7 c;
+  for (const PointCloud7* p : clouds)
+    c.points.insert(c.points.end(), p->points.begin(), p->points.end());
+  return c;
+}
+
+// A cloud rendered into depth camera `c` of the rig, against that sensor's true depth over the
+// pixels structured light could measure: coverage; median |error| over all covered pixels and
+// over the pixels `own` (the camera's own cloud's render; empty = none) covers; and silhouette
+// leaks, pixels where the render shows a surface behind the true one by more than 10 cm and
+// more than 4 standard deviations of the depth noise there (far Kinect depth is that noisy on
+// its own).
+struct ViewScore {
+  double coverage = 0, median_error_m = 0, median_error_own_m = 0;
+  long long leaks = 0;
+  cv::Mat1b covered;
+};
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+ViewScore RenderInto(const PointCloud7& cloud, const NdScene& s, int c, const ViewScore* own) {
+  const VirtualCamera camera = VirtualCameraFromRig(s.rig, c, RigSensor::kDepth, Pose());
+  const RenderResult r = RenderCloud(cloud, camera, &s.rig, RenderOptions());
+  const DepthModel& model = s.scene.sensor.depth_model;
+  const double sigma_codes = s.scene.sensor.disparity_noise + 0.29;  // noise and rounding
+  long long n = 0, covered = 0;
+  std::vector<double> errors, errors_own;
+  ViewScore v;
+  v.covered = cv::Mat1b(r.depth.depth_m.size(), 0);
+  for (int y = 0; y < r.depth.depth_m.rows; ++y) {
+    for (int x = 0; x < r.depth.depth_m.cols; ++x) {
+      const float t = s.true_depth[c](y, x);
+      if (!(t > 0) || !s.measurable[c](y, x)) continue;
+      ++n;
+      const float z = r.depth.depth_m(y, x);
+      if (!(z > 0)) continue;
+      ++covered;
+      v.covered(y, x) = 255;
+      errors.push_back(std::abs(z - t));
+      if (own != nullptr && own->covered(y, x)) errors_own.push_back(std::abs(z - t));
+      const double sigma = sigma_codes * std::abs(model.alpha) * t * t;
+      if (z > t + std::max(0.1, 4 * sigma)) ++v.leaks;
+    }
+  }
+  v.coverage = double(covered) / double(n);
+  v.median_error_m = Median(errors);
+  v.median_error_own_m = Median(errors_own);
+  return v;
+}
+
+FuseCloudsOptions OptionsFor(const NdScene& s) {
+  FuseCloudsOptions o;
+  o.depth_model = s.scene.sensor.depth_model;
+  return o;
+}
+
+class FuseNdPair : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FuseNdPair, IsNeverWorseThanTheUnionOrEachCameraAlone) {
+  const NdScene& s = Scene(GetParam());
+  const std::vector<const PointCloud7*> inputs = {&s.cloud[0], &s.cloud[1]};
+  FuseCloudsStats stats;
+  const FuseCloudsOptions options = OptionsFor(s);
+  const PointCloud7 fused = FuseClouds(inputs, options, &s.rig, {}, &stats);
+  const PointCloud7 both = Concat(inputs);
+  const CloudScore su = ScoreCloud(both, s.true_points, 0.01);
+  const CloudScore sf = ScoreCloud(fused, s.true_points, 0.01);
+  std::printf(
+      "%s: points %zu + %zu -> %zu (matched %zu, redundant %zu, flying %zu, median move %.2f mm, "
+      "largest %.2f sigma); completeness union %.4f fused %.4f; precision union %.4f fused "
+      "%.4f; median error union %.2f mm fused %.2f mm; duplicates (4 mm) union %.3f fused %.3f\n",
+      GetParam().c_str(), s.cloud[0].size(), s.cloud[1].size(), fused.size(), stats.matched,
+      stats.dropped_redundant, stats.flying, 1e3 * stats.median_move_m, stats.max_move_sigmas,
+      su.completeness, sf.completeness, su.precision, sf.precision, 1e3 * su.accuracy_median_m,
+      1e3 * sf.accuracy_median_m, CrossCameraDuplicateFraction(both, 0.004),
+      CrossCameraDuplicateFraction(fused, 0.004));
+  EXPECT_GE(sf.completeness, su.completeness - 0.005);
+  EXPECT_GE(sf.precision, su.precision);
+  EXPECT_LE(sf.accuracy_median_m, su.accuracy_median_m);
+  EXPECT_LE(stats.max_move_sigmas, OptionsFor(s).max_move_sigmas + 1e-9);
+  // --dedupe: one point per surface sample where a kept partner covers the dropped point's
+  // pixel in its own camera; fewer points, every camera's coverage kept.
+  FuseCloudsOptions dedupe = options;
+  dedupe.drop_redundant = true;
+  FuseCloudsStats dedupe_stats;
+  const PointCloud7 compact = FuseClouds(inputs, dedupe, &s.rig, {}, &dedupe_stats);
+  std::printf("  --dedupe: %zu points (%zu dropped), completeness %.4f\n", compact.size(),
+              dedupe_stats.dropped_redundant, ScoreCloud(compact, s.true_points).completeness);
+  EXPECT_LT(compact.size(), fused.size());
+  EXPECT_GE(ScoreCloud(compact, s.true_points).completeness, su.completeness - 0.005);
+  for (int c = 0; c < 2; ++c) {
+    const ViewScore own = RenderInto(s.cloud[c], s, c, nullptr);
+    const ViewScore uni = RenderInto(both, s, c, &own);
+    const ViewScore fus = RenderInto(fused, s, c, &own);
+    std::printf(
+        "  rendered into depth camera %d: coverage own %.4f union %.4f fused %.4f; median "
+        "error own %.2f mm, on its pixels union %.2f fused %.2f mm, everywhere union %.2f fused "
+        "%.2f mm; leaks own %lld union %lld fused %lld\n",
+        c, own.coverage, uni.coverage, fus.coverage, 1e3 * own.median_error_m,
+        1e3 * uni.median_error_own_m, 1e3 * fus.median_error_own_m, 1e3 * uni.median_error_m,
+        1e3 * fus.median_error_m, own.leaks, uni.leaks, fus.leaks);
+    EXPECT_GE(fus.coverage, own.coverage) << "camera " << c;
+    EXPECT_GE(fus.coverage, uni.coverage - 0.005) << "camera " << c;
+    EXPECT_LE(fus.median_error_own_m, own.median_error_m) << "camera " << c;
+    EXPECT_LE(fus.leaks, uni.leaks) << "camera " << c;  // fusing adds no leak
+    const ViewScore com = RenderInto(compact, s, c, &own);
+    EXPECT_GE(com.coverage, own.coverage) << "camera " << c << ", --dedupe";
+    EXPECT_GE(com.coverage, uni.coverage - 0.005) << "camera " << c << ", --dedupe";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, FuseNdPair, ::testing::Values("bulb-room", "glare"));
+
+// Sorted by position, for comparing point sets.
+std::vector<Point7> Sorted(const PointCloud7& c) {
+  std::vector<Point7> p = c.points;
+  std::sort(p.begin(), p.end(), [](const Point7& a, const Point7& b) {
+    return std::tie(a.x, a.y, a.z, a.camera_id) < std::tie(b.x, b.y, b.z, b.camera_id);
+  });
+  return p;
+}
+
+TEST(FuseClouds, GivesTheSamePointsForEveryOrderOfTheInputs) {
+  const NdScene& s = Scene("bulb-room");
+  // Three clouds: camera 0, camera 1, and camera 1's points of the left half as a third cloud
+  // (so that a point can have partners in two other clouds).
+  PointCloud7 c1, c2;
+  for (const Point7& p : s.cloud[1].points) (p.x < 0 ? c2 : c1).points.push_back(p);
+  for (Point7& p : c2.points) p.camera_id = 1;
+  const std::vector<const PointCloud7*> base = {&s.cloud[0], &c1, &c2};
+  std::vector<int> perm = {0, 1, 2};
+  std::vector<Point7> first;
+  do {
+    std::vector<const PointCloud7*> in;
+    for (int i : perm) in.push_back(base[i]);
+    const std::vector<Point7> got = Sorted(FuseClouds(in, OptionsFor(s), &s.rig));
+    if (first.empty()) {
+      first = got;
+      continue;
+    }
+    ASSERT_EQ(got.size(), first.size()) << perm[0] << perm[1] << perm[2];
+    double worst = 0;
+    for (size_t i = 0; i < got.size(); ++i) {
+      worst = std::max({worst, double(std::abs(got[i].x - first[i].x)),
+                        double(std::abs(got[i].y - first[i].y)),
+                        double(std::abs(got[i].z - first[i].z))});
+    }
+    EXPECT_LE(worst, 1e-6) << perm[0] << perm[1] << perm[2];
+  } while (std::next_permutation(perm.begin(), perm.end()));
+}
+
+// ---- Redwood: five frames of a simulated Kinect with their poses ---------------------------
+
+const std::string kRedwood = "rgbd_open3d_testdata";
+
+// Open3D's trajectory log: per frame a line "id id id+1" and the 4 x 4 world_from_camera.
+std::vector<Pose> ReadTrajectoryLog(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<Pose> poses;
+  int a, b, c;
+  while (in >> a >> b >> c) {
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r) {
+      for (int k = 0; k < 4; ++k) in >> m(r, k);
+    }
+    Pose p;
+    // The log prints 6 digits: the nearest rotation (SVD), so that the pose validates.
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.block<3, 3>(0, 0),
+                                                Eigen::ComputeFullU | Eigen::ComputeFullV);
+    p.rotation = svd.matrixU() * svd.matrixV().transpose();
+    p.translation = m.block<3, 1>(0, 3);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+// The five frames as a rig whose "cameras" are the frames (ref_from_depth = the pose; world
+// frame = frame 0's), their depth maps, and each frame's cloud in the world frame.
+struct Redwood {
+  Rig rig;
+  std::vector<DepthMap> depth;
+  std::vector<PointCloud7> cloud;
+  DepthModel model = DepthModel::MetricMillimetres();
+
+  Redwood() {
+    const std::string d = test::DevDataDir() + "/" + kRedwood + "/redwood_synthetic/";
+    std::vector<Pose> poses = ReadTrajectoryLog(d + "odometry.log");
+    const Pose first_inverse = poses[0].Inverse();
+    Intrinsics k;
+    k.fx = k.fy = 525;
+    k.cx = 319.5;
+    k.cy = 239.5;
+    k.width = 640;
+    k.height = 480;
+    const CameraModel camera(k, Distortion());
+    for (int i = 0; i < 5; ++i) {
+      RigCamera cam;
+      cam.name = "frame" + std::to_string(i);
+      cam.colour = cam.depth = camera;
+      cam.ref_from_depth = first_inverse * poses[i];
+      rig.cameras.push_back(cam);
+      char name[64];
+      std::snprintf(name, sizeof(name), "depth/%05d.png", i);
+      const cv::Mat raw = cv::imread(d + name, cv::IMREAD_UNCHANGED);
+      depth.push_back(DecodeDepth(cv::Mat1w(raw), model));
+      cloud.push_back(BackProject(depth.back(), PixelRays(camera), cam.ref_from_depth,
+                                  static_cast<uint16_t>(i)));
+    }
+  }
+};
+
+// Rendered into frame c: coverage of the frame's own valid pixels and the median |error|
+// against its own depth there.
+std::pair<double, double> AgainstFrame(const PointCloud7& cloud, const Redwood& r, int c) {
+  const VirtualCamera camera = VirtualCameraFromRig(r.rig, c, RigSensor::kDepth, Pose());
+  const RenderResult out = RenderCloud(cloud, camera, &r.rig, RenderOptions());
+  long long n = 0, covered = 0;
+  std::vector<double> errors;
+  for (int y = 0; y < out.depth.depth_m.rows; ++y) {
+    for (int x = 0; x < out.depth.depth_m.cols; ++x) {
+      const float own = r.depth[c].depth_m(y, x);
+      if (!(own > 0)) continue;
+      ++n;
+      const float z = out.depth.depth_m(y, x);
+      if (!(z > 0)) continue;
+      ++covered;
+      errors.push_back(std::abs(z - own));
+    }
+  }
+  return {double(covered) / double(n), Median(errors)};
+}
+
+TEST(FuseClouds, RedwoodFramesWithTheirPosesBeatTheConcatenationInEveryView) {
+  HDR3D_REQUIRE_DEV_DATA(kRedwood);
+  const Redwood r;
+  std::vector<const PointCloud7*> in;
+  for (const PointCloud7& c : r.cloud) in.push_back(&c);
+  FuseCloudsOptions o;
+  o.depth_model = r.model;
+  o.sample_spacing_rad = 1.0 / 525;
+  FuseCloudsStats stats;
+  const PointCloud7 fused = FuseClouds(in, o, &r.rig, {}, &stats);
+  const PointCloud7 concatenated = Concat(in);
+  std::printf("redwood: %zu points -> %zu (matched %zu, flying %zu, median move %.2f mm)\n",
+              concatenated.size(), fused.size(), stats.matched, stats.flying,
+              1e3 * stats.median_move_m);
+  for (int c = 0; c < 5; ++c) {
+    const auto [cov_c, err_c] = AgainstFrame(concatenated, r, c);
+    const auto [cov_f, err_f] = AgainstFrame(fused, r, c);
+    std::printf(
+        "  view of frame %d: coverage concatenation %.4f fused %.4f, median |error| "
+        "against its own depth %.2f mm / %.2f mm\n",
+        c, cov_c, cov_f, 1e3 * err_c, 1e3 * err_f);
+    EXPECT_GE(cov_f, cov_c) << "frame " << c;
+    EXPECT_LE(err_f, err_c) << "frame " << c;
+  }
+  // Any order of the frames gives the same points.
+  const std::vector<Point7> reference = Sorted(fused);
+  for (const std::vector<int>& order :
+       std::vector<std::vector<int>>{{4, 3, 2, 1, 0}, {3, 0, 4, 1, 2}}) {
+    std::vector<const PointCloud7*> permuted;
+    for (int i : order) permuted.push_back(&r.cloud[i]);
+    const std::vector<Point7> got = Sorted(FuseClouds(permuted, o, &r.rig));
+    ASSERT_EQ(got.size(), reference.size());
+    double worst = 0;
+    for (size_t i = 0; i < got.size(); ++i) {
+      worst = std::max({worst, double(std::abs(got[i].x - reference[i].x)),
+                        double(std::abs(got[i].y - reference[i].y)),
+                        double(std::abs(got[i].z - reference[i].z))});
+    }
+    EXPECT_LE(worst, 1e-6) << "order " << order[0] << order[1] << order[2] << order[3] << order[4];
+  }
+}
+
+}  // namespace
+}  // namespace hdr3d
