@@ -10,6 +10,7 @@
 
 #include "bench_clouds.h"
 #include "hdr3d/cloud/backproject.h"
+#include "hdr3d/cloud/fuse_clouds.h"
 #include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/cloud/morton_kdtree.h"
 #include "hdr3d/cloud/packed_points.h"
@@ -106,6 +107,33 @@ void BM_PixelRaysVga(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(PixelRays(c.rig.cameras[0].depth));
 }
 BENCHMARK(BM_PixelRaysVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The default merge (fuse_clouds.h): the order-free fusion of the two clouds with the rig (sensor
+// origins, mixed-pixel test), every point kept.
+void BM_FuseCloudsTwo(benchmark::State& state) {
+  const Clouds& c = Shared();
+  FuseCloudsOptions o;
+  FuseCloudsStats stats;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(FuseClouds({&c.cloud[0], &c.cloud[1]}, o, &c.rig, {}, &stats));
+  }
+  state.counters["points_in"] = double(stats.points_in);
+  state.counters["matched"] = double(stats.matched);
+}
+BENCHMARK(BM_FuseCloudsTwo)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// N-way: five clouds of about 250k points (the two cameras' clouds, and three more: camera 1's
+// cloud again and camera 0's twice, as other frames of a static rig would give them).
+void BM_FuseCloudsFive(benchmark::State& state) {
+  const Clouds& c = Shared();
+  FuseCloudsOptions o;
+  FuseCloudsStats stats;
+  const std::vector<const PointCloud7*> five = {&c.cloud[0], &c.cloud[1], &c.cloud[0],
+                                                &c.cloud[1], &c.cloud[0]};
+  for (auto _ : state) benchmark::DoNotOptimize(FuseClouds(five, o, &c.rig, {}, &stats));
+  state.counters["points_in"] = double(stats.points_in);
+}
+BENCHMARK(BM_FuseCloudsFive)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
 void BM_MergeCloudsKdTree(benchmark::State& state) {
   const Clouds& c = Shared();
