@@ -128,8 +128,8 @@ void BM_FuseCloudsFive(benchmark::State& state) {
   const Clouds& c = Shared();
   FuseCloudsOptions o;
   FuseCloudsStats stats;
-  const std::vector<const PointCloud7*> five = {&c.cloud[0], &c.cloud[1], &c.cloud[0],
-                                                &c.cloud[1], &c.cloud[0]};
+  const std::vector<const PointCloud7*> five = {&c.cloud[0], &c.cloud[1], &c.cloud[0], &c.cloud[1],
+                                                &c.cloud[0]};
   for (auto _ : state) benchmark::DoNotOptimize(FuseClouds(five, o, &c.rig, {}, &stats));
   state.counters["points_in"] = double(stats.points_in);
 }
