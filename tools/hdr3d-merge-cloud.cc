@@ -10,6 +10,7 @@
 #include "hdr3d/cloud/fuse_clouds.h"
 #include "hdr3d/cloud/icp.h"
 #include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/cloud/multiview_registration.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
@@ -130,16 +131,18 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   bool refine_icp = false;
-  IcpOptions icp;
-  app.add_flag("--refine-icp", refine_icp,
-               "Before merging, refine each later cloud's pose against the base by coloured ICP "
-               "(Park et al. 2017, as Open3D's colored ICP: point-to-plane plus the light "
-               "gradient, residuals weighted by the points' uncertainties from --depth-model), for "
-               "a rig whose calibration has drifted. On simulated Kinect depth of a 5 m room it "
-               "restores a 0.8 degree, 2.7 cm drift to about 0.13 degrees and 6 mm: use it for "
-               "larger drifts only (see docs/tools.md)");
+  MultiviewOptions multiview;
+  IcpOptions& icp = multiview.icp;
+  icp.max_distance_m = 0.08;
+  app.add_flag("--refine-icp,--register", refine_icp,
+               "Before merging, register the clouds' poses together (multi-view: coloured ICP of "
+               "every overlapping pair, Park et al. 2017 as Open3D's colored ICP, residuals "
+               "weighted by the points' uncertainties from --depth-model; then one pose graph of "
+               "all poses, Ceres; the first cloud holds its pose), for approximate poses or a "
+               "drifted rig. Three rounds, correspondences within --icp-max-distance-m, then 0.4 "
+               "and 0.2 of it. A pair whose ICP stops at its cap is said on stderr");
   app.add_option("--icp-max-distance-m", icp.max_distance_m,
-                 "ICP: correspondences farther than this are dropped, metres")
+                 "ICP: the first round's correspondence limit, metres")
       ->capture_default_str();
   app.add_option("--icp-iterations", icp.iterations, "ICP: Gauss-Newton steps at most")
       ->capture_default_str();
@@ -219,7 +222,7 @@ int main(int argc, char** argv) {
       }
     }
     t.Time("read", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    nlohmann::json refinements = nlohmann::json::array();
+    nlohmann::json refinements = nlohmann::json::array(), registration;
     if (refine_icp) {
       if (!(std::isfinite(icp.max_distance_m) && icp.max_distance_m > 0)) {
         throw InputError("--icp-max-distance-m", "must be > 0 metres");
@@ -230,24 +233,38 @@ int main(int argc, char** argv) {
       }
       icp.depth_model = &o.depth_model;  // residuals weighted by the points' uncertainties
       icp.disparity_sigma_codes = o.disparity_sigma_codes;
+      multiview.max_distance_m = {icp.max_distance_m, 0.4 * icp.max_distance_m,
+                                  0.2 * icp.max_distance_m};
       start = std::chrono::steady_clock::now();
-      tool::Progress progress(t, "icp", clouds.size() - 1);
-      for (size_t i = 1; i < clouds.size(); ++i) {
-        const IcpResult r = RefineColouredIcp(clouds[0], clouds[i], icp);
-        TransformCloud(r.target_from_source, &clouds[i]);
-        const Eigen::AngleAxisd aa(r.target_from_source.rotation);
+      std::vector<const PointCloud7*> pointers;
+      for (const PointCloud7& c : clouds) pointers.push_back(&c);
+      const MultiviewResult r = RegisterMultiview(pointers, multiview);
+      for (const std::string& w : r.warnings) t.Warn("registration: " + w);
+      for (size_t i = 0; i < clouds.size(); ++i) {
+        TransformCloud(r.corrections[i], &clouds[i]);
+        const Eigen::AngleAxisd aa(r.corrections[i].rotation);
         refinements.push_back({{"input", inputs[i]},
                                {"rotation_deg", aa.angle() * 180 / 3.14159265358979323846},
-                               {"translation_m", r.target_from_source.translation.norm()},
-                               {"base_from_input", PoseRows(r.target_from_source)},
-                               {"iterations", r.iterations},
-                               {"converged", r.converged},
-                               {"correspondences", r.correspondences},
-                               {"fitness", r.fitness},
-                               {"initial_rmse_m", r.initial_rmse_m},
-                               {"rmse_m", r.rmse_m}});
-        progress.Step(i);
+                               {"translation_m", r.corrections[i].translation.norm()},
+                               {"base_from_input", PoseRows(r.corrections[i])}});
       }
+      nlohmann::json pairs = nlohmann::json::array();
+      for (const PairEdge& e : r.pairs) {
+        pairs.push_back({{"target", e.target},
+                         {"source", e.source},
+                         {"in_graph", e.used},
+                         {"iterations", e.icp.iterations},
+                         {"converged", e.icp.converged},
+                         {"correspondences", e.icp.correspondences},
+                         {"fitness", e.icp.fitness},
+                         {"initial_rmse_m", e.icp.initial_rmse_m},
+                         {"rmse_m", e.icp.rmse_m}});
+      }
+      registration = {{"rounds", r.rounds},
+                      {"graph_converged", r.graph_converged},
+                      {"graph_cost", r.final_cost},
+                      {"pairs", pairs},
+                      {"warnings", r.warnings}};
       t.Time("icp",
              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
@@ -335,6 +352,9 @@ int main(int argc, char** argv) {
           {"matched_fraction", later ? double(stats.matched) / double(later) : 0.0},
           {"mean_score_m", stats.mean_score_m}};
     }
-    if (refine_icp) t.report()["results"]["icp"] = refinements;
+    if (refine_icp) {
+      t.report()["results"]["icp"] = refinements;
+      t.report()["results"]["registration"] = registration;
+    }
   });
 }

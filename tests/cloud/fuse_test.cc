@@ -8,12 +8,15 @@
 #include <algorithm>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/fuse_clouds.h"
+#include "hdr3d/cloud/multiview_registration.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/eval/score.h"
 #include "hdr3d/io/image_io.h"
+#include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/merge_radiance.h"
@@ -252,6 +255,15 @@ std::vector<Pose> ReadTrajectoryLog(const std::string& path) {
   return poses;
 }
 
+// Every second pixel of every second row (no averaging: mixed pixels stay as the sensor gave).
+cv::Mat1w Half(const cv::Mat1w& full) {
+  cv::Mat1w half(full.rows / 2, full.cols / 2);
+  for (int y = 0; y < half.rows; ++y) {
+    for (int x = 0; x < half.cols; ++x) half(y, x) = full(2 * y, 2 * x);
+  }
+  return half;
+}
+
 // The five frames as a rig whose "cameras" are the frames (ref_from_depth = the pose; world
 // frame = frame 0's), their depth maps, and each frame's cloud in the world frame.
 struct Redwood {
@@ -260,16 +272,20 @@ struct Redwood {
   std::vector<PointCloud7> cloud;
   DepthModel model = DepthModel::MetricMillimetres();
 
-  Redwood() {
+  Redwood() = default;  // empty: filled by hand (the TUM pair)
+  explicit Redwood(bool load) {
+    if (!load) return;
     const std::string d = test::DevDataDir() + "/" + kRedwood + "/redwood_synthetic/";
     std::vector<Pose> poses = ReadTrajectoryLog(d + "odometry.log");
     const Pose first_inverse = poses[0].Inverse();
+    // At half resolution (every second pixel of every second row: 320 x 240, 77k points a
+    // frame), so that the suite stays fast; the intrinsics follow (pixel centres kept).
     Intrinsics k;
-    k.fx = k.fy = 525;
-    k.cx = 319.5;
-    k.cy = 239.5;
-    k.width = 640;
-    k.height = 480;
+    k.fx = k.fy = 525 / 2.0;
+    k.cx = (319.5 + 0.5) / 2 - 0.5;
+    k.cy = (239.5 + 0.5) / 2 - 0.5;
+    k.width = 320;
+    k.height = 240;
     const CameraModel camera(k, Distortion());
     for (int i = 0; i < 5; ++i) {
       RigCamera cam;
@@ -280,7 +296,7 @@ struct Redwood {
       char name[64];
       std::snprintf(name, sizeof(name), "depth/%05d.png", i);
       const cv::Mat raw = cv::imread(d + name, cv::IMREAD_UNCHANGED);
-      depth.push_back(DecodeDepth(cv::Mat1w(raw), model));
+      depth.push_back(DecodeDepth(Half(cv::Mat1w(raw)), model));
       cloud.push_back(BackProject(depth.back(), PixelRays(camera), cam.ref_from_depth,
                                   static_cast<uint16_t>(i)));
     }
@@ -310,12 +326,12 @@ std::pair<double, double> AgainstFrame(const PointCloud7& cloud, const Redwood& 
 
 TEST(FuseClouds, RedwoodFramesWithTheirPosesBeatTheConcatenationInEveryView) {
   HDR3D_REQUIRE_DEV_DATA(kRedwood);
-  const Redwood r;
+  const Redwood r(true);
   std::vector<const PointCloud7*> in;
   for (const PointCloud7& c : r.cloud) in.push_back(&c);
   FuseCloudsOptions o;
   o.depth_model = r.model;
-  o.sample_spacing_rad = 1.0 / 525;
+  o.sample_spacing_rad = 2.0 / 525;
   FuseCloudsStats stats;
   const PointCloud7 fused = FuseClouds(in, o, &r.rig, {}, &stats);
   const PointCloud7 concatenated = Concat(in);
@@ -347,6 +363,178 @@ TEST(FuseClouds, RedwoodFramesWithTheirPosesBeatTheConcatenationInEveryView) {
                         double(std::abs(got[i].z - reference[i].z))});
     }
     EXPECT_LE(worst, 1e-6) << "order " << order[0] << order[1] << order[2] << order[3] << order[4];
+  }
+}
+
+// ---- Multi-view registration -----------------------------------------------------------------
+
+// The residual of a correction against the perturbation it should undo: angle (degrees) and
+// translation (metres) of correction * perturbation.
+std::pair<double, double> Residual(const Pose& correction, const Pose& perturbation) {
+  const Pose r = correction * perturbation;
+  return {Eigen::AngleAxisd(r.rotation).angle() * 180 / M_PI, r.translation.norm()};
+}
+
+// Frames 1-4 moved by 1 degree about a different axis each and by 2 cm in a different direction
+// each (frame 0 is the gauge).
+std::vector<Pose> Perturbations() {
+  std::vector<Pose> p(5);
+  const Eigen::Vector3d axes[4] = {
+      {0.3, 1, -0.2}, {1, -0.4, 0.3}, {-0.2, 0.5, 1}, {0.7, 0.7, -0.5}};
+  const Eigen::Vector3d shifts[4] = {
+      {1, 0.2, -0.3}, {-0.4, 1, 0.2}, {0.3, -0.5, 1}, {-1, -0.6, 0.4}};
+  for (int i = 1; i < 5; ++i) {
+    p[i].rotation = Eigen::AngleAxisd(M_PI / 180, axes[i - 1].normalized()).toRotationMatrix();
+    p[i].translation = 0.02 * shifts[i - 1].normalized();
+  }
+  return p;
+}
+
+TEST(RegisterMultiview, BringsPerturbedRedwoodPosesBackAndMatchesOpen3dsMultiway) {
+  HDR3D_REQUIRE_DEV_DATA(kRedwood);
+  const Redwood r(true);
+  const std::vector<Pose> perturbation = Perturbations();
+  std::vector<PointCloud7> moved = r.cloud;
+  for (int i = 0; i < 5; ++i) TransformCloud(perturbation[i], &moved[i]);
+  std::vector<const PointCloud7*> in;
+  for (const PointCloud7& c : moved) in.push_back(&c);
+  MultiviewOptions o;
+  o.icp.depth_model = &r.model;
+  const MultiviewResult result = RegisterMultiview(in, o);
+  for (const std::string& w : result.warnings) std::printf("registration: %s\n", w.c_str());
+  size_t used = 0;
+  for (const PairEdge& e : result.pairs) used += e.used;
+  std::printf("redwood registration: %zu of %zu pairs in the graph, %d rounds, graph %s\n", used,
+              result.pairs.size(), result.rounds,
+              result.graph_converged ? "converged" : "not converged");
+  EXPECT_TRUE(result.graph_converged);
+  EXPECT_EQ(used, result.pairs.size());
+  // Open3D's multiway registration on the same moved clouds (1 cm voxels, the same coarse and
+  // fine distances as ours), when python3-open3d is there.
+  test::ScratchDir dir;
+  std::string cmd = "/usr/bin/python3 " + std::string(HDR3D_SOURCE_DIR) +
+                    "/tests/peers/multiway_open3d.py 0.01 0.08 0.015";
+  for (int i = 0; i < 5; ++i) {
+    PointCloud7 c = moved[i];
+    AssignDisplayColours(&c);
+    WritePly(dir / ("cloud" + std::to_string(i) + ".ply"), c);
+    cmd += " " + (dir / ("cloud" + std::to_string(i) + ".ply"));
+  }
+  const int status = std::system((cmd + " > " + (dir / "peer.txt") + " 2>&1").c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const std::string said = test::ReadText(dir / "peer.txt");
+  std::vector<Pose> peer;
+  if (code == 0) {
+    std::istringstream lines(said);
+    for (int i = 0; i < 5; ++i) {
+      Eigen::Matrix4d m;
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) lines >> m(a, b);
+      peer.push_back(Pose::FromMatrix(m));
+    }
+  } else {
+    std::printf("Open3D peer not run (%d): %s\n", code, said.c_str());
+    ASSERT_EQ(code, 77) << said;  // only "not installed" may skip the comparison
+  }
+  double worst_deg = 0, worst_m = 0, peer_deg = 0, peer_m = 0;
+  for (int i = 1; i < 5; ++i) {
+    const auto [deg, m] = Residual(result.corrections[i], perturbation[i]);
+    worst_deg = std::max(worst_deg, deg);
+    worst_m = std::max(worst_m, m);
+    std::printf("  frame %d: residual %.4f deg %.2f mm", i, deg, 1e3 * m);
+    if (!peer.empty()) {
+      const auto [pd, pm] = Residual(peer[i], perturbation[i]);
+      peer_deg = std::max(peer_deg, pd);
+      peer_m = std::max(peer_m, pm);
+      std::printf(" (Open3D %.4f deg %.2f mm)", pd, 1e3 * pm);
+    }
+    std::printf("\n");
+  }
+  EXPECT_LE(worst_deg, 0.2);
+  EXPECT_LE(worst_m, 0.005);
+  if (!peer.empty()) {
+    // No worse than the reference implementation, to a small margin.
+    EXPECT_LE(worst_deg, peer_deg + 0.05);
+    EXPECT_LE(worst_m, peer_m + 0.001);
+  }
+  // Registered, then fused: every frame's view keeps its coverage.
+  std::vector<PointCloud7> registered = moved;
+  for (int i = 0; i < 5; ++i) TransformCloud(result.corrections[i], &registered[i]);
+  std::vector<const PointCloud7*> fused_in;
+  for (const PointCloud7& c : registered) fused_in.push_back(&c);
+  FuseCloudsOptions f;
+  f.depth_model = r.model;
+  f.sample_spacing_rad = 2.0 / 525;
+  const PointCloud7 fused = FuseClouds(fused_in, f, &r.rig);
+  for (int c = 0; c < 5; ++c) {
+    EXPECT_GE(AgainstFrame(fused, r, c).first, AgainstFrame(Concat(fused_in), r, c).first);
+  }
+}
+
+// The real TUM fr2 pair (slambook): two nearby Kinect views, no pose given: registration from
+// the identity converges, and the fused cloud rendered into each view keeps its coverage.
+TEST(RegisterMultiview, RealTumPairConvergesAndKeepsEachViewsCoverage) {
+  const std::string set = "rgbd_tum_fr2_pair_slambook";
+  HDR3D_REQUIRE_DEV_DATA(set);
+  const std::string d = test::DevDataDir() + "/" + set + "/";
+  Intrinsics k;  // at half resolution, as the Redwood frames
+  k.fx = 520.9 / 2;
+  k.fy = 521.0 / 2;
+  k.cx = (325.1 + 0.5) / 2 - 0.5;
+  k.cy = (249.7 + 0.5) / 2 - 0.5;
+  k.width = 320;
+  k.height = 240;
+  Distortion dist;
+  dist.k1 = 0.2312;
+  dist.k2 = -0.7849;
+  dist.p1 = -0.0033;
+  dist.p2 = -0.0001;
+  dist.k3 = 0.9172;
+  const CameraModel camera(k, dist);
+  const DepthModel model = DepthModel::MetricTum();
+  Redwood views;  // the same holder: a two-camera "rig" of the two views
+  views.model = model;
+  for (int i = 0; i < 2; ++i) {
+    RigCamera cam;
+    cam.name = "view" + std::to_string(i + 1);
+    cam.colour = cam.depth = camera;
+    views.rig.cameras.push_back(cam);
+    const cv::Mat raw = cv::imread(d + std::to_string(i + 1) + "_depth.png", cv::IMREAD_UNCHANGED);
+    views.depth.push_back(DecodeDepth(Half(cv::Mat1w(raw)), model));
+    views.cloud.push_back(
+        BackProject(views.depth.back(), PixelRays(camera), Pose(), static_cast<uint16_t>(i)));
+  }
+  MultiviewOptions o;
+  o.icp.depth_model = &model;
+  o.max_distance_m = {0.15, 0.05, 0.02};
+  const MultiviewResult result = RegisterMultiview({&views.cloud[0], &views.cloud[1]}, o);
+  for (const std::string& w : result.warnings) std::printf("tum: %s\n", w.c_str());
+  ASSERT_EQ(result.pairs.size(), 1u);
+  const PairEdge& e = result.pairs[0];
+  const Eigen::AngleAxisd aa(result.corrections[1].rotation);
+  std::printf(
+      "tum fr2 pair: view 2 moved by %.3f deg, %.1f mm; last ICP %d iterations, "
+      "converged %d, fitness %.3f, rmse %.2f mm\n",
+      aa.angle() * 180 / M_PI, 1e3 * result.corrections[1].translation.norm(), e.icp.iterations,
+      e.icp.converged, e.icp.fitness, 1e3 * e.icp.rmse_m);
+  EXPECT_TRUE(e.used);
+  EXPECT_TRUE(e.icp.converged);
+  EXPECT_TRUE(result.graph_converged);
+  EXPECT_GT(e.icp.fitness, 0.7);
+  // The registered view 2 is the camera moved: its pose in view 1's frame.
+  views.rig.cameras[1].ref_from_depth = result.corrections[1];
+  PointCloud7 second = views.cloud[1];
+  TransformCloud(result.corrections[1], &second);
+  FuseCloudsOptions f;
+  f.depth_model = model;
+  f.sample_spacing_rad = 2.0 / 521;
+  const PointCloud7 fused = FuseClouds({&views.cloud[0], &second}, f, &views.rig);
+  for (int c = 0; c < 2; ++c) {
+    const auto [own, own_err] = AgainstFrame(c == 0 ? views.cloud[0] : second, views, c);
+    const auto [cov, err] = AgainstFrame(fused, views, c);
+    std::printf("  view %d: coverage own %.4f fused %.4f; median |error| own %.2f fused %.2f mm\n",
+                c + 1, own, cov, 1e3 * own_err, 1e3 * err);
+    EXPECT_GE(cov, own) << "view " << c + 1;
   }
 }
 

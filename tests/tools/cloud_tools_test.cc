@@ -111,13 +111,15 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   ASSERT_EQ(icp.exit_code, 0) << icp.err;
   EXPECT_EQ(icp.err, "");
   const nlohmann::json ir = nlohmann::json::parse(test::ReadText(dir / "icp.json"));
-  ASSERT_EQ(ir["results"]["icp"].size(), 1u);
-  const double dx = ir["results"]["icp"][0]["base_from_input"][0][3].get<double>();
+  // One correction per input (the first holds its pose) and the pair's ICP in the report.
+  ASSERT_EQ(ir["results"]["icp"].size(), 2u);
+  const double dx = ir["results"]["icp"][1]["base_from_input"][0][3].get<double>();
+  const nlohmann::json& pair = ir["results"]["registration"]["pairs"][0];
   std::printf(
       "--refine-icp on a 2 cm shift: x moved by %.2f mm, fitness %.3f, rmse %.2f -> %.2f mm\n",
-      1e3 * dx, ir["results"]["icp"][0]["fitness"].get<double>(),
-      1e3 * ir["results"]["icp"][0]["initial_rmse_m"].get<double>(),
-      1e3 * ir["results"]["icp"][0]["rmse_m"].get<double>());
+      1e3 * dx, pair["fitness"].get<double>(), 1e3 * pair["initial_rmse_m"].get<double>(),
+      1e3 * pair["rmse_m"].get<double>());
+  EXPECT_TRUE(ir["results"]["registration"]["graph_converged"].get<bool>());
   EXPECT_NEAR(dx, -0.02, 0.001);
   EXPECT_EQ(ir["parameters"]["refine_icp"], true);
   // Refined before the merge: the copy lands on the base, and --dedupe keeps one of each pair

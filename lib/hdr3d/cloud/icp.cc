@@ -241,6 +241,7 @@ IcpResult RefineColouredIcp(const PointCloud7& target, const PointCloud7& source
     }
   }
   result.target_from_source = pose;
+  result.information = jtj;
   result.correspondences = count;
   result.fitness = sample.empty() ? 0 : double(count) / double(sample.size());
   result.rmse_m = rmse;

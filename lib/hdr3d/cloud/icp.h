@@ -4,6 +4,8 @@
 // method of Open3D's registration_colored_icp), point-to-plane geometry plus the gradient of the
 // light on each target point's tangent plane.
 
+#include <Eigen/Core>
+
 #include "hdr3d/camera/pose.h"
 #include "hdr3d/cloud/point_cloud7.h"
 #include "hdr3d/depth/depth_model.h"
@@ -40,6 +42,10 @@ struct IcpResult {
   double fitness = 0;          // correspondences / source points taking part, 0..1
   double rmse_m = 0;           // point-to-plane RMS residual at the final pose, metres
   double initial_rmse_m = 0;   // the same at the start
+  // The Gauss-Newton normal matrix J^T W J at the final pose, for a twist (rotation, then
+  // translation) applied on the left of target_from_source in the target's frame: the
+  // information of the estimate, as a pose graph weighs it (zero when nothing was paired).
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
 };
 
 // Light enters as I = ln(luminance) / ln(1000) (a 1000:1 range spans about one unit, like
