@@ -32,20 +32,35 @@ const std::string kExamples = std::string(HDR3D_SOURCE_DIR) + "/examples";
 // The paper's two-camera ND set-up: camera 1 behind an ND filter of 1/4, each camera's cloud
 // coloured by its own colour camera, and the true depth each depth sensor should see.
 struct NdScene {
-  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  Rig truth_rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  Rig rig;  // the rig the clouds are made and fused with: the truth, or as calibrated
   synth::Scene scene;
   PointCloud7 cloud[2];
   PointCloud7 true_points;  // both cameras' true surface points where structured light measures
   cv::Mat1f true_depth[2];  // each depth sensor's true Z (0 = no surface)
   cv::Mat1b measurable[2];
 
-  explicit NdScene(const std::string& name) {
+  // name: a scene, with "@calibrated" for the rig as hdr3d-calibrate leaves it (scripts/
+  // run-example's step 3b scores its calibration of this rig at 0.043 degrees and 0.21 mm:
+  // camera 1 is moved by that much).
+  explicit NdScene(std::string name) {
+    rig = truth_rig;
+    const size_t at = name.find('@');
+    if (at != std::string::npos) {
+      Pose error;
+      error.rotation =
+          Eigen::AngleAxisd(0.043 * M_PI / 180, Eigen::Vector3d(0.2, 1, -0.3).normalized())
+              .toRotationMatrix();
+      error.translation = Eigen::Vector3d(0.00021, -0.0001, 0.00005);
+      rig.cameras[1].ref_from_depth = error * rig.cameras[1].ref_from_depth;
+      name = name.substr(0, at);
+    }
     scene = ReadSceneYaml(kExamples + "/scenes/" + name + ".yaml");
-    const synth::RigRays rays(rig);
+    const synth::RigRays rays(truth_rig);
     const Response response = synth::TrueResponse(scene.sensor);
     const double k[2] = {1, 0.25};
     for (int c = 0; c < 2; ++c) {
-      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, c, 1);
+      const synth::CameraTruth truth = synth::RenderTruth(scene, truth_rig, rays, c, 1);
       const synth::Frame frame =
           synth::SimulateCapture(scene.sensor, truth, {k[c], k[c], true}, synth::MixSeed(7, c));
       const DepthMap depth = DecodeDepth(frame.depth_raw, scene.sensor.depth_model);
@@ -55,7 +70,7 @@ struct NdScene {
       RegisterColour(radiance, k[c], cam.colour, cam.ref_from_colour().Inverse(), {}, &cloud[c]);
       true_depth[c] = truth.depth_m.clone();
       measurable[c] = truth.measurable.clone();
-      const PointCloud7 t = synth::TruePoints(scene, rig, rays, c);
+      const PointCloud7 t = synth::TruePoints(scene, truth_rig, rays, c);
       size_t i = 0;
       for (int v = 0; v < truth.depth_m.rows; ++v) {
         for (int u = 0; u < truth.depth_m.cols; ++u) {
@@ -190,7 +205,16 @@ TEST_P(FuseNdPair, IsNeverWorseThanTheUnionOrEachCameraAlone) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, FuseNdPair, ::testing::Values("bulb-room", "glare"));
+INSTANTIATE_TEST_SUITE_P(Scenes, FuseNdPair,
+                         ::testing::Values("bulb-room", "glare", "bulb-room@calibrated",
+                                           "glare@calibrated"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& ch : n) {
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           }
+                           return n;
+                         });
 
 // Sorted by position, for comparing point sets.
 std::vector<Point7> Sorted(const PointCloud7& c) {

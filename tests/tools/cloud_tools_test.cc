@@ -79,6 +79,32 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
                                      " --depth-model " + cap / "nd/depth-model.yaml --rig " +
                                      cap / "nd/rig.yaml --dedupe -o " + dir / "dedupe.ply");
   ASSERT_EQ(dd.exit_code, 0) << dd.err;
+  // Foreign clouds (x y z only, as another tool writes them) read with certainty 1: the merge
+  // recomputes it from the depth model at each point's range instead of gating on a flat 1.
+  for (const char* c : {"kinect0", "kinect1"}) {
+    const PointCloud7 own = ReadPly(dir / (std::string(c) + ".ply"));
+    std::string text = "ply\nformat ascii 1.0\nelement vertex " + std::to_string(own.size() / 10) +
+                       "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    for (size_t i = 0; i < own.size() / 10; ++i) {
+      const Point7& q = own.points[i * 10];
+      text += std::to_string(q.x) + " " + std::to_string(q.y) + " " + std::to_string(q.z) + "\n";
+    }
+    test::WriteText(dir / (std::string(c) + "-foreign.ply"), text);
+  }
+  const Result fm =
+      RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0-foreign.ply " +
+                       dir / "kinect1-foreign.ply --depth-model " +
+                       cap /
+                           "nd/depth-model.yaml --origin 0,0,0 --origin 0.0012,0.0601,-0.0005"
+                           " --verbose -o " +
+                       dir / "foreign.ply --report " + dir / "foreign.json");
+  ASSERT_EQ(fm.exit_code, 0) << fm.err;
+  EXPECT_NE(fm.err.find("every certainty is 1"), std::string::npos) << fm.err;
+  const nlohmann::json fr = nlohmann::json::parse(test::ReadText(dir / "foreign.json"));
+  EXPECT_EQ(fr["parameters"]["certainty_recomputed_for"].size(), 2u);
+  size_t flat = 0;
+  for (const Point7& q : ReadPly(dir / "foreign.ply").points) flat += q.certainty == 1.0f;
+  EXPECT_EQ(flat, 0u);
   const PointCloud7 deduped = ReadPly(dir / "dedupe.ply");
   EXPECT_LT(deduped.size(), merged.size());
   EXPECT_GT(ScoreCloud(deduped, truth).completeness, sa.completeness);
