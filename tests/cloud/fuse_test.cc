@@ -7,6 +7,8 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -85,9 +87,9 @@ struct NdScene {
 };
 
 const NdScene& Scene(const std::string& name) {
-  static std::map<std::string, const NdScene*> scenes;
+  static std::map<std::string, std::unique_ptr<const NdScene>> scenes;  // built once per scene
   auto it = scenes.find(name);
-  if (it == scenes.end()) it = scenes.emplace(name, new NdScene(name)).first;
+  if (it == scenes.end()) it = scenes.emplace(name, std::make_unique<const NdScene>(name)).first;
   return *it->second;
 }
 
