@@ -391,8 +391,10 @@ bool HasTemporaries(const fs::path& dir) {
   return false;
 }
 
-// Every frame the index lists is complete and readable; nothing beyond `settled` is on disk.
-void ExpectConsistent(const std::string& out, const RecordingIndex& index) {
+// Every frame the index lists is complete and readable; nothing beyond `settled` is on disk;
+// once the recording is `finished`, no temporary either (mid-recording, the frame being written
+// may be one).
+void ExpectConsistent(const std::string& out, const RecordingIndex& index, bool finished = true) {
   const RecordingCameraIndex& c = index.cameras[0];
   for (int64_t i = 0; i < c.settled + 50; ++i) {
     char stem[16];
@@ -410,7 +412,9 @@ void ExpectConsistent(const std::string& out, const RecordingIndex& index) {
       EXPECT_FALSE(fs::exists(out + "/cam/" + stem + ".colour.png")) << stem;
     }
   }
-  EXPECT_FALSE(HasTemporaries(out));
+  if (finished) {
+    EXPECT_FALSE(HasTemporaries(out));
+  }
 }
 
 TEST(CaptureRecordingWriter, WritesTheCaptureLayoutAndAnIndex) {
@@ -464,7 +468,7 @@ TEST(CaptureRecordingWriter, ASlowDiskDropsVisiblyAndTheIndexStaysConsistent) {
   for (int i = 0; i < 30; ++i) {
     refused += !w.Submit(MakeSet(i, 16, i));
     std::this_thread::sleep_for(std::chrono::milliseconds(2));  // 500 sets/s into a 50/s disk
-    if (i == 15) ExpectConsistent(o.out, ReadRecordingIndex(w.index_path()));  // mid-way
+    if (i == 15) ExpectConsistent(o.out, ReadRecordingIndex(w.index_path()), false);  // mid-way
   }
   const RecordingIndex index = w.Finish("frames", false);
   EXPECT_GT(refused, 10);

@@ -130,6 +130,14 @@ TEST(ExposureRatio, MemorialPairOneStopApartShowsTwo) {
     EXPECT_NEAR(r.ratio, 0.5, 0.5 * 0.025) << "memorial" << 61 + i << " vs " << 62 + i;
   }
   std::cout << "\n";
+  // Two stops apart (0.25 nominal): within 2%.
+  std::cout << "memorial pairs two stops apart, k2/k1 (nominal 0.25):";
+  for (int i = 0; i < 6; ++i) {
+    const RatioEstimate r = EstimateExposureRatio(set.images[i], set.images[i + 2], mask, response);
+    std::cout << " " << r.ratio;
+    EXPECT_NEAR(r.ratio, 0.25, 0.25 * 0.02) << "memorial" << 61 + i << " vs " << 63 + i;
+  }
+  std::cout << "\n";
   ComparagramOptions o;
   o.use_fill_colour = true;
   o.fill_colour = cv::Scalar(0, 0, 255);
