@@ -17,8 +17,10 @@ set(HDR3D_FUZZ_LINK_FLAGS -fsanitize=fuzzer,address,undefined)
 # The readers and what they call (validation of the types they return), nothing else.
 set(HDR3D_FUZZ_LIB_SOURCES
     core/error.cc camera/camera_model.cc camera/rig.cc photometric/response.cc
-    photometric/radiance_image.cc photometric/response_estimation.cc depth/depth_model.cc
-    depth/depth_map.cc cloud/point_cloud7.cc synth/scene.cc capture/recording_index.cc
+    photometric/radiance_image.cc photometric/response_estimation.cc photometric/response_fit.cc
+    depth/depth_model.cc
+    depth/depth_map.cc cloud/point_cloud7.cc synth/colour_curve.cc synth/scene.cc
+    capture/recording_index.cc
     capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
     capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
     io/image_io.cc io/scene_io.cc io/frame_io.cc)

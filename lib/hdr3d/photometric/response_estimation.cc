@@ -139,59 +139,15 @@ void FinishResponse(const std::vector<std::vector<double>>& counts, Response* re
     f[levels - 1] = f[levels - 2];
     w[0] = w[levels - 1] = 1e-9;
     // Pool adjacent violators: the weighted least-squares non-decreasing fit.
-    std::vector<double> value, weight;
-    std::vector<int> length;
-    for (int p = 0; p < levels; ++p) {
-      value.push_back(f[p]);
-      weight.push_back(w[p]);
-      length.push_back(1);
-      while (value.size() > 1 && value[value.size() - 2] > value.back()) {
-        const double wt = weight[weight.size() - 2] + weight.back();
-        const double v =
-            (value[value.size() - 2] * weight[weight.size() - 2] + value.back() * weight.back()) /
-            wt;
-        const int len = length[length.size() - 2] + length.back();
-        value.pop_back();
-        weight.pop_back();
-        length.pop_back();
-        value.back() = v;
-        weight.back() = wt;
-        length.back() = len;
-      }
-    }
-    int p = 0;
-    for (size_t b = 0; b < value.size(); ++b) {
-      for (int k = 0; k < length[b]; ++k) f[p++] = std::max(0.0, value[b]);
-    }
+    MakeNonDecreasing(&f, w);
+    for (double& v : f) v = std::max(0.0, v);
     if (levels > 2) {
       f[0] = std::clamp(raw_bottom, 0.0, f[1]);
       f[levels - 1] = std::max(raw_top, f[levels - 2]);
     }
     for (int q = 0; q < levels; ++q) response->inverse[c][q] = static_cast<float>(f[q]);
     // Certainty: dp / d(ln f^-1), from a central difference over a few codes.
-    // Over +-levels/32 codes: the monotonic fit leaves flat runs whose local slope is zero.
-    const int h = std::max(2, levels / 32);
-    // The window stays off the clipped end codes; the scale is the 95th percentile (a flat run
-    // left by the monotonic fit would otherwise set the peak), values clamped to 1.
-    std::vector<double> cert(levels, 0.0), positive;
-    for (int q = 1; q < levels - 1; ++q) {
-      const int a = std::max(1, q - h), b = std::min(levels - 2, q + h);
-      const double fa = f[a], fb = f[b];
-      if (b > a && fa > 0 && fb > fa) {
-        cert[q] = (b - a) / std::log(fb / fa);
-        positive.push_back(cert[q]);
-      }
-    }
-    double peak = 0;
-    if (!positive.empty()) {
-      const size_t k = positive.size() * 95 / 100;
-      std::nth_element(positive.begin(), positive.begin() + k, positive.end());
-      peak = positive[k];
-    }
-    for (int q = 1; q < levels - 1; ++q) {
-      response->certainty[c][q] =
-          peak > 0 ? static_cast<float>(std::min(1.0, cert[q] / peak)) : 0.0f;
-    }
+    response->certainty[c] = LogSlopeCertainty(f);
   }
 }
 

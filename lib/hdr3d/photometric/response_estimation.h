@@ -138,6 +138,14 @@ ResponseEstimate EstimateResponseDebevec(const WyckoffSet& set, const DebevecOpt
 ResponseEstimate RefineExposuresRobertson(const WyckoffSet& set, const RobertsonOptions& options,
                                           int rounds, std::vector<double>* exposures);
 
+// Building blocks shared by the methods. MakeNonDecreasing: the weighted least-squares
+// non-decreasing fit of v (pool adjacent violators; weights below 1e-12 count as 1e-12).
+// LogSlopeCertainty: Mann & Picard's certainty dp / d(ln f^-1) of a table f^-1, by a central
+// difference over h = max(2, levels / 32) codes kept off the end codes, divided by its 95th
+// percentile and capped at 1; 0 at the first and last code.
+void MakeNonDecreasing(std::vector<double>* v, const std::vector<double>& weights);
+std::vector<float> LogSlopeCertainty(const std::vector<double>& inverse);
+
 // Fills unobserved codes by linear interpolation between observed neighbours (constant beyond
 // the ends), makes every channel non-decreasing (pool-adjacent-violators weighted by each
 // code's pixel count) and strictly positive above code 0, and sets the certainty of each code

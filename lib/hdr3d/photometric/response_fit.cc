@@ -85,59 +85,6 @@ struct KnotMap {
   }
 };
 
-// Mann & Picard's certainty dp / d(ln f^-1) over +-h codes, scaled to peak 1 (95th percentile),
-// 0 at the clipped end codes: the same rule as FinishResponse.
-std::vector<float> CertaintyOf(const std::vector<double>& f) {
-  const int levels = static_cast<int>(f.size());
-  const int h = std::max(2, levels / 32);
-  std::vector<double> cert(levels, 0.0), positive;
-  for (int q = 1; q < levels - 1; ++q) {
-    const int a = std::max(1, q - h), b = std::min(levels - 2, q + h);
-    if (b > a && f[a] > 0 && f[b] > f[a]) {
-      cert[q] = (b - a) / std::log(f[b] / f[a]);
-      positive.push_back(cert[q]);
-    }
-  }
-  double peak = 0;
-  if (!positive.empty()) {
-    const size_t k = positive.size() * 95 / 100;
-    std::nth_element(positive.begin(), positive.begin() + k, positive.end());
-    peak = positive[k];
-  }
-  std::vector<float> out(levels, 0.0f);
-  for (int q = 1; q < levels - 1; ++q) {
-    out[q] = peak > 0 ? static_cast<float>(std::min(1.0, cert[q] / peak)) : 0.0f;
-  }
-  return out;
-}
-
-// Weighted pool-adjacent-violators: the least-squares non-decreasing fit of v with weights w.
-void MakeNonDecreasing(std::vector<double>* v, const std::vector<double>& w) {
-  std::vector<double> value, weight;
-  std::vector<int> length;
-  for (size_t p = 0; p < v->size(); ++p) {
-    value.push_back((*v)[p]);
-    weight.push_back(std::max(w[p], 1e-12));
-    length.push_back(1);
-    while (value.size() > 1 && value[value.size() - 2] > value.back()) {
-      const double wt = weight[weight.size() - 2] + weight.back();
-      const double merged =
-          (value[value.size() - 2] * weight[weight.size() - 2] + value.back() * weight.back()) / wt;
-      const int len = length[length.size() - 2] + length.back();
-      value.pop_back();
-      weight.pop_back();
-      length.pop_back();
-      value.back() = merged;
-      weight.back() = wt;
-      length.back() = len;
-    }
-  }
-  size_t p = 0;
-  for (size_t b = 0; b < value.size(); ++b) {
-    for (int k = 0; k < length[b]; ++k) (*v)[p++] = value[b];
-  }
-}
-
 // The pairs of samples that say where one channel clips: a sample at or near the top code in
 // exposure i and the same pixel's next darker well-exposed sample (code zj in exposure j),
 // whose light predicts the first: x_i = f^-1(zj) k_i / k_j. Collected once per set and channel
@@ -368,6 +315,59 @@ bool MeasureClipLogLevel(const ClipPairs& pairs, const std::vector<double>& g, d
 }
 
 }  // namespace
+
+// Mann & Picard's certainty dp / d(ln f^-1) over +-h codes, scaled to peak 1 (95th percentile),
+// 0 at the clipped end codes: the same rule as FinishResponse.
+std::vector<float> LogSlopeCertainty(const std::vector<double>& f) {
+  const int levels = static_cast<int>(f.size());
+  const int h = std::max(2, levels / 32);
+  std::vector<double> cert(levels, 0.0), positive;
+  for (int q = 1; q < levels - 1; ++q) {
+    const int a = std::max(1, q - h), b = std::min(levels - 2, q + h);
+    if (b > a && f[a] > 0 && f[b] > f[a]) {
+      cert[q] = (b - a) / std::log(f[b] / f[a]);
+      positive.push_back(cert[q]);
+    }
+  }
+  double peak = 0;
+  if (!positive.empty()) {
+    const size_t k = positive.size() * 95 / 100;
+    std::nth_element(positive.begin(), positive.begin() + k, positive.end());
+    peak = positive[k];
+  }
+  std::vector<float> out(levels, 0.0f);
+  for (int q = 1; q < levels - 1; ++q) {
+    out[q] = peak > 0 ? static_cast<float>(std::min(1.0, cert[q] / peak)) : 0.0f;
+  }
+  return out;
+}
+
+// Weighted pool-adjacent-violators: the least-squares non-decreasing fit of v with weights w.
+void MakeNonDecreasing(std::vector<double>* v, const std::vector<double>& w) {
+  std::vector<double> value, weight;
+  std::vector<int> length;
+  for (size_t p = 0; p < v->size(); ++p) {
+    value.push_back((*v)[p]);
+    weight.push_back(std::max(w[p], 1e-12));
+    length.push_back(1);
+    while (value.size() > 1 && value[value.size() - 2] > value.back()) {
+      const double wt = weight[weight.size() - 2] + weight.back();
+      const double merged =
+          (value[value.size() - 2] * weight[weight.size() - 2] + value.back() * weight.back()) / wt;
+      const int len = length[length.size() - 2] + length.back();
+      value.pop_back();
+      weight.pop_back();
+      length.pop_back();
+      value.back() = merged;
+      weight.back() = wt;
+      length.back() = len;
+    }
+  }
+  size_t p = 0;
+  for (size_t b = 0; b < value.size(); ++b) {
+    for (int k = 0; k < length[b]; ++k) (*v)[p++] = value[b];
+  }
+}
 
 ResponseNoise FitNoise(const WyckoffSet& set, const Response& response, int max_pixels);
 
@@ -658,7 +658,7 @@ ResponseEstimate EstimateResponseNoiseWls(const WyckoffSet& set, const NoiseWlsO
   estimate.raw_inverse = response.inverse;
   for (int c = 0; c < channels; ++c) {
     std::vector<double> f(response.inverse[c].begin(), response.inverse[c].end());
-    response.certainty[c] = CertaintyOf(f);
+    response.certainty[c] = LogSlopeCertainty(f);
   }
   response.noise = noise;
   response.normalisation = "full well: f^-1 = 1 at the top code in every channel";
