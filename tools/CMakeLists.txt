@@ -1,8 +1,8 @@
 # Thin executables: parse options, call the library, write outputs.
-add_library(hdr3d_tool STATIC common/tool.cc)
+add_library(hdr3d_tool STATIC common/tool.cc common/cli.cc)
 target_include_directories(hdr3d_tool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(hdr3d_tool PRIVATE ${HDR3D_WARNINGS})
-target_link_libraries(hdr3d_tool PUBLIC hdr3d CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(hdr3d_tool PUBLIC hdr3d nlohmann_json::nlohmann_json PRIVATE CLI11::CLI11)
 
 function(hdr3d_add_tool name)
   add_executable(${name} ${name}.cc)

@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   double z_min = 0, z_max = 1e30;
   ColourOptions colour_options;
   bool ascii = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig): sensor models and poses")->required();
   app.add_option("--camera", camera, "Rig camera whose depth map this is (default: the first)");
   app.add_option("--depth", depth_path,
@@ -76,22 +76,22 @@ int main(int argc, char** argv) {
                  "cameras' depth buffers (e.g. the other camera's cloud)");
   app.add_option("--z-min-m", z_min, "Keep points with Z above this, metres (eq. 4)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--z-max-m", z_max, "Keep points with Z below this, metres (eq. 4)")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--occlusion-rel", colour_options.occlusion_rel,
                  "Occluded when the point lies more than occlusion-rel * Z + occlusion-m behind "
                  "the colour camera's depth buffer")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--occlusion-m", colour_options.occlusion_m, "See --occlusion-rel, metres")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--splat-px", colour_options.splat_px,
                  "Depth-buffer splat: each point covers (splat+1)^2 colour pixels; raise when the "
                  "colour sensor has more pixels per angle than the depth sensor")
       ->capture_default_str()
-      ->check(CLI::Range(1, 8));
+      ->check(cli::Range(1, 8));
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
   app.add_option("-o,--out", out, "Output PLY (hdr3d 7-D points, docs/formats.md)")->required();
 

@@ -302,7 +302,7 @@ int main(int argc, char** argv) {
   calib::SolveOptions solve;
   calib::DetectOptions detect;
   bool compare_pairwise = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   auto* capture_opt =
       app.add_option("--capture", capture,
                      "Capture folder (docs/capture-layout.md): rig.yaml (camera names and image "
@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--square-m", square_m, "Board square size in metres (e.g. 0.025 for 25 mm)")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_flag("--fix-aspect", solve.intrinsics.fix_aspect,
                "Hold fy / fx fixed (at 1 for the Zhang start: square pixels)");
   app.add_flag("--fix-k3", solve.intrinsics.fix_k3, "Hold k3 at 0 (radial k1, k2 only)");
@@ -340,34 +340,34 @@ int main(int argc, char** argv) {
                  "and board pose with a robust loss, and one-sigma uncertainties; pairwise: Zhang "
                  "per sensor, cv::stereoCalibrate per pair (fixed intrinsics), chained to the "
                  "reference")
-      ->check(CLI::IsMember({"joint", "pairwise"}))
+      ->check(cli::IsMember({"joint", "pairwise"}))
       ->capture_default_str();
   app.add_option("--robust-loss", loss_name,
                  "Robust loss on each corner's error in the joint refinement: huber, cauchy, none")
-      ->check(CLI::IsMember({"huber", "cauchy", "none"}))
+      ->check(cli::IsMember({"huber", "cauchy", "none"}))
       ->capture_default_str();
   app.add_option("--robust-loss-px", solve.loss_scale_px,
                  "Scale of the robust loss, pixels: errors below it count quadratically")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--outlier-factor", solve.outlier_factor,
                  "Report a view as an outlier when its RMS exceeds this times the median view RMS "
                  "(and --outlier-min-px)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--outlier-min-px", solve.outlier_min_px, "... and this many pixels")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--subpix-window-px", detect.subpix_half_window_px,
                  "Half size n of the cornerSubPix window (2n+1 px); 0 = 0.4 x the corner spacing, "
                  "2..11")
       ->capture_default_str()
-      ->check(CLI::Range(0, 50));
+      ->check(cli::Range(0, 50));
   app.add_option("--ir-max-code", detect.max_code,
                  "Code that maps to white when detecting in 16-bit images (1023 for 10-bit IR); 0 "
                  "= each image's largest code")
       ->capture_default_str()
-      ->check(CLI::Range(0, 65535));
+      ->check(cli::Range(0, 65535));
   app.add_flag("--compare-pairwise", compare_pairwise,
                "Also run the pairwise method and put its results in the report (results.pairwise)");
   app.add_option("--residuals-png", residuals_png,

@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
   int64_t frames = 0;
   double nominal_ms = 16, duration_s = 0, pair_tolerance_ms = 0, slow_disk_ms = 0;
   double min_free_mb = 64;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_flag("--list", list,
                "Print every device (URI, name, serial, sensors, modes, camera controls) and exit");
   app.add_option("-o,--out", out,
@@ -156,17 +156,17 @@ int main(int argc, char** argv) {
                  "(default 100)");
   app.add_option("--hold", hold, "Frames each sequence entry is held")
       ->capture_default_str()
-      ->check(CLI::Range(1, 10000));
+      ->check(cli::Range(1, 10000));
   app.add_option("--settle-frames", settle,
                  "Frames discarded after each exposure change (devices that apply settings "
                  "late and cannot report per-frame exposure)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 100));
+      ->check(cli::Range(0, 100));
   app.add_option("--nominal-exposure-ms", nominal_ms,
                  "Exposure time of k = 1 at unity gain: k = exposure_ms / nominal x gain / 100 x "
                  "ND transmission")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--nd-transmission", nd_text,
                  "ND filter transmission per device, comma-separated (1 = none); included in k")
       ->capture_default_str();
@@ -177,10 +177,10 @@ int main(int argc, char** argv) {
   app.add_option("--frames", frames,
                  "Sequence steps (frames) to record per device; 0 = until Ctrl-C / SIGTERM")
       ->capture_default_str()
-      ->check(CLI::Range(int64_t{0}, int64_t{100000000}));
+      ->check(cli::Range(int64_t{0}, int64_t{100000000}));
   app.add_option("--duration-s", duration_s, "Stop after this many seconds (0 = no limit)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--oni", oni,
                  "Also record an .oni file (lossless, every frame of every stream) and its "
                  "side-car FILE.oni.yaml; with several devices FILE gets -<camera> before .oni");
@@ -199,25 +199,25 @@ int main(int argc, char** argv) {
   app.add_option("--queue", queue,
                  "Frame sets waiting for the disk before new ones are dropped (counted)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 100000));
+      ->check(cli::Range(1, 100000));
   app.add_option("--writers", writers, "Writer threads (PNG encoding)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 64));
+      ->check(cli::Range(1, 64));
   app.add_option("--min-free-mb", min_free_mb,
                  "Stop cleanly when the output's file system has less free space (MiB)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--pair-tolerance-ms", pair_tolerance_ms,
                  "Largest timestamp difference paired across a device's streams (default: half "
                  "the master's frame period)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--max-settle-frames", max_settle,
                  "Fail when a device shows no requested exposure for this many frames in a row")
       ->capture_default_str()
-      ->check(CLI::Range(1, 100000));
+      ->check(cli::Range(1, 100000));
   app.add_option("--simulate-slow-disk-ms", slow_disk_ms,
                  "Testing: sleep this long before writing each frame set (a slow disk)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
 
   return t.Run(argc, argv, [&] {
     InstallSignalHandlers();

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <opencv2/core.hpp>
 #include <sstream>
 
@@ -26,12 +27,12 @@ int main(int argc, char** argv) {
   int bins = 0, min_count = 20;
   double tolerance_m = 0.0, relative_tolerance = 0.03;
   bool keep_saturated = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("image1", image1, "First image (colour/grey 8- or 16-bit, or depth EXR)")
       ->required();
   app.add_option("image2", image2, "Second image, same size and type")->required();
   app.add_option("--kind", kind, "image or depth")
-      ->check(CLI::IsMember({"image", "depth"}))
+      ->check(cli::IsMember({"image", "depth"}))
       ->capture_default_str();
   app.add_option("--response", response_path,
                  "image: response YAML; reports the exposure ratio k2/k1 (median of "
@@ -40,7 +41,7 @@ int main(int argc, char** argv) {
   app.add_flag("--keep-saturated", keep_saturated,
                "image: count pixels at the top code too (default: excluded)");
   app.add_option("--bins", bins, "Bins per axis (default 1024 for 16-bit images, 256 otherwise)")
-      ->check(CLI::Range(2, 8192));
+      ->check(cli::Range(2, 8192));
   app.add_option("--min-count", min_count, "Pixels a bin needs for a ridge value")
       ->capture_default_str();
   app.add_option("--tolerance-m", tolerance_m, "depth: |d1 - d2| allowed, metres (plus relative)")

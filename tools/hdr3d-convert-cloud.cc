@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
                "metres, light, exposure, certainty, camera id and an 8-bit display colour.");
   std::string in, out;
   bool ascii = false, recolour = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("input", in, "Input cloud (.ply or .pcd)")->required();
   app.add_option("-o,--out", out, "Output PLY")->required();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");

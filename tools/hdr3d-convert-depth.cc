@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
                "channel Z in metres (0 = no depth) and the certainty of each depth.");
   std::vector<std::string> args;
   std::string format_name = "png16", model_path, preset, out, out_dir;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("inputs", args, "Depth images, folders of them, glob patterns or @list.txt")
       ->required();
   app.add_option("--format", format_name,
@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
                  "eq. 7), mm (1000 codes/m, 0.3-10 m, inverse-variance certainty, sigma 1.5 mm at "
                  "1 m), tum (as mm but 5000 codes/m). Default: kinect for the kinect formats, mm "
                  "otherwise")
-      ->check(CLI::IsMember({"kinect", "mm", "tum"}))
+      ->check(cli::IsMember({"kinect", "mm", "tum"}))
       ->excludes(model_opt);
   auto* out_opt = app.add_option("-o,--out", out, "Output EXR (only with exactly one input)");
   app.add_option("--out-dir", out_dir, "Output folder: one <input stem>.exr per input")

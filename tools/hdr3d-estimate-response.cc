@@ -62,9 +62,9 @@ int main(int argc, char** argv) {
   int refine_rounds = 0, samples = 70, samples_per_code = NoiseWlsOptions().samples_per_code;
   double lambda = 10, smoothness = NoiseWlsOptions().smoothness,
          tolerance = NoiseWlsOptions().tolerance;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("--kind", kind, "colour or distance")
-      ->check(CLI::IsMember({"colour", "distance"}))
+      ->check(cli::IsMember({"colour", "distance"}))
       ->capture_default_str();
   app.add_option("images", images, "colour: the images of the Wyckoff set (globs, folders, @list)");
   app.add_option("--capture", capture,
@@ -86,27 +86,27 @@ int main(int argc, char** argv) {
                  "and few-exposure sets: docs/tools.md), robertson (OpenCV's CalibrateRobertson "
                  "generalised to 16 bits; fails on glare scenes) or debevec (OpenCV's "
                  "CalibrateDebevec: --samples pixels on a grid)")
-      ->check(CLI::IsMember({"noise-wls", "robertson", "debevec"}))
+      ->check(cli::IsMember({"noise-wls", "robertson", "debevec"}))
       ->capture_default_str();
   app.add_option("--samples-per-code", samples_per_code,
                  "colour, noise-wls: pixels showing each code (in any image) at most")
       ->capture_default_str()
-      ->check(CLI::Range(1, 10000));
+      ->check(cli::Range(1, 10000));
   app.add_option("--smoothness", smoothness,
                  "colour, noise-wls: weight of the second-difference term, relative to the data "
                  "weight per code")
       ->capture_default_str()
-      ->check(CLI::Range(1e-6, 1e9));
+      ->check(cli::Range(1e-6, 1e9));
   app.add_option("--tolerance", tolerance,
                  "colour, noise-wls: converged when no well-observed code's ln f^-1 moves more "
                  "than this between rounds")
       ->capture_default_str()
-      ->check(CLI::Range(1e-9, 1.0));
+      ->check(cli::Range(1e-9, 1.0));
   app.add_option("--white-balance", white_balance,
                  "colour: none; grey-world (the mean light of the Wyckoff set's merge is grey); "
                  "grey-patch (the mean light of --grey-patch is grey). The gains are multiplied "
                  "into f^-1 and recorded in the file")
-      ->check(CLI::IsMember({"none", "grey-world", "grey-patch"}))
+      ->check(cli::IsMember({"none", "grey-world", "grey-patch"}))
       ->capture_default_str();
   app.add_option("--grey-patch", grey_patch,
                  "colour, --white-balance grey-patch: X,Y,W,H of a grey surface, pixels");
@@ -114,21 +114,21 @@ int main(int argc, char** argv) {
                  "colour, robertson: treat the exposures as approximate and refine them over N "
                  "rounds (the ratio of the longest to the shortest is kept: images alone fix "
                  "exposures only up to one exponent)")
-      ->check(CLI::Range(0, 100));
+      ->check(cli::Range(0, 100));
   app.add_option("--samples", samples, "colour, debevec: pixels sampled on a grid")
       ->capture_default_str()
-      ->check(CLI::Range(2, 1000000));
+      ->check(cli::Range(2, 1000000));
   app.add_option("--lambda", lambda, "colour, debevec: smoothness weight")->capture_default_str();
   app.add_option("--bits", bits, "colour: code range of 16-bit images holding fewer bits (10, 12)")
-      ->check(CLI::Range(1, 16));
+      ->check(cli::Range(1, 16));
   app.add_option("--sample-stride", stride,
                  "colour: use every n-th row and column (1 = every pixel; 2 is 4x faster)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 64));
+      ->check(cli::Range(1, 64));
   app.add_option("--max-iterations", iterations,
                  "colour: iterations at most (robertson; noise-wls: reweighting rounds, default "
                  "8)")
-      ->check(CLI::Range(1, 10000));
+      ->check(cli::Range(1, 10000));
   app.add_option("--threshold", threshold,
                  "colour: stop a channel when the sum over all codes of |change| of f^-1 "
                  "(normalised to 1 at the middle code) falls below this, as OpenCV does")
@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--raw", raw, "distance: raw depth images (16-bit PNG of codes)");
   app.add_option("--truth", truth, "distance: true depth EXR per raw image (Z in metres)");
   app.add_option("--encoding", encoding, "distance: disparity or metric")
-      ->check(CLI::IsMember({"disparity", "metric"}))
+      ->check(cli::IsMember({"disparity", "metric"}))
       ->capture_default_str();
   app.add_option("--invalid-code", invalid_code,
                  "distance: the raw code meaning no depth (default 2047 disparity, 0 metric)");

@@ -53,14 +53,14 @@ int main(int argc, char** argv) {
   bool dedupe = false, certainty_from_model = false;
   int max_candidates = -1;
   bool ascii = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("inputs", args, "PLY clouds (files, folders, globs or @list.txt), base first")
       ->required();
   app.add_option("-o,--out", out, "Output PLY")->required();
   app.add_option("--method", method,
                  "fuse: the order-free fusion along each point's ray (above); paper: eq. 10-11 "
                  "into the first cloud")
-      ->check(CLI::IsMember({"fuse", "paper"}))
+      ->check(cli::IsMember({"fuse", "paper"}))
       ->capture_default_str();
   app.add_option("--origin", origin_text,
                  "fuse without --rig: X,Y,Z of each input's sensor in the common frame, metres, "
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-move-sigmas", f.max_move_sigmas,
                  "fuse: a point moves along its ray by at most this many of its own sigma")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_flag("--dedupe", dedupe,
                "fuse: drop a point when a kept partner of higher priority (smaller sigma) lies "
                "within half its footprint of its ray and within the gate along it (it covers the "
@@ -76,12 +76,12 @@ int main(int argc, char** argv) {
   app.add_option("--flying", flying,
                  "fuse, with --rig: mixed pixels at depth edges are down-weighted (certainty x "
                  "1e-3, pulled to the surface by their partners), dropped, or kept as they are")
-      ->check(CLI::IsMember({"downweight", "drop", "keep"}))
+      ->check(cli::IsMember({"downweight", "drop", "keep"}))
       ->capture_default_str();
   app.add_option("--flying-jump-sigmas", f.flying_jump_sigmas,
                  "fuse: a mixed pixel lies this many sigma from both its neighbours")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_flag("--certainty-from-depth-model", certainty_from_model,
                "Recompute every point's position certainty from --depth-model at its range from "
                "its sensor (for clouds from other tools). Done anyway, with a note, for an input "
@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   app.add_option("--association", association,
                  "kdtree: any geometry; projective: candidates in the 3x3 pixels around the "
                  "point's projection into each base camera's depth sensor (needs --rig)")
-      ->check(CLI::IsMember({"kdtree", "projective"}))
+      ->check(cli::IsMember({"kdtree", "projective"}))
       ->capture_default_str();
   app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig), needed for --association projective");
   app.add_option("--depth-model", model_path,
@@ -99,37 +99,37 @@ int main(int argc, char** argv) {
                  "Disparity noise incl. quantisation, codes RMS: e(Z) = this / certainty (paper "
                  "certainty); inverse-variance certainties give e = 1/sqrt(c)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--gate-sigmas", o.gate_sigmas,
                  "Gate: |Xa - Xb| <= gate * (e_a + e_b) + 2 * spacing * range")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--sample-spacing-rad", o.sample_spacing_rad,
                  "Angular pixel spacing of the depth sensors, radians (1/fx)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--max-radius-m", o.max_radius_m, "Never match beyond this distance, metres")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--max-candidates", max_candidates,
                  "Nearest candidates examined per point (default 16 for fuse, 4 for the paper's "
                  "k-d tree)")
-      ->check(CLI::Range(1, 64));
+      ->check(cli::Range(1, 64));
   app.add_option("--projective-window-px", o.projective_window_px,
                  "Projective association: candidates in the (2r+1)^2 depth pixels around the "
                  "point's projection (0: only the pixel it falls in)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 3));
+      ->check(cli::Range(0, 3));
   app.add_option("--s-d-m", o.s_d_m, "Eq. 11 s_d, metres: w = s_d / (e_a + e_b)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--s-c", o.s_c, "Eq. 11 s_c: weight of the light term (0: geometry only)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   app.add_option("--light-scale-m", o.light_scale_m,
                  "Metres that a 100% light difference counts as in the score")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(cli::NonNegativeNumber);
   bool refine_icp = false;
   MultiviewOptions multiview;
   IcpOptions& icp = multiview.icp;

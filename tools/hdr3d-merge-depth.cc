@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   double consistency = 3.0, disparity_sigma = 0.5;
   int group = 0, temporal = 0, fill_radius = 0;
   bool temporal_hold = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("inputs", args, "Depth maps (EXR or raw PNG/PGM), folders, globs or @list.txt")
       ->required();
   app.add_option("--depth-model", model_path,
@@ -53,30 +53,30 @@ int main(int argc, char** argv) {
   app.add_option("--rule", rule,
                  "certainty: eq. 8 with the surface guard; first-valid: the first input with "
                  "depth wins (librealsense's rule, for comparison)")
-      ->check(CLI::IsMember({"certainty", "first-valid"}))
+      ->check(cli::IsMember({"certainty", "first-valid"}))
       ->capture_default_str();
   app.add_option("--consistency-sigmas", consistency,
                  "Surface guard: join estimates within this many combined standard deviations of "
                  "the most certain one (also the agreement test of --temporal and --fill-holes)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--disparity-sigma-codes", disparity_sigma,
                  "Disparity noise per estimate, codes (sigma_r = this * |alpha| * r^2); metric "
                  "models use their sigma_at_1m_m")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--group", group,
                  "Sequence mode: every M consecutive inputs (the exposures of one time step, in "
                  "time order) are merged into one map, written to --out-dir; M = 1 takes each "
                  "input alone. 0: all inputs are one merge (-o)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 255));
+      ->check(cli::Range(0, 255));
   app.add_option("--temporal", temporal,
                  "Temporal filter over the sequence of merged maps (static or slow scenes): per "
                  "pixel the certainty-weighted mean of the last N maps that agree with the newest "
                  "(within --consistency-sigmas), reset where the scene changed; 0 = off")
       ->capture_default_str()
-      ->check(CLI::Range(0, 255));
+      ->check(cli::Range(0, 255));
   app.add_flag("--temporal-hold", temporal_hold,
                "With --temporal: a pixel without depth in the newest map keeps the most recent "
                "surface seen there within the window (default: it stays a hole)");
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
                  "(never across a depth edge); filled pixels get count 0 and half the smallest "
                  "neighbour certainty; 0 = off")
       ->capture_default_str()
-      ->check(CLI::Range(0, 32));
+      ->check(cli::Range(0, 32));
   app.add_option("-o,--out", out, "Output depth EXR (Z, certainty, count)");
   app.add_option(
       "--out-dir", out_dir,

@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   std::string exposures_text, exposure_file, response_path, out, tonemap_path, op_name = "reinhard",
                                                                                weighting = "noise";
   double key = 0.18, gamma = 2.2, saturation = 1.0, clip_sigmas = 3;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
   app.add_option("--frames", frames,
                  "Instead of images: frame YAML files of one camera (capture layout); their "
@@ -47,13 +47,13 @@ int main(int argc, char** argv) {
                  "certainty: the response's certainty table times k^2 (hdr3d before 2026-12); "
                  "hat: Debevec & Malik's hat on the code, a weighted mean of ln q (OpenCV's "
                  "MergeDebevec)")
-      ->check(CLI::IsMember({"noise", "certainty", "hat"}))
+      ->check(cli::IsMember({"noise", "certainty", "hat"}))
       ->capture_default_str();
   app.add_option("--clip-sigmas", clip_sigmas,
                  "noise weighting: a code whose noise band (this many standard deviations) "
                  "reaches the clip level counts as clipped")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(cli::Range(0.0, 10.0));
   app.add_option("-o,--out", out, "Output radiance EXR")->required();
   app.add_option("--tonemap", tonemap_path,
                  "Also write a tonemapped 8-bit PNG (as hdr3d-tonemap: by default Reinhard's "
@@ -61,17 +61,17 @@ int main(int argc, char** argv) {
   app.add_option("--operator", op_name,
                  "Tonemap operator, as hdr3d-tonemap: reinhard, linear, log, drago, mantiuk, "
                  "reinhard-devlin")
-      ->check(CLI::IsMember({"reinhard", "linear", "log", "drago", "mantiuk", "reinhard-devlin"}))
+      ->check(cli::IsMember({"reinhard", "linear", "log", "drago", "mantiuk", "reinhard-devlin"}))
       ->capture_default_str();
   app.add_option("--key", key, "Tonemap (reinhard, linear): the log-average luminance maps to this")
       ->capture_default_str()
-      ->check(CLI::Range(0.001, 1.0));
+      ->check(cli::Range(0.001, 1.0));
   app.add_option("--gamma", gamma, "Tonemap (drago, mantiuk, reinhard-devlin): display gamma")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 10.0));
+      ->check(cli::Range(0.1, 10.0));
   app.add_option("--saturation", saturation, "Tonemap (drago, mantiuk): colour saturation")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(cli::Range(0.0, 10.0));
   return t.Run(argc, argv, [&] {
     // OpenCV's tonemap operators log a one-time MatExpr notice; keep the tool quiet on success.
     if (!t.verbose()) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);

@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   std::vector<double> offset_m, rotate_deg;
   RenderOptions options;
   double key = 0.18;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
       ->required();
   app.add_option("--camera", camera_path,
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
                  "Instead of --camera: the view of this rig camera's sensor (needs --rig), moved "
                  "by --offset-m and --rotate-deg");
   app.add_option("--sensor", sensor_name, "With --from-camera: colour or depth")
-      ->check(CLI::IsMember({"colour", "color", "depth"}))
+      ->check(cli::IsMember({"colour", "color", "depth"}))
       ->capture_default_str();
   app.add_option("--offset-m", offset_m,
                  "With --from-camera: x,y,z translation of the virtual camera in the sensor's "
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
                  "pixel, 0 = hole");
   app.add_option("--key", key, "Tonemap: the log-average luminance maps to this")
       ->capture_default_str()
-      ->check(CLI::Range(0.001, 1.0));
+      ->check(cli::Range(0.001, 1.0));
   app.add_option("--splat-scale", options.splat_scale,
                  "Splat side in units of the point's projected footprint")
       ->capture_default_str();

@@ -95,10 +95,10 @@ int main(int argc, char** argv) {
                "completeness, precision). Prints one line per metric; --report has them all.");
   std::string kind, estimate, truth;
   double threshold_m = 0.01, outlier_m = 0.05;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("--kind", kind, "What is scored: depth, radiance, rig, response or cloud")
       ->required()
-      ->check(CLI::IsMember({"depth", "radiance", "rig", "response", "cloud"}));
+      ->check(cli::IsMember({"depth", "radiance", "rig", "response", "cloud"}));
   app.add_option("--estimate", estimate, "The estimate (EXR, YAML or PLY, as --kind says)")
       ->required();
   app.add_option("--truth", truth, "The ground truth, of the same kind")->required();

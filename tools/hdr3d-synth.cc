@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
   double square_m = 0.04, fps = 30, ir_lamp = 0.35;
   uint64_t seed = 1;
   bool no_gt = false, write_ir = false;
-  CLI::App& app = t.app();
+  cli::App& app = t.app();
   app.add_option("--scene", scene_path,
                  "Scene YAML (hdr3d-scene). Optional for --mode checkerboard (default: a grey "
                  "wall 3 m away)");
@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
                  "camera j with ND transmission --nd-transmission[j]; wyckoff: one camera, one "
                  "frame per exposure; checkerboard: --views board poses seen by every sensor "
                  "(colour + IR under an IR lamp, projector off)")
-      ->check(CLI::IsMember({"sequence", "nd-pair", "wyckoff", "checkerboard"}))
+      ->check(cli::IsMember({"sequence", "nd-pair", "wyckoff", "checkerboard"}))
       ->capture_default_str();
   app.add_option("--exposures", exposures_text,
                  "Comma-separated exposures k (relative; time x gain), cycled over frames; they "
@@ -145,30 +145,30 @@ int main(int argc, char** argv) {
                  "Frames to capture (sequence: default 2 x the number of exposures; nd-pair: "
                  "default 1; wyckoff: always one per exposure). Frames of a static scene differ "
                  "in their noise only (a time series)")
-      ->check(CLI::Range(0, 100000));
+      ->check(cli::Range(0, 100000));
   app.add_option("--camera", camera, "Rig camera index for sequence and wyckoff modes")
       ->capture_default_str()
-      ->check(CLI::Range(0, 63));
+      ->check(cli::Range(0, 63));
   app.add_option("--views", views, "Board poses (checkerboard mode)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 1000));
+      ->check(cli::Range(1, 1000));
   app.add_option("--board", board_text, "Board inner corners COLSxROWS (checkerboard mode)")
       ->capture_default_str();
   app.add_option("--square-m", square_m, "Board square size in metres (checkerboard mode)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--ir-lamp", ir_lamp,
                  "IR lamp irradiance for checkerboard views, fraction of IR full scale")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--supersampling", supersampling,
                  "n x n samples per pixel for radiance and IR (anti-aliasing; checkerboard mode "
                  "uses at least 4)")
       ->capture_default_str()
-      ->check(CLI::Range(1, 16));
+      ->check(cli::Range(1, 16));
   app.add_option("--fps", fps, "Frame rate for timestamps, frames per second")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(cli::PositiveNumber);
   app.add_option("--seed", seed, "Noise and board-pose seed: the same seed gives identical files")
       ->capture_default_str();
   app.add_flag("--ir", write_ir, "Also write the IR image of every frame");

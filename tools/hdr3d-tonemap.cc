@@ -26,20 +26,20 @@ int main(int argc, char** argv) {
                   "reinhard-devlin: OpenCV's TonemapDrago (bias 0.85), TonemapMantiuk (scale "
                   "0.7), TonemapReinhard (intensity 0, light adaptation 1, colour adaptation 0), "
                   "with --gamma")
-      ->check(CLI::IsMember({"reinhard", "linear", "log", "drago", "mantiuk", "reinhard-devlin"}))
+      ->check(cli::IsMember({"reinhard", "linear", "log", "drago", "mantiuk", "reinhard-devlin"}))
       ->capture_default_str();
   t.app()
       .add_option("--key", key, "reinhard, linear: the log-average luminance maps to this")
       ->capture_default_str()
-      ->check(CLI::Range(0.001, 1.0));
+      ->check(cli::Range(0.001, 1.0));
   t.app()
       .add_option("--gamma", gamma, "drago, mantiuk, reinhard-devlin: display gamma")
       ->capture_default_str()
-      ->check(CLI::Range(0.1, 10.0));
+      ->check(cli::Range(0.1, 10.0));
   t.app()
       .add_option("--saturation", saturation, "drago, mantiuk: colour saturation")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(cli::Range(0.0, 10.0));
   return t.Run(argc, argv, [&] {
     // OpenCV's operators log a one-time MatExpr notice; keep the tool quiet on success.
     if (!t.verbose()) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);

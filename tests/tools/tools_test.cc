@@ -43,6 +43,22 @@ TEST(Tools, HelpAndVersion) {
   }
 }
 
+// Positive and non-negative options refuse what CLI11's own checks let through (NaN) or
+// describe with DBL_MAX's 309 digits (a negative value), in a few words on one line.
+TEST(Tools, PositiveOptionsRefuseNonFiniteAndNegativeValues) {
+  test::ScratchDir dir;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"nan", "is not finite"},  {"inf", "is not finite"}, {"1e999", "is not finite"},
+      {"-1", "is not positive"}, {"0", "is not positive"}, {"abc", "is not a number"}};
+  for (const auto& [value, says] : cases) {
+    Result r = RunTool(dir, "hdr3d-synth --fps " + value + " -o " + dir / "out");
+    EXPECT_EQ(r.exit_code, 2) << value;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("--fps: Value " + value + " " + says), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << value;
+  }
+}
+
 TEST(ConvertDepth, ConvertsABatchAndWritesAReport) {
   test::ScratchDir dir;
   std::filesystem::create_directories(dir / "in");

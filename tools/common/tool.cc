@@ -23,12 +23,12 @@ Tool::Tool(std::string name, std::string description)
   app_.add_option("--threads", threads_,
                   "Worker threads for parallel stages; 0 = all cores. Results do not depend on it.")
       ->capture_default_str()
-      ->check(CLI::Range(0, 1024));
+      ->check(cli::Range(0, 1024));
   app_.add_flag("-q,--quiet", quiet_, "Print nothing but errors (no warnings, no progress)");
   app_.add_flag("-v,--verbose", verbose_, "Print what is being done and the elapsed time");
   app_.add_option("--report", report_path_,
                   "Write a JSON summary (inputs, parameters, results, timings in seconds) here");
-  app_.get_formatter()->column_width(34);
+  app_.column_width(34);
 }
 
 void Tool::Warn(const std::string& message) const {
@@ -50,12 +50,12 @@ void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> o
 void Tool::Time(const std::string& stage, double seconds) { report_["timings_s"][stage] = seconds; }
 
 int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
-  try {
-    app_.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app_.exit(e);  // --help, --version
-    std::cerr << name_ << ": usage error: " << e.what() << " (see " << name_ << " --help)\n";
-    return 2;
+  int exit_code = 0;
+  std::string usage_error;
+  if (!app_.Parse(argc, argv, &exit_code, &usage_error)) {
+    if (exit_code != 0)
+      std::cerr << name_ << ": usage error: " << usage_error << " (see " << name_ << " --help)\n";
+    return exit_code;
   }
   if (quiet_ && verbose_) {
     std::cerr << name_ << ": usage error: --quiet and --verbose exclude each other\n";

@@ -1,15 +1,16 @@
 #pragma once
 // The command-line conventions every hdr3d tool shares (docs/tools.md): --help, --version,
 // --threads, --quiet, --verbose, --report FILE.json, exit codes 0 / 1 (runtime) / 2 (usage or
-// bad input), one-line errors, progress on stderr. Only tools include this (CLI11 and
-// nlohmann/json are slow to compile; the library never sees them).
+// bad input), one-line errors, progress on stderr. Only tools include this (nlohmann/json is
+// slow to compile, CLI11 more so: only cli.cc includes it; the library never sees either).
 
-#include <CLI/CLI.hpp>
 #include <chrono>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+
+#include "common/cli.h"
 
 namespace hdr3d::tool {
 
@@ -17,7 +18,7 @@ class Tool {
  public:
   Tool(std::string name, std::string description);
 
-  CLI::App& app() { return app_; }
+  cli::App& app() { return app_; }
   const std::string& name() const { return name_; }
   bool quiet() const { return quiet_; }
   bool verbose() const { return verbose_; }
@@ -45,7 +46,7 @@ class Tool {
 
  private:
   std::string name_;
-  CLI::App app_;
+  cli::App app_;
   int threads_ = 0;
   bool quiet_ = false;
   bool verbose_ = false;
