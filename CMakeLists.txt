@@ -15,6 +15,10 @@ option(HDR3D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(HDR3D_WITH_PCL "Build the PCL-based PCD reader and the tools that need it" ON)
 option(HDR3D_BUILD_FUZZERS "Build the libFuzzer targets (clang only; fuzz/, docs/robustness.md)" OFF)
 
+# Executables record only the shared libraries they call: PCL's link interface names ~60 VTK and
+# Qt libraries none of our code uses, and loading them cost a quarter of each tool's start-up.
+add_link_options(LINKER:--as-needed)
+
 if(HDR3D_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

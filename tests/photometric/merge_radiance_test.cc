@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -381,10 +383,21 @@ TEST(MergeRadiance, MemorialAgreesWithDebevecsOwnRadianceMap) {
 
   // Self-consistency: each exposure's codes predicted from the merged light times its k through
   // the response, against the codes it shows (unclipped samples); no worse than OpenCV's
-  // MergeRobertson through OpenCV's own CalibrateRobertson response on the same images.
+  // MergeRobertson through OpenCV's own CalibrateRobertson response of these images, the table
+  // OpenCV's tests keep (opencv_ref/calibrate_robertson.csv; computing it here takes 19 s, and
+  // Robertson.MatchesOpenCvOnTheMemorialSetAndStaysMonotonic checks it against Debian's OpenCV).
   std::vector<float> times(set.exposures.begin(), set.exposures.end());
-  cv::Mat cv_response, cv_merged;
-  cv::createCalibrateRobertson()->process(set.images, cv_response, times);
+  cv::Mat cv_response(256, 1, CV_32FC3, cv::Scalar::all(0)), cv_merged;
+  {
+    std::ifstream csv(d + "opencv_ref/calibrate_robertson.csv");
+    std::string line;
+    int rows = 0;
+    for (; rows < 256 && std::getline(csv, line); ++rows) {
+      cv::Vec3f& v = cv_response.at<cv::Vec3f>(rows);
+      ASSERT_EQ(std::sscanf(line.c_str(), "%f; %f; %f", &v[0], &v[1], &v[2]), 3) << line;
+    }
+    ASSERT_EQ(rows, 256);
+  }
   cv::createMergeRobertson()->process(set.images, cv_merged, times, cv_response);
   std::vector<std::vector<float>> cv_inverse(3, std::vector<float>(256));  // B G R
   for (int c = 0; c < 3; ++c) {
