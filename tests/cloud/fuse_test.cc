@@ -14,6 +14,7 @@
 
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/fuse_clouds.h"
+#include "hdr3d/cloud/morton_kdtree.h"
 #include "hdr3d/cloud/multiview_registration.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/eval/score.h"
@@ -106,9 +107,15 @@ PointCloud7 Concat(const std::vector<const PointCloud7*>& clouds) {
 // leaks, pixels where the render shows a surface behind the true one by more than 10 cm and
 // more than 4 standard deviations of the depth noise there (far Kinect depth is that noisy on
 // its own).
+// A leak is "unexplained" when the true surface in front (the occluder) was measured there: an
+// input point lies within half a pixel's footprint of it, so its splat covers the pixel and only
+// the merge or the renderer can have lost it. Leaks behind surfaces no camera measured (the
+// bulb room's dark cloth box, IR albedo 0.05 at 3.9 m, and its bulb; the glare scene's edges,
+// where the measured occluder stops a pixel short) cannot be told from a clear view by any
+// method: the data hold nothing in front of the background point.
 struct ViewScore {
   double coverage = 0, median_error_m = 0, median_error_own_m = 0;
-  long long leaks = 0;
+  long long leaks = 0, unexplained_leaks = 0;
   cv::Mat1b covered;
 };
 double Median(std::vector<double> v) {
@@ -116,8 +123,10 @@ double Median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
 }
-ViewScore RenderInto(const PointCloud7& cloud, const NdScene& s, int c, const ViewScore* own) {
+ViewScore RenderInto(const PointCloud7& cloud, const NdScene& s, int c, const ViewScore* own,
+                     const MortonKdTree* inputs = nullptr) {
   const VirtualCamera camera = VirtualCameraFromRig(s.rig, c, RigSensor::kDepth, Pose());
+  const PixelRays rays = inputs ? PixelRays(s.truth_rig.cameras[c].depth) : PixelRays();
   const RenderResult r = RenderCloud(cloud, camera, &s.rig, RenderOptions());
   const DepthModel& model = s.scene.sensor.depth_model;
   const double sigma_codes = s.scene.sensor.disparity_noise + 0.29;  // noise and rounding
@@ -137,7 +146,22 @@ ViewScore RenderInto(const PointCloud7& cloud, const NdScene& s, int c, const Vi
       errors.push_back(std::abs(z - t));
       if (own != nullptr && own->covered(y, x)) errors_own.push_back(std::abs(z - t));
       const double sigma = sigma_codes * std::abs(model.alpha) * t * t;
-      if (z > t + std::max(0.1, 4 * sigma)) ++v.leaks;
+      if (z > t + std::max(0.1, 4 * sigma)) {
+        ++v.leaks;
+        if (inputs != nullptr) {
+          const size_t i = size_t(y) * rays.width() + x;
+          const Eigen::Vector3d occluder = s.truth_rig.cameras[c].ref_from_depth *
+                                           Eigen::Vector3d(t * rays.x()[i], t * rays.y()[i], t);
+          // Half a pixel's footprint on the occluder: a point nearer than that draws this
+          // pixel (every splat covers at least the pixel its centre falls in).
+          const float footprint = float(0.5 * t / s.truth_rig.cameras[c].depth.intrinsics().fx);
+          uint32_t index;
+          float d2;
+          v.unexplained_leaks +=
+              inputs->Nearest(float(occluder.x()), float(occluder.y()), float(occluder.z()),
+                              footprint * footprint, 1, &index, &d2) > 0;
+        }
+      }
     }
   }
   v.coverage = double(covered) / double(n);
@@ -186,21 +210,27 @@ TEST_P(FuseNdPair, IsNeverWorseThanTheUnionOrEachCameraAlone) {
               dedupe_stats.dropped_redundant, ScoreCloud(compact, s.true_points).completeness);
   EXPECT_LT(compact.size(), fused.size());
   EXPECT_GE(ScoreCloud(compact, s.true_points).completeness, su.completeness - 0.005);
+  MortonKdTree input_tree;
+  input_tree.Build(both);
   for (int c = 0; c < 2; ++c) {
     const ViewScore own = RenderInto(s.cloud[c], s, c, nullptr);
-    const ViewScore uni = RenderInto(both, s, c, &own);
-    const ViewScore fus = RenderInto(fused, s, c, &own);
+    const ViewScore uni = RenderInto(both, s, c, &own, &input_tree);
+    const ViewScore fus = RenderInto(fused, s, c, &own, &input_tree);
     std::printf(
         "  rendered into depth camera %d: coverage own %.4f union %.4f fused %.4f; median "
         "error own %.2f mm, on its pixels union %.2f fused %.2f mm, everywhere union %.2f fused "
-        "%.2f mm; leaks own %lld union %lld fused %lld\n",
+        "%.2f mm; leaks own %lld union %lld fused %lld, of which behind a measured surface "
+        "union %lld fused %lld\n",
         c, own.coverage, uni.coverage, fus.coverage, 1e3 * own.median_error_m,
         1e3 * uni.median_error_own_m, 1e3 * fus.median_error_own_m, 1e3 * uni.median_error_m,
-        1e3 * fus.median_error_m, own.leaks, uni.leaks, fus.leaks);
+        1e3 * fus.median_error_m, own.leaks, uni.leaks, fus.leaks, uni.unexplained_leaks,
+        fus.unexplained_leaks);
     EXPECT_GE(fus.coverage, own.coverage) << "camera " << c;
     EXPECT_GE(fus.coverage, uni.coverage - 0.005) << "camera " << c;
     EXPECT_LE(fus.median_error_own_m, own.median_error_m) << "camera " << c;
     EXPECT_LE(fus.leaks, uni.leaks) << "camera " << c;  // fusing adds no leak
+    EXPECT_EQ(own.leaks, 0) << "camera " << c;
+    EXPECT_EQ(fus.unexplained_leaks, 0) << "camera " << c;
     const ViewScore com = RenderInto(compact, s, c, &own);
     EXPECT_GE(com.coverage, own.coverage) << "camera " << c << ", --dedupe";
     EXPECT_GE(com.coverage, uni.coverage - 0.005) << "camera " << c << ", --dedupe";
