@@ -276,7 +276,11 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
     }
   }
   // Symmetric: i is j's partner too, unless j already has one from i's cloud.
-  std::vector<std::pair<uint32_t, uint32_t>> reverse;
+  struct Reverse {
+    uint32_t j, i, cloud;  // j gains i (of cloud `cloud`)
+    double m2;             // their Mahalanobis distance squared
+  };
+  std::vector<Reverse> reverse;
   for (size_t i = 0; i < n; ++i) {
     for (const uint32_t* pj = partners.begin(i); pj != partners.end(i); ++pj) {
       const uint32_t j = *pj;
@@ -284,31 +288,27 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
       for (const uint32_t* q = partners.begin(j); q != partners.end(j); ++q) {
         has = has || rays[*q].cloud == rays[i].cloud;
       }
-      if (!has) reverse.emplace_back(j, static_cast<uint32_t>(i));
+      if (!has) {
+        const Eigen::Vector3d d(all[i].x - double(all[j].x), all[i].y - double(all[j].y),
+                                all[i].z - double(all[j].z));
+        reverse.push_back(
+            {j, static_cast<uint32_t>(i), rays[i].cloud, Mahalanobis2(rays[j], rays[i], d)});
+      }
     }
   }
   // Several points of one cloud may choose the same j: keep the nearest of them (Mahalanobis),
   // ties by priority, so that j still has one partner per cloud.
-  std::sort(reverse.begin(), reverse.end(), [&](const auto& a, const auto& b) {
-    if (a.first != b.first) return a.first < b.first;
-    if (rays[a.second].cloud != rays[b.second].cloud) {
-      return rays[a.second].cloud < rays[b.second].cloud;
-    }
-    const Eigen::Vector3d xj(all[a.first].x, all[a.first].y, all[a.first].z);
-    auto m2 = [&](uint32_t q) {
-      return Mahalanobis2(rays[a.first], rays[q],
-                          Eigen::Vector3d(all[q].x, all[q].y, all[q].z) - xj);
-    };
-    const double ma = m2(a.second), mb = m2(b.second);
-    if (ma != mb) return ma < mb;
-    return Before(rays[a.second], all[a.second], rays[b.second], all[b.second]);
+  std::sort(reverse.begin(), reverse.end(), [&](const Reverse& a, const Reverse& b) {
+    if (a.j != b.j) return a.j < b.j;
+    if (a.cloud != b.cloud) return a.cloud < b.cloud;
+    if (a.m2 != b.m2) return a.m2 < b.m2;
+    return Before(rays[a.i], all[a.i], rays[b.i], all[b.i]);
   });
   for (size_t r = 0; r < reverse.size(); ++r) {
-    if (r > 0 && reverse[r].first == reverse[r - 1].first &&
-        rays[reverse[r].second].cloud == rays[reverse[r - 1].second].cloud) {
+    if (r > 0 && reverse[r].j == reverse[r - 1].j && reverse[r].cloud == reverse[r - 1].cloud) {
       continue;
     }
-    partners.Add(reverse[r].first, reverse[r].second);
+    partners.Add(reverse[r].j, reverse[r].i);
   }
 
   // Fusion along each point's own ray, from the input values only (order-free).
