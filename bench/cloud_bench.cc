@@ -5,6 +5,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core/utility.hpp>
+
 #include <algorithm>
 #include <random>
 
@@ -110,17 +112,21 @@ BENCHMARK(BM_PixelRaysVga)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The default merge (fuse_clouds.h): the order-free fusion of the two clouds with the rig (sensor
 // origins, mixed-pixel test), every point kept.
+// Arg: OpenCV worker threads (the partner search and the fusion run in parallel).
 void BM_FuseCloudsTwo(benchmark::State& state) {
   const Clouds& c = Shared();
   FuseCloudsOptions o;
   FuseCloudsStats stats;
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(static_cast<int>(state.range(0)));
   for (auto _ : state) {
     benchmark::DoNotOptimize(FuseClouds({&c.cloud[0], &c.cloud[1]}, o, &c.rig, {}, &stats));
   }
+  cv::setNumThreads(threads);
   state.counters["points_in"] = double(stats.points_in);
   state.counters["matched"] = double(stats.matched);
 }
-BENCHMARK(BM_FuseCloudsTwo)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FuseCloudsTwo)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // N-way: five clouds of about 250k points (the two cameras' clouds, and three more: camera 1's
 // cloud again and camera 0's twice, as other frames of a static rig would give them).
@@ -130,7 +136,10 @@ void BM_FuseCloudsFive(benchmark::State& state) {
   FuseCloudsStats stats;
   const std::vector<const PointCloud7*> five = {&c.cloud[0], &c.cloud[1], &c.cloud[0], &c.cloud[1],
                                                 &c.cloud[0]};
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
   for (auto _ : state) benchmark::DoNotOptimize(FuseClouds(five, o, &c.rig, {}, &stats));
+  cv::setNumThreads(threads);
   state.counters["points_in"] = double(stats.points_in);
 }
 BENCHMARK(BM_FuseCloudsFive)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);

@@ -9,8 +9,10 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/fuse_clouds.h"
@@ -287,6 +289,33 @@ TEST(FuseClouds, GivesTheSamePointsForEveryOrderOfTheInputs) {
     }
     EXPECT_LE(worst, 1e-6) << perm[0] << perm[1] << perm[2];
   } while (std::next_permutation(perm.begin(), perm.end()));
+}
+
+// The partner search and the fusion run on OpenCV's threads: the same bytes for 1 and 4 threads
+// (points, order and every field), with the more expensive options (mixed pixels, --dedupe).
+TEST(FuseClouds, GivesTheSameBytesForAnyThreadCount) {
+  const NdScene& s = Scene("bulb-room");
+  const std::vector<const PointCloud7*> in = {&s.cloud[0], &s.cloud[1]};
+  FuseCloudsOptions o = OptionsFor(s);
+  o.drop_redundant = true;
+  const int threads = cv::getNumThreads();
+  std::vector<PointCloud7> out;
+  for (int t : {1, 4}) {
+    cv::setNumThreads(t);
+    out.push_back(FuseClouds(in, o, &s.rig));
+  }
+  cv::setNumThreads(threads);
+  ASSERT_EQ(out[0].size(), out[1].size());
+  ASSERT_GT(out[0].size(), 100000u);
+  auto fields = [](const Point7& p) {
+    return std::make_tuple(p.x, p.y, p.z, p.light_r, p.light_g, p.light_b, p.exposure_k,
+                           p.certainty, p.light_certainty, p.camera_id, p.red, p.green, p.blue);
+  };
+  size_t differ = 0;
+  for (size_t i = 0; i < out[0].size(); ++i) {
+    differ += fields(out[0].points[i]) != fields(out[1].points[i]);
+  }
+  EXPECT_EQ(differ, 0u);
 }
 
 // ---- Redwood: five frames of a simulated Kinect with their poses ---------------------------

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <opencv2/core.hpp>
 
 #include "hdr3d/core/error.h"
@@ -114,23 +116,50 @@ TEST(MergeDepth, BulbRoomCoversTheUnionAndBeatsEachExposureWhereTheyOverlap) {
   }
   std::cout << "\n";
   EXPECT_LT(merged_err.rms, first_err.rms);
-  // Never a value between two surfaces: every merged depth lies within the noise of some input.
-  long long between = 0;
-  for (int y = 0; y < merged.depth_m.rows; ++y) {
-    for (int x = 0; x < merged.depth_m.cols; ++x) {
-      const float z = merged.depth_m(y, x);
-      if (z <= 0) continue;
-      float lo = 1e9f, hi = 0;
-      for (const DepthMap& m : maps) {
-        if (m.depth_m(y, x) > 0) {
-          lo = std::min(lo, m.depth_m(y, x));
-          hi = std::max(hi, m.depth_m(y, x));
+  // Never a value between two surfaces: every merged depth lies within the noise of some input
+  // (consistency_sigmas combined standard deviations of eq. 6), also where the inputs see two
+  // surfaces (they differ by more than that), where a mean would lie between them. ([min, max]
+  // of the inputs would not do: a mean of two surfaces lies inside it.) The exposures of one
+  // still camera rarely disagree (one pixel here), so the check also runs with the second
+  // exposure moved by 3 pixels, as a camera moving between exposures gives: every depth edge
+  // then has pixels that see two surfaces.
+  const MergeDepthOptions defaults;
+  const double s1 = defaults.disparity_sigma_codes * std::abs(model.alpha);
+  const double k2 = defaults.consistency_sigmas * defaults.consistency_sigmas;
+  auto sigma2 = [&](double z) { return (s1 * z * z) * (s1 * z * z); };
+  auto check = [&](const std::vector<DepthMap>& in, const DepthMap& out, const char* what) {
+    long long off_every_input = 0, two_surfaces = 0;
+    for (int y = 0; y < out.depth_m.rows; ++y) {
+      for (int x = 0; x < out.depth_m.cols; ++x) {
+        const double z = out.depth_m(y, x);
+        if (z <= 0) continue;
+        bool near_one = false;
+        double lo = 1e9, hi = 0;
+        for (const DepthMap& m : in) {
+          const double zi = m.depth_m(y, x);
+          if (!(zi > 0)) continue;
+          near_one = near_one || (z - zi) * (z - zi) <= k2 * (sigma2(zi) + sigma2(z));
+          lo = std::min(lo, zi);
+          hi = std::max(hi, zi);
         }
+        off_every_input += !near_one;
+        two_surfaces += hi > lo && (hi - lo) * (hi - lo) > k2 * (sigma2(lo) + sigma2(hi));
       }
-      between += z < lo - 1e-6f || z > hi + 1e-6f;
     }
+    std::cout << what << ": pixels whose inputs see two surfaces " << two_surfaces
+              << ", merged depths off every input " << off_every_input << "\n";
+    EXPECT_EQ(off_every_input, 0) << what;
+    return two_surfaces;
+  };
+  check(maps, merged, "still");
+  std::vector<DepthMap> moved = maps;
+  for (cv::Mat1f* plane : {&moved[1].depth_m, &moved[1].certainty}) {
+    cv::Mat1f shifted(plane->size(), 0.0f);
+    (*plane)(cv::Rect(0, 0, plane->cols - 3, plane->rows))
+        .copyTo(shifted(cv::Rect(3, 0, plane->cols - 3, plane->rows)));
+    *plane = shifted;
   }
-  EXPECT_EQ(between, 0);
+  EXPECT_GT(check(moved, MergeDepth(moved, model, {}), "second exposure moved 3 px"), 1000);
 }
 
 }  // namespace

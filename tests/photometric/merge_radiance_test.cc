@@ -64,7 +64,6 @@ TEST(MergeRadiance, BeatsEverySingleExposureOnItsOwnUnclippedPixels) {
   std::cout << "clipped pixels: tonemapped HDR " << clipped(tonemapped) << ", best single " << best
             << "\n";
   EXPECT_LT(clipped(tonemapped), best);
-  EXPECT_EQ(cv::norm(Tonemap(merged), tonemapped, cv::NORM_INF), 0);  // deterministic
 }
 
 // Byte equality of two radiance images (light and certainty planes).

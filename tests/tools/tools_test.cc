@@ -84,14 +84,16 @@ TEST(ConvertDepth, ConvertsABatchAndWritesAReport) {
   EXPECT_NE(report.find("\"timings_s\""), std::string::npos);
 }
 
-TEST(ConvertDepth, OutputIsByteIdenticalAcrossRunsAndThreadCounts) {
+// Two runs give the same bytes (no time stamp or uninitialised padding in the EXR). The
+// conversion is single-threaded, so --threads is not varied: that would test nothing.
+TEST(ConvertDepth, OutputIsByteIdenticalAcrossRuns) {
   test::ScratchDir dir;
   cv::Mat1w raw(120, 160);
   cv::randu(raw, 400, 1100);
   cv::imwrite(dir / "raw.pgm", raw);
-  for (const char* threads : {"1", "2"}) {
-    Result r = RunTool(dir, std::string("hdr3d-convert-depth --format kinect-pgm --threads ") +
-                                threads + " " + dir / "raw.pgm" + " -o " + dir / threads + ".exr");
+  for (const char* run : {"1", "2"}) {
+    Result r = RunTool(dir, std::string("hdr3d-convert-depth --format kinect-pgm ") + dir /
+                                "raw.pgm" + " -o " + dir / run + ".exr");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   EXPECT_EQ(test::ReadText(dir / "1.exr"), test::ReadText(dir / "2.exr"));

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
+#include <opencv2/core/utility.hpp>
 #include <string>
 #include <tuple>
 
@@ -220,61 +220,67 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
 
   const int k = o.max_candidates;
   constexpr int kPacket = MortonKdTree::kPacket;
-  std::vector<uint32_t> found_index(size_t(k) * kPacket);
-  std::vector<float> found_d2(size_t(k) * kPacket);
   // One partner per other cloud at most, and never more than the candidates examined.
   PartnerLists partners(
       n, std::max<size_t>(
              1, std::min<size_t>(std::min<size_t>(clouds.size() - (clouds.size() > 1), size_t(k)),
                                  255)));
   const size_t n_clouds = clouds.size();
-  std::vector<double> best_m2(n_clouds);
-  std::vector<int64_t> best_j(n_clouds);
   const double gate2 = o.gate_sigmas * o.gate_sigmas;
   std::vector<uint32_t> query_order;
   tree.Order(union_cloud, &query_order);
-  float qx[kPacket], qy[kPacket], qz[kPacket], qr2[kPacket];
-  int found[kPacket];
-  for (size_t q0 = 0; q0 < n; q0 += kPacket) {
-    const int pm = static_cast<int>(std::min<size_t>(kPacket, n - q0));
-    for (int q = 0; q < pm; ++q) {
-      const uint32_t i = query_order[q0 + q];
-      const Ray& ri = rays[i];
-      const double radius = std::min(
-          o.max_radius_m, 2 * o.gate_sigmas * std::max(ri.sigma_r, ri.sigma_t) + ri.footprint);
-      qx[q] = all[i].x;
-      qy[q] = all[i].y;
-      qz[q] = all[i].z;
-      qr2[q] = float(radius * radius);
-    }
-    tree.NearestPacket(qx, qy, qz, qr2, pm, k, found_index.data(), found_d2.data(), found);
-    for (int q = 0; q < pm; ++q) {
-      const uint32_t i = query_order[q0 + q];
-      const Ray& ri = rays[i];
-      const int m = found[q];
-      const uint32_t* candidates = found_index.data() + size_t(q) * k;
-      std::fill(best_m2.begin(), best_m2.end(), std::numeric_limits<double>::infinity());
-      std::fill(best_j.begin(), best_j.end(), -1);
-      const Eigen::Vector3d xi(all[i].x, all[i].y, all[i].z);
-      for (int c = 0; c < m; ++c) {
-        const uint32_t j = candidates[c];
-        const Ray& rj = rays[j];
-        if (rj.cloud == ri.cloud) continue;
-        const Eigen::Vector3d d = Eigen::Vector3d(all[j].x, all[j].y, all[j].z) - xi;
-        const double m2 = Mahalanobis2(ri, rj, d);
-        if (!(m2 <= gate2)) continue;
-        const int64_t prev = best_j[rj.cloud];
-        if (m2 < best_m2[rj.cloud] ||
-            (m2 == best_m2[rj.cloud] && prev >= 0 && Before(rj, all[j], rays[prev], all[prev]))) {
-          best_m2[rj.cloud] = m2;
-          best_j[rj.cloud] = j;
+  // Packets of queries in parallel: each point's partners depend on the inputs only, and each
+  // worker writes only its own points' lists, so the result does not depend on the threads.
+  const int packets = static_cast<int>((n + kPacket - 1) / kPacket);
+  cv::parallel_for_(cv::Range(0, packets), [&](const cv::Range& range) {
+    std::vector<uint32_t> found_index(size_t(k) * kPacket);
+    std::vector<float> found_d2(size_t(k) * kPacket);
+    std::vector<double> best_m2(n_clouds);
+    std::vector<int64_t> best_j(n_clouds);
+    float qx[kPacket], qy[kPacket], qz[kPacket], qr2[kPacket];
+    int found[kPacket];
+    for (int packet = range.start; packet < range.end; ++packet) {
+      const size_t q0 = size_t(packet) * kPacket;
+      const int pm = static_cast<int>(std::min<size_t>(kPacket, n - q0));
+      for (int q = 0; q < pm; ++q) {
+        const uint32_t i = query_order[q0 + q];
+        const Ray& ri = rays[i];
+        const double radius = std::min(
+            o.max_radius_m, 2 * o.gate_sigmas * std::max(ri.sigma_r, ri.sigma_t) + ri.footprint);
+        qx[q] = all[i].x;
+        qy[q] = all[i].y;
+        qz[q] = all[i].z;
+        qr2[q] = float(radius * radius);
+      }
+      tree.NearestPacket(qx, qy, qz, qr2, pm, k, found_index.data(), found_d2.data(), found);
+      for (int q = 0; q < pm; ++q) {
+        const uint32_t i = query_order[q0 + q];
+        const Ray& ri = rays[i];
+        const int m = found[q];
+        const uint32_t* candidates = found_index.data() + size_t(q) * k;
+        std::fill(best_m2.begin(), best_m2.end(), std::numeric_limits<double>::infinity());
+        std::fill(best_j.begin(), best_j.end(), -1);
+        const Eigen::Vector3d xi(all[i].x, all[i].y, all[i].z);
+        for (int c = 0; c < m; ++c) {
+          const uint32_t j = candidates[c];
+          const Ray& rj = rays[j];
+          if (rj.cloud == ri.cloud) continue;
+          const Eigen::Vector3d d = Eigen::Vector3d(all[j].x, all[j].y, all[j].z) - xi;
+          const double m2 = Mahalanobis2(ri, rj, d);
+          if (!(m2 <= gate2)) continue;
+          const int64_t prev = best_j[rj.cloud];
+          if (m2 < best_m2[rj.cloud] || (m2 == best_m2[rj.cloud] && prev >= 0 &&
+                                         Before(rj, all[j], rays[prev], all[prev]))) {
+            best_m2[rj.cloud] = m2;
+            best_j[rj.cloud] = j;
+          }
+        }
+        for (size_t c = 0; c < n_clouds; ++c) {
+          if (best_j[c] >= 0) partners.Add(i, static_cast<uint32_t>(best_j[c]));
         }
       }
-      for (size_t c = 0; c < n_clouds; ++c) {
-        if (best_j[c] >= 0) partners.Add(i, static_cast<uint32_t>(best_j[c]));
-      }
     }
-  }
+  });
   // Symmetric: i is j's partner too, unless j already has one from i's cloud.
   struct Reverse {
     uint32_t j, i, cloud;  // j gains i (of cloud `cloud`)
@@ -311,60 +317,68 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
     partners.Add(reverse[r].j, reverse[r].i);
   }
 
-  // Fusion along each point's own ray, from the input values only (order-free).
+  // Fusion along each point's own ray, from the input values only (order-free); in parallel,
+  // each point written by one worker.
   std::vector<Point7> fused = all;
+  std::vector<double> move_of(n, -1.0);  // |move| of each fused point, -1 = no partner
+  cv::parallel_for_(cv::Range(0, static_cast<int>(n)), [&](const cv::Range& range) {
+    for (size_t i = size_t(range.start); i < size_t(range.end); ++i) {
+      if (partners.empty(i)) continue;
+      const Ray& ri = rays[i];
+      double precision = 1 / (ri.sigma_r * ri.sigma_r), sum = precision * ri.range;
+      double lc = all[i].light_certainty;
+      double lr = lc * all[i].light_r, lg = lc * all[i].light_g, lb = lc * all[i].light_b;
+      double le = lc * all[i].exposure_k;
+      for (const uint32_t* pj = partners.begin(i); pj != partners.end(i); ++pj) {
+        const uint32_t j = *pj;
+        const Ray& rj = rays[j];
+        const Eigen::Vector3d xj(all[j].x, all[j].y, all[j].z);
+        const Eigen::Vector3d rel = xj - ri.origin;
+        const double t = rel.dot(ri.dir);
+        const double lateral2 = (rel - t * ri.dir).squaredNorm();
+        const double cosine = ri.dir.dot(rj.dir);
+        const double along = rj.sigma_t * rj.sigma_t +
+                             (rj.sigma_r * rj.sigma_r - rj.sigma_t * rj.sigma_t) * cosine * cosine;
+        const double v = along + lateral2;
+        precision += 1 / v;
+        sum += t / v;
+        const double lj = all[j].light_certainty;
+        lc += lj;
+        lr += lj * all[j].light_r;
+        lg += lj * all[j].light_g;
+        lb += lj * all[j].light_b;
+        le += lj * all[j].exposure_k;
+      }
+      const double limit = o.max_move_sigmas * ri.sigma_r;
+      const double move = std::clamp(sum / precision - ri.range, -limit, limit);
+      const Eigen::Vector3d x = ri.origin + (ri.range + move) * ri.dir;
+      Point7& p = fused[i];
+      p.x = static_cast<float>(x.x());
+      p.y = static_cast<float>(x.y());
+      p.z = static_cast<float>(x.z());
+      move_of[i] = std::abs(move);
+      // The combined sigma along the ray, back to the depth model's certainty units.
+      const double sigma = 1 / std::sqrt(precision);
+      p.certainty =
+          static_cast<float>(o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper
+                                 ? o.disparity_sigma_codes / sigma
+                                 : 1 / (sigma * sigma));
+      if (flying[i]) p.certainty *= static_cast<float>(o.flying_weight);
+      if (lc > 0) {
+        p.light_r = static_cast<float>(lr / lc);
+        p.light_g = static_cast<float>(lg / lc);
+        p.light_b = static_cast<float>(lb / lc);
+        p.exposure_k = static_cast<float>(le / lc);
+        p.light_certainty = static_cast<float>(lc);
+      }
+    }
+  });
   std::vector<double> moves;
   for (size_t i = 0; i < n; ++i) {
-    if (partners.empty(i)) continue;
+    if (move_of[i] < 0) continue;
     ++s.matched;
-    const Ray& ri = rays[i];
-    double precision = 1 / (ri.sigma_r * ri.sigma_r), sum = precision * ri.range;
-    double lc = all[i].light_certainty;
-    double lr = lc * all[i].light_r, lg = lc * all[i].light_g, lb = lc * all[i].light_b;
-    double le = lc * all[i].exposure_k;
-    for (const uint32_t* pj = partners.begin(i); pj != partners.end(i); ++pj) {
-      const uint32_t j = *pj;
-      const Ray& rj = rays[j];
-      const Eigen::Vector3d xj(all[j].x, all[j].y, all[j].z);
-      const Eigen::Vector3d rel = xj - ri.origin;
-      const double t = rel.dot(ri.dir);
-      const double lateral2 = (rel - t * ri.dir).squaredNorm();
-      const double cosine = ri.dir.dot(rj.dir);
-      const double along = rj.sigma_t * rj.sigma_t +
-                           (rj.sigma_r * rj.sigma_r - rj.sigma_t * rj.sigma_t) * cosine * cosine;
-      const double v = along + lateral2;
-      precision += 1 / v;
-      sum += t / v;
-      const double lj = all[j].light_certainty;
-      lc += lj;
-      lr += lj * all[j].light_r;
-      lg += lj * all[j].light_g;
-      lb += lj * all[j].light_b;
-      le += lj * all[j].exposure_k;
-    }
-    const double limit = o.max_move_sigmas * ri.sigma_r;
-    const double move = std::clamp(sum / precision - ri.range, -limit, limit);
-    const Eigen::Vector3d x = ri.origin + (ri.range + move) * ri.dir;
-    Point7& p = fused[i];
-    p.x = static_cast<float>(x.x());
-    p.y = static_cast<float>(x.y());
-    p.z = static_cast<float>(x.z());
-    moves.push_back(std::abs(move));
-    if (!flying[i]) s.max_move_sigmas = std::max(s.max_move_sigmas, std::abs(move) / ri.sigma_r);
-    // The combined sigma along the ray, back to the depth model's certainty units.
-    const double sigma = 1 / std::sqrt(precision);
-    p.certainty =
-        static_cast<float>(o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper
-                               ? o.disparity_sigma_codes / sigma
-                               : 1 / (sigma * sigma));
-    if (flying[i]) p.certainty *= static_cast<float>(o.flying_weight);
-    if (lc > 0) {
-      p.light_r = static_cast<float>(lr / lc);
-      p.light_g = static_cast<float>(lg / lc);
-      p.light_b = static_cast<float>(lb / lc);
-      p.exposure_k = static_cast<float>(le / lc);
-      p.light_certainty = static_cast<float>(lc);
-    }
+    moves.push_back(move_of[i]);
+    if (!flying[i]) s.max_move_sigmas = std::max(s.max_move_sigmas, move_of[i] / rays[i].sigma_r);
   }
   if (!moves.empty()) {
     std::nth_element(moves.begin(), moves.begin() + moves.size() / 2, moves.end());
@@ -386,10 +400,23 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
   }
 
   // One point per surface sample, greedily in priority order.
+  // (Before()'s order, sorted on keys gathered once: the comparisons then read one array.)
+  struct Key {
+    double sigma_r;
+    uint32_t camera, index;
+    float x, y, z;
+  };
+  std::vector<Key> keys(n);
+  for (size_t i = 0; i < n; ++i) {
+    keys[i] = {rays[i].sigma_r, all[i].camera_id, static_cast<uint32_t>(i), all[i].x, all[i].y,
+               all[i].z};
+  }
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    return std::tie(a.sigma_r, a.camera, a.x, a.y, a.z, a.index) <
+           std::tie(b.sigma_r, b.camera, b.x, b.y, b.z, b.index);
+  });
   std::vector<uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](uint32_t a, uint32_t b) { return Before(rays[a], all[a], rays[b], all[b]); });
+  for (size_t i = 0; i < n; ++i) order[i] = keys[i].index;
   std::vector<char> kept(n, 0);
   PointCloud7 out;
   out.points.reserve(n);

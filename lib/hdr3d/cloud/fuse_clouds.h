@@ -80,7 +80,9 @@ struct FuseCloudsStats {
 // samples of one point compose as in single-camera HDR (eq. 9). Every partner contributes its
 // input values, so the result does not depend on the order of the clouds or of their points
 // (up to float rounding in the sums). Then the redundant and flying points are dropped
-// (options). Output order: the points sorted by priority (see drop_redundant).
+// (options). Output order: the points sorted by priority (see drop_redundant). The partner
+// search and the fusion run on OpenCV's worker threads (cv::setNumThreads; the tools'
+// --threads); the output does not depend on their number.
 // Throws InputError for bad options, a camera_id the rig lacks, or a wrong origins count.
 PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds,
                        const FuseCloudsOptions& options, const Rig* rig = nullptr,
