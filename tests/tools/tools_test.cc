@@ -92,8 +92,8 @@ TEST(ConvertDepth, OutputIsByteIdenticalAcrossRuns) {
   cv::randu(raw, 400, 1100);
   cv::imwrite(dir / "raw.pgm", raw);
   for (const char* run : {"1", "2"}) {
-    Result r = RunTool(dir, std::string("hdr3d-convert-depth --format kinect-pgm ") + dir /
-                                "raw.pgm" + " -o " + dir / run + ".exr");
+    Result r = RunTool(dir, std::string("hdr3d-convert-depth --format kinect-pgm ") +
+                                dir / "raw.pgm" + " -o " + dir / run + ".exr");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   EXPECT_EQ(test::ReadText(dir / "1.exr"), test::ReadText(dir / "2.exr"));
