@@ -5,9 +5,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include <opencv2/core/utility.hpp>
-
 #include <algorithm>
+#include <opencv2/core/utility.hpp>
 #include <random>
 
 #include "bench_clouds.h"

@@ -269,8 +269,8 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
           const double m2 = Mahalanobis2(ri, rj, d);
           if (!(m2 <= gate2)) continue;
           const int64_t prev = best_j[rj.cloud];
-          if (m2 < best_m2[rj.cloud] || (m2 == best_m2[rj.cloud] && prev >= 0 &&
-                                         Before(rj, all[j], rays[prev], all[prev]))) {
+          if (m2 < best_m2[rj.cloud] ||
+              (m2 == best_m2[rj.cloud] && prev >= 0 && Before(rj, all[j], rays[prev], all[prev]))) {
             best_m2[rj.cloud] = m2;
             best_j[rj.cloud] = j;
           }
@@ -408,8 +408,8 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
   };
   std::vector<Key> keys(n);
   for (size_t i = 0; i < n; ++i) {
-    keys[i] = {rays[i].sigma_r, all[i].camera_id, static_cast<uint32_t>(i), all[i].x, all[i].y,
-               all[i].z};
+    keys[i] = {rays[i].sigma_r, all[i].camera_id, static_cast<uint32_t>(i),
+               all[i].x,        all[i].y,         all[i].z};
   }
   std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
     return std::tie(a.sigma_r, a.camera, a.x, a.y, a.z, a.index) <
