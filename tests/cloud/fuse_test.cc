@@ -240,7 +240,8 @@ TEST_P(FuseNdPair, IsNeverWorseThanTheUnionOrEachCameraAlone) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, FuseNdPair,
-                         ::testing::Values("bulb-room@calibrated", "glare@calibrated"),
+                         ::testing::Values("bulb-room", "glare", "bulb-room@calibrated",
+                                           "glare@calibrated"),
                          [](const auto& info) {
                            std::string n = info.param;
                            for (char& ch : n) {

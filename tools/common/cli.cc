@@ -5,44 +5,42 @@
 
 namespace hdr3d::cli {
 
-Check Range(int min, int max) {
-  Check c;
-  c.kind = Check::Kind::kRangeInt;
-  c.min_i = min;
-  c.max_i = max;
-  return c;
-}
-
-Check Range(int64_t min, int64_t max) {
-  Check c;
-  c.kind = Check::Kind::kRangeInt64;
-  c.min_i = min;
-  c.max_i = max;
-  return c;
-}
-
-Check Range(double min, double max) {
-  Check c;
-  c.kind = Check::Kind::kRangeDouble;
-  c.min = min;
-  c.max = max;
-  return c;
-}
-
-Check IsMember(std::vector<std::string> members) {
-  Check c;
-  c.kind = Check::Kind::kIsMember;
-  c.members = std::move(members);
-  return c;
-}
-
 namespace {
 Check OfKind(Check::Kind kind) {
   Check c;
   c.kind = kind;
   return c;
 }
+}  // namespace
 
+Check Range(int min, int max) {
+  Check c = OfKind(Check::Kind::kRangeInt);
+  c.min_i = min;
+  c.max_i = max;
+  return c;
+}
+
+Check Range(int64_t min, int64_t max) {
+  Check c = OfKind(Check::Kind::kRangeInt64);
+  c.min_i = min;
+  c.max_i = max;
+  return c;
+}
+
+Check Range(double min, double max) {
+  Check c = OfKind(Check::Kind::kRangeDouble);
+  c.min = min;
+  c.max = max;
+  return c;
+}
+
+Check IsMember(std::vector<std::string> members) {
+  Check c = OfKind(Check::Kind::kIsMember);
+  c.members = std::move(members);
+  return c;
+}
+
+namespace {
 // CLI11's PositiveNumber and NonNegativeNumber are Ranges up to DBL_MAX: they let NaN through
 // and name DBL_MAX's 309 digits in their message. These refuse NaN and infinities too and say
 // why in a few words; the help text is the same (FLOAT:POSITIVE, FLOAT:NONNEGATIVE).

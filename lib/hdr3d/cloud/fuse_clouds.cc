@@ -63,9 +63,11 @@ class PartnerLists {
 
 // Priority of a point for keeping it: smaller sigma_r first, then camera id, then position
 // (a total order that does not depend on the order of the inputs).
+std::tuple<double, uint16_t, float, float, float> Priority(const Ray& r, const Point7& p) {
+  return {r.sigma_r, p.camera_id, p.x, p.y, p.z};
+}
 bool Before(const Ray& ra, const Point7& a, const Ray& rb, const Point7& b) {
-  return std::make_tuple(ra.sigma_r, a.camera_id, a.x, a.y, a.z) <
-         std::make_tuple(rb.sigma_r, b.camera_id, b.x, b.y, b.z);
+  return Priority(ra, a) < Priority(rb, b);
 }
 
 // Mixed pixels of one camera's points (indices `members` into all/rays), through its depth
@@ -401,22 +403,11 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
 
   // One point per surface sample, greedily in priority order.
   // (Before()'s order, sorted on keys gathered once: the comparisons then read one array.)
-  struct Key {
-    double sigma_r;
-    uint32_t camera, index;
-    float x, y, z;
-  };
-  std::vector<Key> keys(n);
-  for (size_t i = 0; i < n; ++i) {
-    keys[i] = {rays[i].sigma_r, all[i].camera_id, static_cast<uint32_t>(i),
-               all[i].x,        all[i].y,         all[i].z};
-  }
-  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return std::tie(a.sigma_r, a.camera, a.x, a.y, a.z, a.index) <
-           std::tie(b.sigma_r, b.camera, b.x, b.y, b.z, b.index);
-  });
+  std::vector<std::pair<decltype(Priority(rays[0], all[0])), uint32_t>> keys(n);
+  for (size_t i = 0; i < n; ++i) keys[i] = {Priority(rays[i], all[i]), static_cast<uint32_t>(i)};
+  std::sort(keys.begin(), keys.end());
   std::vector<uint32_t> order(n);
-  for (size_t i = 0; i < n; ++i) order[i] = keys[i].index;
+  for (size_t i = 0; i < n; ++i) order[i] = keys[i].second;
   std::vector<char> kept(n, 0);
   PointCloud7 out;
   out.points.reserve(n);
