@@ -64,7 +64,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--origin", origin_text,
                  "fuse without --rig: X,Y,Z of each input's sensor in the common frame, metres, "
-                 "once per input in order (default: 0,0,0 for every input)");
+                 "once per input in order (default: 0,0,0 for every input); --register moves "
+                 "each with its cloud");
   app.add_option("--max-move-sigmas", f.max_move_sigmas,
                  "fuse: a point moves along its ray by at most this many of its own sigma")
       ->capture_default_str()
@@ -240,8 +241,14 @@ int main(int argc, char** argv) {
       for (const PointCloud7& c : clouds) pointers.push_back(&c);
       const MultiviewResult r = RegisterMultiview(pointers, multiview);
       for (const std::string& w : r.warnings) t.Warn("registration: " + w);
+      // A sensor moves with its cloud: without --rig, each --origin (0,0,0 by default) takes
+      // its cloud's correction, so that fusion measures along the corrected rays.
+      if (rig_path.empty() && origins.empty()) {
+        origins.assign(clouds.size(), Eigen::Vector3d::Zero());
+      }
       for (size_t i = 0; i < clouds.size(); ++i) {
         TransformCloud(r.corrections[i], &clouds[i]);
+        if (rig_path.empty()) origins[i] = r.corrections[i] * origins[i];
         const Eigen::AngleAxisd aa(r.corrections[i].rotation);
         refinements.push_back({{"input", inputs[i]},
                                {"rotation_deg", aa.angle() * 180 / 3.14159265358979323846},
@@ -302,6 +309,8 @@ int main(int argc, char** argv) {
       per_input.push_back({{"input", inputs[i]}, {"points", clouds[i].size()}});
     }
     const size_t later = stats.points_in - clouds.front().size();
+    nlohmann::json origins_used = nlohmann::json::array();  // after --register's corrections
+    for (const Eigen::Vector3d& v : origins) origins_used.push_back({v.x(), v.y(), v.z()});
     t.report()["parameters"] = {
         {"method", method},
         {"association", association},
@@ -310,6 +319,7 @@ int main(int argc, char** argv) {
         {"flying", flying},
         {"flying_jump_sigmas", f.flying_jump_sigmas},
         {"origins", origin_text},
+        {"origins_used_m", origins_used},
         {"certainty_recomputed_for", recomputed},
         {"depth_model", o.depth_model.Describe()},
         {"disparity_sigma_codes", o.disparity_sigma_codes},

@@ -148,6 +148,12 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   EXPECT_TRUE(ir["results"]["registration"]["graph_converged"].get<bool>());
   EXPECT_NEAR(dx, -0.02, 0.001);
   EXPECT_EQ(ir["parameters"]["refine_icp"], true);
+  // Each sensor origin (here the default 0,0,0) moves with its cloud's correction.
+  const nlohmann::json& used = ir["parameters"]["origins_used_m"];
+  ASSERT_EQ(used.size(), 2u);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(used[0][k].get<double>(), 0.0) << k;
+  EXPECT_NEAR(used[1][0].get<double>(), dx, 1e-6);
+  EXPECT_NEAR(used[1][1].get<double>(), ir["results"]["icp"][1]["base_from_input"][1][3], 1e-6);
   // Refined before the merge: the copy lands on the base, and --dedupe keeps one of each pair
   // instead of doubling it.
   EXPECT_LT(ReadPly(dir / "icp.ply").size(), a.size() + a.size() / 100);
