@@ -15,6 +15,7 @@
 #include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/cloud/morton_kdtree.h"
 #include "hdr3d/cloud/packed_points.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "hdr3d/camera/camera_model.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"

@@ -9,6 +9,7 @@
 #include <opencv2/photo.hpp>
 
 #include "hdr3d/depth/depth_filter.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/merge_depth.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"

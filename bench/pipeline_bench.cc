@@ -14,6 +14,7 @@
 
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/merge_depth.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"

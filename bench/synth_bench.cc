@@ -68,6 +68,7 @@ BENCHMARK(BM_ScoreCloud300k)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/merge_depth.h"
 #include "hdr3d/io/image_io.h"
 

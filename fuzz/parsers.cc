@@ -13,6 +13,7 @@
 #include "hdr3d/capture/oni_frame_log.h"
 #include "hdr3d/capture/recording_index.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"

@@ -22,7 +22,9 @@ add_library(hdr3d STATIC
   hdr3d/cloud/multiview_registration.cc
   hdr3d/cloud/morton_kdtree.cc
   hdr3d/cloud/icp.cc
+  hdr3d/cloud/reference.cc
   hdr3d/render/render.cc
+  hdr3d/render/reference.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc
   hdr3d/io/exr_io.cc

@@ -6,6 +6,7 @@
 
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/yaml_io.h"

@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "hdr3d/capture/recording_index.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"

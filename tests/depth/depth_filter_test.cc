@@ -10,6 +10,7 @@
 #include <random>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/image_io.h"
 
 namespace hdr3d {

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_map.h"
 #include "test_util.h"
 
 namespace hdr3d {

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/depth_model_fit.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"

@@ -57,4 +57,14 @@ struct Pose {
   }
 };
 
+// R = Rz(rz) Ry(ry) Rx(rx) from [rx, ry, rz] in degrees (the scene files' rotation_deg rule:
+// rotate about the fixed x axis, then y, then z).
+inline Eigen::Matrix3d RotationFromDegrees(const Eigen::Vector3d& rxyz_deg) {
+  const double d = 3.14159265358979323846 / 180.0;
+  return (Eigen::AngleAxisd(rxyz_deg.z() * d, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(rxyz_deg.y() * d, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rxyz_deg.x() * d, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
 }  // namespace hdr3d

@@ -6,6 +6,27 @@
 
 namespace hdr3d {
 
+RigSensor ParseRigSensor(const std::string& name, const std::string& option) {
+  if (name == "colour" || name == "color") return RigSensor::kColour;
+  if (name == "depth") return RigSensor::kDepth;
+  throw InputError(option, "unknown sensor '" + name + "' (colour or depth)");
+}
+
+VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
+                                   const Pose& sensor_from_virtual) {
+  if (camera < 0 || camera >= static_cast<int>(rig.cameras.size())) {
+    throw InputError("--from-camera", "the rig has no camera " + std::to_string(camera));
+  }
+  const RigCamera& c = rig.cameras[camera];
+  VirtualCamera v;
+  v.name = c.name + (sensor == RigSensor::kColour ? "-colour" : "-depth");
+  v.model = sensor == RigSensor::kColour ? c.colour : c.depth;
+  const Pose ref_from_sensor =
+      sensor == RigSensor::kColour ? c.ref_from_colour() : c.ref_from_depth;
+  v.ref_from_camera = ref_from_sensor * sensor_from_virtual;
+  return v;
+}
+
 void Rig::Validate(const std::string& source) const {
   if (cameras.empty()) throw InputError(source, "cameras", "a rig needs at least one camera");
   std::set<std::string> names;

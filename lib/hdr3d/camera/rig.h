@@ -42,4 +42,16 @@ struct VirtualCamera {
   void Validate(const std::string& source) const;
 };
 
+enum class RigSensor { kColour, kDepth };
+
+// Parses "colour" / "depth" (as on command lines). Throws InputError naming `option` otherwise.
+RigSensor ParseRigSensor(const std::string& name, const std::string& option);
+
+// A virtual camera placed relative to a sensor of a rig camera: the sensor's intrinsics,
+// distortion and image size, at ref_from_sensor * sensor_from_virtual (so the identity gives the
+// sensor's own view; a translation moves it in the sensor's frame, metres, x right, y down,
+// z forward). Throws InputError when `camera` is not a camera of the rig.
+VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
+                                   const Pose& sensor_from_virtual);
+
 }  // namespace hdr3d

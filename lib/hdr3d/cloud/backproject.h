@@ -44,7 +44,9 @@ struct BackProjectOptions {
 // ref_from_depth * (Z * ray(u, v)), in row-major pixel order. Position certainty = the map's
 // certainty; no light yet (light_certainty 0, light 0, exposure_k 1); camera_id = `camera_id`.
 // When `pixel_of_point` is given it receives, per output point, its pixel index v * width + u.
-// Throws InputError when the map and the rays differ in size.
+// Equals reference::BackProject (cloud/reference.h, the plain per-pixel eq. 4) to float
+// rounding: the same points in the same order (tested). Throws InputError when the map and the
+// rays differ in size.
 PointCloud7 BackProject(const DepthMap& depth, const PixelRays& rays, const Pose& ref_from_depth,
                         uint16_t camera_id, const BackProjectOptions& options = {},
                         std::vector<uint32_t>* pixel_of_point = nullptr);
@@ -89,7 +91,8 @@ struct ColourStats {
 // sample has certainty (clipped in every camera so far), the per-channel maximum of the samples
 // is kept with certainty 0 (for clipped pixels the brighter bound is the tighter one).
 // Off-image and occluded points are left unchanged: a point no colour camera sees keeps
-// light_certainty 0. The result does not depend on thread count (it runs on one).
+// light_certainty 0. The result does not depend on thread count (it runs on one). Equals
+// reference::RegisterColour (cloud/reference.h, per point and channel) bit for bit (tested).
 // Throws InputError when `radiance` and `colour` differ in size.
 ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
                            const CameraModel& colour, const Pose& colour_from_ref,

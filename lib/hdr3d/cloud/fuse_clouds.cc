@@ -185,7 +185,7 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
       r.footprint = r.range * o.sample_spacing_rad;
       r.sigma_t = 0.5 * r.footprint;
       r.sigma_r = std::min(o.max_radius_m,
-                           PositionSigmaM(o.depth_model, p.certainty, o.disparity_sigma_codes));
+                           o.depth_model.SigmaFromCertaintyM(p.certainty, o.disparity_sigma_codes));
       r.sigma_r = std::max(r.sigma_r, 1e-6);
       r.cloud = static_cast<uint32_t>(ci);
       all.push_back(p);
@@ -362,9 +362,7 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
       // The combined sigma along the ray, back to the depth model's certainty units.
       const double sigma = 1 / std::sqrt(precision);
       p.certainty =
-          static_cast<float>(o.depth_model.certainty_model == DepthModel::CertaintyModel::kPaper
-                                 ? o.disparity_sigma_codes / sigma
-                                 : 1 / (sigma * sigma));
+          static_cast<float>(o.depth_model.CertaintyFromSigma(sigma, o.disparity_sigma_codes));
       if (flying[i]) p.certainty *= static_cast<float>(o.flying_weight);
       if (lc > 0) {
         p.light_r = static_cast<float>(lr / lc);

@@ -16,9 +16,10 @@
 namespace hdr3d {
 
 struct FuseCloudsOptions {
-  // A point's uncertainty: along its ray sigma_r = PositionSigmaM(depth_model, certainty,
-  // disparity_sigma_codes) (merge_cloud.h), capped at max_radius_m; across it sigma_t =
-  // footprint / 2, the footprint being range * sample_spacing_rad (one depth pixel).
+  // A point's uncertainty: along its ray sigma_r =
+  // depth_model.SigmaFromCertaintyM(certainty, disparity_sigma_codes), capped at max_radius_m;
+  // across it sigma_t = footprint / 2, the footprint being range * sample_spacing_rad (one depth
+  // pixel).
   DepthModel depth_model = DepthModel::KinectDisparity();
   double disparity_sigma_codes = 0.5;
   double sample_spacing_rad = 1.0 / 580;

@@ -7,7 +7,6 @@
 #include <limits>
 #include <vector>
 
-#include "hdr3d/cloud/merge_cloud.h"
 #include "hdr3d/cloud/packed_points.h"
 #include "hdr3d/core/error.h"
 
@@ -185,8 +184,8 @@ IcpResult RefineColouredIcp(const PointCloud7& target, const PointCloud7& source
       jg << s.cross(t.normal), t.normal;
       double w = 1;
       if (o.depth_model) {
-        const double es = PositionSigmaM(*o.depth_model, p.certainty, o.disparity_sigma_codes);
-        const double et = PositionSigmaM(*o.depth_model, q.certainty, o.disparity_sigma_codes);
+        const double es = o.depth_model->SigmaFromCertaintyM(p.certainty, o.disparity_sigma_codes);
+        const double et = o.depth_model->SigmaFromCertaintyM(q.certainty, o.disparity_sigma_codes);
         w = std::isfinite(es) && std::isfinite(et) && es + et > 0
                 ? 1 / (es * es + et * et) * (2e-3 * 2e-3)  // 1 for two points of 2 mm each
                 : 0;

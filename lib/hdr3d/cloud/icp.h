@@ -25,9 +25,9 @@ struct IcpOptions {
   double light_huber = 0.01;
   int subsample = 4;  // every n-th source point takes part
   // When set, each geometric residual is weighted by (2 mm)^2 / (e_source^2 + e_target^2), the
-  // points' position uncertainties from their certainties through this model (PositionSigmaM,
-  // merge_cloud.h), so that far points (a Kinect's disparity steps grow as Z^2) count less.
-  // Not owned.
+  // points' position uncertainties from their certainties through this model
+  // (DepthModel::SigmaFromCertaintyM), so that far points (a Kinect's disparity steps grow as Z^2)
+  // count less. Not owned.
   const DepthModel* depth_model = nullptr;
   double disparity_sigma_codes = 0.5;
   // Stop when an update rotates by less than this (radians) and moves by less than this (m).

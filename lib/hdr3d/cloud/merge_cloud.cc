@@ -14,14 +14,6 @@
 
 namespace hdr3d {
 
-double PositionSigmaM(const DepthModel& model, double certainty, double disparity_sigma_codes) {
-  if (!(certainty > 0)) return std::numeric_limits<double>::infinity();
-  if (model.certainty_model == DepthModel::CertaintyModel::kPaper) {
-    return disparity_sigma_codes / certainty;
-  }
-  return 1 / std::sqrt(certainty);
-}
-
 namespace {
 
 void CheckOptions(const MergeCloudOptions& o) {
@@ -101,8 +93,9 @@ class Fusion {
   size_t matched_ = 0;
 };
 
-// The position uncertainty e of a point: PositionSigmaM in float, capped at max_radius_m (which
-// also maps +inf, certainty <= 0, to the cap). Branch-free, so that loops over it vectorise.
+// The position uncertainty e of a point: DepthModel::SigmaFromCertaintyM in float, capped at
+// max_radius_m (which also maps +inf, certainty <= 0, to the cap). Branch-free, so that loops over
+// it vectorise.
 template <bool kPaper>
 inline float SigmaOf(float certainty, float sigma_codes, float cap) {
   const float sigma = kPaper ? sigma_codes / certainty : 1 / std::sqrt(certainty);

@@ -10,14 +10,6 @@
 
 namespace hdr3d {
 
-// The uncertainty e(Z) of a point's position (metres, one standard deviation), from its
-// position certainty and the depth model that produced it (certainties are in that model's
-// units):
-//   paper certainty c = -1/(alpha r^2) = |dg/dr|:  e = disparity_sigma_codes / c
-//   inverse-variance c = 1/sigma^2:                e = 1 / sqrt(c)
-// Returns +inf for c <= 0.
-double PositionSigmaM(const DepthModel& model, double certainty, double disparity_sigma_codes);
-
 struct MergeCloudOptions {
   enum class Association {
     kKdTree,      // candidates from a k-d tree over the base cloud (morton_kdtree.h), any geometry
@@ -25,7 +17,8 @@ struct MergeCloudOptions {
   };
   Association association = Association::kKdTree;
 
-  // Noise model: how certainties become position uncertainties e(Z) (see PositionSigmaM).
+  // Noise model: how certainties become position uncertainties e(Z)
+  // (DepthModel::SigmaFromCertaintyM).
   DepthModel depth_model = DepthModel::KinectDisparity();
   double disparity_sigma_codes = 0.5;  // disparity noise plus quantisation, codes RMS
   // Angular sample spacing of the depth sensors (radians; 1/fx of a Kinect's IR camera). Two
@@ -72,6 +65,9 @@ struct MergeCloudStats {
 //   exposure  k likewise; certainty = sum c_i; light_certainty = sum lc_i;
 //   camera_id = the camera of the most certain contributor.
 // Points with no partner are kept unchanged, with their light. The result is deterministic.
+// For two clouds it equals reference::MergeTwo (cloud/reference.h: the plain eq. 10-11 score in
+// double over reference::NearestCandidates or ProjectiveCandidates) but for near-ties of the
+// float and double scores (tested: fewer than 1 point in 10^4 differs).
 //
 // Projective association needs `rig`: base points are re-projected into the depth sensor of
 // their camera_id to rebuild each camera's pixel grid, and each b is compared with the base

@@ -5,16 +5,10 @@
 #include <vector>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/eq8.h"
 
 namespace hdr3d {
 namespace {
-
-// s of sigma(r) = s r^2 (see the header).
-double SigmaAt1m(const DepthModel& model, double disparity_sigma_codes) {
-  return model.encoding == DepthModel::Encoding::kDisparity
-             ? disparity_sigma_codes * std::abs(model.alpha)
-             : model.sigma_at_1m_m;
-}
 
 void CheckSigmas(double consistency_sigmas, double disparity_sigma_codes, const char* what) {
   if (!std::isfinite(consistency_sigmas) || !(consistency_sigmas > 0) ||
@@ -47,7 +41,7 @@ DepthMap FillHoles(const DepthMap& map, const DepthModel& model, const FillHoles
   }
   const int r = options.radius_px;
   const int rows = map.depth_m.rows, cols = map.depth_m.cols;
-  const double s = SigmaAt1m(model, options.disparity_sigma_codes);
+  const double s = model.SigmaAt1mM(options.disparity_sigma_codes);
   const double tolerance = options.consistency_sigmas * s;  // in inverse depth, 1/m
   const int side = 2 * r + 1;
   const size_t min_neighbours =
@@ -144,7 +138,7 @@ DepthMap FillHoles(const DepthMap& map, const DepthModel& model, const FillHoles
 TemporalDepthFilter::TemporalDepthFilter(const DepthModel& model,
                                          const TemporalFilterOptions& options)
     : options_(options),
-      sigma_1m_(SigmaAt1m(model, options.disparity_sigma_codes)),
+      sigma_1m_(model.SigmaAt1mM(options.disparity_sigma_codes)),
       model_(model.Describe()) {
   if (options.window_frames < 2 || options.window_frames > 255) {
     throw InputError("temporal filter", "window_frames must be 2..255");
@@ -200,22 +194,14 @@ DepthMap TemporalDepthFilter::Add(const DepthMap& map) {
         on[x] = 0;
         continue;
       }
-      const double za = z[anchor][x];
-      const double sa = sigma_1m_ * za * za;
-      double sum_c = 0, sum_cz = 0;
-      int joined = 0;
-      for (size_t j = anchor; j < n; ++j) {
-        const double zj = z[j][x], cj = c[j][x];
-        if (!(zj > 0 && cj > 0)) continue;  // a hole then: skip, do not reset
-        const double sj = sigma_1m_ * zj * zj;
-        const double d = zj - za;
-        if (d * d > k2 * (sj * sj + sa * sa)) break;  // another surface then: reset
-        sum_c += cj;
-        sum_cz += cj * zj;
-        joined += counts[j] ? counts[j][x] : 1;
-      }
-      oz[x] = static_cast<float>(sum_cz / sum_c);
-      oc[x] = static_cast<float>(sum_c);
+      const eq8::Merged<double> m = eq8::MergeAtPixel<double>(
+          [&](size_t j, float* zj, float* cj, int* count) {
+            *zj = z[j][x], *cj = c[j][x], *count = counts[j] ? counts[j][x] : 1;
+          },
+          anchor, anchor, n, sigma_1m_, k2, eq8::OtherSurface::kStop);
+      oz[x] = static_cast<float>(m.depth_m);
+      oc[x] = static_cast<float>(m.certainty);
+      const int joined = m.joined;
       on[x] = static_cast<uint8_t>(std::min(joined, 255));
     }
   }

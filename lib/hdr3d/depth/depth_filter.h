@@ -3,9 +3,8 @@
 // one map, and a temporal filter over a sequence of maps of a static or slowly changing scene.
 // Neither is applied unless asked for; both keep the sensor's own measurements recognisable.
 //
-// Both use the noise model of MergeDepth: one estimate's standard deviation is
-// sigma(r) = s * r^2, with s = disparity_sigma_codes * |alpha| for disparity models and
-// s = sigma_at_1m_m for metric ones; equivalently, inverse depth 1/r has the constant standard
+// Both use the depth model's noise model (DepthModel::DistanceSigmaM): one estimate's standard
+// deviation is sigma(r) = s * r^2; equivalently, inverse depth 1/r has the constant standard
 // deviation s.
 
 #include <deque>

@@ -1,6 +1,8 @@
 #include "hdr3d/depth/depth_map.h"
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "hdr3d/core/error.h"
 
@@ -35,6 +37,30 @@ void DepthMap::Validate(const std::string& source) const {
       }
     }
   }
+}
+
+DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model) {
+  // One table lookup per pixel: distance and certainty of every possible code.
+  std::vector<float> distance(65536), certainty(65536);
+  for (uint32_t code = 0; code < 65536; ++code) {
+    distance[code] = model.DistanceM(code);
+    certainty[code] = distance[code] > 0 ? model.Certainty(distance[code]) : 0.0f;
+    if (!(certainty[code] > 0)) distance[code] = certainty[code] = 0;
+  }
+  DepthMap depth;
+  depth.depth_m.create(raw.size());
+  depth.certainty.create(raw.size());
+  depth.model = model.Describe();
+  for (int y = 0; y < raw.rows; ++y) {
+    const uint16_t* in = raw[y];
+    float* z = depth.depth_m[y];
+    float* c = depth.certainty[y];
+    for (int x = 0; x < raw.cols; ++x) {
+      z[x] = distance[in[x]];
+      c[x] = certainty[in[x]];
+    }
+  }
+  return depth;
 }
 
 }  // namespace hdr3d

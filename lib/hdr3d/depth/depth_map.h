@@ -4,6 +4,8 @@
 #include <opencv2/core/mat.hpp>
 #include <string>
 
+#include "hdr3d/depth/depth_model.h"
+
 namespace hdr3d {
 
 // Z in metres in the depth sensor's frame, one value per depth pixel; 0 means no depth.
@@ -23,5 +25,9 @@ struct DepthMap {
   // negative depth, non-finite or negative certainty, certainty > 0 where depth is 0.
   void Validate(const std::string& source) const;
 };
+
+// Raw depth codes -> Z in metres and certainty through `model` (eq. 6-7, or metric scaling):
+// the map of DepthModel::DistanceM and DepthModel::Certainty over the image, 0 where either is.
+DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model);
 
 }  // namespace hdr3d

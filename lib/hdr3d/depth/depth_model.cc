@@ -1,6 +1,7 @@
 #include "hdr3d/depth/depth_model.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "hdr3d/core/error.h"
@@ -38,6 +39,21 @@ float DepthModel::DistanceM(uint32_t raw) const {
   }
   if (r < r_min_m || r > r_max_m) return 0.0f;
   return static_cast<float>(r);
+}
+
+double DepthModel::SigmaAt1mM(double disparity_sigma_codes) const {
+  return encoding == Encoding::kDisparity ? disparity_sigma_codes * std::abs(alpha) : sigma_at_1m_m;
+}
+
+double DepthModel::SigmaFromCertaintyM(double certainty, double disparity_sigma_codes) const {
+  if (!(certainty > 0)) return std::numeric_limits<double>::infinity();
+  if (certainty_model == CertaintyModel::kPaper) return disparity_sigma_codes / certainty;
+  return 1 / std::sqrt(certainty);
+}
+
+double DepthModel::CertaintyFromSigma(double sigma_m, double disparity_sigma_codes) const {
+  return certainty_model == CertaintyModel::kPaper ? disparity_sigma_codes / sigma_m
+                                                   : 1 / (sigma_m * sigma_m);
 }
 
 float DepthModel::Certainty(float r_m) const {

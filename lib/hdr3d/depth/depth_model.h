@@ -46,6 +46,25 @@ struct DepthModel {
   // Distance -> raw disparity code (eq. 6 inverted: g(r) = (1/r - beta) / alpha), real-valued.
   double DisparityForDistance(double r_m) const { return (1.0 / r_m - beta) / alpha; }
 
+  // The noise model: one distance estimate's standard deviation is sigma(r) = s * r^2 (metres),
+  //   disparity models: s = disparity_sigma_codes * |alpha|, since |dr/dd| = |alpha| r^2 (eq. 6)
+  //                     and a disparity code is off by disparity_sigma_codes RMS (noise and
+  //                     quantisation);
+  //   metric models:    s = sigma_at_1m_m.
+  // Every stage that compares two estimates (the surface guard of eq. 8, the temporal filter,
+  // hole filling) takes sigma from here.
+  double SigmaAt1mM(double disparity_sigma_codes) const;
+  double DistanceSigmaM(double r_m, double disparity_sigma_codes) const {
+    return SigmaAt1mM(disparity_sigma_codes) * r_m * r_m;
+  }
+  // Certainty <-> position uncertainty e (metres, one standard deviation), in this model's
+  // certainty units:
+  //   paper certainty c = -1/(alpha r^2) = |dg/dr| (eq. 7):  e = disparity_sigma_codes / c
+  //   inverse variance c = 1/sigma^2:                       e = 1 / sqrt(c)
+  // SigmaFromCertaintyM returns +inf for c <= 0 (no information); CertaintyFromSigma inverts it.
+  double SigmaFromCertaintyM(double certainty, double disparity_sigma_codes) const;
+  double CertaintyFromSigma(double sigma_m, double disparity_sigma_codes) const;
+
   // One-line description for provenance, e.g. "disparity alpha=-0.0030711016 beta=3.3309495161
   // invalid=2047 r=[0.3,5.3]m certainty=paper".
   std::string Describe() const;

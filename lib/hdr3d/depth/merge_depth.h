@@ -19,9 +19,8 @@ struct MergeDepthOptions {
   // standard deviations of the most certain estimate at that pixel; otherwise the pixel sees two
   // surfaces (a depth edge, a reflection) and averaging would invent a depth between them.
   double consistency_sigmas = 3.0;
-  // Standard deviation of one estimate, from the model: disparity models sigma_r =
-  // disparity_sigma_codes * |dr/dd| = disparity_sigma_codes * |alpha| r^2 (eq. 6); metric models
-  // sigma_r = sigma_at_1m_m * r^2.
+  // Standard deviation of one estimate: the model's sigma(r) (DepthModel::DistanceSigmaM; for
+  // disparity models disparity_sigma_codes * |alpha| r^2, eq. 6).
   double disparity_sigma_codes = 0.5;
 };
 

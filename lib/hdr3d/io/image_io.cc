@@ -318,30 +318,6 @@ cv::Mat1w ReadRawDepthImage(const std::string& path, DepthImageFormat format) {
   return DecodeRawDepthImage(ReadFileBytes(path), format, path);
 }
 
-DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model) {
-  // One table lookup per pixel: distance and certainty of every possible code.
-  std::vector<float> distance(65536), certainty(65536);
-  for (uint32_t code = 0; code < 65536; ++code) {
-    distance[code] = model.DistanceM(code);
-    certainty[code] = distance[code] > 0 ? model.Certainty(distance[code]) : 0.0f;
-    if (!(certainty[code] > 0)) distance[code] = certainty[code] = 0;
-  }
-  DepthMap depth;
-  depth.depth_m.create(raw.size());
-  depth.certainty.create(raw.size());
-  depth.model = model.Describe();
-  for (int y = 0; y < raw.rows; ++y) {
-    const uint16_t* in = raw[y];
-    float* z = depth.depth_m[y];
-    float* c = depth.certainty[y];
-    for (int x = 0; x < raw.cols; ++x) {
-      z[x] = distance[in[x]];
-      c[x] = certainty[in[x]];
-    }
-  }
-  return depth;
-}
-
 void WriteImage(const std::string& path, const cv::Mat& image) {
   // Encoded in memory, then written by WriteFileAtomically, which checks every write: the
   // encoders inside cv::imwrite do not see a full disk (libpng's buffered fwrite fails at

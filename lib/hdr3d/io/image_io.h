@@ -4,9 +4,6 @@
 #include <opencv2/core/mat.hpp>
 #include <string>
 
-#include "hdr3d/depth/depth_map.h"
-#include "hdr3d/depth/depth_model.h"
-
 namespace hdr3d {
 
 // How a depth image stores its raw codes.
@@ -32,9 +29,6 @@ cv::Mat DecodeColourImage(const std::string& bytes, const std::string& source);
 cv::Mat1w ReadRawDepthImage(const std::string& path, DepthImageFormat format);
 cv::Mat1w DecodeRawDepthImage(const std::string& bytes, DepthImageFormat format,
                               const std::string& source);
-
-// Raw codes -> Z in metres and certainty through `model` (eq. 6-7, or metric scaling).
-DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model);
 
 // Writes any image cv::imwrite can encode, atomically. Throws RuntimeError on failure.
 void WriteImage(const std::string& path, const cv::Mat& image);

@@ -16,7 +16,6 @@
 namespace hdr3d {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 // Eight floats in one AVX register (GCC/Clang vector extension: two SSE registers, or plain
@@ -480,35 +479,6 @@ size_t FillHoles(int radius, double tolerance, RenderResult* r) {
 }
 
 }  // namespace
-
-RigSensor ParseRigSensor(const std::string& name, const std::string& option) {
-  if (name == "colour" || name == "color") return RigSensor::kColour;
-  if (name == "depth") return RigSensor::kDepth;
-  throw InputError(option, "unknown sensor '" + name + "' (colour or depth)");
-}
-
-Eigen::Matrix3d RotationFromDegrees(const Eigen::Vector3d& rxyz_deg) {
-  const double d = kPi / 180.0;
-  return (Eigen::AngleAxisd(rxyz_deg.z() * d, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(rxyz_deg.y() * d, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(rxyz_deg.x() * d, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
-
-VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
-                                   const Pose& sensor_from_virtual) {
-  if (camera < 0 || camera >= static_cast<int>(rig.cameras.size())) {
-    throw InputError("--from-camera", "the rig has no camera " + std::to_string(camera));
-  }
-  const RigCamera& c = rig.cameras[camera];
-  VirtualCamera v;
-  v.name = c.name + (sensor == RigSensor::kColour ? "-colour" : "-depth");
-  v.model = sensor == RigSensor::kColour ? c.colour : c.depth;
-  const Pose ref_from_sensor =
-      sensor == RigSensor::kColour ? c.ref_from_colour() : c.ref_from_depth;
-  v.ref_from_camera = ref_from_sensor * sensor_from_virtual;
-  return v;
-}
 
 void RenderOptions::Validate() const {
   auto check = [](bool ok, const char* option, const char* reason) {

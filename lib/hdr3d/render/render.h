@@ -59,22 +59,6 @@
 
 namespace hdr3d {
 
-enum class RigSensor { kColour, kDepth };
-
-// Parses "colour" / "depth" (as on command lines). Throws InputError naming `option` otherwise.
-RigSensor ParseRigSensor(const std::string& name, const std::string& option);
-
-// R = Rz(rz) Ry(ry) Rx(rx) from [rx, ry, rz] in degrees (the scene files' rotation_deg rule:
-// rotate about the fixed x axis, then y, then z).
-Eigen::Matrix3d RotationFromDegrees(const Eigen::Vector3d& rxyz_deg);
-
-// A virtual camera placed relative to a sensor of a rig camera: the sensor's intrinsics,
-// distortion and image size, at ref_from_sensor * sensor_from_virtual (so the identity gives the
-// sensor's own view; a translation moves it in the sensor's frame, metres, x right, y down,
-// z forward). Throws InputError when `camera` is not a camera of the rig.
-VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
-                                   const Pose& sensor_from_virtual);
-
 struct RenderOptions {
   // Without a rig: the sampling footprint of a point at distance d from the rig origin is
   // d * default_spacing_rad metres (the Kinect v1 depth sensor's 1/580 rad per pixel).
@@ -116,7 +100,8 @@ struct RenderResult {
 // gives each point's footprint through its camera_id; then every camera_id must name a camera of
 // the rig (InputError otherwise). Throws InputError on an invalid camera or options.
 // Points with a non-finite position or certainty are skipped; light must be finite (a cloud
-// read by ReadPly is valid anyway).
+// read by ReadPly is valid anyway). Equals reference::RenderCloud (render/reference.h, the plain
+// form of passes 1-2) but for the float projection's rounding at a few pixels (tested).
 RenderResult RenderCloud(const PointCloud7& cloud, const VirtualCamera& camera, const Rig* rig,
                          const RenderOptions& options);
 
