@@ -100,14 +100,6 @@ struct DeviceStats {
   std::map<std::pair<double, double>, int64_t> colour_settings, ir_settings;
 };
 
-// A frame seen on a stream, for the .oni side-car (oni_frame_log.h).
-struct FrameLogEntry {
-  int64_t timestamp_us = 0, frame_index = 0;
-  uint64_t hash = 0;
-  ExposureSetting setting;
-  bool known = false;
-};
-
 class CaptureController {
  public:
   CaptureController(ControllerOptions options, std::vector<DeviceSetup> devices,

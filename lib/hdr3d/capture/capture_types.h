@@ -49,6 +49,14 @@ struct FrameSet {
   int64_t max_skew_us = 0;  // largest |timestamp difference| between the set's frames
 };
 
+// A frame seen on a stream, for the .oni side-car (oni_frame_log.h).
+struct FrameLogEntry {
+  int64_t timestamp_us = 0, frame_index = 0;
+  uint64_t hash = 0;
+  ExposureSetting setting;
+  bool known = false;
+};
+
 // Receives the frame sets of a recording (the recording writer).
 class FrameSetSink {
  public:

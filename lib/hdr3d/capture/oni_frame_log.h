@@ -13,7 +13,6 @@
 #include <unordered_map>
 #include <vector>
 
-#include "hdr3d/capture/capture_controller.h"
 #include "hdr3d/capture/capture_types.h"
 
 namespace hdr3d::capture {
