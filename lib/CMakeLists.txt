@@ -30,6 +30,7 @@ add_library(hdr3d STATIC
   hdr3d/io/image_io.cc
   hdr3d/io/scene_io.cc
   hdr3d/io/frame_io.cc
+  hdr3d/io/capture_layout.cc
   hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
   hdr3d/synth/simulate.cc
@@ -40,6 +41,7 @@ add_library(hdr3d STATIC
   hdr3d/calib/bundle_adjust.cc
   hdr3d/calib/rig_calibration.cc
   hdr3d/calib/residual_plot.cc
+  hdr3d/calib/calibration_input.cc
   hdr3d/capture/exposure_sequence.cc
   hdr3d/capture/frame_pairing.cc
   hdr3d/capture/capture_controller.cc

@@ -6,15 +6,14 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <filesystem>
-#include <map>
-#include <regex>
+#include <memory>
 
 #include "common/tool.h"
+#include "hdr3d/calib/calibration_input.h"
 #include "hdr3d/calib/checkerboard.h"
 #include "hdr3d/calib/residual_plot.h"
 #include "hdr3d/calib/rig_calibration.h"
 #include "hdr3d/core/error.h"
-#include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -28,24 +27,7 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 const std::vector<std::string> kImageExtensions = {".png", ".jpg", ".jpeg", ".tif", ".tiff",
                                                    ".bmp", ".pgm", ".ppm",  ".pnm"};
 
-// One image a sensor should see the board in.
-struct ImageRef {
-  int view = 0;
-  std::string path;
-};
-
-// What one sensor saw, with the file of every view and what was skipped.
-struct SensorInput {
-  std::string name;
-  int width = 0, height = 0;        // 0 = from the first readable image
-  std::vector<std::string> images;  // per view, "" = no image
-  calib::SensorObservations observations;
-};
-
-struct Skipped {
-  std::string sensor, image, reason;
-  int view = 0;
-};
+using SensorInput = calib::SensorImages;
 
 json Sigma(const calib::SensorFit& fit) {
   if (!fit.has_sigma) return nullptr;
@@ -121,160 +103,6 @@ json OutlierJson(const std::vector<calib::SensorFit>& fits, const std::vector<Se
     }
   }
   return out;
-}
-
-// Reads and detects every image of every sensor (in batches, detection in parallel). Unreadable
-// images are skipped with a warning; a size that disagrees with the sensor's is an input error.
-void Detect(const tool::Tool& t, const calib::Checkerboard& board,
-            const calib::DetectOptions& options, std::vector<SensorInput>* sensors,
-            std::vector<Skipped>* skipped) {
-  std::vector<std::pair<size_t, int>> jobs;  // (sensor, view)
-  for (size_t s = 0; s < sensors->size(); ++s) {
-    SensorInput& in = (*sensors)[s];
-    in.observations.views.assign(in.images.size(), {});
-    for (size_t v = 0; v < in.images.size(); ++v) {
-      if (!in.images[v].empty()) jobs.emplace_back(s, static_cast<int>(v));
-    }
-  }
-  std::map<size_t, std::string> first_image;
-  size_t unreadable = 0;  // images that could not be read, and the first of them
-  std::pair<std::string, std::string> first_unreadable;
-  tool::Progress progress(t, "detecting", jobs.size());
-  const size_t batch = 8;
-  for (size_t start = 0; start < jobs.size(); start += batch) {
-    std::vector<cv::Mat> images;
-    std::vector<std::string> sources;
-    std::vector<std::pair<size_t, int>> batch_jobs;
-    for (size_t j = start; j < std::min(jobs.size(), start + batch); ++j) {
-      SensorInput& in = (*sensors)[jobs[j].first];
-      const std::string& path = in.images[jobs[j].second];
-      cv::Mat image;
-      try {
-        image = ReadColourImage(path);
-      } catch (const InputError& e) {
-        // A file that is not there (a typo, a wrong folder) is an input error; a corrupt or
-        // unreadable image among good ones is skipped (docs/calibrate.md).
-        std::error_code ec;
-        if (!fs::exists(path, ec) || fs::is_directory(path, ec)) throw;
-        t.Warn("skipping " + path + ": " + e.reason());
-        skipped->push_back({in.name, path, e.reason(), jobs[j].second});
-        if (unreadable++ == 0) first_unreadable = {path, e.reason()};
-        continue;
-      }
-      if (in.width == 0) {
-        in.width = image.cols;
-        in.height = image.rows;
-        first_image[jobs[j].first] = path;
-      } else if (image.cols != in.width || image.rows != in.height) {
-        const auto first = first_image.find(jobs[j].first);
-        throw InputError(
-            path, "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
-                      " but " +
-                      (first != first_image.end() ? first->second : in.name + " (rig.yaml)") +
-                      " is " + std::to_string(in.width) + "x" + std::to_string(in.height) +
-                      "; every image of one sensor must have the same size");
-      }
-      images.push_back(std::move(image));
-      sources.push_back(path);
-      batch_jobs.push_back(jobs[j]);
-    }
-    const std::vector<calib::Detection> found =
-        calib::DetectCornersMany(images, board, options, sources);
-    for (size_t i = 0; i < found.size(); ++i) {
-      SensorInput& in = (*sensors)[batch_jobs[i].first];
-      if (found[i].found) {
-        in.observations.views[batch_jobs[i].second] = found[i].corners;
-        t.Info(sources[i] + ": board found (refinement window " +
-               std::to_string(2 * found[i].subpix_half_window_px + 1) + " px)");
-      } else {
-        skipped->push_back({in.name, sources[i], found[i].reason, batch_jobs[i].second});
-        t.Info(sources[i] + ": " + found[i].reason);
-      }
-    }
-    progress.Step(std::min(jobs.size(), start + batch));
-  }
-  for (SensorInput& in : *sensors) {
-    in.observations.width = in.width;
-    in.observations.height = in.height;
-  }
-  size_t boards = 0, images = 0;
-  for (const SensorInput& in : *sensors) {
-    for (const calib::Corners& c : in.observations.views) boards += !c.empty();
-    for (const std::string& p : in.images) images += !p.empty();
-  }
-  if (boards == 0 && unreadable == images && images > 0) {
-    throw InputError(first_unreadable.first,
-                     first_unreadable.second +
-                         (images > 1 ? " (and none of the other images could be read)" : ""));
-  }
-  if (boards == 0) {
-    throw InputError(sensors->size() == 1 ? "--images" : "input",
-                     "no " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
-                         " board found in any of the " + std::to_string(images) +
-                         " images (check --board: inner corners COLSxROWS)");
-  }
-}
-
-// The frames of a capture folder (docs/capture-layout.md): per rig camera, NNNNNN.yaml.
-void ReadCapture(const std::string& dir, const Rig& rig, std::vector<SensorInput>* sensors,
-                 std::vector<int>* frame_of_view, std::vector<std::string>* inputs) {
-  std::vector<std::map<int, FrameInfo>> frames(rig.cameras.size());
-  std::vector<std::map<int, std::string>> frame_dirs(rig.cameras.size());
-  std::vector<int> indices;
-  const std::regex frame_name("[0-9]{6}\\.yaml");
-  for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const fs::path cam_dir = fs::path(dir) / rig.cameras[c].name;
-    if (!fs::is_directory(cam_dir)) {
-      throw InputError(cam_dir.string(), "no folder for rig camera '" + rig.cameras[c].name + "'");
-    }
-    for (const auto& entry : fs::directory_iterator(cam_dir)) {
-      if (!entry.is_regular_file() ||
-          !std::regex_match(entry.path().filename().string(), frame_name)) {
-        continue;
-      }
-      const FrameInfo info = ReadFrameYaml(entry.path().string());
-      inputs->push_back(entry.path().string());
-      frames[c][info.index] = info;
-      indices.push_back(info.index);
-    }
-    if (frames[c].empty()) {
-      throw InputError(cam_dir.string(), "holds no frames (NNNNNN.yaml)");
-    }
-  }
-  std::sort(indices.begin(), indices.end());
-  indices.erase(std::unique(indices.begin(), indices.end()), indices.end());
-  *frame_of_view = indices;
-  for (size_t c = 0; c < rig.cameras.size(); ++c) {
-    const RigCamera& cam = rig.cameras[c];
-    const fs::path cam_dir = fs::path(dir) / cam.name;
-    SensorInput depth, colour;
-    depth.name = cam.name + "/depth";
-    depth.width = cam.depth.width();
-    depth.height = cam.depth.height();
-    colour.name = cam.name + "/colour";
-    colour.width = cam.colour.width();
-    colour.height = cam.colour.height();
-    for (int index : indices) {
-      const auto it = frames[c].find(index);
-      std::string ir, rgb;
-      if (it != frames[c].end()) {
-        if (!it->second.ir_file.empty()) ir = (cam_dir / it->second.ir_file).string();
-        if (!it->second.colour_file.empty()) rgb = (cam_dir / it->second.colour_file).string();
-      }
-      depth.images.push_back(ir);
-      colour.images.push_back(rgb);
-      if (!ir.empty()) inputs->push_back(ir);
-      if (!rgb.empty()) inputs->push_back(rgb);
-    }
-    if (std::all_of(depth.images.begin(), depth.images.end(),
-                    [](const std::string& p) { return p.empty(); })) {
-      throw InputError(cam_dir.string(),
-                       "no IR images (ir_file) in the frames: the depth sensor cannot be "
-                       "calibrated (hdr3d-synth --mode checkerboard writes them)");
-    }
-    sensors->push_back(std::move(depth));
-    sensors->push_back(std::move(colour));
-  }
 }
 
 VirtualCamera AsVirtualCamera(const std::string& name, const CameraModel& model,
@@ -401,7 +229,7 @@ int main(int argc, char** argv) {
       const std::string rig_path = (fs::path(capture) / "rig.yaml").string();
       capture_rig = ReadRigYaml(rig_path);
       inputs.push_back(rig_path);
-      ReadCapture(capture, capture_rig, &sensors, &frame_of_view, &inputs);
+      sensors = calib::ReadRigCapture(capture, capture_rig, &frame_of_view, &inputs);
     } else {
       const std::vector<std::string> left = tool::ExpandInputs(image_args, kImageExtensions);
       SensorInput first;
@@ -444,8 +272,18 @@ int main(int argc, char** argv) {
 
     // Detection.
     const auto detect_start = std::chrono::steady_clock::now();
-    std::vector<Skipped> skipped;
-    Detect(t, board, detect, &sensors, &skipped);
+    std::vector<calib::SkippedImage> skipped;
+    {
+      std::unique_ptr<tool::Progress> progress;
+      calib::DetectCallbacks callbacks;
+      callbacks.warn = [&](const std::string& m) { t.Warn(m); };
+      callbacks.info = [&](const std::string& m) { t.Info(m); };
+      callbacks.progress = [&](size_t done, size_t total) {
+        if (!progress) progress = std::make_unique<tool::Progress>(t, "detecting", total);
+        progress->Step(done);
+      };
+      skipped = calib::DetectBoards(board, detect, &sensors, callbacks);
+    }
     t.Time("detection", seconds(detect_start));
     for (const SensorInput& s : sensors) {
       int n = 0;
@@ -554,7 +392,7 @@ int main(int argc, char** argv) {
     results["sensors"] = sensor_json;
     results["outlier_views"] = OutlierJson(fits, sensors, frame_of_view);
     json skipped_json = json::array();
-    for (const Skipped& s : skipped) {
+    for (const calib::SkippedImage& s : skipped) {
       skipped_json.push_back({{"sensor", s.sensor},
                               {"view", frame_of_view[s.view]},
                               {"image", s.image},

@@ -18,6 +18,7 @@
 #include "hdr3d/capture/recording_writer.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/yaml_io.h"
 
 namespace {
@@ -66,16 +67,6 @@ std::vector<std::string> SplitNames(const std::string& text) {
   std::string item;
   while (std::getline(s, item, ',')) out.push_back(item);
   return out;
-}
-
-void CheckCameraName(const std::string& name, const std::string& source) {
-  if (name.empty() || name == "gt" || name[0] == '.' ||
-      name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.") !=
-          std::string::npos) {
-    throw InputError(source, "'" + name +
-                                 "' cannot name a capture folder (use letters, digits, '_', '-', "
-                                 "'.'; not 'gt', not starting with '.')");
-  }
 }
 
 std::string ModeText(const ni::VideoModeInfo& m) {
@@ -354,7 +345,7 @@ int main(int argc, char** argv) {
       }
     }
     for (size_t j = 0; j < names.size(); ++j) {
-      CheckCameraName(names[j], "--cameras");
+      CheckCameraFolderName(names[j], "--cameras");
       for (size_t i = 0; i < j; ++i) {
         if (names[i] == names[j]) throw InputError("--cameras", "'" + names[j] + "' twice");
       }

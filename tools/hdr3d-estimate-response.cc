@@ -9,6 +9,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_model_fit.h"
 #include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
@@ -26,12 +27,7 @@ void FromCapture(const std::string& dir, const std::string& camera, std::vector<
                  std::vector<double>* exposures, int* bits) {
   const fs::path folder = fs::path(dir) / camera;
   if (!fs::is_directory(folder)) throw InputError(folder.string(), "no such camera folder");
-  std::vector<std::string> yamls;
-  for (const auto& e : fs::directory_iterator(folder)) {
-    if (e.path().extension() == ".yaml") yamls.push_back(e.path().string());
-  }
-  std::sort(yamls.begin(), yamls.end());
-  for (const std::string& y : yamls) {
+  for (const std::string& y : ScanCameraFrames(folder.string())) {
     const FrameInfo f = ReadFrameYaml(y);
     if (f.colour_file.empty()) continue;
     files->push_back((folder / f.colour_file).string());

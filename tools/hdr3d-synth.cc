@@ -8,8 +8,8 @@
 
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/exr_io.h"
-#include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/scene_io.h"
@@ -38,12 +38,6 @@ std::vector<double> ParseList(const std::string& text, const std::string& option
   return values;
 }
 
-std::string FrameStem(int index) {
-  char buf[16];
-  std::snprintf(buf, sizeof(buf), "%06d", index);
-  return buf;
-}
-
 struct Writer {
   std::string out;
   const synth::SensorModel* sensor;
@@ -55,29 +49,23 @@ struct Writer {
              const synth::Frame& frame, bool with_depth, bool with_ir) const {
     const fs::path dir = fs::path(out) / cam.name;
     fs::create_directories(dir);
-    const std::string stem = FrameStem(index);
     FrameInfo info;
     info.camera = cam.name;
     info.index = index;
     info.timestamp_s = index / fps;
-    info.colour_file = stem + ".colour.png";
     info.colour_exposure_k = e.colour_k;
     info.nd_transmission = nd;
     info.colour_bits = sensor->colour_bits;
     info.ir_exposure_k = e.ir_k;
-    WriteImage((dir / info.colour_file).string(), frame.colour);
-    int valid = 0;
-    if (with_depth) {
-      info.depth_file = stem + ".depth.png";
-      WriteImage((dir / info.depth_file).string(), frame.depth_raw);
-      valid =
-          cv::countNonZero(frame.depth_raw != static_cast<int>(sensor->depth_model.invalid_code));
-    }
-    if (with_ir) {
-      info.ir_file = stem + ".ir.png";
-      WriteImage((dir / info.ir_file).string(), frame.ir);
-    }
-    WriteFrameYaml((dir / (stem + ".yaml")).string(), info);
+    FrameImages images;
+    images.colour = &frame.colour;
+    if (with_depth) images.depth = &frame.depth_raw;
+    if (with_ir) images.ir = &frame.ir;
+    WriteFrame(dir.string(), info, images);
+    const int valid = with_depth
+                          ? cv::countNonZero(frame.depth_raw !=
+                                             static_cast<int>(sensor->depth_model.invalid_code))
+                          : 0;
     nlohmann::json f = {{"camera", cam.name},
                         {"camera_index", camera_index},
                         {"index", index},
@@ -223,17 +211,7 @@ int main(int argc, char** argv) {
         throw InputError(in, "lies inside the output folder " + out + ", which would overwrite it");
       }
     }
-    for (const RigCamera& c : rig.cameras) {
-      if (c.name == "gt" ||
-          c.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOP"
-                                   "QRSTUVWXYZ0123456789_-.") != std::string::npos ||
-          c.name[0] == '.') {
-        throw InputError(rig_path, "cameras.name",
-                         "'" + c.name +
-                             "' cannot name a capture folder (use letters, digits, "
-                             "'_', '-', '.'; not 'gt', not starting with '.')");
-      }
-    }
+    for (const RigCamera& c : rig.cameras) CheckCameraFolderName(c.name, rig_path, "cameras.name");
     std::error_code ec;
     fs::create_directories(out, ec);
     if (!fs::is_directory(out)) throw RuntimeError(out, "cannot create the output folder");

@@ -9,23 +9,10 @@
 #include <filesystem>
 
 #include "hdr3d/core/error.h"
-#include "hdr3d/io/frame_io.h"
-#include "hdr3d/io/image_io.h"
+#include "hdr3d/io/capture_layout.h"
 
 namespace hdr3d::capture {
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string Stem(int64_t index) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%06lld", static_cast<long long>(index));
-  return buf;
-}
-
-const char* const kSuffixes[] = {".yaml", ".colour.png", ".depth.png", ".ir.png"};
-
-}  // namespace
 
 RecordingWriter::RecordingWriter(WriterOptions options, RecordingIndex index)
     : options_(std::move(options)), queue_(options_.queue_capacity), index_(std::move(index)) {
@@ -124,50 +111,26 @@ uint64_t RecordingWriter::FreeBytes() const {
 }
 
 void RecordingWriter::WriteSet(const FrameSet& set, uint64_t* bytes) {
-  const fs::path dir = fs::path(options_.out) / set.camera;
-  const std::string stem = Stem(set.index);
-  std::vector<std::string> done;
-  try {
-    if (hook_) hook_(set);
-    FrameInfo info;
-    info.camera = set.camera;
-    info.index = static_cast<int>(set.index);
-    info.timestamp_s = set.timestamp_s;
-    info.nd_transmission = set.nd_transmission;
-    info.colour_exposure_k = set.colour ? set.colour_k : 1.0;
-    if (set.colour && set.colour_known) {
-      info.exposure_time_s = set.colour_setting.exposure_ms * 1e-3;
-      info.gain = set.colour_setting.gain / 100.0;
-    }
-    info.ir_exposure_k = set.ir_k;
-    auto write = [&](const cv::Mat& image, const std::string& name) {
-      const std::string path = (dir / name).string();
-      WriteImage(path, image);
-      done.push_back(path);
-      std::error_code ec;
-      const auto size = fs::file_size(path, ec);
-      if (!ec) *bytes += size;
-    };
-    if (set.colour) {
-      info.colour_file = stem + ".colour.png";
-      info.colour_bits = set.colour->image.depth() == CV_8U ? 8 : 16;
-      write(set.colour->image, info.colour_file);
-    }
-    if (set.depth) {
-      info.depth_file = stem + ".depth.png";
-      write(set.depth->image, info.depth_file);
-    }
-    if (set.ir) {
-      info.ir_file = stem + ".ir.png";
-      write(set.ir->image, info.ir_file);
-    }
-    const std::string yaml = (dir / (stem + ".yaml")).string();
-    WriteFrameYaml(yaml, info);  // last: a frame exists once its YAML does
-    done.push_back(yaml);
-  } catch (...) {
-    for (const std::string& p : done) std::remove(p.c_str());
-    throw;
+  if (hook_) hook_(set);
+  FrameInfo info;
+  info.camera = set.camera;
+  info.index = static_cast<int>(set.index);
+  info.timestamp_s = set.timestamp_s;
+  info.nd_transmission = set.nd_transmission;
+  info.colour_exposure_k = set.colour ? set.colour_k : 1.0;
+  if (set.colour && set.colour_known) {
+    info.exposure_time_s = set.colour_setting.exposure_ms * 1e-3;
+    info.gain = set.colour_setting.gain / 100.0;
   }
+  info.ir_exposure_k = set.ir_k;
+  FrameImages images;
+  if (set.colour) {
+    info.colour_bits = set.colour->image.depth() == CV_8U ? 8 : 16;
+    images.colour = &set.colour->image;
+  }
+  if (set.depth) images.depth = &set.depth->image;
+  if (set.ir) images.ir = &set.ir->image;
+  *bytes += WriteFrame((fs::path(options_.out) / set.camera).string(), info, images);
 }
 
 void RecordingWriter::Fail(const std::string& message, bool disk_full) {
@@ -282,12 +245,8 @@ RecordingIndex RecordingWriter::Finish(const std::string& stop_reason, bool disc
     // Frames written out of order beyond the failed one are not part of the recording: remove
     // them so that the folder holds exactly what the index lists.
     for (size_t c = 0; c < cameras_.size(); ++c) {
-      const fs::path dir = fs::path(options_.out) / index_.cameras[c].name;
-      for (int64_t i : cameras_[c].written_ahead) {
-        for (const char* suffix : kSuffixes) {
-          std::remove((dir / (Stem(i) + suffix)).string().c_str());
-        }
-      }
+      const std::string dir = (fs::path(options_.out) / index_.cameras[c].name).string();
+      for (int64_t i : cameras_[c].written_ahead) RemoveFrameFiles(dir, i);
       cameras_[c].written_ahead.clear();
     }
     index_.stop_reason = disk_full_.load() ? "disk full" : "write error";
