@@ -48,6 +48,8 @@ add_library(hdr3d STATIC
   hdr3d/capture/oni_frame_log.cc
   hdr3d/capture/recording_index.cc
   hdr3d/capture/recording_writer.cc
+  hdr3d/capture/recording_session.cc
+  hdr3d/capture/nominal_rig.cc
 )
 target_include_directories(hdr3d PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}

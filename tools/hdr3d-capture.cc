@@ -9,15 +9,15 @@
 #include <filesystem>
 #include <iostream>
 #include <sstream>
-#include <thread>
 
 #include "common/tool.h"
 #include "hdr3d/capture/capture_controller.h"
+#include "hdr3d/capture/nominal_rig.h"
 #include "hdr3d/capture/oni_frame_log.h"
 #include "hdr3d/capture/openni2/openni2_device.h"
+#include "hdr3d/capture/recording_session.h"
 #include "hdr3d/capture/recording_writer.h"
 #include "hdr3d/core/error.h"
-#include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -72,21 +72,6 @@ std::vector<std::string> SplitNames(const std::string& text) {
 std::string ModeText(const ni::VideoModeInfo& m) {
   return std::to_string(m.width) + "x" + std::to_string(m.height) + "@" + std::to_string(m.fps) +
          " " + m.pixel_format;
-}
-
-// A pinhole model from a stream's field of view (no distortion): what a capture without --rig
-// records, clearly an uncalibrated guess.
-CameraModel NominalModel(int width, int height, float hfov, float vfov) {
-  Intrinsics k;
-  k.width = width;
-  k.height = height;
-  const double h = hfov > 0.1f ? hfov : 1.0226;  // Kinect-like defaults when not reported
-  const double v = vfov > 0.1f ? vfov : 0.7938;
-  k.fx = width / (2 * std::tan(h / 2));
-  k.fy = height / (2 * std::tan(v / 2));
-  k.cx = (width - 1) / 2.0;
-  k.cy = (height - 1) / 2.0;
-  return CameraModel(k, Distortion());
 }
 
 nlohmann::json SettingJson(const ExposureSetting& s, bool known, double k) {
@@ -405,8 +390,8 @@ int main(int argc, char** argv) {
           StreamKind k = d.mode(primary).width > 0 ? primary : fallback;
           if (d.mode(k).width == 0) k = d.streams().front();
           const ni::SensorInfo* s = d.sensor(k);
-          return NominalModel(d.mode(k).width, d.mode(k).height, s ? s->horizontal_fov_rad : 0,
-                              s ? s->vertical_fov_rad : 0);
+          return NominalCameraModel(d.mode(k).width, d.mode(k).height,
+                                    s ? s->horizontal_fov_rad : 0, s ? s->vertical_fov_rad : 0);
         };
         cam.colour = model(StreamKind::kColour, StreamKind::kDepth);
         cam.depth = model(StreamKind::kDepth, StreamKind::kIr);
@@ -417,16 +402,11 @@ int main(int argc, char** argv) {
           "view (calibrate with hdr3d-calibrate)");
     }
     WriteRigYaml(out + "/rig.yaml", out_rig);
-    DepthModel depth_model = DepthModel::MetricMillimetres();
-    if (!depth_model_path.empty()) {
-      depth_model = ReadDepthModelYaml(depth_model_path);
-    } else {
-      const ni::Device& d = *opened[0];
-      depth_model.units_per_metre = d.depth_units_per_metre();
-      const int lo = d.depth_min_value(), hi = d.depth_max_value();
-      depth_model.r_min_m = lo > 0 ? lo / depth_model.units_per_metre : 0.0;
-      depth_model.r_max_m = hi > lo ? hi / depth_model.units_per_metre : 10.0;
-    }
+    const ni::Device& d0 = *opened[0];
+    const DepthModel depth_model =
+        depth_model_path.empty() ? StreamDepthModel(d0.depth_units_per_metre(),
+                                                    d0.depth_min_value(), d0.depth_max_value())
+                                 : ReadDepthModelYaml(depth_model_path);
     WriteDepthModelYaml(out + "/depth-model.yaml", depth_model);
 
     // --- the recording ---------------------------------------------------------------------
@@ -509,78 +489,14 @@ int main(int argc, char** argv) {
     }
     ni::FramePump pump(raw);
     pump.ReadCurrentSettings(auto_exposure && !is_playback);
-    controller.Start();
-
-    std::string stop_reason;
-    std::string device_error;
-    auto last_frame = std::chrono::steady_clock::now();
-    std::optional<std::chrono::steady_clock::time_point> done_at;
-    while (stop_reason.empty()) {
-      if (g_signals > 0) {
-        stop_reason = g_last_signal == SIGTERM ? "SIGTERM" : "SIGINT";
-        break;
-      }
-      int device = 0;
-      RawFrame frame;
-      bool got = false;
-      try {
-        got = pump.Next(100, &device, &frame);
-        if (got) controller.OnFrame(device, std::move(frame));
-      } catch (const Error& e) {
-        device_error = e.what();
-        stop_reason = "error";
-        break;
-      }
-      const auto now = std::chrono::steady_clock::now();
-      if (got) last_frame = now;
-      if (controller.Done()) {
-        // Keep reading until the last steps have their partner frames (at most a second).
-        if (!done_at) done_at = now;
-        if (controller.Pending() == 0 ||
-            std::chrono::duration<double>(now - *done_at).count() > 1) {
-          stop_reason = "frames";
-        }
-      }
-      if (duration_s > 0 && std::chrono::duration<double>(now - start).count() >= duration_s) {
-        stop_reason = "duration";
-      }
-      if (writer.failed()) stop_reason = writer.disk_full() ? "disk full" : "write error";
-      if (is_playback && (pump.PlaybackFinished() ||
-                          std::chrono::duration<double>(now - last_frame).count() > 3)) {
-        stop_reason = "end of playback";
-      }
-      if (!is_playback && std::chrono::duration<double>(now - last_frame).count() > 10) {
-        device_error = "no frames from the device for 10 s";
-        stop_reason = "error";
-      }
-    }
-    const double recorded_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    // No new steps; give the last ones a moment to receive their partner frames.
-    controller.Close();
-    if (device_error.empty() && !writer.failed()) {
-      const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(300);
-      while (controller.Pending() > 0 && std::chrono::steady_clock::now() < until) {
-        int device = 0;
-        RawFrame frame;
-        try {
-          if (pump.Next(20, &device, &frame)) controller.OnFrame(device, std::move(frame));
-        } catch (const Error&) {
-          break;
-        }
-      }
-    }
-    for (auto& d : opened) d->Stop();  // finishes the .oni files
-    controller.Flush();
-    // Let the writers drain the queue; a (further) signal abandons what is left.
-    const int signals_at_stop = g_signals;
-    while (writer.queued() > 0 && !writer.failed() && g_signals == signals_at_stop) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    const bool abandon = g_signals != signals_at_stop;
-    const RecordingIndex final_index = writer.Finish(stop_reason, abandon);
-    const double total_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    SessionOptions so;
+    so.playback = is_playback;
+    so.duration_s = duration_s;
+    StopRequests stop;
+    stop.count = [] { return static_cast<int>(g_signals); };
+    stop.reason = [] { return std::string(g_last_signal == SIGTERM ? "SIGTERM" : "SIGINT"); };
+    const SessionResult result = RunRecording(so, &pump, &controller, &writer, stop, start);
+    const RecordingIndex& final_index = result.index;
 
     // .oni side-cars: the exposure of every frame in the file.
     for (size_t j = 0; j < oni_paths.size(); ++j) {
@@ -601,16 +517,13 @@ int main(int argc, char** argv) {
     }
 
     // --- report ----------------------------------------------------------------------------
-    const std::vector<DeviceStats> stats = controller.stats();
-    const std::vector<StepRecord> steps = controller.steps();
-    const WriterStats ws = writer.stats();
+    const std::vector<DeviceStats>& stats = result.stats;
+    const WriterStats& ws = result.writer;
     nlohmann::json& results = t.report()["results"];
     results["stop_reason"] = final_index.stop_reason;
-    results["recorded_s"] = recorded_s;
+    results["recorded_s"] = result.recorded_s;
     results["index"] = writer.index_path();
     nlohmann::json jcams = nlohmann::json::array();
-    int64_t total_dropped = 0, total_missed = 0, total_written = 0;
-    std::vector<std::vector<int64_t>> times_us(opened.size());
     for (size_t j = 0; j < stats.size(); ++j) {
       const DeviceStats& s = stats[j];
       const RecordingCameraIndex& ci = final_index.cameras[j];
@@ -633,7 +546,6 @@ int main(int argc, char** argv) {
           js["unpaired"] = ss.unpaired;
           js["skew_to_master"] = SkewJson(ss.skew);
         }
-        total_missed += ss.missed;
         jstreams[ToString(s.streams[k])] = js;
       }
       jc["streams"] = jstreams;
@@ -646,34 +558,19 @@ int main(int argc, char** argv) {
       };
       jc["exposures_applied"] = {{"colour", settings_json(s.colour_settings)},
                                  {"ir", settings_json(s.ir_settings)}};
-      int64_t first_ts = -1, last_ts = -1, recorded = 0;
-      for (const StepRecord& r : steps) {
-        if (r.device != static_cast<int>(j)) continue;
-        if (first_ts < 0) first_ts = r.device_timestamp_us;
-        last_ts = r.device_timestamp_us;
-        ++recorded;
-        if (ci.IsWritten(r.index)) {
-          times_us[j].push_back(static_cast<int64_t>(r.timestamp_s * 1e6 + 0.5));
-        }
-      }
-      if (recorded > 1 && last_ts > first_ts) {
-        jc["fps_recorded"] = (recorded - 1) / ((last_ts - first_ts) * 1e-6);
-      }
-      total_dropped += ci.dropped_queue + ci.dropped_incomplete;
-      total_written += ci.written;
+      if (result.cameras[j].fps_recorded) jc["fps_recorded"] = *result.cameras[j].fps_recorded;
       jcams.push_back(jc);
     }
     results["cameras"] = jcams;
     // Skew between devices: each written frame of camera 0 with the nearest of camera j.
     nlohmann::json jcross = nlohmann::json::array();
-    for (size_t j = 1; j < times_us.size(); ++j) {
-      SkewStats cross;
-      NearestPairs(times_us[0], times_us[j], co.pair_tolerance_us, &cross);
-      nlohmann::json jx = SkewJson(cross);
+    for (size_t j = 1; j < result.cameras.size(); ++j) {
+      nlohmann::json jx = SkewJson(result.device_skew[j - 1]);
       jx["cameras"] = {names[0], names[j]};
       jcross.push_back(jx);
     }
     results["device_skew"] = jcross;
+    const double total_s = result.total_s;
     results["writer"] = {{"written", ws.written},
                          {"dropped_queue", ws.dropped_queue},
                          {"dropped_incomplete", ws.dropped_incomplete},
@@ -685,7 +582,7 @@ int main(int argc, char** argv) {
                          {"write_s_max", ws.write_s_max},
                          {"frames_per_s", total_s > 0 ? ws.written / total_s : 0.0}};
     nlohmann::json jframes = nlohmann::json::array();
-    for (const StepRecord& r : steps) {
+    for (const StepRecord& r : result.steps) {
       const RecordingCameraIndex& ci = final_index.cameras[r.device];
       jframes.push_back({{"camera", names[r.device]},
                          {"index", r.index},
@@ -699,16 +596,16 @@ int main(int argc, char** argv) {
     }
     results["frames"] = jframes;
     if (is_playback) results["unmatched_playback_frames"] = pump.unmatched();
-    t.Time("record", recorded_s);
+    t.Time("record", result.recorded_s);
 
-    if (total_dropped > 0) {
-      t.Warn("dropped " + std::to_string(total_dropped) + " frame(s) (" +
+    if (result.dropped > 0) {
+      t.Warn("dropped " + std::to_string(result.dropped) + " frame(s) (" +
              std::to_string(ws.dropped_queue) + " because the disk did not keep up, queue of " +
              std::to_string(queue) + "; " + std::to_string(ws.dropped_incomplete) +
              " without a partner frame); listed in " + writer.index_path());
     }
-    if (total_missed > 0) {
-      t.Warn(std::to_string(total_missed) +
+    if (result.missed > 0) {
+      t.Warn(std::to_string(result.missed) +
              " frame(s) were lost before they could be read (gaps in the devices' frame "
              "counters)");
     }
@@ -720,19 +617,12 @@ int main(int argc, char** argv) {
       t.Warn("the final index could not be written (" + writer.index_error() +
              "); the previous one is in place");
     }
-    const std::string summary = std::to_string(total_written) + " frame(s) written to " + out;
-    if (writer.failed() || !device_error.empty()) {
-      if (!t.report_path().empty()) {
-        t.report()["inputs"] = inputs;
-        t.report()["outputs"] = outputs;
-        try {
-          WriteFileAtomically(t.report_path(), t.report().dump(2) + "\n");
-        } catch (...) {
-        }
-      }
-      throw RuntimeError(writer.failed() ? out : opened[0]->info().uri,
-                         (writer.failed() ? writer.failure() : device_error) + "; " + summary +
-                             ", all complete and listed in " + writer.index_path());
+    const std::string summary = std::to_string(result.written) + " frame(s) written to " + out;
+    if (result.failed()) {
+      t.WriteReportBeforeFailing();
+      throw RuntimeError(result.write_failed ? out : opened[0]->info().uri,
+                         (result.write_failed ? result.write_failure : result.device_error) + "; " +
+                             summary + ", all complete and listed in " + writer.index_path());
     }
     t.Info(summary + " (" + final_index.stop_reason + ")");
   });

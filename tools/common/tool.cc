@@ -47,6 +47,20 @@ void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> o
   CheckOutputsDistinct(inputs_, all_outputs);
 }
 
+void Tool::WriteReport() {
+  if (report_path_.empty()) return;
+  report_["inputs"] = inputs_;
+  report_["outputs"] = outputs_;
+  WriteFileAtomically(report_path_, report_.dump(2) + "\n");
+}
+
+void Tool::WriteReportBeforeFailing() {
+  try {
+    WriteReport();
+  } catch (...) {
+  }
+}
+
 void Tool::Time(const std::string& stage, double seconds) { report_["timings_s"][stage] = seconds; }
 
 int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
@@ -70,11 +84,7 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     Time("total", elapsed);
-    if (!report_path_.empty()) {
-      report_["inputs"] = inputs_;
-      report_["outputs"] = outputs_;
-      WriteFileAtomically(report_path_, report_.dump(2) + "\n");
-    }
+    WriteReport();
     Info("done in " + std::to_string(elapsed) + " s");
     return 0;
   } catch (const Error& e) {

@@ -33,6 +33,10 @@ class Tool {
   // `work` throws hdr3d::Error (or anything else) to fail; Run() never lets an exception escape.
   int Run(int argc, char** argv, const std::function<void()>& work);
 
+  // Writes the report now, as Run() does after a success, ignoring a failure to write it: for a
+  // tool about to fail whose partial results are worth keeping (hdr3d-capture's frames).
+  void WriteReportBeforeFailing();
+
   // Records the wall time of a named stage in the report ("timings_s").
   void Time(const std::string& stage, double seconds);
 
@@ -45,6 +49,8 @@ class Tool {
   void DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs);
 
  private:
+  void WriteReport();  // with inputs and outputs, when --report was given
+
   std::string name_;
   cli::App app_;
   int threads_ = 0;

@@ -57,6 +57,20 @@ struct FrameLogEntry {
   bool known = false;
 };
 
+// Delivers the frames of a recording's devices (the OpenNI2 frame pump, which also reads the
+// project's test driver; in-memory fakes in tests).
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Waits up to `timeout_ms` for a frame; false on time-out. `device` indexes the devices. Throws
+  // Error when a device fails.
+  virtual bool Next(int timeout_ms, int* device, RawFrame* frame) = 0;
+  // A playback has delivered every frame of its file (never true for live devices).
+  virtual bool Finished() const = 0;
+  // Stops the streams (finishing any .oni file being recorded). Idempotent.
+  virtual void Stop() = 0;
+};
+
 // Receives the frame sets of a recording (the recording writer).
 class FrameSetSink {
  public:

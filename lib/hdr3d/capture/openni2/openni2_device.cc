@@ -576,6 +576,10 @@ FramePump::FramePump(std::vector<Device*> devices) : devices_(std::move(devices)
 
 FramePump::~FramePump() = default;
 
+void FramePump::Stop() {
+  for (Device* d : devices_) d->Stop();
+}
+
 bool FramePump::PlaybackFinished() const {
   for (const auto& s : streams_) {
     if (!devices_[s->device]->playback() || s->delivered < s->total) return false;

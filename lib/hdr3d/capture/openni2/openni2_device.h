@@ -120,14 +120,17 @@ class Device : public ExposureControl {
 // converted to RawFrame: colour to B G R, depth and IR as 16-bit codes, the applied exposure of
 // the frame where the driver reports it, and in playback the original timestamps, frame
 // counters and exposures from the side-car.
-class FramePump {
+class FramePump : public FrameSource {
  public:
   explicit FramePump(std::vector<Device*> devices);
-  ~FramePump();
+  ~FramePump() override;
   // Waits up to `timeout_ms` for a frame; false on time-out. `device` indexes the devices.
-  bool Next(int timeout_ms, int* device, RawFrame* frame);
+  bool Next(int timeout_ms, int* device, RawFrame* frame) override;
   // Playback only: every stream has delivered every frame of its file.
   bool PlaybackFinished() const;
+  bool Finished() const override { return PlaybackFinished(); }
+  // Device::Stop of every device.
+  void Stop() override;
   // Frames of a played-back file that the side-car did not know.
   int64_t unmatched() const { return unmatched_; }
   // Live frames without a per-frame report get the sensor's current exposure and gain as read
