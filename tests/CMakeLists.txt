@@ -73,3 +73,7 @@ set_tests_properties(pipeline_make_and_snakemake PROPERTIES SKIP_RETURN_CODE 77 
 if(HDR3D_WITH_PCL)
   include(${CMAKE_CURRENT_SOURCE_DIR}/robustness/robustness.cmake)
 endif()
+
+# The library's layering (docs/architecture.md): no algorithm module includes io/, no public
+# header or tool includes an internal header.
+add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
