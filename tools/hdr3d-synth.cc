@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common/tool.h"
+#include "hdr3d/capture/exposure_sequence.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/capture_layout.h"
@@ -22,22 +23,6 @@ namespace {
 
 using namespace hdr3d;
 namespace fs = std::filesystem;
-
-std::vector<double> ParseList(const std::string& text, const std::string& option) {
-  std::vector<double> values;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    char* end = nullptr;
-    const double v = std::strtod(item.c_str(), &end);
-    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(v) || !(v > 0)) {
-      throw InputError(option, "'" + item + "' is not a number > 0");
-    }
-    values.push_back(v);
-  }
-  if (values.empty()) throw InputError(option, "needs at least one value");
-  return values;
-}
 
 struct Writer {
   std::string out;
@@ -179,8 +164,8 @@ int main(int argc, char** argv) {
     } else {
       throw InputError("--scene", "required for --mode " + mode);
     }
-    const std::vector<double> exposures = ParseList(exposures_text, "--exposures");
-    const std::vector<double> nd = ParseList(nd_text, "--nd-transmission");
+    const std::vector<double> exposures = capture::ParsePositiveList(exposures_text, "--exposures");
+    const std::vector<double> nd = capture::ParsePositiveList(nd_text, "--nd-transmission");
     for (double v : nd) {
       if (v > 1) throw InputError("--nd-transmission", "a transmission must be in (0, 1]");
     }
