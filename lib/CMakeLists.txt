@@ -17,7 +17,9 @@ add_library(hdr3d STATIC
   hdr3d/depth/depth_filter.cc
   hdr3d/cloud/point_cloud7.cc
   hdr3d/cloud/backproject.cc
+  hdr3d/cloud/register_colour.cc
   hdr3d/cloud/merge_cloud.cc
+  hdr3d/cloud/merge_cloud_kernels.cc
   hdr3d/cloud/fuse_clouds.cc
   hdr3d/cloud/multiview_registration.cc
   hdr3d/cloud/morton_kdtree.cc
@@ -57,15 +59,17 @@ target_include_directories(hdr3d PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}
   ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
-# The projective merge's scorer vectorises only when GCC may evaluate sqrt and division
-# unconditionally (no errno, no FP traps: hdr3d never enables either). Values are unchanged:
-# IEEE sqrt and division are correctly rounded in every lane. -ffp-contract=off keeps FMA out of
-# the files with AVX2/SSE2 clones even where the user's flags allow it (-march=native), so that
-# vector and scalar code, and both clones, perform the same operations.
-set_source_files_properties(hdr3d/cloud/merge_cloud.cc PROPERTIES
+# The merge's scorer (merge_cloud_kernels.cc) vectorises only when GCC may evaluate sqrt and
+# division unconditionally (no errno, no FP traps: hdr3d never enables either). Values are
+# unchanged: IEEE sqrt and division are correctly rounded in every lane. -ffp-contract=off keeps
+# FMA out of the files with AVX2/SSE2 clones even where the user's flags allow it (-march=native),
+# so that vector and scalar code, and both clones, perform the same operations.
+set_source_files_properties(hdr3d/cloud/merge_cloud_kernels.cc PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 set_source_files_properties(hdr3d/camera/fast_projector.cc hdr3d/cloud/backproject.cc
-  hdr3d/cloud/morton_kdtree.cc hdr3d/render/render.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+  hdr3d/cloud/register_colour.cc
+  hdr3d/cloud/merge_cloud.cc hdr3d/cloud/morton_kdtree.cc hdr3d/render/render.cc PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off")
 target_link_libraries(hdr3d
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 
+#include "hdr3d/camera/distortion.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d::calib {
@@ -54,10 +55,8 @@ struct CornerCost {
     const T &k1 = intrinsics[4], &k2 = intrinsics[5], &p1 = intrinsics[6], &p2 = intrinsics[7],
             &k3 = intrinsics[8];
     // OpenCV's distortion model (docs/formats.md), as CameraModel::Distort.
-    const T r2 = x * x + y * y;
-    const T radial = T(1) + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const T xd = x * radial + T(2) * p1 * x * y + p2 * (r2 + T(2) * x * x);
-    const T yd = y * radial + p1 * (r2 + T(2) * y * y) + T(2) * p2 * x * y;
+    T xd, yd;
+    BrownDistort(x, y, k1, k2, p1, p2, k3, &xd, &yd);
     residual[0] = fx * xd + cx - T(observed.x());
     residual[1] = fy * yd + cy - T(observed.y());
     return true;

@@ -3,33 +3,32 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "hdr3d/camera/distortion.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
 
 Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& ideal) const {
   const Distortion& d = distortion_;
-  const double x = ideal.x(), y = ideal.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
-  return {x * radial + 2 * d.p1 * x * y + d.p2 * (r2 + 2 * x * x),
-          y * radial + d.p1 * (r2 + 2 * y * y) + 2 * d.p2 * x * y};
+  Eigen::Vector2d out;
+  BrownDistort(ideal.x(), ideal.y(), d.k1, d.k2, d.p1, d.p2, d.k3, &out.x(), &out.y());
+  return out;
 }
 
 Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& ideal,
                                      Eigen::Matrix2d* jacobian) const {
   const Distortion& d = distortion_;
   const double x = ideal.x(), y = ideal.y();
-  const double r2 = x * x + y * y;
-  const double radial = 1 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+  Eigen::Vector2d out;
+  double r2 = 0, radial = 0;
+  BrownDistort(x, y, d.k1, d.k2, d.p1, d.p2, d.k3, &out.x(), &out.y(), &r2, &radial);
   // d(radial)/d(r2).
   const double dradial = d.k1 + r2 * (2 * d.k2 + 3 * d.k3 * r2);
   (*jacobian)(0, 0) = radial + 2 * x * x * dradial + 2 * d.p1 * y + 6 * d.p2 * x;
   (*jacobian)(0, 1) = 2 * x * y * dradial + 2 * d.p1 * x + 2 * d.p2 * y;
   (*jacobian)(1, 0) = (*jacobian)(0, 1);
   (*jacobian)(1, 1) = radial + 2 * y * y * dradial + 6 * d.p1 * y + 2 * d.p2 * x;
-  return {x * radial + 2 * d.p1 * x * y + d.p2 * (r2 + 2 * x * x),
-          y * radial + d.p1 * (r2 + 2 * y * y) + 2 * d.p2 * x * y};
+  return out;
 }
 
 bool CameraModel::Undistort(const Eigen::Vector2d& distorted, Eigen::Vector2d* ideal) const {

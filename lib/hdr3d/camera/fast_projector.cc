@@ -22,11 +22,8 @@ inline void ProjectLoop(const Constants& c, const float* __restrict x, const flo
     const float inv_z = 1 / zc;
     float xn = xc * inv_z, yn = yc * inv_z;
     if (kDistorted) {
-      const float r2 = xn * xn + yn * yn;
-      const float radial = 1 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
-      const float xy2 = 2 * xn * yn;
-      const float xd = xn * radial + c.p1 * xy2 + c.p2 * (r2 + 2 * xn * xn);
-      const float yd = yn * radial + c.p1 * (r2 + 2 * yn * yn) + c.p2 * xy2;
+      float xd, yd;
+      BrownDistortGrouped(xn, yn, c.k1, c.k2, c.p1, c.p2, c.k3, &xd, &yd);
       xn = xd, yn = yd;
     }
     u[i] = c.fx * xn + c.skew * yn + c.cx;

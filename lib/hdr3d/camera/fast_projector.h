@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 
 #include "hdr3d/camera/camera_model.h"
+#include "hdr3d/camera/distortion.h"
 #include "hdr3d/camera/pose.h"
 
 namespace hdr3d {
@@ -38,11 +39,8 @@ class FastProjector {
     const float inv_z = 1 / zc;
     float xn = xc * inv_z, yn = yc * inv_z;
     if (distorted_) {
-      const float r2 = xn * xn + yn * yn;
-      const float radial = 1 + r2 * (k1_ + r2 * (k2_ + r2 * k3_));
-      const float xy2 = 2 * xn * yn;
-      const float xd = xn * radial + p1_ * xy2 + p2_ * (r2 + 2 * xn * xn);
-      const float yd = yn * radial + p1_ * (r2 + 2 * yn * yn) + p2_ * xy2;
+      float xd, yd;
+      BrownDistortGrouped(xn, yn, k1_, k2_, p1_, p2_, k3_, &xd, &yd);
       xn = xd, yn = yd;
     }
     *u = fx_ * xn + skew_ * yn + cx_;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "hdr3d/camera/distortion.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/target_clones.h"
 
@@ -189,10 +190,8 @@ HDR3D_CLONES int ProjectBlock(const Point7* points, int m, const FrameConstants&
     const float cam_z = CameraZ(c, px, py, pz);
     const float inv_z = 1.0f / cam_z;
     const float x = cam_x * inv_z, y = cam_y * inv_z;
-    const float r2 = x * x + y * y;
-    const float radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const float xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-    const float yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+    float xd, yd, r2, radial;
+    BrownDistort(x, y, k1, k2, p1, p2, k3, &xd, &yd, &r2, &radial);
     blk->u[i] = fx * xd + skew * yd + cx;
     blk->v[i] = fy * yd + cy;
     blk->cam_z[i] = cam_z;
