@@ -14,6 +14,7 @@
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/photometric/tonemap.h"
 #include "hdr3d/synth/simulate.h"
 
 namespace {

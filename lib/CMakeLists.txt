@@ -10,6 +10,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/response_fit.cc
   hdr3d/photometric/comparagram.cc
   hdr3d/photometric/merge_radiance.cc
+  hdr3d/photometric/tonemap.cc
   hdr3d/depth/depth_model.cc
   hdr3d/depth/depth_map.cc
   hdr3d/depth/depth_model_fit.cc
@@ -67,7 +68,7 @@ target_link_libraries(hdr3d PRIVATE nanoflann::nanoflann)  # eval/score.cc KD-tr
 # calib/: checkerboard detection and Zhang calibration (OpenCV), joint refinement (Ceres; kept
 # out of the public headers).
 target_link_libraries(hdr3d PRIVATE opencv_calib3d Ceres::ceres)
-target_link_libraries(hdr3d PRIVATE opencv_photo)  # merge_radiance.cc: OpenCV tonemap operators
+target_link_libraries(hdr3d PRIVATE opencv_photo)  # tonemap.cc: OpenCV tonemap operators
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

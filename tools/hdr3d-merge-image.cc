@@ -14,6 +14,7 @@
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/merge_radiance.h"
 #include "hdr3d/photometric/response_estimation.h"
+#include "hdr3d/photometric/tonemap.h"
 
 int main(int argc, char** argv) {
   using namespace hdr3d;

@@ -11,7 +11,7 @@
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
-#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/photometric/tonemap.h"
 #include "hdr3d/render/render.h"
 
 namespace {

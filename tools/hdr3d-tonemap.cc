@@ -5,7 +5,7 @@
 #include "common/tool.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
-#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/photometric/tonemap.h"
 
 int main(int argc, char** argv) {
   using namespace hdr3d;

@@ -15,7 +15,7 @@
 #include <random>
 
 #include "hdr3d/core/error.h"
-#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/photometric/tonemap.h"
 #include "render_test_util.h"
 
 namespace hdr3d {
