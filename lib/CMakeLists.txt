@@ -8,6 +8,11 @@ add_library(hdr3d STATIC
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
   hdr3d/photometric/response_fit.cc
+  hdr3d/photometric/full_well.cc
+  hdr3d/photometric/noise_fit.cc
+  hdr3d/photometric/response_table.cc
+  hdr3d/photometric/response_diagnostics.cc
+  hdr3d/photometric/white_balance.cc
   hdr3d/photometric/comparagram.cc
   hdr3d/photometric/merge_radiance.cc
   hdr3d/photometric/tonemap.cc
