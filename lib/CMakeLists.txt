@@ -31,6 +31,7 @@ add_library(hdr3d STATIC
   hdr3d/render/render.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc
+  hdr3d/io/yaml_detail.cc
   hdr3d/io/exr_io.cc
   hdr3d/io/ply_io.cc
   hdr3d/io/image_io.cc

@@ -31,6 +31,7 @@ if(TARGET hdr3d_openni2)
   set(HDR3D_DRIVER_LIB_SOURCES
       core/error.cc camera/camera_model.cc camera/rig.cc depth/depth_model.cc depth/depth_map.cc
       photometric/response.cc cloud/point_cloud7.cc io/atomic_file.cc io/yaml_io.cc
+      io/yaml_detail.cc
       io/scene_io.cc synth/colour_curve.cc synth/scene.cc synth/simulate.cc)
   list(TRANSFORM HDR3D_DRIVER_LIB_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/lib/hdr3d/)
   add_library(hdr3d_synth_driver SHARED driver/synth_driver.cc ${HDR3D_DRIVER_LIB_SOURCES})
