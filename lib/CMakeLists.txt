@@ -8,8 +8,14 @@ add_library(hdr3d STATIC
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
   hdr3d/photometric/response_fit.cc
+  hdr3d/photometric/full_well.cc
+  hdr3d/photometric/noise_fit.cc
+  hdr3d/photometric/response_table.cc
+  hdr3d/photometric/response_diagnostics.cc
+  hdr3d/photometric/white_balance.cc
   hdr3d/photometric/comparagram.cc
   hdr3d/photometric/merge_radiance.cc
+  hdr3d/photometric/tonemap.cc
   hdr3d/depth/depth_model.cc
   hdr3d/depth/depth_map.cc
   hdr3d/depth/depth_model_fit.cc
@@ -29,6 +35,7 @@ add_library(hdr3d STATIC
   hdr3d/render/reference.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc
+  hdr3d/io/yaml_detail.cc
   hdr3d/io/exr_io.cc
   hdr3d/io/ply_io.cc
   hdr3d/io/image_io.cc
@@ -77,7 +84,7 @@ target_link_libraries(hdr3d PRIVATE nanoflann::nanoflann)  # eval/score.cc KD-tr
 # calib/: checkerboard detection and Zhang calibration (OpenCV), joint refinement (Ceres; kept
 # out of the public headers).
 target_link_libraries(hdr3d PRIVATE opencv_calib3d Ceres::ceres)
-target_link_libraries(hdr3d PRIVATE opencv_photo)  # merge_radiance.cc: OpenCV tonemap operators
+target_link_libraries(hdr3d PRIVATE opencv_photo)  # tonemap.cc: OpenCV tonemap operators
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).
