@@ -44,6 +44,7 @@ add_library(hdr3d STATIC
   hdr3d/calib/rig_calibration.cc
   hdr3d/calib/residual_plot.cc
   hdr3d/calib/calibration_input.cc
+  hdr3d/calib/calibration_run.cc
   hdr3d/capture/exposure_sequence.cc
   hdr3d/capture/frame_pairing.cc
   hdr3d/capture/capture_controller.cc

@@ -16,6 +16,8 @@
 #include <random>
 
 #include "calib/calib_test_util.h"
+#include "hdr3d/calib/calibration_input.h"
+#include "hdr3d/calib/calibration_run.h"
 #include "hdr3d/calib/checkerboard.h"
 #include "hdr3d/calib/residual_plot.h"
 #include "hdr3d/calib/rig_calibration.h"
@@ -269,6 +271,73 @@ TEST(RigCalibration, JointRecoversTheRigFromNoisyProjections) {
   }
   for (const calib::ExtrinsicFit& e : joint.extrinsics) EXPECT_EQ(e.common_views, 20);
   EXPECT_NE(joint.gauge.find("kinect0"), std::string::npos);
+}
+
+// The run of a capture's input is CalibrateRig on its sensors (depth, colour per camera), and a
+// stereo input gives the left camera at the identity and the right one at left_from_right.
+TEST(CalibrationRun, AssemblesTheRigOrTheStereoPairFromTheInput) {
+  const Rig truth = TwoKinects();
+  calib::Checkerboard board;
+  board.square_m = 0.04;
+  const synth::Board synth_board{board.cols, board.rows, board.square_m};
+  const std::vector<Pose> poses = synth::SampleBoardPoses(truth, synth_board, 12, 5);
+  const calib::RigObservations obs = test::ProjectRigViews(truth, board, poses, 0.1, 3);
+  calib::CalibrationInput input;
+  input.rig = truth;
+  for (const calib::RigCameraObservations& cam : obs.cameras) {
+    input.sensors.push_back({cam.name + "/depth", 0, 0, {}, cam.depth});
+    input.sensors.push_back({cam.name + "/colour", 0, 0, {}, cam.colour});
+  }
+  const calib::SolveOptions options;
+  const calib::Calibration run = calib::Calibrate(board, input, calib::Method::kPairwise, options);
+  const calib::RigCalibration direct = calib::CalibrateRig(obs, calib::Method::kPairwise, options);
+  EXPECT_EQ(run.mode, "capture");
+  EXPECT_EQ(run.rms_px, direct.rms_px);
+  ASSERT_TRUE(run.rig_rms_px);
+  EXPECT_EQ(*run.rig_rms_px, direct.rig_rms_px);
+  ASSERT_EQ(run.sensors.size(), 4u);
+  for (size_t s = 0; s < run.sensors.size(); ++s)
+    EXPECT_EQ(run.sensors[s].name, input.sensors[s].name);
+  EXPECT_EQ(run.rig.cameras.size(), 2u);
+  EXPECT_TRUE(run.cameras.empty());
+  EXPECT_FALSE(run.baseline_m);
+
+  calib::CalibrationInput stereo;
+  stereo.sensors = {input.sensors[0], input.sensors[2]};  // the two depth sensors
+  const calib::Calibration pair =
+      calib::Calibrate(board, stereo, calib::Method::kPairwise, options);
+  EXPECT_EQ(pair.mode, "stereo");
+  ASSERT_EQ(pair.cameras.size(), 2u);
+  EXPECT_EQ(pair.cameras[0].name, "left");
+  EXPECT_EQ(pair.cameras[1].name, "right");
+  EXPECT_TRUE(pair.cameras[0].ref_from_camera.translation.isZero());
+  ASSERT_EQ(pair.extrinsics.size(), 1u);
+  ASSERT_TRUE(pair.baseline_m);
+  EXPECT_DOUBLE_EQ(*pair.baseline_m, pair.cameras[1].ref_from_camera.translation.norm());
+  const Pose truth_ref_from_depth1 = truth.cameras[1].ref_from_depth;
+  EXPECT_NEAR(*pair.baseline_m, truth_ref_from_depth1.translation.norm(), 0.005);
+}
+
+TEST(CalibrationRun, ImageListsArePairedByPosition) {
+  const calib::CalibrationInput one =
+      calib::CalibrationImageLists({"a.png", "b.png"}, {}, "--i", "--r");
+  ASSERT_EQ(one.sensors.size(), 1u);
+  EXPECT_EQ(one.sensors[0].name, "camera");
+  EXPECT_EQ(one.frame_of_view, (std::vector<int>{0, 1}));
+  EXPECT_FALSE(one.rig);
+  const calib::CalibrationInput two =
+      calib::CalibrationImageLists({"a.png", "b.png"}, {"c.png", "d.png"}, "--i", "--r");
+  ASSERT_EQ(two.sensors.size(), 2u);
+  EXPECT_EQ(two.sensors[0].name, "left");
+  EXPECT_EQ(two.sensors[1].name, "right");
+  EXPECT_EQ(two.files, (std::vector<std::string>{"c.png", "d.png", "a.png", "b.png"}));
+  try {
+    calib::CalibrationImageLists({"a.png", "b.png"}, {"c.png"}, "--i", "--r");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--r"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1 images, but --i has 2"), std::string::npos) << e.what();
+  }
 }
 
 TEST(RigCalibration, RobustLossKeepsOneBadViewFromSpoilingTheRest) {

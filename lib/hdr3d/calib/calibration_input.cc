@@ -8,6 +8,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/image_io.h"
+#include "hdr3d/io/yaml_io.h"
 
 namespace hdr3d::calib {
 namespace fs = std::filesystem;
@@ -108,15 +109,17 @@ std::vector<SkippedImage> DetectBoards(const Checkerboard& board, const DetectOp
   return skipped;
 }
 
-std::vector<SensorImages> ReadRigCapture(const std::string& dir, const Rig& rig,
-                                         std::vector<int>* frame_of_view,
-                                         std::vector<std::string>* inputs) {
-  std::vector<SensorImages> sensors;
+CalibrationInput ReadCalibrationCapture(const std::string& dir) {
+  CalibrationInput in;
+  const std::string rig_path = (fs::path(dir) / "rig.yaml").string();
+  in.rig = ReadRigYaml(rig_path);
+  in.files.push_back(rig_path);
+  const Rig& rig = *in.rig;
   std::vector<std::string> names;
   for (const RigCamera& cam : rig.cameras) names.push_back(cam.name);
   CaptureViews views = ReadCaptureViews(dir, names);
-  inputs->insert(inputs->end(), views.frame_files.begin(), views.frame_files.end());
-  *frame_of_view = views.indices;
+  in.files.insert(in.files.end(), views.frame_files.begin(), views.frame_files.end());
+  in.frame_of_view = views.indices;
   for (size_t c = 0; c < rig.cameras.size(); ++c) {
     const RigCamera& cam = rig.cameras[c];
     SensorImages depth, colour;
@@ -129,8 +132,8 @@ std::vector<SensorImages> ReadRigCapture(const std::string& dir, const Rig& rig,
     colour.height = cam.colour.height();
     colour.images = std::move(views.colour[c]);
     for (size_t v = 0; v < views.indices.size(); ++v) {
-      if (!depth.images[v].empty()) inputs->push_back(depth.images[v]);
-      if (!colour.images[v].empty()) inputs->push_back(colour.images[v]);
+      if (!depth.images[v].empty()) in.files.push_back(depth.images[v]);
+      if (!colour.images[v].empty()) in.files.push_back(colour.images[v]);
     }
     if (std::all_of(depth.images.begin(), depth.images.end(),
                     [](const std::string& p) { return p.empty(); })) {
@@ -138,10 +141,36 @@ std::vector<SensorImages> ReadRigCapture(const std::string& dir, const Rig& rig,
                        "no IR images (ir_file) in the frames: the depth sensor cannot be "
                        "calibrated (hdr3d-synth --mode checkerboard writes them)");
     }
-    sensors.push_back(std::move(depth));
-    sensors.push_back(std::move(colour));
+    in.sensors.push_back(std::move(depth));
+    in.sensors.push_back(std::move(colour));
   }
-  return sensors;
+  return in;
+}
+
+CalibrationInput CalibrationImageLists(const std::vector<std::string>& images,
+                                       const std::vector<std::string>& right_images,
+                                       const std::string& images_option,
+                                       const std::string& right_option) {
+  CalibrationInput in;
+  SensorImages first;
+  first.name = right_images.empty() ? "camera" : "left";
+  first.images = images;
+  in.sensors.push_back(first);
+  if (!right_images.empty()) {
+    if (right_images.size() != images.size()) {
+      throw InputError(right_option, std::to_string(right_images.size()) + " images, but " +
+                                         images_option + " has " + std::to_string(images.size()) +
+                                         " (pairs are matched by position)");
+    }
+    SensorImages second;
+    second.name = "right";
+    second.images = right_images;
+    in.sensors.push_back(second);
+    in.files = right_images;
+  }
+  in.files.insert(in.files.end(), images.begin(), images.end());
+  for (size_t v = 0; v < images.size(); ++v) in.frame_of_view.push_back(static_cast<int>(v));
+  return in;
 }
 
 }  // namespace hdr3d::calib

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,13 +49,29 @@ std::vector<SkippedImage> DetectBoards(const Checkerboard& board, const DetectOp
                                        std::vector<SensorImages>* sensors,
                                        const DetectCallbacks& callbacks = {});
 
-// The sensors of a rig capture in `dir`: per rig camera its depth sensor ("<camera>/depth", the
-// IR images) and its colour sensor ("<camera>/colour"), sized as in `rig`; frames with the same
-// index are one view (ReadCaptureViews). Sets the frame index of every view and appends every
-// file to read to `inputs` (frame YAMLs, then per camera per view its IR and colour image).
-// Throws InputError when a camera has no IR image at all.
-std::vector<SensorImages> ReadRigCapture(const std::string& dir, const Rig& rig,
-                                         std::vector<int>* frame_of_view,
-                                         std::vector<std::string>* inputs);
+// Everything a calibration reads: the sensors and their images, the frame index of every view,
+// the files read (for the report) and, from a capture folder, its rig (names and image sizes).
+struct CalibrationInput {
+  std::vector<SensorImages> sensors;
+  std::vector<int> frame_of_view;
+  std::vector<std::string> files;
+  std::optional<Rig> rig;  // a capture's rig.yaml (its calibration values are not used)
+};
+
+// The sensors of a rig capture in `dir` (docs/capture-layout.md), sized as in its rig.yaml: per
+// rig camera its depth sensor ("<camera>/depth", the IR images) and its colour sensor
+// ("<camera>/colour"); frames with the same index are one view (ReadCaptureViews). The files
+// are rig.yaml, the frame YAMLs, then per camera per view its IR and colour image. Throws
+// InputError when a camera has no IR image at all.
+CalibrationInput ReadCalibrationCapture(const std::string& dir);
+
+// One sensor ("camera") from `images`, or a stereo pair ("left", "right") when `right_images`
+// is not empty, matched by position (InputError naming
+// `right_option` when the counts differ).
+// View v is frame v; the files are the right images, then the left.
+CalibrationInput CalibrationImageLists(const std::vector<std::string>& images,
+                                       const std::vector<std::string>& right_images,
+                                       const std::string& images_option,
+                                       const std::string& right_option);
 
 }  // namespace hdr3d::calib

@@ -1,0 +1,72 @@
+#include "hdr3d/calib/calibration_run.h"
+
+namespace hdr3d::calib {
+
+namespace {
+
+VirtualCamera AsVirtualCamera(const std::string& name, const CameraModel& model,
+                              const Pose& ref_from_camera) {
+  VirtualCamera v;
+  v.name = name;
+  v.model = model;
+  v.ref_from_camera = ref_from_camera;
+  return v;
+}
+
+}  // namespace
+
+Calibration Calibrate(const Checkerboard& board, const CalibrationInput& input, Method method,
+                      const SolveOptions& options) {
+  const std::vector<SensorImages>& sensors = input.sensors;
+  Calibration c;
+  c.method = method;
+  if (input.rig) {
+    RigObservations obs;
+    obs.board = board;
+    for (size_t i = 0; i < input.rig->cameras.size(); ++i) {
+      RigCameraObservations cam;
+      cam.name = input.rig->cameras[i].name;
+      cam.depth = sensors[2 * i].observations;
+      cam.colour = sensors[2 * i + 1].observations;
+      obs.cameras.push_back(cam);
+    }
+    RigCalibration rig = CalibrateRig(obs, method, options);
+    c.mode = "capture";
+    c.rig = std::move(rig.rig);
+    c.sensors = std::move(rig.sensors);
+    c.extrinsics = std::move(rig.extrinsics);
+    c.rms_px = rig.rms_px;
+    c.rig_rms_px = rig.rig_rms_px;
+    c.corners = rig.corners;
+    c.sigma0_px = rig.sigma0_px;
+    c.gauge = rig.gauge;
+    c.solver = rig.solver;
+  } else if (sensors.size() == 2) {
+    StereoCalibration st = CalibrateStereo(board, sensors[0].observations, sensors[1].observations,
+                                           method, options, "left", "right");
+    c.mode = "stereo";
+    c.cameras = {AsVirtualCamera("left", st.first.model, Pose::Identity()),
+                 AsVirtualCamera("right", st.second.model, st.second_from_first.pose.Inverse())};
+    c.sensors = {st.first, st.second};
+    c.extrinsics = {st.second_from_first};
+    c.rms_px = st.rms_px;
+    c.rig_rms_px = st.rig_rms_px;
+    c.corners = st.corners;
+    c.sigma0_px = st.sigma0_px;
+    c.baseline_m = st.second_from_first.pose.translation.norm();
+    c.gauge = st.gauge;
+    c.solver = st.solver;
+  } else {
+    const SensorFit fit = CalibrateSingle(board, sensors[0].observations, method, options, "camera",
+                                          &c.solver, &c.sigma0_px);
+    c.mode = "images";
+    c.cameras = {AsVirtualCamera("camera", fit.model, Pose::Identity())};
+    c.sensors = {fit};
+    c.rms_px = fit.rms_px;
+    c.corners = fit.corners;
+    c.gauge = "Each view's board pose is a free nuisance parameter. Skew is 0.";
+  }
+  return c;
+}
+
+}  // namespace hdr3d::calib
