@@ -277,11 +277,9 @@ TEST(RigCalibration, JointRecoversTheRigFromNoisyProjections) {
 // stereo input gives the left camera at the identity and the right one at left_from_right.
 TEST(CalibrationRun, AssemblesTheRigOrTheStereoPairFromTheInput) {
   const Rig truth = TwoKinects();
-  calib::Checkerboard board;
-  board.square_m = 0.04;
-  const synth::Board synth_board{board.cols, board.rows, board.square_m};
-  const std::vector<Pose> poses = synth::SampleBoardPoses(truth, synth_board, 12, 5);
-  const calib::RigObservations obs = test::ProjectRigViews(truth, board, poses, 0.1, 3);
+  const calib::Checkerboard board{9, 6, 0.04};
+  const calib::RigObservations obs = test::ProjectRigViews(
+      truth, board, synth::SampleBoardPoses(truth, synth::Board{9, 6, 0.04}, 12, 5), 0.1, 3);
   calib::CalibrationInput input;
   input.rig = truth;
   for (const calib::RigCameraObservations& cam : obs.cameras) {

@@ -13,6 +13,17 @@ VirtualCamera AsVirtualCamera(const std::string& name, const CameraModel& model,
   return v;
 }
 
+// The summary both a RigCalibration and a StereoCalibration carry.
+template <typename Fit>
+void CopySummary(const Fit& fit, Calibration* c) {
+  c->rms_px = fit.rms_px;
+  c->rig_rms_px = fit.rig_rms_px;
+  c->corners = fit.corners;
+  c->sigma0_px = fit.sigma0_px;
+  c->gauge = fit.gauge;
+  c->solver = fit.solver;
+}
+
 }  // namespace
 
 Calibration Calibrate(const Checkerboard& board, const CalibrationInput& input, Method method,
@@ -35,12 +46,7 @@ Calibration Calibrate(const Checkerboard& board, const CalibrationInput& input, 
     c.rig = std::move(rig.rig);
     c.sensors = std::move(rig.sensors);
     c.extrinsics = std::move(rig.extrinsics);
-    c.rms_px = rig.rms_px;
-    c.rig_rms_px = rig.rig_rms_px;
-    c.corners = rig.corners;
-    c.sigma0_px = rig.sigma0_px;
-    c.gauge = rig.gauge;
-    c.solver = rig.solver;
+    CopySummary(rig, &c);
   } else if (sensors.size() == 2) {
     StereoCalibration st = CalibrateStereo(board, sensors[0].observations, sensors[1].observations,
                                            method, options, "left", "right");
@@ -49,13 +55,8 @@ Calibration Calibrate(const Checkerboard& board, const CalibrationInput& input, 
                  AsVirtualCamera("right", st.second.model, st.second_from_first.pose.Inverse())};
     c.sensors = {st.first, st.second};
     c.extrinsics = {st.second_from_first};
-    c.rms_px = st.rms_px;
-    c.rig_rms_px = st.rig_rms_px;
-    c.corners = st.corners;
-    c.sigma0_px = st.sigma0_px;
+    CopySummary(st, &c);
     c.baseline_m = st.second_from_first.pose.translation.norm();
-    c.gauge = st.gauge;
-    c.solver = st.solver;
   } else {
     const SensorFit fit = CalibrateSingle(board, sensors[0].observations, method, options, "camera",
                                           &c.solver, &c.sigma0_px);
