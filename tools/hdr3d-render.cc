@@ -11,6 +11,7 @@
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/clipping.h"
 #include "hdr3d/photometric/tonemap.h"
 #include "hdr3d/render/render.h"
 

@@ -15,6 +15,7 @@
 #include <random>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/photometric/clipping.h"
 #include "hdr3d/photometric/tonemap.h"
 #include "hdr3d/render/reference.h"
 #include "render_test_util.h"

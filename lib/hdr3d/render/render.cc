@@ -11,6 +11,7 @@
 #include "hdr3d/camera/distortion.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/target_clones.h"
+#include "hdr3d/render/fill_holes.h"
 
 // The hot loops are HDR3D_CLONES: the AVX2 and the SSE2 build give identical images.
 
@@ -396,87 +397,6 @@ void ResolveRow(const float* acc, int width, float* depth, float* certainty, uin
   }
 }
 
-// Hole filling by a guarded normalised convolution (see render.h). Reads the rendered planes,
-// writes only pixels that had no point. Returns how many it filled.
-size_t FillHoles(int radius, double tolerance, RenderResult* r) {
-  static constexpr int kLines[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
-  const int h = r->depth.depth_m.rows, w = r->depth.depth_m.cols;
-  const cv::Mat1f depth = r->depth.depth_m.clone(), certainty = r->depth.certainty.clone();
-  const cv::Mat3f light = r->radiance.light.clone();
-  const cv::Mat1f light_certainty = r->radiance.certainty.clone();
-  const int side = 2 * radius + 1;
-  const double sigma = radius / 2.0;
-  std::vector<double> applicability(side * side);
-  for (int dy = -radius; dy <= radius; ++dy) {
-    for (int dx = -radius; dx <= radius; ++dx) {
-      applicability[(dy + radius) * side + dx + radius] =
-          std::exp(-(dx * dx + dy * dy) / (2 * sigma * sigma));
-    }
-  }
-  size_t filled = 0;
-  for (int y = 0; y < h; ++y) {
-    const int y0 = std::max(0, y - radius), y1 = std::min(h - 1, y + radius);
-    for (int x = 0; x < w; ++x) {
-      if (depth(y, x) > 0) continue;
-      const int x0 = std::max(0, x - radius), x1 = std::min(w - 1, x + radius);
-      // Enclosed: along a row, a column or a diagonal through the hole, rendered pixels lie on
-      // both sides within the radius (so the hole is inside a surface, not beyond an outline).
-      bool enclosed = false;
-      for (const auto& step : kLines) {
-        bool ahead = false, behind = false;
-        for (int k = 1; k <= radius; ++k) {
-          const int xa = x + k * step[0], ya = y + k * step[1];
-          const int xb = x - k * step[0], yb = y - k * step[1];
-          ahead |= xa >= 0 && xa < w && ya >= 0 && ya < h && depth(ya, xa) > 0;
-          behind |= xb >= 0 && xb < w && yb >= 0 && yb < h && depth(yb, xb) > 0;
-        }
-        enclosed |= ahead && behind;
-      }
-      if (!enclosed) continue;
-      // One surface: every rendered pixel of the window within the tolerance of the nearest.
-      float z_min = std::numeric_limits<float>::infinity(), z_max = 0;
-      for (int yy = y0; yy <= y1; ++yy) {
-        for (int xx = x0; xx <= x1; ++xx) {
-          const float z = depth(yy, xx);
-          if (z <= 0) continue;
-          z_min = std::min(z_min, z);
-          z_max = std::max(z_max, z);
-        }
-      }
-      if (z_max > z_min * (1 + tolerance)) continue;  // two surfaces: do not cross the edge
-      double sa = 0, sc = 0, scz = 0, sl = 0, slq[3] = {0, 0, 0};
-      for (int yy = y0; yy <= y1; ++yy) {
-        for (int xx = x0; xx <= x1; ++xx) {
-          const double a = applicability[(yy - y + radius) * side + xx - x + radius];
-          sa += a;
-          const float z = depth(yy, xx);
-          if (z <= 0) continue;
-          const double ac = a * certainty(yy, xx);
-          sc += ac;
-          scz += ac * z;
-          const double al = a * light_certainty(yy, xx);
-          if (al > 0) {
-            sl += al;
-            for (int c = 0; c < 3; ++c) slq[c] += al * light(yy, xx)[c];
-          }
-        }
-      }
-      if (!(sc > 0)) continue;
-      // Normalised convolution: value = sum(a c x) / sum(a c), certainty = sum(a c) / sum(a)
-      // with sum(a) over the window's pixels inside the image.
-      r->depth.depth_m(y, x) = static_cast<float>(scz / sc);
-      r->depth.certainty(y, x) = static_cast<float>(sc / sa);
-      if (sl > 0) {
-        cv::Vec3f& q = r->radiance.light.at<cv::Vec3f>(y, x);
-        for (int c = 0; c < 3; ++c) q[c] = static_cast<float>(slq[c] / sl);
-        r->radiance.certainty(y, x) = static_cast<float>(sl / sa);
-      }
-      ++filled;
-    }
-  }
-  return filled;
-}
-
 }  // namespace
 
 void RenderOptions::Validate() const {
@@ -704,7 +624,8 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   stats.contributions = contributions;
   stats.covered_pixels = covered;
   if (options_.fill_holes_px > 0) {
-    stats.filled_pixels = FillHoles(options_.fill_holes_px, options_.depth_tolerance, &r);
+    stats.filled_pixels =
+        render_detail::FillRenderHoles(options_.fill_holes_px, options_.depth_tolerance, &r);
   }
   r.stats = stats;
 }
@@ -715,32 +636,6 @@ RenderResult RenderCloud(const PointCloud7& cloud, const VirtualCamera& camera, 
   RenderResult result;
   renderer.Render(cloud, camera, rig, &result);
   return result;
-}
-
-double ClippedFraction(const cv::Mat& image, const cv::Mat& mask, bool all_channels) {
-  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
-    throw InputError("image", "ClippedFraction needs an 8-bit, 1- or 3-channel image");
-  }
-  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != image.size())) {
-    throw InputError("mask", "must be 8-bit, one channel, the image's size");
-  }
-  const int channels = image.channels();
-  size_t selected = 0, clipped = 0;
-  for (int y = 0; y < image.rows; ++y) {
-    const uint8_t* p = image.ptr<uint8_t>(y);
-    const uint8_t* m = mask.empty() ? nullptr : mask.ptr<uint8_t>(y);
-    for (int x = 0; x < image.cols; ++x, p += channels) {
-      if (m != nullptr && m[x] == 0) continue;
-      ++selected;
-      int low = 0, high = 0;
-      for (int c = 0; c < channels; ++c) {
-        low += p[c] == 0;
-        high += p[c] == 255;
-      }
-      clipped += all_channels ? (low == channels || high == channels) : (low + high > 0);
-    }
-  }
-  return selected > 0 ? static_cast<double>(clipped) / selected : 0.0;
 }
 
 }  // namespace hdr3d
