@@ -19,6 +19,7 @@ add_library(hdr3d STATIC
   hdr3d/cloud/backproject.cc
   hdr3d/cloud/merge_cloud.cc
   hdr3d/cloud/fuse_clouds.cc
+  hdr3d/cloud/merge_pipeline.cc
   hdr3d/cloud/multiview_registration.cc
   hdr3d/cloud/morton_kdtree.cc
   hdr3d/cloud/icp.cc

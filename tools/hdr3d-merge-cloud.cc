@@ -4,28 +4,13 @@
 // within a gate, the best by the joint spatial and tonal score, fused into the first cloud).
 
 #include <cmath>
-#include <opencv2/core.hpp>
 
+#include "common/merge_cloud_report.h"
 #include "common/tool.h"
-#include "hdr3d/cloud/fuse_clouds.h"
-#include "hdr3d/cloud/icp.h"
-#include "hdr3d/cloud/merge_cloud.h"
-#include "hdr3d/cloud/multiview_registration.h"
+#include "hdr3d/cloud/merge_pipeline.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
-
-namespace {
-
-// A pose as its 4 x 4 matrix, row by row.
-nlohmann::json PoseRows(const hdr3d::Pose& p) {
-  const Eigen::Matrix4d m = p.Matrix();
-  nlohmann::json rows = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace hdr3d;
@@ -48,9 +33,11 @@ int main(int argc, char** argv) {
   std::string out, rig_path, model_path, association = "kdtree", method = "fuse",
                                          flying = "downweight";
   std::vector<std::string> origin_text;
-  MergeCloudOptions o;
-  FuseCloudsOptions f;
-  bool dedupe = false, certainty_from_model = false;
+  MergePipelineOptions options;
+  MergeCloudOptions& o = options.merge;
+  FuseCloudsOptions& f = options.fuse;
+  bool& dedupe = f.drop_redundant;
+  bool& certainty_from_model = options.recompute_certainty;
   int max_candidates = -1;
   bool ascii = false;
   cli::App& app = t.app();
@@ -131,8 +118,8 @@ int main(int argc, char** argv) {
                  "Metres that a 100% light difference counts as in the score")
       ->capture_default_str()
       ->check(cli::NonNegativeNumber);
-  bool refine_icp = false;
-  MultiviewOptions multiview;
+  bool& refine_icp = options.register_first;
+  MultiviewOptions& multiview = options.multiview;
   IcpOptions& icp = multiview.icp;
   icp.max_distance_m = 0.08;
   app.add_flag("--refine-icp,--register", refine_icp,
@@ -188,10 +175,11 @@ int main(int argc, char** argv) {
     o.association = association == "projective" ? MergeCloudOptions::Association::kProjective
                                                 : MergeCloudOptions::Association::kKdTree;
     std::vector<PointCloud7> clouds;
-    auto start = std::chrono::steady_clock::now();
-    nlohmann::json recomputed = nlohmann::json::array();
+    std::vector<size_t> sizes;
+    const auto start = std::chrono::steady_clock::now();
     for (const std::string& in : inputs) {
       clouds.push_back(ReadPly(in));
+      sizes.push_back(clouds.back().size());
       if (association == "projective" || (method == "fuse" && !rig_path.empty())) {
         for (const Point7& p : clouds.back().points) {
           if (p.camera_id >= rig.cameras.size()) {
@@ -203,27 +191,8 @@ int main(int argc, char** argv) {
         }
       }
     }
-    // Certainties from the depth model where the input has none of its own (all exactly 1).
-    for (size_t i = 0; i < clouds.size(); ++i) {
-      bool flat = !clouds[i].points.empty();
-      for (const Point7& p : clouds[i].points) flat = flat && p.certainty == 1.0f;
-      if (!certainty_from_model && !flat) continue;
-      for (Point7& p : clouds[i].points) {
-        const Eigen::Vector3d x(p.x, p.y, p.z);
-        const Eigen::Vector3d at = !rig_path.empty() && p.camera_id < rig.cameras.size()
-                                       ? rig.cameras[p.camera_id].ref_from_depth.translation
-                                       : (origins.empty() ? Eigen::Vector3d::Zero() : origins[i]);
-        p.certainty = o.depth_model.Certainty(static_cast<float>((x - at).norm()));
-      }
-      recomputed.push_back(inputs[i]);
-      if (flat && !certainty_from_model) {
-        t.Info(inputs[i] +
-               ": every certainty is 1 (not an hdr3d cloud?): recomputed from the "
-               "depth model at each point's range");
-      }
-    }
-    t.Time("read", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    nlohmann::json refinements = nlohmann::json::array(), registration;
+    const double read_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (refine_icp) {
       if (!(std::isfinite(icp.max_distance_m) && icp.max_distance_m > 0)) {
         throw InputError("--icp-max-distance-m", "must be > 0 metres");
@@ -232,139 +201,34 @@ int main(int argc, char** argv) {
       if (!(icp.lambda_geometric > 0 && icp.lambda_geometric <= 1)) {
         throw InputError("--icp-lambda-geometric", "must be in (0, 1]");
       }
-      icp.depth_model = &o.depth_model;  // residuals weighted by the points' uncertainties
-      icp.disparity_sigma_codes = o.disparity_sigma_codes;
       multiview.max_distance_m = {icp.max_distance_m, 0.4 * icp.max_distance_m,
                                   0.2 * icp.max_distance_m};
-      start = std::chrono::steady_clock::now();
-      std::vector<const PointCloud7*> pointers;
-      for (const PointCloud7& c : clouds) pointers.push_back(&c);
-      const MultiviewResult r = RegisterMultiview(pointers, multiview);
-      for (const std::string& w : r.warnings) t.Warn("registration: " + w);
-      // A sensor moves with its cloud: without --rig, each --origin (0,0,0 by default) takes
-      // its cloud's correction, so that fusion measures along the corrected rays.
-      if (rig_path.empty() && origins.empty()) {
-        origins.assign(clouds.size(), Eigen::Vector3d::Zero());
-      }
-      for (size_t i = 0; i < clouds.size(); ++i) {
-        TransformCloud(r.corrections[i], &clouds[i]);
-        if (rig_path.empty()) origins[i] = r.corrections[i] * origins[i];
-        const Eigen::AngleAxisd aa(r.corrections[i].rotation);
-        refinements.push_back({{"input", inputs[i]},
-                               {"rotation_deg", aa.angle() * 180 / 3.14159265358979323846},
-                               {"translation_m", r.corrections[i].translation.norm()},
-                               {"base_from_input", PoseRows(r.corrections[i])}});
-      }
-      nlohmann::json pairs = nlohmann::json::array();
-      for (const PairEdge& e : r.pairs) {
-        pairs.push_back({{"target", e.target},
-                         {"source", e.source},
-                         {"in_graph", e.used},
-                         {"iterations", e.icp.iterations},
-                         {"converged", e.icp.converged},
-                         {"correspondences", e.icp.correspondences},
-                         {"fitness", e.icp.fitness},
-                         {"initial_rmse_m", e.icp.initial_rmse_m},
-                         {"rmse_m", e.icp.rmse_m}});
-      }
-      registration = {{"rounds", r.rounds},
-                      {"graph_converged", r.graph_converged},
-                      {"graph_cost", r.final_cost},
-                      {"pairs", pairs},
-                      {"warnings", r.warnings}};
-      t.Time("icp",
-             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
-    start = std::chrono::steady_clock::now();
-    MergeCloudStats stats;
-    FuseCloudsStats fuse_stats;
-    PointCloud7 merged;
-    if (method == "fuse") {
-      f.depth_model = o.depth_model;
-      f.disparity_sigma_codes = o.disparity_sigma_codes;
-      f.sample_spacing_rad = o.sample_spacing_rad;
-      f.gate_sigmas = o.gate_sigmas;
-      f.max_radius_m = o.max_radius_m;
-      if (max_candidates > 0) f.max_candidates = max_candidates;
-      f.drop_redundant = dedupe;
-      f.flying = flying == "drop"   ? FuseCloudsOptions::Flying::kDrop
-                 : flying == "keep" ? FuseCloudsOptions::Flying::kKeep
-                                    : FuseCloudsOptions::Flying::kDownweight;
-      std::vector<const PointCloud7*> pointers;
-      for (const PointCloud7& c : clouds) pointers.push_back(&c);
-      merged = FuseClouds(pointers, f, rig_path.empty() ? nullptr : &rig, origins, &fuse_stats);
-    } else {
-      if (max_candidates > 0) o.max_candidates = max_candidates;
-      merged = MergeClouds(clouds, o, &stats, rig_path.empty() ? nullptr : &rig);
+    if (max_candidates > 0) f.max_candidates = o.max_candidates = max_candidates;
+    f.flying = flying == "drop"   ? FuseCloudsOptions::Flying::kDrop
+               : flying == "keep" ? FuseCloudsOptions::Flying::kKeep
+                                  : FuseCloudsOptions::Flying::kDownweight;
+    options.method = method == "fuse" ? MergePipelineOptions::Method::kFuse
+                                      : MergePipelineOptions::Method::kPaper;
+    MergePipelineResult r = RunMergePipeline(std::move(clouds), rig_path.empty() ? nullptr : &rig,
+                                             std::move(origins), options);
+    for (size_t i : r.certainty_was_flat) {
+      t.Info(inputs[i] +
+             ": every certainty is 1 (not an hdr3d cloud?): recomputed from the "
+             "depth model at each point's range");
     }
-    t.Time("merge",
-           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    start = std::chrono::steady_clock::now();
-    AssignDisplayColours(&merged);
-    WritePly(out, merged, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
+    t.Time("read", read_s + r.certainty_s);
+    if (refine_icp) {
+      for (const std::string& w : r.registration->warnings) t.Warn("registration: " + w);
+      t.Time("icp", r.register_s);
+    }
+    t.Time("merge", r.merge_s);
+    const auto write_start = std::chrono::steady_clock::now();
+    AssignDisplayColours(&r.merged);
+    WritePly(out, r.merged, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
     t.Time("write",
-           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    nlohmann::json per_input = nlohmann::json::array();
-    for (size_t i = 0; i < inputs.size(); ++i) {
-      per_input.push_back({{"input", inputs[i]}, {"points", clouds[i].size()}});
-    }
-    const size_t later = stats.points_in - clouds.front().size();
-    nlohmann::json origins_used = nlohmann::json::array();  // after --register's corrections
-    for (const Eigen::Vector3d& v : origins) origins_used.push_back({v.x(), v.y(), v.z()});
-    t.report()["parameters"] = {
-        {"method", method},
-        {"association", association},
-        {"max_move_sigmas", f.max_move_sigmas},
-        {"dedupe", dedupe},
-        {"flying", flying},
-        {"flying_jump_sigmas", f.flying_jump_sigmas},
-        {"origins", origin_text},
-        {"origins_used_m", origins_used},
-        {"certainty_recomputed_for", recomputed},
-        {"depth_model", o.depth_model.Describe()},
-        {"disparity_sigma_codes", o.disparity_sigma_codes},
-        {"gate_sigmas", o.gate_sigmas},
-        {"sample_spacing_rad", o.sample_spacing_rad},
-        {"max_radius_m", o.max_radius_m},
-        {"max_candidates", method == "fuse" ? f.max_candidates : o.max_candidates},
-        {"projective_window_px", o.projective_window_px},
-        {"s_d_m", o.s_d_m},
-        {"s_c", o.s_c},
-        {"light_scale_m", o.light_scale_m},
-        {"refine_icp", refine_icp}};
-    if (refine_icp) {
-      t.report()["parameters"]["icp"] = {{"max_distance_m", icp.max_distance_m},
-                                         {"iterations", icp.iterations},
-                                         {"lambda_geometric", icp.lambda_geometric},
-                                         {"neighbours", icp.neighbours},
-                                         {"subsample", icp.subsample},
-                                         {"light_huber", icp.light_huber}};
-    }
-    if (method == "fuse") {
-      t.report()["results"] = {
-          {"inputs", per_input},
-          {"points_in", fuse_stats.points_in},
-          {"points_out", fuse_stats.points_out},
-          {"matched", fuse_stats.matched},
-          {"matched_fraction",
-           fuse_stats.points_in ? double(fuse_stats.matched) / double(fuse_stats.points_in) : 0.0},
-          {"dropped_redundant", fuse_stats.dropped_redundant},
-          {"flying", fuse_stats.flying},
-          {"median_move_m", fuse_stats.median_move_m},
-          {"max_move_sigmas", fuse_stats.max_move_sigmas}};
-    } else {
-      t.report()["results"] = {
-          {"inputs", per_input},
-          {"points_in", stats.points_in},
-          {"points_out", stats.points_out},
-          {"matched", stats.matched},
-          {"kept_unmatched", stats.kept_unmatched},
-          {"matched_fraction", later ? double(stats.matched) / double(later) : 0.0},
-          {"mean_score_m", stats.mean_score_m}};
-    }
-    if (refine_icp) {
-      t.report()["results"]["icp"] = refinements;
-      t.report()["results"]["registration"] = registration;
-    }
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
+    t.report()["parameters"] = tool::MergeParametersReport(options, r, inputs, origin_text);
+    t.report()["results"] = tool::MergeResultsReport(options, r, inputs, sizes);
   });
 }

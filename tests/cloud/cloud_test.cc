@@ -15,6 +15,8 @@
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/cloud/icp.h"
 #include "hdr3d/cloud/merge_cloud.h"
+#include "hdr3d/cloud/merge_pipeline.h"
+#include "hdr3d/cloud/multiview_registration.h"
 #include "hdr3d/cloud/reference.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
@@ -1000,6 +1002,73 @@ TEST(MergeClouds, RejectsBadOptionsAndProjectiveWithoutRig) {
   MergeCloudOptions proj;
   proj.association = MergeCloudOptions::Association::kProjective;
   EXPECT_THROW(MergeClouds({PointCloud7{}}, proj), InputError);
+}
+
+// The merge pipeline (merge_pipeline.h) only sequences the stages: on the ND pair it gives, bit
+// for bit, the cloud and statistics of calling them by hand.
+TEST(MergePipeline, PaperMethodEqualsMergeCloudsByHand) {
+  const NdPair& p = Pair();
+  MergePipelineOptions options;
+  options.method = MergePipelineOptions::Method::kPaper;
+  options.merge.association = MergeCloudOptions::Association::kProjective;
+  const MergePipelineResult r = RunMergePipeline({p.cloud[0], p.cloud[1]}, &p.rig, {}, options);
+  MergeCloudStats stats;
+  const PointCloud7 by_hand = MergeClouds({p.cloud[0], p.cloud[1]}, options.merge, &stats, &p.rig);
+  ASSERT_EQ(r.merged.size(), by_hand.size());
+  EXPECT_EQ(DifferingPoints(r.merged, by_hand), 0u);
+  EXPECT_EQ(r.merge_stats.points_in, stats.points_in);
+  EXPECT_EQ(r.merge_stats.matched, stats.matched);
+  EXPECT_EQ(r.merge_stats.kept_unmatched, stats.kept_unmatched);
+  EXPECT_TRUE(r.certainty_recomputed.empty());  // hdr3d clouds carry their own certainties
+  EXPECT_FALSE(r.registration);
+}
+
+TEST(MergePipeline, FlatCertaintiesRegistrationAndFusionEqualTheStagesByHand) {
+  const NdPair& p = Pair();
+  // Cloud 1 as another tool would leave it: every certainty 1, and drifted by 1 cm.
+  std::vector<PointCloud7> clouds = {p.cloud[0], p.cloud[1]};
+  for (Point7& q : clouds[1].points) q.certainty = 1;
+  Pose drift;
+  drift.translation = Eigen::Vector3d(0.01, 0, 0);
+  TransformCloud(drift, &clouds[1]);
+  const std::vector<Eigen::Vector3d> origins = {Eigen::Vector3d(0, 0, 0),
+                                                Eigen::Vector3d(0.05, 0, 0)};
+  MergePipelineOptions options;
+  options.register_first = true;
+  options.multiview.max_distance_m = {0.05, 0.02};
+  options.merge.gate_sigmas = 2.5;  // shared with the fusion
+
+  const MergePipelineResult r = RunMergePipeline(clouds, nullptr, origins, options);
+  ASSERT_TRUE(r.registration);
+  EXPECT_EQ(r.certainty_recomputed, std::vector<size_t>{1});
+  EXPECT_EQ(r.certainty_was_flat, std::vector<size_t>{1});
+
+  // By hand: certainties at each point's range from its sensor, registration, fusion.
+  for (Point7& q : clouds[1].points) {
+    q.certainty = options.merge.depth_model.Certainty(
+        static_cast<float>((Eigen::Vector3d(q.x, q.y, q.z) - origins[1]).norm()));
+  }
+  MultiviewOptions multiview = options.multiview;
+  multiview.icp.depth_model = &options.merge.depth_model;
+  multiview.icp.disparity_sigma_codes = options.merge.disparity_sigma_codes;
+  const MultiviewResult registration = RegisterMultiview({&clouds[0], &clouds[1]}, multiview);
+  std::vector<Eigen::Vector3d> moved = origins;
+  for (size_t i = 0; i < 2; ++i) {
+    TransformCloud(registration.corrections[i], &clouds[i]);
+    moved[i] = registration.corrections[i] * origins[i];
+  }
+  FuseCloudsOptions f = options.fuse;
+  f.gate_sigmas = 2.5;
+  FuseCloudsStats stats;
+  const PointCloud7 by_hand = FuseClouds({&clouds[0], &clouds[1]}, f, nullptr, moved, &stats);
+
+  ASSERT_EQ(r.merged.size(), by_hand.size());
+  EXPECT_EQ(DifferingPoints(r.merged, by_hand), 0u);
+  EXPECT_EQ(r.fuse_stats.matched, stats.matched);
+  ASSERT_EQ(r.origins.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) EXPECT_EQ(r.origins[i], moved[i]);
+  // The registration did move cloud 1 (so the moving of clouds and origins was compared).
+  EXPECT_GT(registration.corrections[1].translation.norm(), 0.001);
 }
 
 }  // namespace

@@ -1,0 +1,76 @@
+#include "hdr3d/cloud/merge_pipeline.h"
+
+#include <chrono>
+
+#include "hdr3d/cloud/icp.h"
+
+namespace hdr3d {
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::vector<const PointCloud7*> Pointers(const std::vector<PointCloud7>& clouds) {
+  std::vector<const PointCloud7*> pointers;
+  for (const PointCloud7& c : clouds) pointers.push_back(&c);
+  return pointers;
+}
+
+}  // namespace
+
+MergePipelineResult RunMergePipeline(std::vector<PointCloud7> clouds, const Rig* rig,
+                                     std::vector<Eigen::Vector3d> origins,
+                                     const MergePipelineOptions& options) {
+  MergePipelineResult result;
+  const MergeCloudOptions& o = options.merge;
+  auto start = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < clouds.size(); ++i) {
+    bool flat = !clouds[i].points.empty();
+    for (const Point7& p : clouds[i].points) flat = flat && p.certainty == 1.0f;
+    if (!options.recompute_certainty && !flat) continue;
+    for (Point7& p : clouds[i].points) {
+      const Eigen::Vector3d x(p.x, p.y, p.z);
+      const Eigen::Vector3d at = rig && p.camera_id < rig->cameras.size()
+                                     ? rig->cameras[p.camera_id].ref_from_depth.translation
+                                     : (origins.empty() ? Eigen::Vector3d::Zero() : origins[i]);
+      p.certainty = o.depth_model.Certainty(static_cast<float>((x - at).norm()));
+    }
+    result.certainty_recomputed.push_back(i);
+    if (!options.recompute_certainty) result.certainty_was_flat.push_back(i);
+  }
+  result.certainty_s = SecondsSince(start);
+
+  if (options.register_first) {
+    start = std::chrono::steady_clock::now();
+    MultiviewOptions multiview = options.multiview;
+    multiview.icp.depth_model = &o.depth_model;  // residuals weighted by the uncertainties
+    multiview.icp.disparity_sigma_codes = o.disparity_sigma_codes;
+    result.registration = RegisterMultiview(Pointers(clouds), multiview);
+    if (!rig && origins.empty()) origins.assign(clouds.size(), Eigen::Vector3d::Zero());
+    for (size_t i = 0; i < clouds.size(); ++i) {
+      const Pose& correction = result.registration->corrections[i];
+      TransformCloud(correction, &clouds[i]);
+      if (!rig) origins[i] = correction * origins[i];
+    }
+    result.register_s = SecondsSince(start);
+  }
+
+  start = std::chrono::steady_clock::now();
+  if (options.method == MergePipelineOptions::Method::kFuse) {
+    FuseCloudsOptions f = options.fuse;
+    f.depth_model = o.depth_model;
+    f.disparity_sigma_codes = o.disparity_sigma_codes;
+    f.sample_spacing_rad = o.sample_spacing_rad;
+    f.gate_sigmas = o.gate_sigmas;
+    f.max_radius_m = o.max_radius_m;
+    result.merged = FuseClouds(Pointers(clouds), f, rig, origins, &result.fuse_stats);
+  } else {
+    result.merged = MergeClouds(clouds, o, &result.merge_stats, rig);
+  }
+  result.merge_s = SecondsSince(start);
+  result.origins = std::move(origins);
+  return result;
+}
+
+}  // namespace hdr3d
