@@ -8,6 +8,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/radiance_image.cc
   hdr3d/photometric/response_estimation.cc
   hdr3d/photometric/response_fit.cc
+  hdr3d/photometric/response_pipeline.cc
   hdr3d/photometric/comparagram.cc
   hdr3d/photometric/merge_radiance.cc
   hdr3d/depth/depth_model.cc
@@ -34,6 +35,7 @@ add_library(hdr3d STATIC
   hdr3d/io/scene_io.cc
   hdr3d/io/frame_io.cc
   hdr3d/io/capture_layout.cc
+  hdr3d/io/response_inputs.cc
   hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
   hdr3d/synth/simulate.cc

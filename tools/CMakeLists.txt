@@ -1,6 +1,6 @@
 # Thin executables: parse options, call the library, write outputs.
 add_library(hdr3d_tool STATIC common/tool.cc common/cli.cc)
-target_sources(hdr3d_tool PRIVATE common/merge_cloud_report.cc)
+target_sources(hdr3d_tool PRIVATE common/merge_cloud_report.cc common/response_report.cc)
 target_include_directories(hdr3d_tool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(hdr3d_tool PRIVATE ${HDR3D_WARNINGS})
 target_link_libraries(hdr3d_tool PUBLIC hdr3d nlohmann_json::nlohmann_json PRIVATE CLI11::CLI11)

@@ -2,43 +2,20 @@
 // least squares by default, Robertson or Debevec on request), with the sensor's noise model, or
 // the distance response of its depth sensor (paper eq. 6) from raw codes at known distances.
 
-#include <filesystem>
+#include <algorithm>
 #include <opencv2/core.hpp>
 
+#include "common/response_report.h"
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
-#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/depth_model_fit.h"
 #include "hdr3d/io/atomic_file.h"
-#include "hdr3d/io/capture_layout.h"
-#include "hdr3d/io/exr_io.h"
-#include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
+#include "hdr3d/io/response_inputs.h"
 #include "hdr3d/io/yaml_io.h"
-#include "hdr3d/photometric/merge_radiance.h"
-#include "hdr3d/photometric/response_estimation.h"
-
-namespace {
+#include "hdr3d/photometric/response_pipeline.h"
 
 using namespace hdr3d;
-namespace fs = std::filesystem;
-
-// Colour files and exposures of one camera's frames in a capture folder.
-void FromCapture(const std::string& dir, const std::string& camera, std::vector<std::string>* files,
-                 std::vector<double>* exposures, int* bits) {
-  const fs::path folder = fs::path(dir) / camera;
-  if (!fs::is_directory(folder)) throw InputError(folder.string(), "no such camera folder");
-  for (const std::string& y : ScanCameraFrames(folder.string())) {
-    const FrameInfo f = ReadFrameYaml(y);
-    if (f.colour_file.empty()) continue;
-    files->push_back((folder / f.colour_file).string());
-    exposures->push_back(f.colour_exposure_k);
-    *bits = f.colour_bits;
-  }
-  if (files->empty()) throw InputError(folder.string(), "holds no frames with a colour image");
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   tool::Tool t("hdr3d-estimate-response",
@@ -53,12 +30,13 @@ int main(int argc, char** argv) {
                "depth images and true depth maps.");
   std::string kind = "colour", capture, camera, exposures_text, exposure_file, mask_text, out, plot;
   std::vector<std::string> images, raw, truth;
-  int bits = 0, stride = 1, iterations = 0, invalid_code = -1;
-  double threshold = 0.01;
+  int bits = 0, iterations = 0, invalid_code = -1;
   std::string encoding = "disparity", method = "noise-wls", white_balance = "none", grey_patch;
-  int refine_rounds = 0, samples = 70, samples_per_code = NoiseWlsOptions().samples_per_code;
-  double lambda = 10, smoothness = NoiseWlsOptions().smoothness,
-         tolerance = NoiseWlsOptions().tolerance;
+  ResponsePipelineOptions options;  // the flags' defaults are the library's
+  int &stride = options.robertson.sample_stride, &refine_rounds = options.refine_exposure_rounds;
+  int &samples = options.debevec.samples, &samples_per_code = options.noise_wls.samples_per_code;
+  double &threshold = options.robertson.threshold, &lambda = options.debevec.lambda;
+  double &smoothness = options.noise_wls.smoothness, &tolerance = options.noise_wls.tolerance;
   cli::App& app = t.app();
   app.add_option("--kind", kind, "colour or distance")
       ->check(cli::IsMember({"colour", "distance"}))
@@ -154,25 +132,10 @@ int main(int argc, char** argv) {
       const uint32_t invalid = invalid_code >= 0 ? static_cast<uint32_t>(invalid_code)
                                : enc == DepthModel::Encoding::kDisparity ? 2047u
                                                                          : 0u;
-      std::vector<cv::Mat1w> codes;
-      std::vector<cv::Mat1f> depths;
-      for (size_t i = 0; i < raw.size(); ++i) {
-        codes.push_back(ReadRawDepthImage(raw[i], DepthImageFormat::kPng16));
-        depths.push_back(ReadDepthExr(truth[i]).depth_m);
-        if (codes.back().size() != depths.back().size()) {
-          throw InputError(truth[i], "size differs from " + raw[i]);
-        }
-      }
-      const DepthModelFit fit = FitDepthModel(codes, depths, enc, invalid);
+      const DepthFitInput pairs = ReadDepthFitInput(raw, truth);
+      const DepthModelFit fit = FitDepthModel(pairs.codes, pairs.depths_m, enc, invalid);
       WriteDepthModelYaml(out, fit.model);
-      t.report()["results"] = {{"model", fit.model.Describe()},
-                               {"alpha", fit.model.alpha},
-                               {"beta", fit.model.beta},
-                               {"units_per_metre", fit.model.units_per_metre},
-                               {"r_min_m", fit.model.r_min_m},
-                               {"r_max_m", fit.model.r_max_m},
-                               {"pairs", fit.pairs},
-                               {"rms_residual", fit.rms_residual}};
+      t.report()["results"] = tool::DepthModelFitReport(fit);
       return;
     }
 
@@ -181,9 +144,10 @@ int main(int argc, char** argv) {
     if (!capture.empty()) {
       if (camera.empty()) throw InputError("--camera", "needed with --capture");
       if (!images.empty()) throw InputError("--capture", "give images or --capture, not both");
-      int capture_bits = 0;
-      FromCapture(capture, camera, &files, &set.exposures, &capture_bits);
-      if (bits == 0 && capture_bits > 8) bits = capture_bits;  // 10/12-bit codes in 16-bit PNGs
+      const CaptureColourFrames frames = ReadCaptureColourFrames(capture, camera);
+      files = frames.files;
+      set.exposures = frames.exposures;
+      if (bits == 0 && frames.bits > 8) bits = frames.bits;  // 10/12-bit codes in 16-bit PNGs
     } else {
       files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
       if (!exposure_file.empty() && !exposures_text.empty()) {
@@ -208,26 +172,14 @@ int main(int argc, char** argv) {
     std::vector<std::string> outputs = {out};
     if (!plot.empty()) outputs.push_back(plot);
     t.DeclareIO(inputs, outputs);
-    for (const std::string& f : files) {
-      set.images.push_back(ReadColourImage(f));
-      if (set.images.back().size() != set.images.front().size() ||
-          set.images.back().type() != set.images.front().type()) {
-        throw InputError(f, "differs in size or type from " + files.front());
-      }
-    }
+    ReadWyckoffImages(files, &set);
     set.bits = bits;
     if (!mask_text.empty()) {
       int b = 0, g = 0, r = 0;
       if (std::sscanf(mask_text.c_str(), "%d,%d,%d", &b, &g, &r) != 3) {
         throw InputError("--mask-colour", "expected B,G,R, e.g. 0,0,255");
       }
-      set.mask = cv::Mat1b(set.images[0].size(), 255);
-      for (const cv::Mat& im : set.images) {
-        if (im.channels() != 3) throw InputError("--mask-colour", "needs 3-channel images");
-        cv::Mat hit;
-        cv::inRange(im, cv::Scalar(b, g, r), cv::Scalar(b, g, r), hit);
-        set.mask.setTo(0, hit);
-      }
+      set.mask = FillColourMask(set.images, cv::Scalar(b, g, r), "--mask-colour");
     }
     try {
       set.Validate();
@@ -244,7 +196,7 @@ int main(int argc, char** argv) {
     if (!grey_patch.empty() && white_balance != "grey-patch") {
       throw InputError("--grey-patch", "needs --white-balance grey-patch");
     }
-    cv::Rect patch;
+    cv::Rect& patch = options.grey_patch;
     if (!grey_patch.empty()) {
       if (std::sscanf(grey_patch.c_str(), "%d,%d,%d,%d", &patch.x, &patch.y, &patch.width,
                       &patch.height) != 4 ||
@@ -263,82 +215,24 @@ int main(int argc, char** argv) {
                        "--samples-per-code, --smoothness and --tolerance need "
                        "--method noise-wls");
     }
-    RobertsonOptions options;
-    options.max_iterations = iterations > 0 ? iterations : 30;
-    options.threshold = threshold;
-    options.sample_stride = stride;
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<double> exposures = set.exposures;
-    ResponseEstimate estimate;
-    if (method == "noise-wls") {
-      if (refine_rounds > 0) throw InputError("--refine-exposures", "needs --method robertson");
-      NoiseWlsOptions w;
-      w.samples_per_code = samples_per_code;
-      w.smoothness = smoothness;
-      w.tolerance = tolerance;
-      if (iterations > 0) w.max_iterations = iterations;
-      estimate = EstimateResponseNoiseWls(set, w);
-    } else if (method == "debevec") {
-      if (refine_rounds > 0) throw InputError("--refine-exposures", "needs --method robertson");
-      DebevecOptions d;
-      d.samples = samples;
-      d.lambda = lambda;
-      estimate = EstimateResponseDebevec(set, d);
-    } else if (refine_rounds > 0) {
-      estimate = RefineExposuresRobertson(set, options, refine_rounds, &exposures);
-    } else {
-      estimate = EstimateResponseRobertson(set, options);
+    if (method != "robertson" && refine_rounds > 0) {
+      throw InputError("--refine-exposures", "needs --method robertson");
     }
+    // The white balance needs colour; said before the estimation, which takes the longest.
+    if (white_balance != "none" && set.images[0].channels() != 3) {
+      throw InputError("--white-balance", "needs 3-channel images");
+    }
+    options.method = ParseResponseMethod(method, "--method");
+    options.white_balance = ParseWhiteBalance(white_balance, "--white-balance");
+    options.white_balance_method =
+        white_balance == "grey-patch" ? "grey-patch " + grey_patch : white_balance;
+    const auto start = std::chrono::steady_clock::now();
+    const ResponsePipelineResult result = RunResponsePipeline(set, options);
     t.Time("estimate",
            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    std::vector<std::string> warnings = AssessEstimate(estimate);
-    if (!estimate.response.noise.known()) {
-      // Robertson and Debevec fit no noise model: fit it to the same set with their curve.
-      WyckoffSet refined = set;
-      refined.exposures = exposures;
-      try {
-        estimate.response.noise = EstimateNoise(refined, estimate.response);
-      } catch (const InputError& e) {
-        warnings.push_back("no noise model fitted (" + e.reason() +
-                           "): merges will assume a nominal sensor");
-      }
-    }
-    for (size_t c = 0; c < estimate.clip_measured.size(); ++c) {
-      if (!estimate.clip_measured[c]) {
-        warnings.push_back(std::string("channel ") +
-                           (estimate.response.channels() == 3 ? "RGB"[c] : 'Y') +
-                           ": too few pixels near the clip to measure the full well; the "
-                           "normalisation (colour balance) is extrapolated");
-      }
-    }
-    std::vector<double> gains;
-    if (white_balance != "none") {
-      if (estimate.response.channels() != 3) {
-        throw InputError("--white-balance", "needs 3-channel images");
-      }
-      const RadianceImage merged = MergeRadiance(set.images, exposures, estimate.response);
-      gains = WhiteBalanceGains(merged.light, merged.certainty, patch);
-      ApplyWhiteBalance(&estimate.response, gains,
-                        white_balance == "grey-patch" ? "grey-patch " + grey_patch : white_balance);
-    }
-    WriteResponseYaml(out, estimate.response);
-    if (!plot.empty()) WriteImage(plot, DrawResponse(estimate.response));
-    std::vector<double> ratios;  // k_i / k_0
-    for (double k : exposures) ratios.push_back(k / exposures.front());
-    nlohmann::json channels = nlohmann::json::array();
-    const char* names[] = {"R", "G", "B"};
-    const Response& r = estimate.response;
-    for (int c = 0; c < r.channels(); ++c) {
-      channels.push_back(
-          {{"channel", r.channels() == 3 ? names[c] : "Y"},
-           {"lowest_observed", estimate.lowest_observed[c]},
-           {"highest_observed", estimate.highest_observed[c]},
-           {"clip_measured", c < int(estimate.clip_measured.size()) && estimate.clip_measured[c]},
-           {"unobserved_codes", estimate.unobserved[c]},
-           {"inverse_at_quarter", r.inverse[c][r.levels() / 4]},
-           {"inverse_at_three_quarters", r.inverse[c][3 * r.levels() / 4]},
-           {"inverse_at_top", r.inverse[c][r.levels() - 1]}});
-    }
+    const Response& r = result.estimate.response;
+    WriteResponseYaml(out, r);
+    if (!plot.empty()) WriteImage(plot, DrawResponse(r));
     t.report()["parameters"] = {{"method", method},
                                 {"refine_exposures", refine_rounds},
                                 {"samples", samples},
@@ -352,29 +246,9 @@ int main(int argc, char** argv) {
                                 {"white_balance", white_balance},
                                 {"grey_patch", grey_patch},
                                 {"bits", r.bits}};
-    t.report()["results"] = {{"method", method},
-                             {"iterations", estimate.iterations},
-                             {"final_change", estimate.final_change},
-                             {"converged", estimate.converged},
-                             {"warnings", warnings},
-                             {"noise",
-                              {{"shot", r.noise.shot},
-                               {"read", r.noise.read},
-                               {"relative", r.noise.relative},
-                               {"source", r.noise.source}}},
-                             {"white_balance_gains", gains},
-                             {"channels", channels},
-                             {"exposures_given", set.exposures},
-                             {"exposures", exposures},
-                             {"exposure_ratios", ratios},
-                             {"exposures_estimated", refine_rounds > 0}};
-    for (int c = 0; c < r.channels(); ++c) {
-      if (!estimate.unobserved[c].empty()) {
-        t.Info(std::to_string(estimate.unobserved[c].size()) +
-               " code(s) never observed in channel " + std::to_string(c) +
-               ": filled by interpolation (listed in the report)");
-      }
-    }
-    for (const std::string& w : warnings) t.Warn(w);
+    t.report()["results"] =
+        tool::ResponseResultsReport(method, result, set.exposures, refine_rounds > 0);
+    for (const std::string& n : result.notes) t.Info(n);
+    for (const std::string& w : result.warnings) t.Warn(w);
   });
 }

@@ -13,6 +13,8 @@
 #include "hdr3d/eval/score.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
+#include "hdr3d/photometric/merge_radiance.h"
+#include "hdr3d/photometric/response_pipeline.h"
 #include "hdr3d/synth/simulate.h"
 #include "test_util.h"
 
@@ -244,6 +246,64 @@ TEST(WyckoffSet, RefusesBadSets) {
   EXPECT_NO_THROW(set.Validate());
   set.bits = 3;
   EXPECT_THROW(set.Validate(), InputError);  // code 9 >= 2^3
+}
+
+// The response pipeline (response_pipeline.h) only sequences the steps: Robertson with the noise
+// fitted afterwards and a grey-world balance equal, bit for bit, the calls made by hand.
+TEST(ResponsePipeline, RobertsonNoiseAndWhiteBalanceEqualTheStepsByHand) {
+  const Chart chart = WyckoffChart();
+  ResponsePipelineOptions options;
+  options.method = ParseResponseMethod("robertson", "--method");
+  options.robertson.sample_stride = 2;
+  options.white_balance = ParseWhiteBalance("grey-world", "--white-balance");
+  options.white_balance_method = "grey-world";
+  const ResponsePipelineResult r = RunResponsePipeline(chart.set, options);
+
+  ResponseEstimate by_hand = EstimateResponseRobertson(chart.set, options.robertson);
+  const std::vector<std::string> warnings = AssessEstimate(by_hand);
+  ASSERT_FALSE(by_hand.response.noise.known());  // Robertson fits none: the pipeline does
+  by_hand.response.noise = EstimateNoise(chart.set, by_hand.response);
+  const RadianceImage merged =
+      MergeRadiance(chart.set.images, chart.set.exposures, by_hand.response);
+  const std::vector<double> gains = WhiteBalanceGains(merged.light, merged.certainty, {});
+  ApplyWhiteBalance(&by_hand.response, gains, "grey-world");
+
+  EXPECT_EQ(r.estimate.response.inverse, by_hand.response.inverse);
+  EXPECT_EQ(r.estimate.response.noise.shot, by_hand.response.noise.shot);
+  EXPECT_EQ(r.estimate.response.noise.read, by_hand.response.noise.read);
+  EXPECT_EQ(r.white_balance_gains, gains);
+  EXPECT_EQ(r.exposures, chart.set.exposures);
+  // AssessEstimate's lines come first; then one per channel whose clip was not measured.
+  ASSERT_GE(r.warnings.size(), warnings.size());
+  EXPECT_TRUE(std::equal(warnings.begin(), warnings.end(), r.warnings.begin()));
+  size_t unmeasured = 0;
+  for (bool m : by_hand.clip_measured) unmeasured += !m;
+  EXPECT_EQ(r.warnings.size(), warnings.size() + unmeasured);
+}
+
+TEST(ResponsePipeline, RefinesExposuresOnlyForRobertsonAndRejectsUnknownNames) {
+  Chart chart = WyckoffChart();
+  chart.set.exposures[3] *= 1.1;  // approximately known
+  ResponsePipelineOptions options;
+  options.method = ResponsePipelineOptions::Method::kRobertson;
+  options.robertson.sample_stride = 2;
+  options.refine_exposure_rounds = 2;
+  std::vector<double> refined;
+  const ResponseEstimate by_hand =
+      RefineExposuresRobertson(chart.set, options.robertson, 2, &refined);
+  const ResponsePipelineResult r = RunResponsePipeline(chart.set, options);
+  EXPECT_EQ(r.exposures, refined);
+  EXPECT_EQ(r.estimate.response.inverse, by_hand.response.inverse);
+
+  EXPECT_THROW(ParseResponseMethod("mitsunaga", "--method"), InputError);
+  EXPECT_THROW(ParseWhiteBalance("auto", "--white-balance"), InputError);
+  cv::Mat grey(4, 4, CV_8UC1, cv::Scalar(7));
+  EXPECT_THROW(FillColourMask({grey}, cv::Scalar(0, 0, 255), "--mask-colour"), InputError);
+  cv::Mat colour(2, 2, CV_8UC3, cv::Scalar(0, 0, 255));
+  colour.at<cv::Vec3b>(0, 1) = {1, 2, 3};
+  const cv::Mat1b mask = FillColourMask({colour}, cv::Scalar(0, 0, 255), "--mask-colour");
+  EXPECT_EQ(cv::countNonZero(mask), 1);
+  EXPECT_EQ(mask(0, 1), 255);
 }
 
 }  // namespace

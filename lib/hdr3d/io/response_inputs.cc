@@ -1,0 +1,56 @@
+#include "hdr3d/io/response_inputs.h"
+
+#include <filesystem>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/capture_layout.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
+#include "hdr3d/io/image_io.h"
+
+namespace hdr3d {
+
+namespace fs = std::filesystem;
+
+CaptureColourFrames ReadCaptureColourFrames(const std::string& capture_dir,
+                                            const std::string& camera) {
+  CaptureColourFrames frames;
+  const fs::path folder = fs::path(capture_dir) / camera;
+  if (!fs::is_directory(folder)) throw InputError(folder.string(), "no such camera folder");
+  for (const std::string& y : ScanCameraFrames(folder.string())) {
+    const FrameInfo f = ReadFrameYaml(y);
+    if (f.colour_file.empty()) continue;
+    frames.files.push_back((folder / f.colour_file).string());
+    frames.exposures.push_back(f.colour_exposure_k);
+    frames.bits = f.colour_bits;
+  }
+  if (frames.files.empty()) {
+    throw InputError(folder.string(), "holds no frames with a colour image");
+  }
+  return frames;
+}
+
+void ReadWyckoffImages(const std::vector<std::string>& files, WyckoffSet* set) {
+  for (const std::string& f : files) {
+    set->images.push_back(ReadColourImage(f));
+    if (set->images.back().size() != set->images.front().size() ||
+        set->images.back().type() != set->images.front().type()) {
+      throw InputError(f, "differs in size or type from " + files.front());
+    }
+  }
+}
+
+DepthFitInput ReadDepthFitInput(const std::vector<std::string>& raw,
+                                const std::vector<std::string>& truth) {
+  DepthFitInput input;
+  for (size_t i = 0; i < raw.size(); ++i) {
+    input.codes.push_back(ReadRawDepthImage(raw[i], DepthImageFormat::kPng16));
+    input.depths_m.push_back(ReadDepthExr(truth.at(i)).depth_m);
+    if (input.codes.back().size() != input.depths_m.back().size()) {
+      throw InputError(truth[i], "size differs from " + raw[i]);
+    }
+  }
+  return input;
+}
+
+}  // namespace hdr3d

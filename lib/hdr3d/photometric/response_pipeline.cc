@@ -1,0 +1,100 @@
+#include "hdr3d/photometric/response_pipeline.h"
+
+#include <opencv2/core.hpp>
+
+#include "hdr3d/core/error.h"
+#include "hdr3d/photometric/merge_radiance.h"
+
+namespace hdr3d {
+
+ResponsePipelineResult RunResponsePipeline(const WyckoffSet& set,
+                                           const ResponsePipelineOptions& options) {
+  using Method = ResponsePipelineOptions::Method;
+  ResponsePipelineResult result;
+  result.exposures = set.exposures;
+  ResponseEstimate& estimate = result.estimate;
+  if (options.method == Method::kNoiseWls) {
+    estimate = EstimateResponseNoiseWls(set, options.noise_wls);
+  } else if (options.method == Method::kDebevec) {
+    estimate = EstimateResponseDebevec(set, options.debevec);
+  } else if (options.refine_exposure_rounds > 0) {
+    estimate = RefineExposuresRobertson(set, options.robertson, options.refine_exposure_rounds,
+                                        &result.exposures);
+  } else {
+    estimate = EstimateResponseRobertson(set, options.robertson);
+  }
+  std::vector<std::string>& warnings = result.warnings;
+  warnings = AssessEstimate(estimate);
+  if (!estimate.response.noise.known()) {
+    // Robertson and Debevec fit no noise model: fit it to the same set with their curve.
+    WyckoffSet refined = set;
+    refined.exposures = result.exposures;
+    try {
+      estimate.response.noise = EstimateNoise(refined, estimate.response);
+    } catch (const InputError& e) {
+      warnings.push_back("no noise model fitted (" + e.reason() +
+                         "): merges will assume a nominal sensor");
+    }
+  }
+  for (size_t c = 0; c < estimate.clip_measured.size(); ++c) {
+    if (!estimate.clip_measured[c]) {
+      warnings.push_back(std::string("channel ") +
+                         (estimate.response.channels() == 3 ? "RGB"[c] : 'Y') +
+                         ": too few pixels near the clip to measure the full well; the "
+                         "normalisation (colour balance) is extrapolated");
+    }
+  }
+  const Response& r = estimate.response;
+  for (int c = 0; c < r.channels(); ++c) {
+    if (!estimate.unobserved[c].empty()) {
+      result.notes.push_back(std::to_string(estimate.unobserved[c].size()) +
+                             " code(s) never observed in channel " + std::to_string(c) +
+                             ": filled by interpolation (listed in the report)");
+    }
+  }
+  if (options.white_balance != ResponsePipelineOptions::WhiteBalance::kNone) {
+    if (estimate.response.channels() != 3) {
+      throw InputError("white balance", "needs 3-channel images");
+    }
+    const cv::Rect patch =
+        options.white_balance == ResponsePipelineOptions::WhiteBalance::kGreyPatch
+            ? options.grey_patch
+            : cv::Rect();
+    const RadianceImage merged = MergeRadiance(set.images, result.exposures, estimate.response);
+    result.white_balance_gains = WhiteBalanceGains(merged.light, merged.certainty, patch);
+    ApplyWhiteBalance(&estimate.response, result.white_balance_gains, options.white_balance_method);
+  }
+  return result;
+}
+
+ResponsePipelineOptions::Method ParseResponseMethod(const std::string& name,
+                                                    const std::string& source) {
+  using Method = ResponsePipelineOptions::Method;
+  if (name == "noise-wls") return Method::kNoiseWls;
+  if (name == "robertson") return Method::kRobertson;
+  if (name == "debevec") return Method::kDebevec;
+  throw InputError(source, "unknown method '" + name + "' (noise-wls, robertson, debevec)");
+}
+
+ResponsePipelineOptions::WhiteBalance ParseWhiteBalance(const std::string& name,
+                                                        const std::string& source) {
+  using WhiteBalance = ResponsePipelineOptions::WhiteBalance;
+  if (name == "none") return WhiteBalance::kNone;
+  if (name == "grey-world") return WhiteBalance::kGreyWorld;
+  if (name == "grey-patch") return WhiteBalance::kGreyPatch;
+  throw InputError(source, "unknown white balance '" + name + "' (none, grey-world, grey-patch)");
+}
+
+cv::Mat1b FillColourMask(const std::vector<cv::Mat>& images, const cv::Scalar& bgr,
+                         const std::string& source) {
+  cv::Mat1b mask(images.at(0).size(), 255);
+  for (const cv::Mat& im : images) {
+    if (im.channels() != 3) throw InputError(source, "needs 3-channel images");
+    cv::Mat hit;
+    cv::inRange(im, bgr, bgr, hit);
+    mask.setTo(0, hit);
+  }
+  return mask;
+}
+
+}  // namespace hdr3d
