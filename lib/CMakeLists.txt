@@ -36,10 +36,12 @@ add_library(hdr3d STATIC
   hdr3d/io/frame_io.cc
   hdr3d/io/capture_layout.cc
   hdr3d/io/response_inputs.cc
+  hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
   hdr3d/synth/simulate.cc
   hdr3d/synth/boards.cc
+  hdr3d/synth/rig_capture.cc
   hdr3d/eval/score.cc
   hdr3d/calib/checkerboard.cc
   hdr3d/calib/intrinsics.cc

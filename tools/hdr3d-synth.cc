@@ -3,83 +3,21 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <opencv2/core.hpp>
-#include <sstream>
+#include <memory>
 
 #include "common/tool.h"
 #include "hdr3d/capture/exposure_sequence.h"
 #include "hdr3d/core/error.h"
-#include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/capture_layout.h"
-#include "hdr3d/io/exr_io.h"
-#include "hdr3d/io/image_io.h"
-#include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/scene_io.h"
+#include "hdr3d/io/synth_capture_writer.h"
 #include "hdr3d/io/yaml_io.h"
-#include "hdr3d/synth/boards.h"
-#include "hdr3d/synth/simulate.h"
+#include "hdr3d/synth/rig_capture.h"
 
-namespace {
-
-using namespace hdr3d;
 namespace fs = std::filesystem;
 
-struct Writer {
-  std::string out;
-  const synth::SensorModel* sensor;
-  double fps;
-  nlohmann::json* frames_report;
-
-  // Writes one camera's frame: images plus the frame YAML.
-  void Write(const RigCamera& cam, int camera_index, int index, const synth::Exposure& e, double nd,
-             const synth::Frame& frame, bool with_depth, bool with_ir) const {
-    const fs::path dir = fs::path(out) / cam.name;
-    fs::create_directories(dir);
-    FrameInfo info;
-    info.camera = cam.name;
-    info.index = index;
-    info.timestamp_s = index / fps;
-    info.colour_exposure_k = e.colour_k;
-    info.nd_transmission = nd;
-    info.colour_bits = sensor->colour_bits;
-    info.ir_exposure_k = e.ir_k;
-    FrameImages images;
-    images.colour = &frame.colour;
-    if (with_depth) images.depth = &frame.depth_raw;
-    if (with_ir) images.ir = &frame.ir;
-    WriteFrame(dir.string(), info, images);
-    const int valid = with_depth
-                          ? cv::countNonZero(frame.depth_raw !=
-                                             static_cast<int>(sensor->depth_model.invalid_code))
-                          : 0;
-    nlohmann::json f = {{"camera", cam.name},
-                        {"camera_index", camera_index},
-                        {"index", index},
-                        {"colour_k", e.colour_k},
-                        {"ir_k", e.ir_k}};
-    if (with_depth) f["depth_valid_fraction"] = double(valid) / frame.depth_raw.total();
-    frames_report->push_back(f);
-  }
-};
-
-// Writes the truth of a static scene for one camera.
-void WriteTruth(const std::string& gt, const RigCamera& cam, const synth::CameraTruth& truth) {
-  DepthMap depth;
-  depth.depth_m = truth.depth_m.clone();
-  cv::Mat valid = truth.depth_m > 0;
-  valid.convertTo(depth.certainty, CV_32F, 1.0 / 255);
-  depth.model = "ground truth (Z of the first surface at each depth pixel centre)";
-  WriteDepthExr(gt + "/" + cam.name + ".depth.exr", depth);
-  RadianceImage radiance;
-  radiance.light = truth.radiance.clone();
-  radiance.certainty = cv::Mat1f(truth.radiance.size(), 1.0f);
-  WriteRadianceExr(gt + "/" + cam.name + ".radiance.exr", radiance);
-  WriteImage(gt + "/" + cam.name + ".measurable.png", truth.measurable);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
+  using namespace hdr3d;
   tool::Tool t("hdr3d-synth",
                "Render ground-truth captures of an analytic scene (scene YAML) seen by an RGB-D "
                "rig (rig YAML): colour through a non-linear response with shot/read noise and "
@@ -154,18 +92,15 @@ int main(int argc, char** argv) {
     if (!scene_path.empty()) {
       scene = ReadSceneYaml(scene_path);
     } else if (mode == "checkerboard") {
-      scene.name = "grey wall";
-      synth::Material grey;
-      grey.name = "grey-wall";
-      scene.materials.push_back(grey);
-      synth::Object wall;
-      wall.centre = {0, 0, 3};
-      scene.objects.push_back(wall);
+      scene = synth::GreyWallScene();
     } else {
       throw InputError("--scene", "required for --mode " + mode);
     }
-    const std::vector<double> exposures = capture::ParsePositiveList(exposures_text, "--exposures");
-    const std::vector<double> nd = capture::ParsePositiveList(nd_text, "--nd-transmission");
+    synth::RigCaptureOptions options;
+    options.exposures = capture::ParsePositiveList(exposures_text, "--exposures");
+    options.nd_transmission = capture::ParsePositiveList(nd_text, "--nd-transmission");
+    const std::vector<double>& exposures = options.exposures;
+    const std::vector<double>& nd = options.nd_transmission;
     for (double v : nd) {
       if (v > 1) throw InputError("--nd-transmission", "a transmission must be in (0, 1]");
     }
@@ -177,7 +112,7 @@ int main(int argc, char** argv) {
       throw InputError("--nd-transmission", "needs one value per rig camera (" +
                                                 std::to_string(rig.cameras.size()) + ")");
     }
-    synth::Board board;
+    synth::Board& board = options.board;
     if (std::sscanf(board_text.c_str(), "%dx%d", &board.cols, &board.rows) != 2 || board.cols < 2 ||
         board.rows < 2 || board.cols > 100 || board.rows > 100) {
       throw InputError("--board", "expected COLSxROWS inner corners, e.g. 9x6");
@@ -201,8 +136,7 @@ int main(int argc, char** argv) {
     std::error_code ec;
     fs::create_directories(out, ec);
     if (!fs::is_directory(out)) throw RuntimeError(out, "cannot create the output folder");
-    const std::string gt = out + "/gt";
-    if (!no_gt) fs::create_directories(gt);
+    SynthCaptureWriter writer(out, rig, scene, fps, !no_gt);
 
     t.report()["parameters"] = {
         {"mode", mode},        {"exposures", exposures}, {"nd_transmission", nd},
@@ -210,78 +144,36 @@ int main(int argc, char** argv) {
         {"board", board_text}, {"square_m", square_m},   {"ir_lamp", ir_lamp},
         {"fps", fps},          {"seed", seed},           {"supersampling", supersampling},
         {"scene", scene.name}};
-    nlohmann::json frames_report = nlohmann::json::array();
-    Writer writer{out, &scene.sensor, fps, &frames_report};
-    WriteRigYaml(out + "/rig.yaml", rig);
-    WriteDepthModelYaml(out + "/depth-model.yaml", scene.sensor.depth_model);
-    if (!no_gt) {
-      WriteRigYaml(gt + "/rig.yaml", rig);
-      WriteResponseYaml(gt + "/response.yaml", synth::TrueResponse(scene.sensor));
-      WriteDepthModelYaml(gt + "/depth-model.yaml", scene.sensor.depth_model);
-      WriteSceneYaml(gt + "/scene.yaml", scene);
-    }
+    writer.WriteSetup();
 
     const auto render_start = std::chrono::steady_clock::now();
-    const synth::RigRays rays(rig);
-    if (mode == "checkerboard") {
-      const std::vector<Pose> poses = synth::SampleBoardPoses(rig, board, views, seed);
-      tool::Progress progress(t, "views", poses.size());
-      for (size_t v = 0; v < poses.size(); ++v) {
-        const synth::Scene view = synth::BoardScene(scene, board, poses[v], ir_lamp);
-        for (size_t c = 0; c < rig.cameras.size(); ++c) {
-          const synth::CameraTruth truth =
-              synth::RenderTruth(view, rig, rays, static_cast<int>(c), std::max(4, supersampling));
-          synth::Exposure e;
-          e.colour_k = exposures[0];
-          e.ir_k = exposures[0];
-          e.projector_on = false;
-          const synth::Frame frame =
-              synth::SimulateCapture(view.sensor, truth, e, synth::MixSeed(seed, c, v));
-          writer.Write(rig.cameras[c], static_cast<int>(c), static_cast<int>(v), e, 1, frame, false,
-                       true);
-        }
-        progress.Step(v + 1);
-      }
-      if (!no_gt) WriteBoardsYaml(gt + "/boards.yaml", BoardViews{board, poses});
-    } else {
-      std::vector<int> cams;
-      if (mode == "nd-pair") {
-        for (size_t c = 0; c < rig.cameras.size(); ++c) cams.push_back(static_cast<int>(c));
-      } else {
-        cams.push_back(camera);
-      }
-      int n = frames;
-      if (mode == "wyckoff") n = static_cast<int>(exposures.size());
-      if (n == 0) n = mode == "nd-pair" ? 1 : 2 * static_cast<int>(exposures.size());
-      PointCloud7 points;
-      tool::Progress progress(t, "frames", n * cams.size());
-      size_t done = 0;
-      for (int c : cams) {
-        const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, c, supersampling);
-        if (!no_gt) {
-          WriteTruth(gt, rig.cameras[c], truth);
-          const PointCloud7 p = synth::TruePoints(scene, rig, rays, c);
-          points.points.insert(points.points.end(), p.points.begin(), p.points.end());
-        }
-        for (int i = 0; i < n; ++i) {
-          const double k = exposures[i % exposures.size()];
-          const double transmission = mode == "nd-pair" ? nd[c] : 1.0;
-          synth::Exposure e;
-          e.colour_k = k * transmission;
-          e.ir_k = k * transmission;
-          const synth::Frame frame =
-              synth::SimulateCapture(scene.sensor, truth, e, synth::MixSeed(seed, c, i));
-          writer.Write(rig.cameras[c], c, i, e, transmission, frame, true, write_ir);
-          progress.Step(++done);
-        }
-      }
-      if (!no_gt) {
-        AssignDisplayColours(&points);
-        WritePly(gt + "/points.ply", points);
-      }
-    }
+    options.mode = synth::ParseRigCaptureMode(mode, "--mode");
+    options.frames = frames;
+    options.camera = camera;
+    options.views = views;
+    options.ir_lamp = ir_lamp;
+    options.supersampling = supersampling;
+    options.seed = seed;
+    options.truth = !no_gt;
+    options.ir = write_ir;
+    std::unique_ptr<tool::Progress> progress;
+    synth::SimulateRigCapture(scene, rig, options, &writer, [&](size_t done, size_t total) {
+      if (!progress)
+        progress.reset(new tool::Progress(t, mode == "checkerboard" ? "views" : "frames", total));
+      if (done > 0) progress->Step(done);
+    });
     t.Time("render_and_write",
            std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count());
+    nlohmann::json frames_report = nlohmann::json::array();
+    for (const SynthCaptureWriter::Written& w : writer.written()) {
+      nlohmann::json f = {{"camera", rig.cameras[w.camera].name},
+                          {"camera_index", w.camera},
+                          {"index", w.index},
+                          {"colour_k", w.colour_k},
+                          {"ir_k", w.ir_k}};
+      if (w.depth_valid_fraction >= 0) f["depth_valid_fraction"] = w.depth_valid_fraction;
+      frames_report.push_back(f);
+    }
     t.report()["results"]["frames"] = frames_report;
   });
 }

@@ -13,6 +13,7 @@
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/synth/boards.h"
+#include "hdr3d/synth/rig_capture.h"
 #include "hdr3d/synth/simulate.h"
 #include "test_util.h"
 
@@ -397,6 +398,105 @@ TEST(Synth, SameSeedSameFrameWhateverTheThreadCount) {
   EXPECT_EQ(cv::norm(f1.colour, f2.colour, cv::NORM_INF), 0);
   EXPECT_EQ(cv::norm(f1.depth_raw, f2.depth_raw, cv::NORM_INF), 0);
   EXPECT_GT(cv::norm(f1.colour, f3.colour, cv::NORM_L1), 0);  // another seed, other noise
+}
+
+// A sink that keeps what a rig capture hands out.
+struct RecordingSink : synth::RigCaptureSink {
+  std::vector<synth::CapturedFrame> info;
+  std::vector<cv::Mat> colour;
+  std::vector<int> truths;
+  size_t true_points = 0;
+  std::vector<Pose> poses;
+  void Frame(const synth::CapturedFrame& i, const synth::Frame& f) override {
+    info.push_back(i);
+    colour.push_back(f.colour.clone());
+  }
+  void CameraTruth(int camera, const synth::CameraTruth&) override { truths.push_back(camera); }
+  void TruePoints(const PointCloud7& p) override { true_points = p.size(); }
+  void BoardPoses(const synth::Board&, const std::vector<Pose>& p) override { poses = p; }
+};
+
+TEST(RigCapture, NdPairFramesAreEveryCameraBehindItsFilterAsSimulatedByHand) {
+  const Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  const synth::Scene scene = BulbRoom();
+  synth::RigCaptureOptions o;
+  o.mode = synth::ParseRigCaptureMode("nd-pair", "--mode");
+  o.exposures = {1, 0.5};
+  o.nd_transmission = {1, 0.25};
+  o.frames = 2;
+  o.supersampling = 1;
+  o.seed = 5;
+  RecordingSink sink;
+  std::vector<std::pair<size_t, size_t>> progress;
+  synth::SimulateRigCapture(scene, rig, o, &sink, [&](size_t done, size_t total) {
+    progress.push_back({done, total});
+  });
+  ASSERT_EQ(sink.info.size(), 4u);  // camera by camera, frame by frame
+  EXPECT_EQ(sink.truths, (std::vector<int>{0, 1}));
+  EXPECT_GT(sink.true_points, 0u);
+  ASSERT_EQ(progress.size(), 5u);
+  EXPECT_EQ(progress.front(), (std::pair<size_t, size_t>{0, 4}));
+  EXPECT_EQ(progress.back(), (std::pair<size_t, size_t>{4, 4}));
+  const synth::RigRays rays(rig);
+  for (size_t j = 0; j < 4; ++j) {
+    const synth::CapturedFrame& f = sink.info[j];
+    EXPECT_EQ(f.camera, int(j / 2));
+    EXPECT_EQ(f.index, int(j % 2));
+    const double k = o.exposures[j % 2] * o.nd_transmission[j / 2];
+    EXPECT_EQ(f.exposure.colour_k, k);
+    EXPECT_EQ(f.nd_transmission, o.nd_transmission[j / 2]);
+    EXPECT_TRUE(f.has_depth);
+    EXPECT_FALSE(f.has_ir);
+    if (f.index == 1) {  // one frame per camera compared with the simulation by hand
+      const synth::CameraTruth truth = synth::RenderTruth(scene, rig, rays, f.camera, 1);
+      const synth::Frame by_hand =
+          synth::SimulateCapture(scene.sensor, truth, f.exposure, synth::MixSeed(5, f.camera, 1));
+      EXPECT_EQ(cv::norm(by_hand.colour, sink.colour[j], cv::NORM_INF), 0);
+    }
+  }
+}
+
+TEST(RigCapture, FrameCountsOfTheModesAndCheckerboardViewsWithoutDepth) {
+  const Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  synth::RigCaptureOptions o;
+  o.exposures = {1, 0.5, 0.25};
+  o.supersampling = 1;
+  o.camera = 1;
+  o.truth = false;
+  RecordingSink sequence;
+  synth::SimulateRigCapture(BulbRoom(), rig, o, &sequence);
+  ASSERT_EQ(sequence.info.size(), 6u);  // 2 x the exposures, cycled, on --camera only
+  EXPECT_EQ(sequence.info[4].exposure.colour_k, 0.5);
+  for (const synth::CapturedFrame& f : sequence.info) EXPECT_EQ(f.camera, 1);
+  EXPECT_TRUE(sequence.truths.empty());  // no truth asked for
+
+  o.mode = synth::RigCaptureOptions::Mode::kWyckoff;
+  o.frames = 7;  // ignored: one per exposure
+  RecordingSink wyckoff;
+  synth::SimulateRigCapture(BulbRoom(), rig, o, &wyckoff);
+  EXPECT_EQ(wyckoff.info.size(), 3u);
+
+  o.mode = synth::RigCaptureOptions::Mode::kCheckerboard;
+  o.views = 2;
+  o.truth = true;
+  RecordingSink boards;
+  synth::SimulateRigCapture(synth::GreyWallScene(), rig, o, &boards);
+  ASSERT_EQ(boards.info.size(), 4u);  // view by view, every camera
+  EXPECT_EQ(boards.info[1].camera, 1);
+  EXPECT_EQ(boards.info[1].index, 0);
+  for (const synth::CapturedFrame& f : boards.info) {
+    EXPECT_FALSE(f.has_depth);
+    EXPECT_TRUE(f.has_ir);
+    EXPECT_FALSE(f.exposure.projector_on);
+    EXPECT_EQ(f.exposure.colour_k, 1);
+  }
+  const std::vector<Pose> poses = synth::SampleBoardPoses(rig, o.board, 2, o.seed);
+  ASSERT_EQ(boards.poses.size(), 2u);
+  EXPECT_EQ(boards.poses[1].translation, poses[1].translation);
+
+  EXPECT_THROW(synth::ParseRigCaptureMode("burst", "--mode"), InputError);
+  o.camera = 2;
+  EXPECT_THROW(synth::SimulateRigCapture(BulbRoom(), rig, o, &boards), InputError);
 }
 
 }  // namespace

@@ -1,0 +1,108 @@
+#include "hdr3d/synth/rig_capture.h"
+
+#include <algorithm>
+
+#include "hdr3d/core/error.h"
+
+namespace hdr3d::synth {
+
+RigCaptureOptions::Mode ParseRigCaptureMode(const std::string& name, const std::string& source) {
+  using Mode = RigCaptureOptions::Mode;
+  if (name == "sequence") return Mode::kSequence;
+  if (name == "nd-pair") return Mode::kNdPair;
+  if (name == "wyckoff") return Mode::kWyckoff;
+  if (name == "checkerboard") return Mode::kCheckerboard;
+  throw InputError(source,
+                   "unknown mode '" + name + "' (sequence, nd-pair, wyckoff, checkerboard)");
+}
+
+Scene GreyWallScene() {
+  Scene scene;
+  scene.name = "grey wall";
+  Material grey;
+  grey.name = "grey-wall";
+  scene.materials.push_back(grey);
+  Object wall;
+  wall.centre = {0, 0, 3};
+  scene.objects.push_back(wall);
+  return scene;
+}
+
+void SimulateRigCapture(const Scene& scene, const Rig& rig, const RigCaptureOptions& options,
+                        RigCaptureSink* sink,
+                        const std::function<void(size_t done, size_t total)>& progress) {
+  using Mode = RigCaptureOptions::Mode;
+  const std::vector<double>& exposures = options.exposures;
+  if (exposures.empty()) throw InputError("exposures", "give at least one exposure");
+  if (options.camera < 0 || options.camera >= static_cast<int>(rig.cameras.size())) {
+    throw InputError("camera", "the rig has " + std::to_string(rig.cameras.size()) + " camera(s)");
+  }
+  if (options.mode == Mode::kNdPair && options.nd_transmission.size() != rig.cameras.size()) {
+    throw InputError("nd_transmission", "needs one value per rig camera");
+  }
+  const auto report = [&](size_t done, size_t total) {
+    if (progress) progress(done, total);
+  };
+  const RigRays rays(rig);
+  if (options.mode == Mode::kCheckerboard) {
+    const std::vector<Pose> poses =
+        SampleBoardPoses(rig, options.board, options.views, options.seed);
+    report(0, poses.size());
+    for (size_t v = 0; v < poses.size(); ++v) {
+      const Scene view = BoardScene(scene, options.board, poses[v], options.ir_lamp);
+      for (size_t c = 0; c < rig.cameras.size(); ++c) {
+        const CameraTruth truth =
+            RenderTruth(view, rig, rays, static_cast<int>(c), std::max(4, options.supersampling));
+        CapturedFrame info;
+        info.camera = static_cast<int>(c);
+        info.index = static_cast<int>(v);
+        info.exposure.colour_k = exposures[0];
+        info.exposure.ir_k = exposures[0];
+        info.exposure.projector_on = false;
+        info.has_depth = false;
+        info.has_ir = true;
+        sink->Frame(
+            info, SimulateCapture(view.sensor, truth, info.exposure, MixSeed(options.seed, c, v)));
+      }
+      report(v + 1, poses.size());
+    }
+    if (options.truth) sink->BoardPoses(options.board, poses);
+    return;
+  }
+  std::vector<int> cams;
+  if (options.mode == Mode::kNdPair) {
+    for (size_t c = 0; c < rig.cameras.size(); ++c) cams.push_back(static_cast<int>(c));
+  } else {
+    cams.push_back(options.camera);
+  }
+  int n = options.frames;
+  if (options.mode == Mode::kWyckoff) n = static_cast<int>(exposures.size());
+  if (n == 0) n = options.mode == Mode::kNdPair ? 1 : 2 * static_cast<int>(exposures.size());
+  PointCloud7 points;
+  report(0, n * cams.size());
+  size_t done = 0;
+  for (int c : cams) {
+    const CameraTruth truth = RenderTruth(scene, rig, rays, c, options.supersampling);
+    if (options.truth) {
+      sink->CameraTruth(c, truth);
+      const PointCloud7 p = TruePoints(scene, rig, rays, c);
+      points.points.insert(points.points.end(), p.points.begin(), p.points.end());
+    }
+    for (int i = 0; i < n; ++i) {
+      const double k = exposures[i % exposures.size()];
+      CapturedFrame info;
+      info.camera = c;
+      info.index = i;
+      info.nd_transmission = options.mode == Mode::kNdPair ? options.nd_transmission[c] : 1.0;
+      info.exposure.colour_k = k * info.nd_transmission;
+      info.exposure.ir_k = k * info.nd_transmission;
+      info.has_ir = options.ir;
+      sink->Frame(info,
+                  SimulateCapture(scene.sensor, truth, info.exposure, MixSeed(options.seed, c, i)));
+      report(++done, n * cams.size());
+    }
+  }
+  if (options.truth) sink->TruePoints(points);
+}
+
+}  // namespace hdr3d::synth
