@@ -25,10 +25,14 @@ int main(int argc, char** argv) {
                "dark, in the layout hdr3d-capture writes, plus the truth in OUT/gt/.");
   std::string scene_path, rig_path, out, mode = "sequence", exposures_text = "1,0.125";
   std::string nd_text = "1,0.0625", board_text = "9x6";
-  int frames = 0, camera = 0, views = 20, supersampling = 2;
-  double square_m = 0.04, fps = 30, ir_lamp = 0.35;
-  uint64_t seed = 1;
-  bool no_gt = false, write_ir = false;
+  synth::RigCaptureOptions options;  // the flags' defaults are the library's
+  int &frames = options.frames, &camera = options.camera, &views = options.views;
+  int& supersampling = options.supersampling;
+  double square_m = 0.04, fps = 30;
+  double& ir_lamp = options.ir_lamp;
+  uint64_t& seed = options.seed;
+  bool no_gt = false;
+  bool& write_ir = options.ir;
   cli::App& app = t.app();
   app.add_option("--scene", scene_path,
                  "Scene YAML (hdr3d-scene). Optional for --mode checkerboard (default: a grey "
@@ -96,7 +100,6 @@ int main(int argc, char** argv) {
     } else {
       throw InputError("--scene", "required for --mode " + mode);
     }
-    synth::RigCaptureOptions options;
     options.exposures = capture::ParsePositiveList(exposures_text, "--exposures");
     options.nd_transmission = capture::ParsePositiveList(nd_text, "--nd-transmission");
     const std::vector<double>& exposures = options.exposures;
@@ -148,14 +151,7 @@ int main(int argc, char** argv) {
 
     const auto render_start = std::chrono::steady_clock::now();
     options.mode = synth::ParseRigCaptureMode(mode, "--mode");
-    options.frames = frames;
-    options.camera = camera;
-    options.views = views;
-    options.ir_lamp = ir_lamp;
-    options.supersampling = supersampling;
-    options.seed = seed;
     options.truth = !no_gt;
-    options.ir = write_ir;
     std::unique_ptr<tool::Progress> progress;
     synth::SimulateRigCapture(scene, rig, options, &writer, [&](size_t done, size_t total) {
       if (!progress)
