@@ -2,6 +2,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "hdr3d/core/enum_names.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/photometric/merge_radiance.h"
 
@@ -70,19 +71,20 @@ ResponsePipelineResult RunResponsePipeline(const WyckoffSet& set,
 ResponsePipelineOptions::Method ParseResponseMethod(const std::string& name,
                                                     const std::string& source) {
   using Method = ResponsePipelineOptions::Method;
-  if (name == "noise-wls") return Method::kNoiseWls;
-  if (name == "robertson") return Method::kRobertson;
-  if (name == "debevec") return Method::kDebevec;
-  throw InputError(source, "unknown method '" + name + "' (noise-wls, robertson, debevec)");
+  static const std::pair<Method, const char*> kNames[] = {{Method::kNoiseWls, "noise-wls"},
+                                                          {Method::kRobertson, "robertson"},
+                                                          {Method::kDebevec, "debevec"}};
+  return EnumFromName(kNames, name, "method", source);
 }
 
 ResponsePipelineOptions::WhiteBalance ParseWhiteBalance(const std::string& name,
                                                         const std::string& source) {
   using WhiteBalance = ResponsePipelineOptions::WhiteBalance;
-  if (name == "none") return WhiteBalance::kNone;
-  if (name == "grey-world") return WhiteBalance::kGreyWorld;
-  if (name == "grey-patch") return WhiteBalance::kGreyPatch;
-  throw InputError(source, "unknown white balance '" + name + "' (none, grey-world, grey-patch)");
+  static const std::pair<WhiteBalance, const char*> kNames[] = {
+      {WhiteBalance::kNone, "none"},
+      {WhiteBalance::kGreyWorld, "grey-world"},
+      {WhiteBalance::kGreyPatch, "grey-patch"}};
+  return EnumFromName(kNames, name, "white balance", source);
 }
 
 cv::Mat1b FillColourMask(const std::vector<cv::Mat>& images, const cv::Scalar& bgr,

@@ -2,18 +2,18 @@
 
 #include <algorithm>
 
+#include "hdr3d/core/enum_names.h"
 #include "hdr3d/core/error.h"
 
 namespace hdr3d::synth {
 
 RigCaptureOptions::Mode ParseRigCaptureMode(const std::string& name, const std::string& source) {
   using Mode = RigCaptureOptions::Mode;
-  if (name == "sequence") return Mode::kSequence;
-  if (name == "nd-pair") return Mode::kNdPair;
-  if (name == "wyckoff") return Mode::kWyckoff;
-  if (name == "checkerboard") return Mode::kCheckerboard;
-  throw InputError(source,
-                   "unknown mode '" + name + "' (sequence, nd-pair, wyckoff, checkerboard)");
+  static const std::pair<Mode, const char*> kNames[] = {{Mode::kSequence, "sequence"},
+                                                        {Mode::kNdPair, "nd-pair"},
+                                                        {Mode::kWyckoff, "wyckoff"},
+                                                        {Mode::kCheckerboard, "checkerboard"}};
+  return EnumFromName(kNames, name, "mode", source);
 }
 
 Scene GreyWallScene() {
