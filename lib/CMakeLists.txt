@@ -13,6 +13,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/response_table.cc
   hdr3d/photometric/response_diagnostics.cc
   hdr3d/photometric/white_balance.cc
+  hdr3d/photometric/response_pipeline.cc
   hdr3d/photometric/comparagram.cc
   hdr3d/photometric/merge_radiance.cc
   hdr3d/photometric/clipping.cc
@@ -28,6 +29,7 @@ add_library(hdr3d STATIC
   hdr3d/cloud/merge_cloud.cc
   hdr3d/cloud/merge_cloud_kernels.cc
   hdr3d/cloud/fuse_clouds.cc
+  hdr3d/cloud/merge_pipeline.cc
   hdr3d/cloud/multiview_registration.cc
   hdr3d/cloud/morton_kdtree.cc
   hdr3d/cloud/icp.cc
@@ -44,10 +46,13 @@ add_library(hdr3d STATIC
   hdr3d/io/scene_io.cc
   hdr3d/io/frame_io.cc
   hdr3d/io/capture_layout.cc
+  hdr3d/io/response_inputs.cc
+  hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
   hdr3d/synth/simulate.cc
   hdr3d/synth/boards.cc
+  hdr3d/synth/rig_capture.cc
   hdr3d/eval/score.cc
   hdr3d/calib/checkerboard.cc
   hdr3d/calib/intrinsics.cc
