@@ -47,13 +47,15 @@ inline Merged<Real> MergeAtPixel(const Estimate& estimate, size_t begin, size_t 
   Real sum_c = 0, sum_cz = 0;
   size_t estimates = 0;
   for (size_t i = begin; i < n; ++i) {
-    float z = 0, c = 0;
-    int count = 0;
-    estimate(i, &z, &c, &count);
-    if (!(z > 0 && c > 0)) continue;  // a hole: skipped in both modes
-    if (!SameSurface<Real>(z, z_anchor, sigma_1m, k2)) {
-      if (other == OtherSurface::kStop) break;
-      continue;
+    float z = z_anchor, c = c_anchor;
+    int count = count_anchor;
+    if (i != anchor) {  // (the anchor lies on its own surface)
+      estimate(i, &z, &c, &count);
+      if (!(z > 0 && c > 0)) continue;  // a hole: skipped in both modes
+      if (!SameSurface<Real>(z, z_anchor, sigma_1m, k2)) {
+        if (other == OtherSurface::kStop) break;
+        continue;
+      }
     }
     sum_c += c;
     sum_cz += Real(c) * Real(z);

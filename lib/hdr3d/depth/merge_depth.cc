@@ -36,16 +36,18 @@ DepthMap MergeDepth(const std::vector<DepthMap>& maps, const DepthModel& model,
       float* oc = out.certainty[y];
       uint8_t* on = out.count[y];
       for (int x = 0; x < size.width; ++x) {
-        const bool va = z[0][x] > 0 && c[0][x] > 0, vb = z[1][x] > 0 && c[1][x] > 0;
+        // Loaded once (the output rows could alias the inputs for all the compiler knows).
+        const float zv[2] = {z[0][x], z[1][x]}, cv[2] = {c[0][x], c[1][x]};
+        const bool va = zv[0] > 0 && cv[0] > 0, vb = zv[1] > 0 && cv[1] > 0;
         if (!va && !vb) {
           oz[x] = oc[x] = 0;
           on[x] = 0;
           continue;
         }
-        const size_t anchor = va && (!vb || c[0][x] >= c[1][x]) ? 0 : 1;  // the more certain
+        const size_t anchor = va && (!vb || cv[0] >= cv[1]) ? 0 : 1;  // the more certain
         const eq8::Merged<float> m =
             eq8::MergeAtPixel<float>([&](size_t i, float* zi, float* ci,
-                                         int* count) { *zi = z[i][x], *ci = c[i][x], *count = 1; },
+                                         int* count) { *zi = zv[i], *ci = cv[i], *count = 1; },
                                      0, anchor, 2, s1, k2f, skip);
         oz[x] = m.depth_m;
         oc[x] = m.certainty;
