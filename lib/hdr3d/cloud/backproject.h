@@ -15,8 +15,8 @@ namespace hdr3d {
 
 // The ray (x, y, 1) through the centre of every pixel of one sensor, so that the point seen at
 // depth Z is Z * ray: eq. 4 with the full model (fx, fy, skew, distortion). Undistortion is
-// iterative (CameraModel::Unproject, ~19 ms per VGA sensor), so build this once per sensor and
-// reuse it for every frame. Pixels where undistortion does not converge hold NaN.
+// iterative (CameraModel::Unproject, tens of milliseconds per VGA sensor), so build this once per
+// sensor and reuse it for every frame. Pixels where undistortion does not converge hold NaN.
 class PixelRays {
  public:
   PixelRays() = default;
@@ -115,9 +115,9 @@ std::vector<ColourStats> RegisterColour(const std::vector<ColourSource>& sources
 // BackProject into `out` followed by RegisterColour(sources, options, out): the same cloud and
 // statistics, bit for bit, in one pass that writes each point once instead of writing it,
 // reading it back to project it and reading and writing it again to colour it (the form for a
-// live loop: 5.3 / 5.5 ms against 5.5 / 6.0 ms for the two calls, min / median of 20 runs
-// interleaved in one process, one VGA frame of 235k points and one source). Throws
-// InputError as the two would; then `out` and `pixel_of_point` are unchanged.
+// live loop; bench/cloud_bench.cc compares the two, BM_BackProjectColouredVga against
+// BM_BackProjectAndColourVga). Throws InputError as the two would; then `out` and
+// `pixel_of_point` are unchanged.
 std::vector<ColourStats> BackProjectColoured(const DepthMap& depth, const PixelRays& rays,
                                              const Pose& ref_from_depth, uint16_t camera_id,
                                              const BackProjectOptions& bp_options,
