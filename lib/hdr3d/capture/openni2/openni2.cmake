@@ -9,7 +9,7 @@ find_path(HDR3D_OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2)
 find_library(HDR3D_OPENNI2_LIBRARY NAMES OpenNI2)
 if(HDR3D_OPENNI2_INCLUDE_DIR AND HDR3D_OPENNI2_LIBRARY)
   add_library(hdr3d_openni2 STATIC ${CMAKE_CURRENT_LIST_DIR}/openni2_device.cc
-              ${CMAKE_CURRENT_LIST_DIR}/live_recording.cc)
+              ${CMAKE_CURRENT_LIST_DIR}/frame_pump.cc ${CMAKE_CURRENT_LIST_DIR}/live_recording.cc)
   target_compile_options(hdr3d_openni2 PRIVATE ${HDR3D_WARNINGS})
   target_include_directories(hdr3d_openni2 SYSTEM PRIVATE ${HDR3D_OPENNI2_INCLUDE_DIR})
   target_link_libraries(hdr3d_openni2 PUBLIC hdr3d ${HDR3D_OPENNI2_LIBRARY} PRIVATE opencv_imgproc)
