@@ -36,6 +36,7 @@ add_library(hdr3d STATIC
   hdr3d/cloud/reference.cc
   hdr3d/render/render.cc
   hdr3d/render/fill_holes.cc
+  hdr3d/render/render_kernels.cc
   hdr3d/render/reference.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc
@@ -82,7 +83,7 @@ target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
 set_source_files_properties(hdr3d/cloud/merge_cloud_kernels.cc PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 set_source_files_properties(hdr3d/camera/fast_projector.cc hdr3d/cloud/backproject.cc
-  hdr3d/cloud/register_colour.cc hdr3d/render/fill_holes.cc
+  hdr3d/cloud/register_colour.cc hdr3d/render/fill_holes.cc hdr3d/render/render_kernels.cc
   hdr3d/cloud/merge_cloud.cc hdr3d/cloud/morton_kdtree.cc hdr3d/render/render.cc PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off")
 target_link_libraries(hdr3d
