@@ -57,6 +57,38 @@ TEST(DepthModel, InverseVarianceCertainty) {
   EXPECT_FLOAT_EQ(DepthModel::MetricTum().DistanceM(5000), 1.0f);
 }
 
+// The noise model (DepthModel::DistanceSigmaM and the certainty <-> sigma conversions) agrees
+// with the distance response and with each certainty model: for the disparity model sigma(r) is
+// the code noise times |dr/dd| (measured numerically from eq. 6), and for both models the sigma a
+// certainty converts to is sigma(r) of the distance that certainty belongs to.
+TEST(DepthModel, NoiseModelAgreesWithTheResponseAndTheCertainties) {
+  const double codes = 0.5;
+  const DepthModel disparity = DepthModel::KinectDisparity();
+  const DepthModel metric = DepthModel::MetricMillimetres();
+  for (double r : {0.5, 1.0, 2.0, 4.0}) {
+    const double h = 1e-5;
+    const double dd_dr =
+        std::abs(disparity.DisparityForDistance(r + h) - disparity.DisparityForDistance(r - h)) /
+        (2 * h);
+    const double sigma = disparity.DistanceSigmaM(r, codes);
+    EXPECT_NEAR(sigma, codes / dd_dr, 1e-6 * sigma) << r;
+    EXPECT_NEAR(disparity.SigmaFromCertaintyM(disparity.Certainty(float(r)), codes), sigma,
+                1e-6 * sigma)
+        << r;
+    const double sigma_metric = metric.DistanceSigmaM(r, codes);  // codes unused: metric model
+    EXPECT_NEAR(sigma_metric, metric.sigma_at_1m_m * r * r, 1e-12) << r;
+    EXPECT_NEAR(metric.SigmaFromCertaintyM(metric.Certainty(float(r)), codes), sigma_metric,
+                1e-6 * sigma_metric)
+        << r;
+    for (const DepthModel* m : {&disparity, &metric}) {
+      const double c = m->Certainty(float(r));
+      EXPECT_NEAR(m->CertaintyFromSigma(m->SigmaFromCertaintyM(c, codes), codes), c, 1e-9 * c);
+    }
+  }
+  EXPECT_TRUE(std::isinf(disparity.SigmaFromCertaintyM(0, codes)));  // no information
+  EXPECT_TRUE(std::isinf(metric.SigmaFromCertaintyM(-1, codes)));
+}
+
 TEST(DepthModel, ValidateRejectsUnusableModels) {
   DepthModel m = DepthModel::KinectDisparity();
   EXPECT_NO_THROW(m.Validate("m.yaml"));
