@@ -43,6 +43,7 @@ if(HDR3D_WITH_PCL)
   find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree)
 endif()
 
+include(GNUInstallDirs)
 configure_file(lib/hdr3d/core/version.h.in ${CMAKE_BINARY_DIR}/generated/hdr3d/core/version.h @ONLY)
 
 add_subdirectory(lib)
@@ -72,3 +73,30 @@ if(HDR3D_SANITIZE)
   set_source_files_properties(${HDR3D_UNSANITIZED} DIRECTORY ${HDR3D_UNSANITIZED_DIRS}
                               PROPERTIES COMPILE_OPTIONS -fno-sanitize=all)
 endif()
+
+# Debian packages (docs/install.md): `cpack -G DEB` in the build tree writes hdr3d_<v>_<arch>.deb
+# (the tools, man pages, bash completion, docs; run-time dependencies from dpkg-shlibdeps) and
+# libhdr3d-dev_<v>_<arch>.deb (the static libraries, headers, CMake package and hdr3d.pc).
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME hdr3d)
+set(CPACK_PACKAGE_VENDOR hdr3d)
+set(CPACK_PACKAGE_CONTACT "hdr3d developers <hdr3d@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "3-D high dynamic range for depth cameras: HDR radiance, HDR depth, 7-D point clouds")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL runtime dev)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_NAME hdr3d)
+set(CPACK_DEBIAN_RUNTIME_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_DEV_PACKAGE_NAME libhdr3d-dev)
+set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
+# What hdr3dConfig.cmake's find_dependency calls and hdr3d.pc's Requires need.
+set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
+    "libopencv-dev, libeigen3-dev, libopenexr-dev, libceres-dev, libnanoflann-dev, pkg-config")
+set(CPACK_DEBIAN_DEV_PACKAGE_SUGGESTS "libpcl-dev, libopenni2-dev, hdr3d")
+set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
+    "command-line tools: calibrate, estimate-response, merge-depth, merge-image, merge-cloud, render, capture, ...")
+set(CPACK_COMPONENT_DEV_DESCRIPTION "static library, headers, CMake package and pkg-config file")
+include(CPack)

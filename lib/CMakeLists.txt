@@ -72,8 +72,9 @@ add_library(hdr3d STATIC
   hdr3d/capture/nominal_rig.cc
 )
 target_include_directories(hdr3d PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}
-  ${CMAKE_BINARY_DIR}/generated)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(hdr3d PRIVATE ${HDR3D_WARNINGS})
 # The merge's scorer (merge_cloud_kernels.cc) vectorises only when GCC may evaluate sqrt and
 # division unconditionally (no errno, no FP traps: hdr3d never enables either). Values are
@@ -107,3 +108,6 @@ endif()
 
 # OpenNI2 device capture for hdr3d-capture, split out so that only that tool links libOpenNI2.
 include(${CMAKE_CURRENT_SOURCE_DIR}/hdr3d/capture/openni2/openni2.cmake)
+
+# cmake --install: the libraries, public headers, hdr3d::hdr3d and its config, hdr3d.pc.
+include(${CMAKE_CURRENT_SOURCE_DIR}/install.cmake)

@@ -78,3 +78,17 @@ endif()
 # The library's layering (docs/architecture.md): no algorithm module includes io/, no public
 # header or tool includes an internal header.
 add_test(NAME layering COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-layering)
+
+# Installation and packaging (docs/install.md): cmake --install into a scratch prefix and a
+# program built against it (find_package and pkg-config), man pages, completion; cpack -G DEB.
+# Both need the whole build (the tools, the man pages), so they run after every other test.
+if(HDR3D_SANITIZE)
+  set(HDR3D_CONSUMER_FLAGS "-fsanitize=address,undefined")
+endif()
+add_test(NAME install_and_consume
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} "${HDR3D_CONSUMER_FLAGS}")
+add_test(NAME debian_packages
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install_and_consume debian_packages PROPERTIES
+                     TIMEOUT 600 SKIP_RETURN_CODE 77 RESOURCE_LOCK install_tree)
