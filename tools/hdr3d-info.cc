@@ -164,7 +164,9 @@ int main(int argc, char** argv) {
     for (const std::string& f : files) {
       json info = {{"file", f}};
       try {
-        std::cout << f << ": " << Describe(f, &info) << "\n";
+        // Described first: a bad file's name must not reach stdout before its error does.
+        const std::string summary = Describe(f, &info);
+        std::cout << f << ": " << summary << "\n";
         info["valid"] = true;
       } catch (const hdr3d::Error& e) {
         std::cerr << t.name() << ": error: " << e.what() << "\n";

@@ -1,5 +1,6 @@
 // hdr3d-tonemap: a radiance EXR -> an 8-bit PNG for display.
 
+#include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
 
 #include "common/tool.h"
@@ -63,5 +64,16 @@ int main(int argc, char** argv) {
     t.Time("write", seconds(start));
     t.report()["parameters"] = {
         {"operator", op_name}, {"key", key}, {"gamma", gamma}, {"saturation", saturation}};
+    // What the picture shows: its size and how much of it the operator clipped to black or white
+    // (a pixel counts when any channel is at 0, or at 255).
+    cv::Mat flat = display.reshape(1, display.rows * display.cols);
+    cv::Mat lowest, highest;
+    cv::reduce(flat, lowest, 1, cv::REDUCE_MIN);
+    cv::reduce(flat, highest, 1, cv::REDUCE_MAX);
+    const double pixels = static_cast<double>(display.total());
+    t.report()["results"] = {{"width", display.cols},
+                             {"height", display.rows},
+                             {"black_fraction", cv::countNonZero(lowest == 0) / pixels},
+                             {"white_fraction", cv::countNonZero(highest == 255) / pixels}};
   });
 }

@@ -507,6 +507,16 @@ TEST(RealData, LeftIntrinsicsReproduceOpenCVsReference) {
   EXPECT_NEAR(joint.model.intrinsics().fx, k.fx, 0.01);
   EXPECT_NEAR(joint.model.intrinsics().cy, k.cy, 0.01);
   EXPECT_NEAR(joint.rms_px, fit.rms_px, 1e-4);
+  // With the aspect fixed, fx's deviation follows fy's (OpenCV reports 0 for it), and both
+  // solvers give it the same size (1.35 and 0.92 px: OpenCV's covariance and Ceres' differ in
+  // how the board poses enter; within a factor of 2).
+  ASSERT_TRUE(fit.has_sigma);
+  ASSERT_TRUE(joint.has_sigma);
+  std::cout << "sigma fx: pairwise " << fit.sigma.fx << " joint " << joint.sigma.fx << " px\n";
+  EXPECT_GT(fit.sigma.fx, 0.1);
+  EXPECT_DOUBLE_EQ(fit.sigma.fx, fit.sigma.fy * k.fx / k.fy);
+  EXPECT_GT(joint.sigma.fx, 0.5 * fit.sigma.fx);
+  EXPECT_LT(joint.sigma.fx, 2 * fit.sigma.fx);
 }
 
 // With the refinement window sized to the squares (the default), left02's corners are no longer

@@ -4,7 +4,9 @@
 #include <sys/wait.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/exr_io.h"
@@ -43,8 +45,16 @@ TEST(EstimateResponseTool, SynthWyckoffCaptureToResponseAndDistanceModel) {
   EXPECT_EQ(response.observed_runs.size(), 3u);
   EXPECT_TRUE(std::filesystem::exists(dir / "response.png"));
   const std::string report = test::ReadText(dir / "report.json");
-  EXPECT_NE(report.find("\"exposure_ratios\""), std::string::npos);
   EXPECT_NE(report.find("\"unobserved_codes\""), std::string::npos);
+  // exposure_ratios are ratios, k_i / k_0; exposures are on the given scale (docs/tools.md).
+  const nlohmann::json results = nlohmann::json::parse(report)["results"];
+  const std::vector<double> given = {0.0625, 0.125, 0.25, 0.5, 1};
+  ASSERT_EQ(results["exposures"].size(), given.size());
+  ASSERT_EQ(results["exposure_ratios"].size(), given.size());
+  for (size_t i = 0; i < given.size(); ++i) {
+    EXPECT_DOUBLE_EQ(results["exposures"][i].get<double>(), given[i]);
+    EXPECT_DOUBLE_EQ(results["exposure_ratios"][i].get<double>(), given[i] / given[0]);
+  }
 
   Result d = RunTool(dir, "hdr3d-estimate-response --kind distance --raw " +
                               dir / "w/kinect0/000004.depth.png" + " --truth " +
@@ -184,6 +194,24 @@ TEST(MergeImageTool, FramesToRadianceAndTonemap) {
   Result tm = RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr -o " + dir / "again.png");
   ASSERT_EQ(tm.exit_code, 0) << tm.err;
   EXPECT_EQ(test::ReadText(dir / "again.png"), test::ReadText(dir / "hdr.png"));
+  // The report says what the picture shows: one exposure (linear, clipped at 1) whitens the
+  // bulb; a lower key whitens less and blackens more.
+  double white[2], black[2];
+  for (int i = 0; i < 2; ++i) {
+    const std::string key = i == 0 ? "0.18" : "0.001";
+    Result lin = RunTool(dir, "hdr3d-tonemap " + dir / "hdr.exr --operator linear --key " + key +
+                                  " -o " + dir / "lin.png --report " + dir / "lin.json");
+    ASSERT_EQ(lin.exit_code, 0) << lin.err;
+    const nlohmann::json res = nlohmann::json::parse(test::ReadText(dir / "lin.json"))["results"];
+    const cv::Mat png = cv::imread(dir / "lin.png");
+    EXPECT_EQ(res["width"], png.cols);
+    EXPECT_EQ(res["height"], png.rows);
+    white[i] = res["white_fraction"];
+    black[i] = res["black_fraction"];
+  }
+  EXPECT_GT(white[0], 0.001);
+  EXPECT_LT(white[1], white[0]);
+  EXPECT_GT(black[1], black[0]);
   // Other operators: quiet (OpenCV's notice silenced), deterministic across thread counts.
   for (const char* op : {"log", "drago", "mantiuk"}) {
     const std::string a = dir / (std::string(op) + "1.png"), b = dir / (std::string(op) + "2.png");

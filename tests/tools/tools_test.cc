@@ -222,6 +222,11 @@ TEST(Info, SummarisesValidFilesAndFlagsInvalidOnes) {
   EXPECT_EQ(Lines(bad.out), 1);
   EXPECT_EQ(Lines(bad.err), 1);
   EXPECT_NE(bad.err.find(dir / "broken.ply"), std::string::npos) << bad.err;
+  // A bad file first: its name must not reach stdout, glued to the next file's line.
+  Result bad_first = RunTool(dir, "hdr3d-info " + dir / "broken.ply" + " " + dir / "c.ply");
+  EXPECT_EQ(bad_first.exit_code, 2);
+  EXPECT_EQ(bad_first.out.rfind(dir / "c.ply" + ": ", 0), 0u) << bad_first.out;
+  EXPECT_EQ(bad_first.out.find("broken"), std::string::npos) << bad_first.out;
 }
 
 TEST(ConvertCloud, PlyToAsciiPlyKeepsValues) {

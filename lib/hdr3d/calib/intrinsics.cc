@@ -172,6 +172,9 @@ SensorFit CalibrateIntrinsicsOpenCV(const std::string& name, const Checkerboard&
     fit.sigma = {s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8]};
     fit.has_sigma = true;
     for (int i = 0; i < 9; ++i) fit.has_sigma = fit.has_sigma && std::isfinite(s[i]);
+    // With CALIB_FIX_ASPECT_RATIO OpenCV estimates fy alone (fx = fy * the fixed ratio) and
+    // reports 0 for fx's deviation; fx's follows from fy's.
+    if (options.fix_aspect) fit.sigma.fx = fit.sigma.fy * k.fx / k.fy;
   }
   fit.views =
       ReprojectionErrors(board, fit.model, fit.sensor_from_board, views, &fit.rms_px, &fit.corners);
