@@ -70,6 +70,45 @@ TEST(Ply, RoundTripsExactlyBinaryAndAscii) {
   EXPECT_EQ(ReadPly(dir / "empty.ply").size(), 0u);
 }
 
+// camera is uchar while every id fits, int beyond; normals are appended when given and skipped on
+// reading; files of earlier versions (camera ushort, 41-byte records) still read exactly.
+TEST(Ply, CameraTypeNormalsAndTheOldLayout) {
+  PointCloud7 cloud = TestCloud(50);
+  for (PlyEncoding enc : {PlyEncoding::kBinaryLittleEndian, PlyEncoding::kAscii}) {
+    std::string bytes = FormatPly(cloud, enc);
+    EXPECT_NE(bytes.find("property uchar camera\n"), std::string::npos);
+    ExpectSame(ParsePly(bytes, "u8"), cloud);
+    PointCloud7 many = cloud;
+    many.points[7].camera_id = 300;
+    bytes = FormatPly(many, enc);
+    EXPECT_NE(bytes.find("property int camera\n"), std::string::npos);
+    ExpectSame(ParsePly(bytes, "i32"), many);
+    std::vector<Normal> normals(cloud.size());
+    for (size_t i = 0; i < normals.size(); ++i) normals[i] = {0.6f, 0.0f, -0.8f * (i % 2 ? 1 : -1)};
+    bytes = FormatPly(cloud, enc, &normals);
+    EXPECT_NE(bytes.find("property uchar blue\nproperty float nx\nproperty float ny\n"
+                         "property float nz\nend_header\n"),
+              std::string::npos);
+    ExpectSame(ParsePly(bytes, "normals"), cloud);
+    const std::vector<Normal> too_few(3);
+    EXPECT_THROW(FormatPly(cloud, enc, &too_few), RuntimeError);
+  }
+  // The 41-byte records of format version 1 before camera became uchar.
+  std::string old = FormatPly(cloud);
+  const size_t header_end = old.find("end_header\n") + 11;
+  std::string header = old.substr(0, header_end);
+  header.replace(header.find("uchar camera"), 12, "ushort camera");
+  std::string body;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const char* rec = old.data() + header_end + i * 40;
+    body.append(rec, 36);
+    const uint16_t id = cloud.points[i].camera_id;
+    body.append(reinterpret_cast<const char*>(&id), 2);
+    body.append(rec + 37, 3);
+  }
+  ExpectSame(ParsePly(header + body, "old"), cloud);
+}
+
 TEST(Ply, PclReadsIdenticalValues) {
   pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
   test::ScratchDir dir;
@@ -95,10 +134,16 @@ TEST(Ply, PclReadsIdenticalValues) {
     ASSERT_GE(ocert, 0);
     ASSERT_GE(ocam, 0);
     ASSERT_GE(orgb, 0);  // PCL packs red green blue into one rgb field
+    // camera is uchar (ids up to 255) or int, never ushort, which Open3D's tensor reader drops.
+    uint8_t cam_type = 0;
+    for (const auto& f : pc.fields) {
+      if (f.name == "camera") cam_type = f.datatype;
+    }
+    ASSERT_TRUE(cam_type == pcl::PCLPointField::UINT8 || cam_type == pcl::PCLPointField::INT32);
     for (size_t i = 0; i < cloud.size(); ++i) {
       const uint8_t* rec = pc.data.data() + i * pc.point_step;
       float x, y, z, lr, lg, cert;
-      uint16_t cam;
+      int32_t cam = 0;
       uint32_t rgb;
       std::memcpy(&x, rec + ox, 4);
       std::memcpy(&y, rec + oy, 4);
@@ -106,7 +151,11 @@ TEST(Ply, PclReadsIdenticalValues) {
       std::memcpy(&lr, rec + olr, 4);
       std::memcpy(&lg, rec + olg, 4);
       std::memcpy(&cert, rec + ocert, 4);
-      std::memcpy(&cam, rec + ocam, 2);
+      if (cam_type == pcl::PCLPointField::UINT8) {
+        cam = rec[ocam];
+      } else {
+        std::memcpy(&cam, rec + ocam, 4);
+      }
       std::memcpy(&rgb, rec + orgb, 4);
       const Point7& p = cloud.points[i];
       ASSERT_EQ(x, p.x) << i;

@@ -66,6 +66,19 @@ if o3d is not None:
             failures.append("open3d: positions differ")
         if cols.shape != exp_rgb.shape or np.abs(cols - exp_rgb).max() > 1e-9:
             failures.append("open3d: colours differ")
+        exp_n = np.asarray(expected["normals"], dtype=np.float32).reshape(-1, 3)
+        if not pcd.has_normals() or not np.array_equal(np.asarray(pcd.normals).astype(np.float32), exp_n):
+            failures.append("open3d: normals differ or are missing")
+    # The tensor reader keeps every property of a supported type: camera (uchar) and the light.
+    t = o3d.t.io.read_point_cloud(os.path.join(d, "cloud.ply"))
+    for name in ["camera", "light_r", "light_certainty", "certainty", "exposure", "normals"]:
+        if name not in t.point:
+            failures.append(f"open3d tensor reader: no '{name}' attribute")
+    if "camera" in t.point and not np.array_equal(t.point["camera"].numpy().ravel(), expected["camera"]):
+        failures.append(f"open3d tensor reader: camera ids {t.point['camera'].numpy().ravel()[:6]}...")
+    if "light_r" in t.point and not np.array_equal(
+            t.point["light_r"].numpy().ravel(), np.asarray(expected["light_r"], dtype=np.float32)):
+        failures.append("open3d tensor reader: light_r differs")
     print(f"open3d {o3d.__version__}: {pts.shape[0]} points read")
 else:
     print("open3d not installed: PLY peer check skipped")

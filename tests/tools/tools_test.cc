@@ -315,12 +315,23 @@ TEST(PeerReaders, OpenCvAndOpen3dReadWhatWeWrite) {
     cloud.points.push_back(p);
   }
   AssignDisplayColours(&cloud);
-  for (const Point7& p : cloud.points) {
+  std::vector<Normal> normals;
+  std::vector<float> nxyz, light_r;
+  std::vector<int> cams;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    Point7& p = cloud.points[i];
+    p.camera_id = static_cast<uint16_t>(i % 3);
+    const float a = 0.05f * static_cast<float>(i);
+    normals.push_back({std::sin(a), 0.0f, -std::cos(a)});
     xyz.insert(xyz.end(), {p.x, p.y, p.z});
     rgb.insert(rgb.end(), {p.red, p.green, p.blue});
+    nxyz.insert(nxyz.end(), {normals.back().x, normals.back().y, normals.back().z});
+    cams.push_back(p.camera_id);
+    light_r.push_back(p.light_r);
   }
-  WritePly(dir / "cloud.ply", cloud);
-  json += ", \"xyz\": " + list(xyz) + ", \"rgb\": " + list(rgb) + "}";
+  WritePly(dir / "cloud.ply", cloud, PlyEncoding::kBinaryLittleEndian, &normals);
+  json += ", \"xyz\": " + list(xyz) + ", \"rgb\": " + list(rgb) + ", \"normals\": " + list(nxyz) +
+          ", \"camera\": " + list(cams) + ", \"light_r\": " + list(light_r) + "}";
   test::WriteText(dir / "expected.json", json);
   const std::string cmd = "/usr/bin/python3 " + std::string(HDR3D_SOURCE_DIR) +
                           "/tests/peers/read_with_peers.py " + dir.path().string() + " > " +

@@ -1,5 +1,6 @@
 #include "hdr3d/io/ply_io.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -12,10 +13,12 @@ namespace hdr3d {
 namespace {
 
 constexpr int kPlyFormatVersion = 1;
-// Bytes of one binary record as written (see FormatPly): 9 floats, 1 ushort, 3 uchar.
-constexpr size_t kRecordBytes = 9 * 4 + 2 + 3;
 // The vertex properties FormatPly writes, in order, with their PLY types. Header() writes them
-// and IsOwnLayout() recognises them; FormatPly's record packing must follow the same order.
+// and OwnLayoutCameraBytes() recognises them; FormatPly's record packing must follow the same
+// order. `camera` is written as uchar when every id fits (always for clouds of a rig, <= 64
+// cameras) and as int otherwise: the two integer types Open3D's tensor reader keeps (it drops
+// ushort, which versions before 0.2 wrote; still read, by the fast path too). Optional normals
+// nx ny nz (float) follow blue.
 struct OwnProperty {
   const char* name;
   const char* type;
@@ -24,11 +27,17 @@ constexpr OwnProperty kOwnProperties[] = {
     {"x", "float"},        {"y", "float"},         {"z", "float"},
     {"light_r", "float"},  {"light_g", "float"},   {"light_b", "float"},
     {"exposure", "float"}, {"certainty", "float"}, {"light_certainty", "float"},
-    {"camera", "ushort"},  {"red", "uchar"},       {"green", "uchar"},
+    {"camera", "uchar"},   {"red", "uchar"},       {"green", "uchar"},
     {"blue", "uchar"}};
 constexpr size_t kOwnPropertyCount = sizeof(kOwnProperties) / sizeof(kOwnProperties[0]);
+constexpr size_t kCameraProperty = 9;
+constexpr const char* kNormalNames[] = {"nx", "ny", "nz"};
+// Bytes of one binary record as written (see FormatPly): 9 floats, camera, 3 uchar, normals.
+size_t RecordBytes(size_t camera_bytes, bool normals) {
+  return 9 * 4 + camera_bytes + 3 + (normals ? 12 : 0);
+}
 
-std::string Header(size_t count, PlyEncoding encoding) {
+std::string Header(size_t count, PlyEncoding encoding, const char* camera_type, bool normals) {
   std::ostringstream h;
   h << "ply\n"
     << "format " << (encoding == PlyEncoding::kAscii ? "ascii" : "binary_little_endian") << " 1.0\n"
@@ -36,7 +45,13 @@ std::string Header(size_t count, PlyEncoding encoding) {
     << "comment frame: rig reference (camera 0 depth sensor), x right, y down, z forward, metres\n"
     << "comment light_*: linear light q = f^-1(p)/k; red green blue: display colour only\n"
     << "element vertex " << count << "\n";
-  for (const OwnProperty& p : kOwnProperties) h << "property " << p.type << " " << p.name << "\n";
+  for (size_t i = 0; i < kOwnPropertyCount; ++i) {
+    const OwnProperty& p = kOwnProperties[i];
+    h << "property " << (i == kCameraProperty ? camera_type : p.type) << " " << p.name << "\n";
+  }
+  if (normals) {
+    for (const char* n : kNormalNames) h << "property float " << n << "\n";
+  }
   h << "end_header\n";
   return h.str();
 }
@@ -231,15 +246,33 @@ class BodyReader {
 };
 
 // True when `e` has exactly the properties FormatPly writes, in its order and types.
-bool IsOwnLayout(const Element& e) {
-  if (e.properties.size() != kOwnPropertyCount) return false;
-  for (size_t i = 0; i < kOwnPropertyCount; ++i) {
+// The layout FormatPly writes (any camera type it writes or wrote, with or without normals):
+// the camera's size in bytes (1, 2 or 4), else 0.
+size_t OwnLayoutCameraBytes(const Element& e, bool* normals) {
+  *normals = e.properties.size() == kOwnPropertyCount + 3;
+  if (e.properties.size() != kOwnPropertyCount && !*normals) return 0;
+  size_t camera_bytes = 0;
+  for (size_t i = 0; i < e.properties.size(); ++i) {
     const Property& p = e.properties[i];
+    const char* name =
+        i < kOwnPropertyCount ? kOwnProperties[i].name : kNormalNames[i - kOwnPropertyCount];
+    if (p.is_list || p.name != name) return 0;
+    if (i == kCameraProperty) {
+      if (p.type == Type::kUint8)
+        camera_bytes = 1;
+      else if (p.type == Type::kUint16)
+        camera_bytes = 2;
+      else if (p.type == Type::kInt32)
+        camera_bytes = 4;
+      else
+        return 0;
+      continue;
+    }
     Type want = Type::kFloat32;
-    ParseType(kOwnProperties[i].type, &want);
-    if (p.is_list || p.name != kOwnProperties[i].name || p.type != want) return false;
+    if (i < kOwnPropertyCount) ParseType(kOwnProperties[i].type, &want);
+    if (p.type != want) return 0;
   }
-  return true;
+  return camera_bytes;
 }
 
 std::vector<std::string> Split(const std::string& line) {
@@ -252,19 +285,30 @@ std::vector<std::string> Split(const std::string& line) {
 
 }  // namespace
 
-std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding) {
+std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding,
+                      const std::vector<Normal>* normals) {
   static_assert(sizeof(float) == 4, "PLY float is 32-bit");
   const uint16_t probe = 1;
   unsigned char first_byte;
   std::memcpy(&first_byte, &probe, 1);
   if (first_byte != 1) throw RuntimeError("", "big-endian hosts are not supported");
+  if (normals != nullptr && normals->size() != cloud.size()) {
+    throw RuntimeError("", "PLY: " + std::to_string(normals->size()) + " normals for " +
+                               std::to_string(cloud.size()) + " points");
+  }
+  uint16_t max_camera = 0;
+  for (const Point7& p : cloud.points) max_camera = std::max(max_camera, p.camera_id);
+  const bool camera_byte = max_camera <= 255;
+  const bool with_normals = normals != nullptr;
 
-  std::string out = Header(cloud.size(), encoding);
+  std::string out = Header(cloud.size(), encoding, camera_byte ? "uchar" : "int", with_normals);
   if (encoding == PlyEncoding::kBinaryLittleEndian) {
     const size_t header_size = out.size();
-    out.resize(header_size + cloud.size() * kRecordBytes);
+    const size_t record = RecordBytes(camera_byte ? 1 : 4, with_normals);
+    out.resize(header_size + cloud.size() * record);
     char* w = out.data() + header_size;
-    for (const Point7& p : cloud.points) {
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Point7& p = cloud.points[i];
       w = Put(w, p.x);
       w = Put(w, p.y);
       w = Put(w, p.z);
@@ -274,29 +318,46 @@ std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding) {
       w = Put(w, p.exposure_k);
       w = Put(w, p.certainty);
       w = Put(w, p.light_certainty);
-      w = Put(w, p.camera_id);
+      w = camera_byte ? Put(w, static_cast<uint8_t>(p.camera_id))
+                      : Put(w, static_cast<int32_t>(p.camera_id));
       w = Put(w, p.red);
       w = Put(w, p.green);
       w = Put(w, p.blue);
+      if (with_normals) {
+        const Normal& n = (*normals)[i];
+        w = Put(w, n.x);
+        w = Put(w, n.y);
+        w = Put(w, n.z);
+      }
     }
   } else {
-    out.reserve(out.size() + cloud.size() * 100);
-    for (const Point7& p : cloud.points) {
+    out.reserve(out.size() + cloud.size() * (with_normals ? 130 : 100));
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Point7& p = cloud.points[i];
       for (float v : {p.x, p.y, p.z, p.light_r, p.light_g, p.light_b, p.exposure_k, p.certainty,
                       p.light_certainty}) {
         AppendFloat(&out, v);
         out += ' ';
       }
       out += std::to_string(p.camera_id) + ' ' + std::to_string(p.red) + ' ' +
-             std::to_string(p.green) + ' ' + std::to_string(p.blue) + '\n';
+             std::to_string(p.green) + ' ' + std::to_string(p.blue);
+      if (with_normals) {
+        const Normal& n = (*normals)[i];
+        for (float v : {n.x, n.y, n.z}) {
+          out += ' ';
+          AppendFloat(&out, v);
+        }
+      }
+      out += '\n';
     }
   }
   return out;
 }
 
-void WritePly(const std::string& path, const PointCloud7& cloud, PlyEncoding encoding) {
+void WritePly(const std::string& path, const PointCloud7& cloud, PlyEncoding encoding,
+              const std::vector<Normal>* normals) {
   cloud.Validate(path);
-  WriteFileAtomically(path, FormatPly(cloud, encoding));
+  WriteFileAtomically(path, FormatPly(cloud, encoding, normals));
 }
 
 PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
@@ -432,10 +493,14 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
                            " points but the file is too short to hold them (truncated?)");
     }
     cloud.points.resize(e.count);
-    if (format == Format::kBinaryLittle && IsOwnLayout(e)) {
-      // Fast path for the layout FormatPly writes: fixed offsets, no per-value dispatch.
-      const char* r = body.Take(e.count * kRecordBytes, "vertex");
-      for (uint64_t i = 0; i < e.count; ++i, r += kRecordBytes) {
+    bool own_normals = false;
+    const size_t camera_bytes =
+        format == Format::kBinaryLittle ? OwnLayoutCameraBytes(e, &own_normals) : 0;
+    if (camera_bytes != 0) {
+      // Fast path for the layouts FormatPly writes: fixed offsets, no per-value dispatch.
+      const size_t record = RecordBytes(camera_bytes, own_normals);
+      const char* r = body.Take(e.count * record, "vertex");
+      for (uint64_t i = 0; i < e.count; ++i, r += record) {
         Point7& pt = cloud.points[i];
         std::memcpy(&pt.x, r, 4);
         std::memcpy(&pt.y, r + 4, 4);
@@ -446,10 +511,22 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
         std::memcpy(&pt.exposure_k, r + 24, 4);
         std::memcpy(&pt.certainty, r + 28, 4);
         std::memcpy(&pt.light_certainty, r + 32, 4);
-        std::memcpy(&pt.camera_id, r + 36, 2);
-        pt.red = static_cast<uint8_t>(r[38]);
-        pt.green = static_cast<uint8_t>(r[39]);
-        pt.blue = static_cast<uint8_t>(r[40]);
+        const char* c = r + 36 + camera_bytes;
+        if (camera_bytes == 1) {
+          pt.camera_id = static_cast<uint8_t>(r[36]);
+        } else if (camera_bytes == 2) {
+          std::memcpy(&pt.camera_id, r + 36, 2);
+        } else {
+          int32_t id;
+          std::memcpy(&id, r + 36, 4);
+          if (id < 0 || id > 65535) {
+            throw InputError(source, "camera", "point " + std::to_string(i) + " is not 0..65535");
+          }
+          pt.camera_id = static_cast<uint16_t>(id);
+        }
+        pt.red = static_cast<uint8_t>(c[0]);
+        pt.green = static_cast<uint8_t>(c[1]);
+        pt.blue = static_cast<uint8_t>(c[2]);
       }
       continue;
     }
