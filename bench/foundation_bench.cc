@@ -109,7 +109,7 @@ PointCloud7 Cloud(size_t n) {
 void BM_FormatPlyBinary300k(benchmark::State& state) {
   const PointCloud7 cloud = Cloud(300000);
   for (auto _ : state) benchmark::DoNotOptimize(FormatPly(cloud));
-  state.SetBytesProcessed(state.iterations() * 300000 * 41);
+  state.SetBytesProcessed(state.iterations() * 300000 * 40);  // 40-byte records
 }
 BENCHMARK(BM_FormatPlyBinary300k)->Unit(benchmark::kMillisecond);
 
