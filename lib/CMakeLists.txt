@@ -18,6 +18,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/merge_radiance.cc
   hdr3d/photometric/clipping.cc
   hdr3d/photometric/tonemap.cc
+  hdr3d/photometric/plot_axes.cc
   hdr3d/depth/depth_model.cc
   hdr3d/depth/depth_map.cc
   hdr3d/depth/depth_model_fit.cc

@@ -25,7 +25,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS photo)
 hdr3d_add_test(photometric_test
                SOURCES photometric/response_estimation_test.cc photometric/comparagram_test.cc
                        photometric/merge_radiance_test.cc photometric/tonemap_test.cc
-                       photometric/cameras_test.cc
+                       photometric/cameras_test.cc photometric/plot_test.cc
                LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
 hdr3d_add_test(cloud_test SOURCES cloud/cloud_test.cc cloud/morton_kdtree_test.cc cloud/fuse_test.cc
                cloud/normals_test.cc

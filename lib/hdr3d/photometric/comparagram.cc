@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/photometric/plot_axes.h"
 
 namespace hdr3d {
 namespace {
@@ -326,7 +327,19 @@ cv::Mat DrawComparagram(const Comparagram& c, int channel, const std::vector<dou
   }
   // The diagonal g(f) = f, for reference.
   cv::line(picture, {0, size - 1}, {size - 1, 0}, {0, 160, 0}, 1, cv::LINE_AA);
-  return picture;
+  // On a canvas with axes in the images' units.
+  const int left = 84, top = 34, right_margin = 24, bottom_margin = 60;
+  cv::Mat canvas(size + top + bottom_margin, size + left + right_margin, CV_8UC3,
+                 cv::Scalar(255, 255, 255));
+  const cv::Rect area(left, top, size, size);
+  picture.copyTo(canvas(area));
+  const char* names[] = {"R", "G", "B"};
+  const std::string channel_name = c.counts.size() == 3 ? names[channel] : "Y";
+  DrawPlotAxes(canvas, area, {0, c.max_value, false, "image 1 value (" + channel_name + ")"},
+               {0, c.max_value, false, "image 2 value (" + channel_name + ")"});
+  cv::putText(canvas, "comparagram: log pixel count; red ridge, blue predicted, green diagonal",
+              {left, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+  return canvas;
 }
 
 }  // namespace hdr3d

@@ -251,12 +251,14 @@ ResponseEstimate EstimateResponseRobertson(const WyckoffSet& set, const Robertso
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "hdr3d/photometric/plot_axes.h"
+
 namespace hdr3d {
 
 cv::Mat DrawResponse(const Response& response) {
-  const int w = 640, h = 400, margin = 40;
+  const int w = 720, h = 440;
+  const cv::Rect area(84, 34, w - 84 - 84, h - 34 - 60);  // room for the axes on every side
   cv::Mat picture(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
-  cv::rectangle(picture, {margin, margin / 2}, {w - margin / 2, h - margin}, {0, 0, 0}, 1);
   const cv::Scalar colours[3] = {{40, 40, 220}, {40, 160, 40}, {220, 60, 40}};  // R G B in BGR
   double lo = 1e30, hi = 0;
   for (const auto& ch : response.inverse) {
@@ -270,7 +272,8 @@ cv::Mat DrawResponse(const Response& response) {
   if (!(hi > lo)) hi = lo * 10 + 1e-9;
   const double llo = std::log10(lo), lhi = std::log10(hi);
   const int levels = response.levels();
-  auto x_of = [&](int p) { return margin + (w - 1.5 * margin) * p / double(levels - 1); };
+  const int right = area.x + area.width - 1, bottom = area.y + area.height - 1;
+  auto x_of = [&](int p) { return area.x + (right - area.x) * p / double(levels - 1); };
   for (int c = 0; c < response.channels(); ++c) {
     const cv::Scalar colour = response.channels() == 3 ? colours[c] : cv::Scalar(0, 0, 0);
     cv::Point prev(-1, -1), prev_c(-1, -1);
@@ -279,19 +282,22 @@ cv::Mat DrawResponse(const Response& response) {
       const int x = static_cast<int>(x_of(p));
       if (v > 0) {
         const int y =
-            static_cast<int>(h - margin - (h - 1.5 * margin) * (std::log10(v) - llo) / (lhi - llo));
+            static_cast<int>(bottom - (bottom - area.y) * (std::log10(v) - llo) / (lhi - llo));
         if (prev.x >= 0) cv::line(picture, prev, {x, y}, colour, 2, cv::LINE_AA);
         prev = {x, y};
       }
-      const int yc = static_cast<int>(h - margin - (h - 1.5 * margin) * response.certainty[c][p]);
+      const int yc = static_cast<int>(bottom - (bottom - area.y) * response.certainty[c][p]);
       if (prev_c.x >= 0 && (p / 8) % 2 == 0) cv::line(picture, prev_c, {x, yc}, colour, 1);
       prev_c = {x, yc};
     }
   }
+  DrawPlotAxes(picture, area, {0, double(levels - 1), false, "code (pixel value)"},
+               {lo, hi, true, "f^-1: light q = f^-1(p), log scale (solid)"},
+               {0, 1, false, "certainty (dashed)"});
   std::ostringstream title;
-  title << "f^-1 (log, " << lo << ".." << hi << ") and certainty (dashed) vs code 0.."
-        << levels - 1;
-  cv::putText(picture, title.str(), {margin, h - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1,
+  title << "camera response: inverse f^-1 per channel"
+        << (response.channels() == 3 ? " (R G B)" : "") << ", " << levels << " codes";
+  cv::putText(picture, title.str(), {area.x, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1,
               cv::LINE_AA);
   return picture;
 }
