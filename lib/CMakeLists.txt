@@ -19,6 +19,7 @@ add_library(hdr3d STATIC
   hdr3d/photometric/clipping.cc
   hdr3d/photometric/tonemap.cc
   hdr3d/photometric/plot_axes.cc
+  hdr3d/photometric/colour_map.cc
   hdr3d/depth/depth_model.cc
   hdr3d/depth/depth_map.cc
   hdr3d/depth/depth_model_fit.cc

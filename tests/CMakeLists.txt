@@ -54,7 +54,7 @@ if(HDR3D_WITH_PCL)
   add_dependencies(response_tools_test hdr3d-synth hdr3d-estimate-response hdr3d-comparagram
                    hdr3d-merge-depth hdr3d-merge-image hdr3d-tonemap)
   add_dependencies(tools_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud hdr3d-synth
-                   hdr3d-score)
+                   hdr3d-score hdr3d-colourmap)
 endif()
 
 # The shipped example files must stay valid for the current readers.

@@ -23,8 +23,9 @@ using test::Lines;
 using test::RunTool;
 using Result = test::ToolResult;
 
-const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info", "hdr3d-convert-cloud",
-                                         "hdr3d-synth", "hdr3d-score"};
+const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info",
+                                         "hdr3d-convert-cloud", "hdr3d-synth",
+                                         "hdr3d-score",         "hdr3d-colourmap"};
 
 TEST(Tools, HelpAndVersion) {
   test::ScratchDir dir;
@@ -342,6 +343,45 @@ TEST(PeerReaders, OpenCvAndOpen3dReadWhatWeWrite) {
   if (code == 77) GTEST_SKIP() << log;
   EXPECT_EQ(code, 0) << log;
   std::cout << log;
+}
+
+// hdr3d-colourmap: a depth ramp of known values through the grey map lands on the codes its
+// range says, holes stay black, the bar is beside it, and the default range is the percentiles.
+TEST(Colourmap, DepthRampGreyCodesHolesAndBar) {
+  test::ScratchDir dir;
+  DepthMap depth;
+  depth.depth_m.create(20, 101);
+  for (int x = 0; x < 101; ++x) depth.depth_m.col(x).setTo(1.0f + 0.04f * x);  // 1 .. 5 m
+  depth.depth_m(5, 50) = 0;                                                    // a hole
+  depth.certainty = cv::Mat1f(depth.depth_m.size(), 1.0f);
+  depth.certainty.setTo(0, depth.depth_m == 0);
+  depth.count = cv::Mat1b(depth.depth_m.size(), uchar{1});
+  depth.count.setTo(0, depth.depth_m == 0);
+  WriteDepthExr(dir / "d.exr", depth);
+  Result r = RunTool(dir, "hdr3d-colourmap " + dir / "d.exr" + " -o " + dir / "g.png" +
+                              " --map grey --range 1,5 --no-bar --report " + dir / "g.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const cv::Mat g = cv::imread(dir / "g.png");
+  ASSERT_EQ(g.size(), depth.depth_m.size());
+  for (int x = 0; x < 101; x += 10) {
+    EXPECT_NEAR(g.at<cv::Vec3b>(0, x)[1], std::lround(255 * 0.04 * x / 4), 1) << x;
+  }
+  EXPECT_EQ(g.at<cv::Vec3b>(5, 50), cv::Vec3b(0, 0, 0));
+  Result bar = RunTool(dir, "hdr3d-colourmap " + dir / "d.exr" + " -o " + dir / "b.png" +
+                                " --report " + dir / "b.json");
+  ASSERT_EQ(bar.exit_code, 0) << bar.err;
+  EXPECT_GT(cv::imread(dir / "b.png").cols, 101 + 20);
+  const std::string report = test::ReadText(dir / "b.json");
+  // 1st and 99th percentiles of 2019 values spread evenly over 1 .. 5 m.
+  const size_t lo = report.find("\"lo\": "), hi = report.find("\"hi\": ");
+  ASSERT_NE(lo, std::string::npos);
+  EXPECT_NEAR(std::stod(report.substr(lo + 6)), 1.04, 0.02);
+  EXPECT_NEAR(std::stod(report.substr(hi + 6)), 4.96, 0.02);
+  Result bad = RunTool(dir, "hdr3d-colourmap " + dir / "d.exr --channel light -o " + dir / "x.png");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find("Z, certainty, count"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }
 
 }  // namespace

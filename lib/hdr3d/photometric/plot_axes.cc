@@ -79,6 +79,7 @@ void YAxis(cv::Mat& picture, const cv::Rect& area, const PlotAxis& y, int side) 
     Text(picture, text, {x, py + size.height / 2});
   }
   // The label, rotated to run up the axis, beyond the numbers.
+  if (y.label.empty()) return;
   const cv::Size size = TextSize(y.label);
   cv::Mat label(size.height + 6, size.width + 2, picture.type(), cv::Scalar(255, 255, 255));
   Text(label, y.label, {1, size.height + 1});
