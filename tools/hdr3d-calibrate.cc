@@ -142,6 +142,7 @@ int main(int argc, char** argv) {
     if (!out_right.empty()) outputs.push_back(out_right);
     if (!residuals_png.empty()) outputs.push_back(residuals_png);
     t.DeclareIO(input.files, outputs);
+    if (!residuals_png.empty()) CheckImageOutputName(residuals_png);
     t.report()["parameters"] = {{"board", board_text},
                                 {"square_m", square_m},
                                 {"method", method_name},

@@ -137,6 +137,7 @@ int main(int argc, char** argv) {
                  "Testing: sleep this long before writing each frame set (a slow disk)")
       ->check(cli::NonNegativeNumber);
 
+  t.CommitOutputsAsWritten();  // frames land as they are recorded
   return t.Run(argc, argv, [&] {
     InstallSignalHandlers();
     if (list == !o.out.empty()) {

@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
       outputs.push_back(plot_path);
     }
     t.DeclareIO(inputs, outputs);
+    if (!plot_path.empty()) CheckImageOutputName(plot_path);
     t.report()["parameters"] = {{"kind", kind},
                                 {"bins", bins},
                                 {"min_count", min_count},

@@ -172,6 +172,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> outputs = {out};
     if (!plot.empty()) outputs.push_back(plot);
     t.DeclareIO(inputs, outputs);
+    if (!plot.empty()) CheckImageOutputName(plot);
     ReadWyckoffImages(files, &set);
     set.bits = bits;
     if (!mask_text.empty()) {

@@ -122,6 +122,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> outputs = {out};
     if (!tonemap_path.empty()) outputs.push_back(tonemap_path);
     t.DeclareIO(inputs, outputs);
+    if (!tonemap_path.empty()) CheckImageOutputName(tonemap_path);
     const Response response = ReadResponseYaml(response_path);
     std::vector<cv::Mat> mats;
     for (const std::string& f : files) {

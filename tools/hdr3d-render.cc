@@ -140,6 +140,8 @@ int main(int argc, char** argv) {
       if (!o->empty()) outputs.push_back(*o);
     }
     t.DeclareIO(inputs, outputs);
+    if (!png_path.empty()) CheckImageOutputName(png_path);
+    if (!coverage_path.empty()) CheckImageOutputName(coverage_path);
 
     auto start = std::chrono::steady_clock::now();
     Rig rig;

@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
 
     std::vector<std::string> inputs = {rig_path};
     if (!scene_path.empty()) inputs.push_back(scene_path);
-    t.DeclareIO(inputs, {out});
+    t.DeclareIO(inputs, {}, {out});
     // The output folder must not hold an input (it would be overwritten), and camera names
     // become folder names: keep them inside OUT and away from gt/.
     const fs::path out_abs = fs::weakly_canonical(fs::absolute(out));

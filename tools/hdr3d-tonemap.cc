@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
     // OpenCV's operators log a one-time MatExpr notice; keep the tool quiet on success.
     if (!t.verbose()) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
     t.DeclareIO({in}, {out});
+    CheckImageOutputName(out);
     TonemapOptions options;
     options.op = ParseTonemapOperator(op_name, "--operator");
     options.key = key;

@@ -4,11 +4,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <new>
 #include <opencv2/core/utility.hpp>
+#include <optional>
+#include <sstream>
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/version.h"
@@ -39,12 +43,18 @@ void Tool::Info(const std::string& message) const {
   if (verbose_ && !quiet_) std::cerr << name_ << ": " << message << "\n";
 }
 
-void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs) {
+void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs,
+                     std::vector<std::string> output_folders) {
   inputs_ = std::move(inputs);
   outputs_ = std::move(outputs);
   std::vector<std::string> all_outputs = outputs_;
   if (!report_path_.empty()) all_outputs.push_back(report_path_);
-  CheckOutputsDistinct(inputs_, all_outputs);
+  std::vector<std::string> distinct = all_outputs;
+  distinct.insert(distinct.end(), output_folders.begin(), output_folders.end());
+  CheckOutputsDistinct(inputs_, distinct);
+  for (const std::string& folder : output_folders) CheckOutputFolder(folder);
+  for (const std::string& output : all_outputs) CheckOutputPath(output);
+  outputs_.insert(outputs_.end(), output_folders.begin(), output_folders.end());
 }
 
 void Tool::WriteReport() {
@@ -80,11 +90,22 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     cv::setNumThreads(threads_ == 0 ? -1 : threads_);
     report_["tool"] = name_;
     report_["version"] = kVersion;
+    std::optional<OutputTransaction> outputs;
+    if (defer_outputs_) outputs.emplace();
     work();
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     Time("total", elapsed);
     WriteReport();
+    // What the tool printed must have reached standard output (a full disk, a closed
+    // descriptor): checked before any output is committed, as a failure of the run.
+    errno = 0;
+    std::cout.flush();
+    if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0 || !std::cout) {
+      throw RuntimeError("", std::string("cannot write to standard output: ") +
+                                 std::strerror(errno != 0 ? errno : EIO));
+    }
+    if (outputs) outputs->Commit();
     Info("done in " + std::to_string(elapsed) + " s");
     return 0;
   } catch (const Error& e) {
@@ -137,8 +158,7 @@ std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
     std::error_code ec;
     if (!arg.empty() && arg[0] == '@') {
       const std::string list = arg.substr(1);
-      std::ifstream in(list);
-      if (!in) throw InputError(list, "cannot read input list");
+      std::istringstream in(ReadFileBytes(list, size_t{64} << 20));
       const fs::path base = fs::path(list).parent_path();
       std::string line;
       size_t before = out.size();
@@ -152,6 +172,8 @@ std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
     } else if (fs::is_directory(arg, ec)) {
       std::vector<std::string> files;
       for (const auto& entry : fs::directory_iterator(arg, ec)) {
+        // Hidden files are skipped: among them the temporaries of a run writing there now.
+        if (entry.path().filename().string().rfind('.', 0) == 0) continue;
         if (entry.is_regular_file() && HasExtension(entry.path(), extensions)) {
           files.push_back(entry.path().string());
         }

@@ -44,9 +44,18 @@ class Tool {
   void Warn(const std::string& message) const;
   void Info(const std::string& message) const;
 
-  // Declares what the tool reads and writes before it writes anything: throws InputError when
-  // an output (or the --report file) names an input or another output. Listed in the report.
-  void DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs);
+  // Declares what the tool reads and writes before any work: throws InputError when an output
+  // (or the --report file) names an input or another output, and checks every output path
+  // (CheckOutputPath: its folder exists and is writable, "-" and special files are writable)
+  // and every folder the tool will create outputs in (CheckOutputFolder). Listed in the report.
+  void DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs,
+                 std::vector<std::string> output_folders = {});
+
+  // By default Run() holds every output back until `work` has succeeded (an OutputTransaction:
+  // a failing run leaves every existing output as it was) and then commits them all. A tool
+  // whose outputs must land as they are made (hdr3d-capture: frames written while recording)
+  // calls this before Run().
+  void CommitOutputsAsWritten() { defer_outputs_ = false; }
 
  private:
   void WriteReport();  // with inputs and outputs, when --report was given
@@ -56,6 +65,7 @@ class Tool {
   int threads_ = 0;
   bool quiet_ = false;
   bool verbose_ = false;
+  bool defer_outputs_ = true;
   std::string report_path_;
   nlohmann::json report_;
   std::vector<std::string> inputs_, outputs_;
@@ -76,10 +86,11 @@ class Progress {
 };
 
 // Expands input arguments: a directory -> its regular files whose extension is in `extensions`
-// (all files when empty), sorted; a glob pattern -> its sorted matches; "@list.txt" -> the paths
-// listed one per line (relative to the list's folder; blank lines and '#' comments skipped);
-// anything else is taken as a path. Throws InputError when a directory, glob or list yields
-// nothing, or a list cannot be read.
+// (all files when empty), sorted, hidden files (".name", such as a running tool's temporaries)
+// skipped; a glob pattern -> its sorted matches (as glob(3): a wildcard matches no leading dot);
+// "@list.txt" -> the paths listed one per line (relative to the list's folder; blank lines and
+// '#' comments skipped); anything else is taken as a path. Throws InputError when a directory,
+// glob or list yields nothing, or a list cannot be read (missing, not a regular file).
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
                                       const std::vector<std::string>& extensions);
 

@@ -80,6 +80,7 @@ void RemoveFrameFiles(const std::string& camera_dir, int64_t index) {
 std::vector<std::string> ScanCameraFrames(const std::string& camera_dir) {
   std::vector<std::pair<int64_t, std::string>> frames;
   for (const auto& entry : fs::directory_iterator(camera_dir)) {
+    // Hidden names (a running writer's temporaries, ".hdr3d.tmp...") never match a frame name.
     const int64_t index = FrameIndexOfYamlName(entry.path().filename().string());
     if (index >= 0 && entry.is_regular_file()) frames.emplace_back(index, entry.path().string());
   }

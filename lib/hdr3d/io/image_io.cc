@@ -318,6 +318,24 @@ cv::Mat1w ReadRawDepthImage(const std::string& path, DepthImageFormat format) {
   return DecodeRawDepthImage(ReadFileBytes(path), format, path);
 }
 
+void CheckImageOutputName(const std::string& path) {
+  if (path == "-") {
+    throw InputError(path,
+                     "an image's format is chosen by the extension of its file name, which "
+                     "standard output has not: name a file (e.g. out.png)");
+  }
+  const std::string ext = std::filesystem::path(path).extension().string();
+  bool ok = false;
+  try {
+    ok = !ext.empty() && cv::haveImageWriter("x" + ext);
+  } catch (const cv::Exception&) {
+  }
+  if (!ok) {
+    throw InputError(path, ext.empty() ? "no extension to choose the image format by (e.g. .png)"
+                                       : "no image encoder for extension '" + ext + "'");
+  }
+}
+
 void WriteImage(const std::string& path, const cv::Mat& image) {
   // Encoded in memory, then written by WriteFileAtomically, which checks every write: the
   // encoders inside cv::imwrite do not see a full disk (libpng's buffered fwrite fails at

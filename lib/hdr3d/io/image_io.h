@@ -30,7 +30,14 @@ cv::Mat1w ReadRawDepthImage(const std::string& path, DepthImageFormat format);
 cv::Mat1w DecodeRawDepthImage(const std::string& bytes, DepthImageFormat format,
                               const std::string& source);
 
-// Writes any image cv::imwrite can encode, atomically. Throws RuntimeError on failure.
+// Checks, before any work, that `path` names a format WriteImage can encode (by its extension:
+// .png, .tif, .jpg, .ppm, ...). Throws InputError naming `path` otherwise, and for "-": an image's
+// format is chosen by its file name, which standard output does not have.
+void CheckImageOutputName(const std::string& path);
+
+// Writes any image cv::imwrite can encode, atomically, in the format its extension names.
+// Throws RuntimeError on failure (an extension no encoder takes included: tools check names
+// first, with CheckImageOutputName).
 void WriteImage(const std::string& path, const cv::Mat& image);
 
 }  // namespace hdr3d

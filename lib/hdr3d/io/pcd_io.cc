@@ -14,6 +14,7 @@
 
 #include "hdr3d/cloud/point_cloud7.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
 
 namespace hdr3d {
 namespace {
@@ -206,8 +207,7 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
 PointCloud7 ReadPcd(const std::string& path) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path, "no such file");
-  if (fs::is_directory(path, ec)) throw InputError(path, "is a directory, expected a file");
+  CheckRegularInputFile(path);  // missing, a folder, a FIFO or a device: refused, never waited on
   const uintmax_t file_size = fs::file_size(path, ec);
   if (ec) throw InputError(path, "cannot determine file size");
 
