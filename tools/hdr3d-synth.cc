@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   app.add_option(
          "-o,--out", out,
          "Output folder (created if missing). Files this run writes replace files of the same "
-         "name; other files already there are left as they are")
+         "name once the whole run has succeeded; other files already there are left as they are")
       ->required();
   app.add_option("--mode", mode,
                  "sequence: one camera alternating --exposures; nd-pair: every camera at once, "

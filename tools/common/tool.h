@@ -34,7 +34,8 @@ class Tool {
   int Run(int argc, char** argv, const std::function<void()>& work);
 
   // Writes the report now, as Run() does after a success, ignoring a failure to write it: for a
-  // tool about to fail whose partial results are worth keeping (hdr3d-capture's frames).
+  // tool about to fail whose partial results are worth keeping (hdr3d-capture's frames). Only
+  // with CommitOutputsAsWritten(): otherwise the failing run discards it with every output.
   void WriteReportBeforeFailing();
 
   // Records the wall time of a named stage in the report ("timings_s").
