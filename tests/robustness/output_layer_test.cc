@@ -166,6 +166,18 @@ TEST_F(OutputLayer, DeviceOutputsAreWrittenThroughWithTheTrueResult) {
   EXPECT_NE(r.err.find("full: write failed (disk full): No space left on device"),
             std::string::npos)
       << r.err;
+  // As a user who may write the devices but not their folder: the old code failed with the false
+  // reason "output directory ... is not writable".
+  const std::string nobody = "setpriv --reuid=65534 --regid=65534 --clear-groups ";
+  if (::geteuid() == 0 && RunSh(dir_, nobody + "true").exit_code == 0) {
+    for (const char* node : {"null", "full"}) ::chmod((dir_ / node).c_str(), 0666);
+    ::chmod(dir_.path().c_str(), 0755);
+    r = RunSh(dir_, nobody + Tool("hdr3d-convert-cloud") + " a.ply -o null");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    r = RunSh(dir_, nobody + Tool("hdr3d-convert-cloud") + " a.ply -o full");
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
+  }
   for (const char* node : {"null", "full", "zero"}) {
     EXPECT_TRUE(S_ISCHR(Lstat(dir_ / node).st_mode)) << node << " was replaced";
   }
