@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
                  "The colour bar's label (default: the channel and its unit, e.g. 'Z (m)')");
   return t.Run(argc, argv, [&] {
     t.DeclareIO({in}, {out});
+    CheckImageOutputName(out);
     if (!range.empty() && range.size() != 2) {
       throw InputError("--range",
                        "expected LO,HI, got " + std::to_string(range.size()) + " values");
@@ -58,7 +59,8 @@ int main(int argc, char** argv) {
     }
     cv::Mat1f values;
     cv::Mat1b valid;
-    const std::string kind = SniffExrKind(ReadFileBytes(in, size_t{1} << 31));
+    const std::string bytes = ReadFileBytes(in, size_t{1} << 31);
+    const std::string kind = SniffExrKind(bytes);
     auto refuse_channel = [&](const std::string& allowed) {
       throw InputError("--channel",
                        "'" + channel + "' is not a channel of " + in + " (a " +
@@ -66,7 +68,7 @@ int main(int argc, char** argv) {
                            ": " + allowed + ")");
     };
     if (kind == "depth") {
-      const DepthMap depth = ReadDepthExr(in);
+      const DepthMap depth = ParseDepthExr(bytes, in);
       if (channel.empty() || channel == "Z") {
         values = depth.depth_m;
         valid = depth.depth_m > 0;
@@ -83,7 +85,7 @@ int main(int argc, char** argv) {
         refuse_channel("Z, certainty, count");
       }
     } else if (kind == "radiance") {
-      const RadianceImage radiance = ReadRadianceExr(in);
+      const RadianceImage radiance = ParseRadianceExr(bytes, in);
       if (channel.empty() || channel == "luminance") {
         if (radiance.light.channels() == 3) {
           cv::transform(radiance.light, values, cv::Matx13f(0.0722f, 0.7152f, 0.2126f));  // BGR
@@ -100,7 +102,7 @@ int main(int argc, char** argv) {
       }
     } else {
       if (!channel.empty() && channel != "value") refuse_channel("value");
-      const cv::Mat image = ReadColourImage(in);
+      const cv::Mat image = DecodeColourImage(bytes, in);
       if (image.channels() != 1) {
         throw InputError(in, "has " + std::to_string(image.channels()) +
                                  " channels; hdr3d-colourmap draws one (a depth or radiance EXR, "
