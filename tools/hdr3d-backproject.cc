@@ -22,15 +22,21 @@ namespace {
 
 using hdr3d::InputError;
 
-// "[CAMERA=]FILE": the camera part only when it names a rig camera, so that '=' in a file name
-// without a camera still works.
+// "[CAMERA=]FILE": the camera part when it names a rig camera. '=' in the name of a file that
+// exists still works without a camera; otherwise a part before '=' that names no rig camera is
+// refused as such (naming the rig), not reported as a missing file "NAME=FILE".
 std::pair<std::string, std::string> SplitCamera(const std::string& arg, const hdr3d::Rig& rig,
-                                                const std::string& default_camera) {
+                                                const std::string& rig_path,
+                                                const std::string& default_camera,
+                                                const std::string& option) {
   const size_t eq = arg.find('=');
-  if (eq != std::string::npos && rig.Find(arg.substr(0, eq)) >= 0) {
-    return {arg.substr(0, eq), arg.substr(eq + 1)};
-  }
-  return {default_camera, arg};
+  if (eq == std::string::npos) return {default_camera, arg};
+  const std::string name = arg.substr(0, eq);
+  if (rig.Find(name) >= 0) return {name, arg.substr(eq + 1)};
+  std::error_code ec;
+  if (fs::exists(arg, ec) || name.find('/') != std::string::npos) return {default_camera, arg};
+  throw InputError(
+      rig_path, "rig has no camera '" + name + "' (" + option + " " + hdr3d::QuoteName(arg) + ")");
 }
 
 bool EndsWith(const std::string& s, const std::string& tail) {
@@ -97,6 +103,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--out", out, "Output PLY (hdr3d 7-D points, docs/formats.md)")->required();
 
   return t.Run(argc, argv, [&] {
+    t.Stage("read");
     const Rig rig = ReadRigYaml(rig_path);
     if (camera.empty()) camera = rig.cameras.front().name;
     const int cam_index = rig.Find(camera);
@@ -111,8 +118,14 @@ int main(int argc, char** argv) {
     std::vector<Source> sources;
     std::vector<std::string> inputs = {rig_path};
     for (const std::string& arg : frames) {
-      auto [c, f] = SplitCamera(arg, rig, camera);
+      auto [c, f] = SplitCamera(arg, rig, rig_path, camera, "--frame");
       const FrameInfo info = ReadFrameYaml(f);
+      if (rig.Find(info.camera) < 0) {
+        throw InputError(f, "camera",
+                         "the frame is of camera '" + info.camera + "', which " +
+                             QuoteName(rig_path) + " does not have");
+      }
+      CheckFrameCamera(info, f, c, "camera '" + c + "' it is given for");
       const bool gives_depth = depth_path.empty() && c == camera && !info.depth_file.empty();
       if (info.colour_file.empty() && !gives_depth)
         throw InputError(f, "frame has no colour image");
@@ -129,7 +142,7 @@ int main(int argc, char** argv) {
       }
     }
     for (const std::string& arg : radiances) {
-      auto [c, f] = SplitCamera(arg, rig, camera);
+      auto [c, f] = SplitCamera(arg, rig, rig_path, camera, "--radiance");
       sources.push_back({c, f, "radiance", 1, ""});
       inputs.push_back(f);
     }
@@ -210,6 +223,7 @@ int main(int argc, char** argv) {
       colour_sources.push_back({&radiance[i], s.k, &c.colour, c.ref_from_colour().Inverse()});
     }
     lap("read_colour");
+    t.Stage("backproject_colour", depth_path);
     PointCloud7 cloud;
     const std::vector<ColourStats> colour_stats =
         BackProjectColoured(depth, rays, cam.ref_from_depth, static_cast<uint16_t>(cam_index), bp,
@@ -227,6 +241,7 @@ int main(int argc, char** argv) {
     }
     size_t certain = 0;
     for (const Point7& p : cloud.points) certain += p.light_certainty > 0;
+    t.Stage("write", out);
     AssignDisplayColours(&cloud);
     WritePly(out, cloud, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
     lap("write");

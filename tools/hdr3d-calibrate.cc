@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
                  "corner and the RMS of every view");
 
   return t.Run(argc, argv, [&] {
+    t.Stage("read");
     const auto start = std::chrono::steady_clock::now();
     auto seconds = [](std::chrono::steady_clock::time_point since) {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -157,6 +158,7 @@ int main(int argc, char** argv) {
                                 {"ir_max_code", detect.max_code}};
 
     // Detection.
+    t.Stage("detection");
     const auto detect_start = std::chrono::steady_clock::now();
     std::vector<calib::SkippedImage> skipped;
     {
@@ -179,6 +181,7 @@ int main(int argc, char** argv) {
     }
 
     // Calibration.
+    t.Stage("calibration");
     const auto solve_start = std::chrono::steady_clock::now();
     const calib::Calibration calibration = calib::Calibrate(board, input, method, solve);
     t.Time("calibration", seconds(solve_start));

@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
         frame["min_m"] = *std::min_element(valid.begin(), valid.end());
         frame["max_m"] = *std::max_element(valid.begin(), valid.end());
       }
-      t.Info(inputs[i] + " -> " + outputs[i]);
+      t.Info(QuoteName(inputs[i]) + " -> " + QuoteName(outputs[i]));
       frames.push_back(frame);
       progress.Step(i + 1);
     }

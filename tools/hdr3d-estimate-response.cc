@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot, "colour: also draw f^-1 and certainty per channel to this PNG");
 
   return t.Run(argc, argv, [&] {
+    t.Stage("read");
     if (kind == "distance") {
       if (raw.empty() || raw.size() != truth.size()) {
         throw InputError("--raw", "give as many --truth maps as --raw images (at least one)");
@@ -226,6 +227,7 @@ int main(int argc, char** argv) {
     options.white_balance = ParseWhiteBalance(white_balance, "--white-balance");
     options.white_balance_method =
         white_balance == "grey-patch" ? "grey-patch " + grey_patch : white_balance;
+    t.Stage("estimate");
     const auto start = std::chrono::steady_clock::now();
     const ResponsePipelineResult result = RunResponsePipeline(set, options);
     t.Time("estimate",

@@ -164,7 +164,10 @@ int main(int argc, char** argv) {
     for (const std::string& f : files) {
       json info = {{"file", f}};
       try {
-        std::cout << f << ": " << Describe(f, &info) << "\n";
+        // One line per file: the name quoted as the error lines quote it, and no control
+        // character of the file's own text (a camera name, an EXR attribute) printed raw.
+        std::cout << hdr3d::QuoteName(f) << ": " << hdr3d::EscapeControls(Describe(f, &info))
+                  << "\n";
         info["valid"] = true;
       } catch (const hdr3d::Error& e) {
         std::cerr << t.name() << ": error: " << e.what() << "\n";

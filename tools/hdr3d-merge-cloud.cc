@@ -210,10 +210,12 @@ int main(int argc, char** argv) {
                                   : FuseCloudsOptions::Flying::kDownweight;
     options.method = method == "fuse" ? MergePipelineOptions::Method::kFuse
                                       : MergePipelineOptions::Method::kPaper;
+    multiview.cloud_names = inputs;  // the warnings and errors of --register name the files
+    t.Stage(refine_icp ? "register_merge" : "merge");
     MergePipelineResult r = RunMergePipeline(std::move(clouds), rig_path.empty() ? nullptr : &rig,
                                              std::move(origins), options);
     for (size_t i : r.certainty_was_flat) {
-      t.Info(inputs[i] +
+      t.Info(QuoteName(inputs[i]) +
              ": every certainty is 1 (not an hdr3d cloud?): recomputed from the "
              "depth model at each point's range");
     }
@@ -223,6 +225,7 @@ int main(int argc, char** argv) {
       t.Time("icp", r.register_s);
     }
     t.Time("merge", r.merge_s);
+    t.Stage("write", out);
     const auto write_start = std::chrono::steady_clock::now();
     AssignDisplayColours(&r.merged);
     WritePly(out, r.merged, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);

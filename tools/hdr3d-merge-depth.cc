@@ -151,6 +151,7 @@ int main(int argc, char** argv) {
     read_s += Seconds(start_read);
     tool::Progress progress(t, "merging", groups);
     for (size_t g = 0; g < groups; ++g) {
+      t.Stage("read");
       auto start = std::chrono::steady_clock::now();
       std::vector<DepthMap> maps;
       for (size_t i = g * m; i < (g + 1) * m; ++i) {
@@ -164,23 +165,27 @@ int main(int argc, char** argv) {
         per_input.push_back({{"input", in}, {"valid_fraction", Fraction(maps.back().depth_m)}});
       }
       read_s += Seconds(start);
+      t.Stage("merge", outputs[g]);
       start = std::chrono::steady_clock::now();
       DepthMap merged = MergeDepth(maps, model, options);
       merge_s += Seconds(start);
       const double joined_several = Fraction(merged.count >= 2);
       if (temporal > 0) {
+        t.Stage("temporal", outputs[g]);
         start = std::chrono::steady_clock::now();
         merged = filter.Add(merged);
         temporal_s += Seconds(start);
       }
       double filled = 0;
       if (fill_radius > 0) {
+        t.Stage("fill_holes", outputs[g]);
         start = std::chrono::steady_clock::now();
         const DepthMap before = merged;
         merged = FillHoles(merged, model, fill_options);
         filled = Fraction((merged.depth_m > 0) & (before.depth_m == 0));
         fill_s += Seconds(start);
       }
+      t.Stage("write", outputs[g]);
       start = std::chrono::steady_clock::now();
       WriteDepthExr(outputs[g], merged);
       write_s += Seconds(start);

@@ -3,7 +3,6 @@
 
 #include <filesystem>
 #include <opencv2/core.hpp>
-#include <opencv2/core/utils/logger.hpp>
 
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
@@ -74,20 +73,28 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(cli::Range(0.0, 10.0));
   return t.Run(argc, argv, [&] {
-    // OpenCV's tonemap operators log a one-time MatExpr notice; keep the tool quiet on success.
-    if (!t.verbose()) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
     TonemapOptions tonemap;
     tonemap.op = ParseTonemapOperator(op_name, "--operator");
     tonemap.key = key;
     tonemap.gamma = gamma;
     tonemap.saturation = saturation;
+    t.Stage("read");
     const auto start_read = std::chrono::steady_clock::now();
     std::vector<std::string> files;
     std::vector<double> exposures;
     if (!frames.empty()) {
       if (!images.empty()) throw InputError("--frames", "give images or --frames, not both");
+      std::string first_frame, first_camera;
       for (const std::string& f : tool::ExpandInputs(frames, {".yaml"})) {
         const FrameInfo info = ReadFrameYaml(f);
+        // Frames of one camera: a response and exposures are a sensor's.
+        if (first_frame.empty()) {
+          first_frame = f;
+          first_camera = info.camera;
+        }
+        CheckFrameCamera(info, f, first_camera,
+                         "camera '" + first_camera + "' (of " + QuoteName(first_frame) +
+                             "): merge frames of one camera");
         if (info.colour_file.empty()) throw InputError(f, "frame has no colour image");
         files.push_back((fs::path(f).parent_path() / info.colour_file).string());
         exposures.push_back(info.colour_exposure_k);
@@ -134,6 +141,7 @@ int main(int argc, char** argv) {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
     };
     t.Time("read", seconds(start_read));
+    t.Stage("merge");
     auto start = std::chrono::steady_clock::now();
     MergeRadianceOptions merge;
     merge.weighting = weighting == "hat"         ? MergeRadianceOptions::Weighting::kHat
@@ -142,13 +150,16 @@ int main(int argc, char** argv) {
     merge.clip_sigmas = clip_sigmas;
     const RadianceImage radiance = MergeRadiance(mats, exposures, response, merge);
     t.Time("merge", seconds(start));
+    t.Stage("write", out);
     start = std::chrono::steady_clock::now();
     WriteRadianceExr(out, radiance);
     t.Time("write", seconds(start));
     if (!tonemap_path.empty()) {
+      t.Stage("tonemap");
       start = std::chrono::steady_clock::now();
       const cv::Mat display = Tonemap(radiance, tonemap);
       t.Time("tonemap", seconds(start));
+      t.Stage("write", tonemap_path);
       start = std::chrono::steady_clock::now();
       WriteImage(tonemap_path, display);
       t.Time("write_tonemap", seconds(start));

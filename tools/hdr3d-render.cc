@@ -141,6 +141,7 @@ int main(int argc, char** argv) {
     }
     t.DeclareIO(inputs, outputs);
 
+    t.Stage("read");
     auto start = std::chrono::steady_clock::now();
     Rig rig;
     if (!rig_path.empty()) rig = ReadRigYaml(rig_path);
@@ -161,6 +162,7 @@ int main(int argc, char** argv) {
     const PointCloud7 cloud = ReadPly(cloud_path);
     t.Time("read", Seconds(start));
 
+    t.Stage("render", cloud_path);
     start = std::chrono::steady_clock::now();
     RenderResult r;
     try {
@@ -174,6 +176,7 @@ int main(int argc, char** argv) {
     }
     t.Time("render", Seconds(start));
 
+    t.Stage("tonemap");
     start = std::chrono::steady_clock::now();
     const cv::Mat tonemapped = Tonemap(r.radiance, key);
     const cv::Mat has_light = r.radiance.certainty > 0;
@@ -181,6 +184,7 @@ int main(int argc, char** argv) {
     const double washed_out = ClippedFraction(tonemapped, has_light, true);
     t.Time("tonemap", Seconds(start));
 
+    t.Stage("write");
     start = std::chrono::steady_clock::now();
     if (!png_path.empty()) WriteImage(png_path, tonemapped);
     if (!radiance_path.empty()) WriteRadianceExr(radiance_path, r.radiance);

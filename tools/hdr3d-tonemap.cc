@@ -1,7 +1,5 @@
 // hdr3d-tonemap: a radiance EXR -> an 8-bit PNG for display.
 
-#include <opencv2/core/utils/logger.hpp>
-
 #include "common/tool.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
@@ -41,8 +39,6 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(cli::Range(0.0, 10.0));
   return t.Run(argc, argv, [&] {
-    // OpenCV's operators log a one-time MatExpr notice; keep the tool quiet on success.
-    if (!t.verbose()) cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
     t.DeclareIO({in}, {out});
     TonemapOptions options;
     options.op = ParseTonemapOperator(op_name, "--operator");
@@ -52,12 +48,15 @@ int main(int argc, char** argv) {
     const auto seconds = [](std::chrono::steady_clock::time_point since) {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
     };
+    t.Stage("read", in);
     auto start = std::chrono::steady_clock::now();
     const RadianceImage radiance = ReadRadianceExr(in);
     t.Time("read", seconds(start));
+    t.Stage("tonemap", in);
     start = std::chrono::steady_clock::now();
     const cv::Mat display = Tonemap(radiance, options);
     t.Time("tonemap", seconds(start));
+    t.Stage("write", out);
     start = std::chrono::steady_clock::now();
     WriteImage(out, display);
     t.Time("write", seconds(start));

@@ -8,7 +8,9 @@
 #include <fstream>
 #include <iostream>
 #include <new>
+#include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/version.h"
@@ -32,11 +34,16 @@ Tool::Tool(std::string name, std::string description)
 }
 
 void Tool::Warn(const std::string& message) const {
-  if (!quiet_) std::cerr << name_ << ": warning: " << message << "\n";
+  if (!quiet_) std::cerr << name_ << ": warning: " << EscapeControls(message) << "\n";
 }
 
 void Tool::Info(const std::string& message) const {
-  if (verbose_ && !quiet_) std::cerr << name_ << ": " << message << "\n";
+  if (verbose_ && !quiet_) std::cerr << name_ << ": " << EscapeControls(message) << "\n";
+}
+
+void Tool::Stage(std::string stage, std::string file) {
+  stage_ = std::move(stage);
+  stage_file_ = std::move(file);
 }
 
 void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs) {
@@ -63,12 +70,22 @@ void Tool::WriteReportBeforeFailing() {
 
 void Tool::Time(const std::string& stage, double seconds) { report_["timings_s"][stage] = seconds; }
 
+namespace {
+
+// OpenCV calls this instead of printing an error it is about to throw (when OPENCV_DUMP_ERRORS
+// is set): the exception itself becomes the tool's error line.
+int SilentOpenCvError(int, const char*, const char*, const char*, int, void*) { return 0; }
+
+}  // namespace
+
 int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
   int exit_code = 0;
   std::string usage_error;
   if (!app_.Parse(argc, argv, &exit_code, &usage_error)) {
-    if (exit_code != 0)
-      std::cerr << name_ << ": usage error: " << usage_error << " (see " << name_ << " --help)\n";
+    if (exit_code != 0) {
+      std::cerr << name_ << ": usage error: " << EscapeControls(usage_error) << " (see " << name_
+                << " --help)\n";
+    }
     return exit_code;
   }
   if (quiet_ && verbose_) {
@@ -76,8 +93,20 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     return 2;
   }
   const auto start = std::chrono::steady_clock::now();
+  // Where a failure that names neither happened: "in stage 'merge' on FILE".
+  const auto where = [this] {
+    if (stage_.empty()) return std::string();
+    std::string at = " in stage '" + stage_ + "'";
+    if (!stage_file_.empty()) at += " on " + QuoteName(stage_file_);
+    return at;
+  };
   try {
-    cv::setNumThreads(threads_ == 0 ? -1 : threads_);
+    cv::redirectError(SilentOpenCvError);
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+    // More threads than cores would not be faster, and TBB (OpenCV's parallel back end) prints a
+    // warning on stderr when asked for them; the results do not depend on the count.
+    const int cores = std::max(1, cv::getNumberOfCPUs());
+    cv::setNumThreads(threads_ == 0 ? -1 : std::min(threads_, cores));
     report_["tool"] = name_;
     report_["version"] = kVersion;
     work();
@@ -91,10 +120,19 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     std::cerr << name_ << ": error: " << e.what() << "\n";
     return e.kind() == Error::Kind::kInput ? 2 : 1;
   } catch (const std::bad_alloc&) {
-    std::cerr << name_ << ": error: out of memory\n";
+    std::cerr << name_ << ": error: out of memory" << where() << "\n";
+    return 1;
+  } catch (const cv::Exception& e) {
+    if (e.code == cv::Error::StsNoMem) {
+      std::cerr << name_ << ": error: out of memory" << where()
+                << " (OpenCV: " << EscapeControls(e.err) << ")\n";
+    } else {
+      std::cerr << name_ << ": error: OpenCV failed" << where() << ": " << EscapeControls(e.err)
+                << " (in " << EscapeControls(e.func) << ")\n";
+    }
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << name_ << ": error: " << e.what() << "\n";
+    std::cerr << name_ << ": error: " << EscapeControls(e.what()) << where() << "\n";
     return 1;
   }
 }

@@ -31,6 +31,9 @@ class Tool {
 
   // Parses argv, applies --threads, runs `work`, writes the report, returns the exit code.
   // `work` throws hdr3d::Error (or anything else) to fail; Run() never lets an exception escape.
+  // Library messages never reach stderr raw: OpenCV's log is silenced and its errors (and
+  // std::bad_alloc) become one error line naming the stage; --threads above the core count runs
+  // on the cores there are (TBB would warn, and the results do not depend on it).
   int Run(int argc, char** argv, const std::function<void()>& work);
 
   // Writes the report now, as Run() does after a success, ignoring a failure to write it: for a
@@ -40,9 +43,18 @@ class Tool {
   // Records the wall time of a named stage in the report ("timings_s").
   void Time(const std::string& stage, double seconds);
 
-  // Messages on stderr: Warn unless --quiet, Info only with --verbose.
+  // Messages on stderr: Warn unless --quiet, Info only with --verbose. One line each: control
+  // characters in `message` are written as C escapes (hdr3d::EscapeControls); quote file names
+  // in it with hdr3d::QuoteName.
   void Warn(const std::string& message) const;
   void Info(const std::string& message) const;
+
+  // Names the stage now running ("merge", "tonemap"...) and, when it works on one, the file: the
+  // error line of a failure that names neither says where it happened ("out of memory in stage
+  // 'merge'", an OpenCV error). Run() starts with none (the error line names no stage).
+  // hdr3d-tonemap, -merge-image, -merge-depth, -render, -backproject, -merge-cloud, -calibrate and
+  // -estimate-response name theirs; the other tools have one stage each.
+  void Stage(std::string stage, std::string file = "");
 
   // Declares what the tool reads and writes before it writes anything: throws InputError when
   // an output (or the --report file) names an input or another output. Listed in the report.
@@ -57,6 +69,7 @@ class Tool {
   bool quiet_ = false;
   bool verbose_ = false;
   std::string report_path_;
+  std::string stage_, stage_file_;
   nlohmann::json report_;
   std::vector<std::string> inputs_, outputs_;
 };

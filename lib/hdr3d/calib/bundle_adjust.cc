@@ -4,6 +4,7 @@
 #include <ceres/product_manifold.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -68,8 +69,9 @@ struct CornerCost {
   double fixed_aspect;  // > 0: fy = fixed_aspect * fx
 };
 
+// A pose parameter block (quaternion x y z w, translation), held in BundleAdjust's one array.
 struct PoseBlock {
-  double x[kPoseSize] = {0, 0, 0, 1, 0, 0, 0};
+  double* x = nullptr;
 
   void Set(const Pose& pose) {
     const Eigen::Quaterniond quat(pose.rotation);
@@ -199,13 +201,23 @@ BundleResult SolveBundle(const BundleProblem& problem, const SolveOptions& optio
   const std::vector<std::array<ChainStep, 2>> chains = Chains(problem);
   const std::vector<Eigen::Vector3d> object = problem.board.ObjectPoints();
 
-  // Parameters.
-  std::vector<std::array<double, kIntrinsicsSize>> intrinsics(n_sensors);
+  // Parameters, every block in one array in a fixed order: each sensor's intrinsics, the links,
+  // the two identity pads, the board poses. Ceres orders the blocks of an elimination group, and
+  // the covariance's rows, by address (ParameterBlockOrdering holds std::set<double*>): blocks in
+  // separate allocations came in the order malloc had placed them, which depends on what the
+  // detection threads allocated before, so --threads 2 changed the last digits of the
+  // calibration from run to run.
+  const size_t n_links = problem.links.size();
+  std::vector<double> storage(n_sensors * kIntrinsicsSize + (n_links + 2 + n_views) * kPoseSize);
+  std::vector<double*> intrinsics(n_sensors);
+  for (int s = 0; s < n_sensors; ++s) intrinsics[s] = storage.data() + s * kIntrinsicsSize;
+  double* const poses = storage.data() + n_sensors * kIntrinsicsSize;
   std::vector<double> fixed_aspect(n_sensors, 0.0);
   for (int s = 0; s < n_sensors; ++s) {
     const Intrinsics& k = problem.initial_models[s].intrinsics();
     const Distortion& d = problem.initial_models[s].distortion();
-    intrinsics[s] = {k.fx, k.fy, k.cx, k.cy, d.k1, d.k2, d.p1, d.p2, d.k3};
+    const double initial[kIntrinsicsSize] = {k.fx, k.fy, k.cx, k.cy, d.k1, d.k2, d.p1, d.p2, d.k3};
+    std::copy(initial, initial + kIntrinsicsSize, intrinsics[s]);
     if (options.intrinsics.fix_k3) intrinsics[s][8] = 0;
     if (options.intrinsics.zero_tangential) intrinsics[s][6] = intrinsics[s][7] = 0;
     if (options.intrinsics.fix_aspect) fixed_aspect[s] = k.fy / k.fx;
@@ -215,10 +227,20 @@ BundleResult SolveBundle(const BundleProblem& problem, const SolveOptions& optio
                                                     std::to_string(n_views));
     }
   }
-  std::vector<PoseBlock> links(problem.links.size()), boards(n_views);
-  for (size_t l = 0; l < links.size(); ++l) links[l].Set(problem.initial_links[l]);
-  for (int v = 0; v < n_views; ++v) boards[v].Set(problem.initial_ref_from_board[v]);
+  std::vector<PoseBlock> links(n_links), boards(n_views);
   PoseBlock pad[2];
+  for (size_t l = 0; l < n_links; ++l) {
+    links[l].x = poses + l * kPoseSize;
+    links[l].Set(problem.initial_links[l]);
+  }
+  for (int i = 0; i < 2; ++i) {
+    pad[i].x = poses + (n_links + i) * kPoseSize;
+    pad[i].x[3] = 1;  // the identity: quaternion (0, 0, 0, 1), no translation
+  }
+  for (int v = 0; v < n_views; ++v) {
+    boards[v].x = poses + (n_links + 2 + v) * kPoseSize;
+    boards[v].Set(problem.initial_ref_from_board[v]);
+  }
 
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -253,8 +275,7 @@ BundleResult SolveBundle(const BundleProblem& problem, const SolveOptions& optio
         auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, kIntrinsicsSize, kPoseSize,
                                                      kPoseSize, kPoseSize>(new CornerCost(
             object[i], corners[i], chain[0].inverse, chain[1].inverse, fixed_aspect[s]));
-        ceres_problem.AddResidualBlock(cost, loss.get(), intrinsics[s].data(), step0, step1,
-                                       boards[v].x);
+        ceres_problem.AddResidualBlock(cost, loss.get(), intrinsics[s], step0, step1, boards[v].x);
         ++n_corners;
       }
     }
@@ -283,11 +304,10 @@ BundleResult SolveBundle(const BundleProblem& problem, const SolveOptions& optio
   }
   auto* ordering = new ceres::ParameterBlockOrdering;
   for (int s = 0; s < n_sensors; ++s) {
-    if (intrinsics_manifold)
-      ceres_problem.SetManifold(intrinsics[s].data(), intrinsics_manifold.get());
-    ordering->AddElementToGroup(intrinsics[s].data(), 1);
+    if (intrinsics_manifold) ceres_problem.SetManifold(intrinsics[s], intrinsics_manifold.get());
+    ordering->AddElementToGroup(intrinsics[s], 1);
     if (options.fix_sensors) {
-      ceres_problem.SetParameterBlockConstant(intrinsics[s].data());
+      ceres_problem.SetParameterBlockConstant(intrinsics[s]);
     } else {
       free_parameters += kIntrinsicsSize - static_cast<int>(fixed_intrinsics.size());
     }
@@ -337,7 +357,7 @@ BundleResult SolveBundle(const BundleProblem& problem, const SolveOptions& optio
   }
   double total_sq = 0;
   for (int s = 0; s < n_sensors; ++s) {
-    const std::array<double, kIntrinsicsSize>& p = intrinsics[s];
+    const double* p = intrinsics[s];
     Intrinsics k = problem.initial_models[s].intrinsics();
     k.fx = p[0];
     k.fy = fixed_aspect[s] > 0 ? fixed_aspect[s] * p[0] : p[1];
@@ -372,15 +392,14 @@ BundleResult SolveBundle(const BundleProblem& problem, const SolveOptions& optio
     covariance_options.num_threads = 1;
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks;
-    for (int s = 0; s < n_sensors; ++s)
-      blocks.emplace_back(intrinsics[s].data(), intrinsics[s].data());
+    for (int s = 0; s < n_sensors; ++s) blocks.emplace_back(intrinsics[s], intrinsics[s]);
     for (const PoseBlock& b : links) blocks.emplace_back(b.x, b.x);
     const double variance = result.sigma0_px * result.sigma0_px;
     if (covariance.Compute(blocks, &ceres_problem)) {
       result.has_sigma = true;
       for (int s = 0; s < n_sensors; ++s) {
         double c[kIntrinsicsSize * kIntrinsicsSize];
-        covariance.GetCovarianceBlock(intrinsics[s].data(), intrinsics[s].data(), c);
+        covariance.GetCovarianceBlock(intrinsics[s], intrinsics[s], c);
         auto sd = [&](int i) {
           return std::sqrt(std::max(0.0, variance * c[i * kIntrinsicsSize + i]));
         };

@@ -50,7 +50,7 @@ std::vector<SkippedImage> DetectBoards(const Checkerboard& board, const DetectOp
         // unreadable image among good ones is skipped (docs/calibrate.md).
         std::error_code ec;
         if (!fs::exists(path, ec) || fs::is_directory(path, ec)) throw;
-        warn("skipping " + path + ": " + e.reason());
+        warn("skipping " + QuoteName(path) + ": " + e.reason());
         skipped.push_back({in.name, path, e.reason(), jobs[j].second});
         if (unreadable++ == 0) first_unreadable = {path, e.reason()};
         continue;
@@ -77,11 +77,11 @@ std::vector<SkippedImage> DetectBoards(const Checkerboard& board, const DetectOp
       SensorImages& in = (*sensors)[batch_jobs[i].first];
       if (found[i].found) {
         in.observations.views[batch_jobs[i].second] = found[i].corners;
-        info(sources[i] + ": board found (refinement window " +
+        info(QuoteName(sources[i]) + ": board found (refinement window " +
              std::to_string(2 * found[i].subpix_half_window_px + 1) + " px)");
       } else {
         skipped.push_back({in.name, sources[i], found[i].reason, batch_jobs[i].second});
-        info(sources[i] + ": " + found[i].reason);
+        info(QuoteName(sources[i]) + ": " + found[i].reason);
       }
     }
     if (callbacks.progress) callbacks.progress(std::min(jobs.size(), start + batch), jobs.size());

@@ -184,17 +184,25 @@ std::vector<Detection> DetectCornersMany(const std::vector<cv::Mat>& images,
                                          const std::vector<std::string>& sources) {
   std::vector<Detection> detections(images.size());
   std::vector<std::string> errors(images.size());
-  cv::parallel_for_(cv::Range(0, static_cast<int>(images.size())), [&](const cv::Range& range) {
-    for (int i = range.start; i < range.end; ++i) {
-      const std::string source = i < static_cast<int>(sources.size()) ? sources[i] : "image";
-      try {
-        detections[i] = DetectCorners(images[i], board, options, source);
-      } catch (const InputError& e) {
-        errors[i] = e.what();
-        detections[i].reason = e.reason();
-      }
+  // One image after another, OpenCV on one thread. With the images on OpenCV's worker threads
+  // (cv::parallel_for_) the corners came out bit-identical, yet the calibration that followed
+  // differed in its last one or two digits from run to run with --threads 2; with the images in
+  // turn but OpenCV's filters parallel, the result was reproducible for one thread count but
+  // differed between 1 and 2. hdr3d-calibrate promises the same bytes for any --threads.
+  struct OneThread {
+    const int saved = cv::getNumThreads();
+    OneThread() { cv::setNumThreads(1); }
+    ~OneThread() { cv::setNumThreads(saved); }
+  } one_thread;
+  for (int i = 0; i < static_cast<int>(images.size()); ++i) {
+    const std::string source = i < static_cast<int>(sources.size()) ? sources[i] : "image";
+    try {
+      detections[i] = DetectCorners(images[i], board, options, source);
+    } catch (const InputError& e) {
+      errors[i] = e.what();
+      detections[i].reason = e.reason();
     }
-  });
+  }
   for (size_t i = 0; i < images.size(); ++i) {
     if (!errors[i].empty()) {
       throw InputError(i < sources.size() ? sources[i] : "image", detections[i].reason);

@@ -67,8 +67,9 @@ struct Detection {
 Detection DetectCorners(const cv::Mat& image, const Checkerboard& board,
                         const DetectOptions& options, const std::string& source = "image");
 
-// DetectCorners over many images in parallel (OpenCV's thread pool; the result does not depend
-// on the thread count). sources[i] names images[i] in errors (may be empty).
+// DetectCorners over many images, one after another (see checkerboard.cc: the calibration
+// after a parallel detection was not bit-reproducible). sources[i] names images[i] in errors
+// (may be empty).
 std::vector<Detection> DetectCornersMany(const std::vector<cv::Mat>& images,
                                          const Checkerboard& board, const DetectOptions& options,
                                          const std::vector<std::string>& sources = {});

@@ -87,6 +87,10 @@ MultiviewResult RegisterMultiview(const std::vector<const PointCloud7*>& clouds,
   const int n = static_cast<int>(clouds.size());
   if (n < 2) throw InputError("registration", "clouds", "needs at least 2 clouds");
   if (o.fixed < 0 || o.fixed >= n) throw InputError("registration", "fixed", "out of range");
+  const auto name = [&](int i) {
+    return i < static_cast<int>(o.cloud_names.size()) ? QuoteName(o.cloud_names[i])
+                                                      : "cloud " + std::to_string(i);
+  };
   MultiviewResult result;
   result.corrections.assign(n, Pose());
   std::vector<PointCloud7> moved(n);
@@ -105,13 +109,21 @@ MultiviewResult RegisterMultiview(const std::vector<const PointCloud7*>& clouds,
         PairEdge e;
         e.target = i;
         e.source = j;
-        e.icp = RefineColouredIcp(moved[i], moved[j], icp);
+        try {
+          e.icp = RefineColouredIcp(moved[i], moved[j], icp);
+        } catch (const Error& error) {
+          // The file that failed to register, and the one it was registered onto.
+          const std::string source =
+              j < static_cast<int>(o.cloud_names.size()) ? o.cloud_names[j] : name(j);
+          throw InputError(source, error.field(),
+                           "cannot register onto " + name(i) + ": " + error.reason());
+        }
         e.used = e.icp.fitness >= o.min_fitness && e.icp.correspondences >= o.min_correspondences &&
                  e.icp.information.allFinite();
         if (e.used && !e.icp.converged) {
-          result.warnings.push_back("ICP of clouds " + std::to_string(i) + " and " +
-                                    std::to_string(j) + " stopped at its cap of " +
-                                    std::to_string(icp.iterations) + " iterations");
+          result.warnings.push_back("ICP of " + name(j) + " onto " + name(i) +
+                                    " stopped at its cap of " + std::to_string(icp.iterations) +
+                                    " iterations");
         }
         if (e.used) ++edges_of[i], ++edges_of[j];
         result.pairs.push_back(e);
@@ -119,7 +131,7 @@ MultiviewResult RegisterMultiview(const std::vector<const PointCloud7*>& clouds,
     }
     for (int i = 0; i < n; ++i) {
       if (edges_of[i] == 0) {
-        result.warnings.push_back("cloud " + std::to_string(i) +
+        result.warnings.push_back(name(i) +
                                   " overlaps no other enough to register: its pose is kept");
       }
     }

@@ -36,6 +36,9 @@ struct MultiviewOptions {
   int max_index_gap = 0;
   int fixed = 0;  // the cloud whose pose is held (the gauge)
   int max_graph_iterations = 100;
+  // What the warnings and errors call the clouds (their files), one per cloud; when empty,
+  // "cloud <index>".
+  std::vector<std::string> cloud_names;
 
   void Validate() const;  // InputError naming the field
 };

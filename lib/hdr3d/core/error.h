@@ -4,6 +4,10 @@
 // Every error names the thing it is about (a file path, or a parameter name when no file is
 // involved), optionally a field inside it, and a reason a user can act on. A tool's main turns an
 // InputError into one stderr line and exit code 2, a RuntimeError into exit code 1.
+//
+// One line always: what() quotes the source with QuoteName and writes any control character of
+// the field and the reason (a value echoed from a file, a library's text) as a C escape, so that
+// no newline splits the line and no terminal escape reaches the terminal (docs/tools.md).
 
 #include <stdexcept>
 #include <string>
@@ -49,5 +53,16 @@ class RuntimeError : public Error {
   RuntimeError(std::string source, std::string reason)
       : Error(Kind::kRuntime, std::move(source), "", std::move(reason)) {}
 };
+
+// A file name as it can be printed on one line, quoted as git quotes path names (with
+// core.quotePath=false): unchanged when it holds only printable characters (any valid UTF-8 but
+// the C1 controls) and no '"' or '\\'; otherwise in double quotes, with \a \b \t \n \v \f \r
+// \" \\ and three-digit octal escapes (\033) for the other bytes: "a\nb", "\033[31mred".
+std::string QuoteName(const std::string& name);
+
+// `text` with every control character (C0, DEL, C1) and every byte that is not part of valid
+// UTF-8 written as a C escape (as QuoteName writes them), the rest unchanged: for text that is
+// not a file name (a reason, a value echoed from a file, a library's message).
+std::string EscapeControls(const std::string& text);
 
 }  // namespace hdr3d

@@ -100,6 +100,7 @@ CaptureViews ReadCaptureViews(const std::string& capture_dir,
     }
     for (const std::string& path : ScanCameraFrames(cam_dir.string())) {
       const FrameInfo info = ReadFrameYaml(path);
+      CheckFrameCamera(info, path, cameras[c], "the folder of camera '" + cameras[c] + "'");
       views.frame_files.push_back(path);
       frames[c][info.index] = info;
       views.indices.push_back(info.index);

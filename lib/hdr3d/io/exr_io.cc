@@ -16,6 +16,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <new>
 #include <opencv2/core.hpp>
 #include <optional>
 
@@ -92,6 +93,8 @@ void WriteExr(const std::string& path, const Imf::Header& header, const Imf::Fra
     Imf::OutputFile file(stream, header);
     file.setFrameBuffer(fb);
     file.writePixels(height);
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(path, "out of memory encoding EXR");
   } catch (const std::exception& e) {
     throw RuntimeError(path, std::string("cannot write EXR: ") + e.what());
   }
@@ -214,6 +217,8 @@ OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
     probe.readFrom(header_stream, version);
     window = probe.dataWindow();
     if (probe.hasTileDescription()) tile = probe.tileDescription();
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(source, "out of memory reading EXR");
   } catch (const std::exception& e) {
     throw InputError(source, std::string("malformed EXR header: ") + e.what());
   }
@@ -255,6 +260,8 @@ OpenedExr ProbeExr(const std::string& bytes, const std::string& source) {
   exr.stream = std::make_unique<MemoryIStream>(bytes, source);
   try {
     exr.file = std::make_unique<Imf::InputFile>(*exr.stream);
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(source, "out of memory reading EXR");
   } catch (const std::exception& e) {
     throw InputError(source, std::string("malformed EXR: ") + e.what());
   }
@@ -315,6 +322,8 @@ void ReadPixels(OpenedExr& exr, const Imf::FrameBuffer& fb, const std::string& s
   try {
     exr.file->setFrameBuffer(fb);
     exr.file->readPixels(exr.min_y, exr.min_y + exr.height - 1);
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(source, "out of memory reading EXR");
   } catch (const std::exception& e) {
     throw InputError(source, std::string("malformed or truncated EXR: ") + e.what());
   }

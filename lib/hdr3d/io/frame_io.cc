@@ -104,6 +104,14 @@ FrameInfo ParseFrameYaml(const std::string& text, const std::string& source) {
   return f;
 }
 
+void CheckFrameCamera(const FrameInfo& frame, const std::string& path, const std::string& camera,
+                      const std::string& why) {
+  if (frame.camera != camera) {
+    throw InputError(path, "camera",
+                     "the frame is of camera '" + frame.camera + "', not of " + why);
+  }
+}
+
 FrameInfo ReadFrameYaml(const std::string& path) {
   return ReadYamlFile<FrameInfo>(path, ParseFrameYaml);
 }

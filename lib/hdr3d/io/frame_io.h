@@ -30,6 +30,11 @@ struct FrameInfo {
 };
 
 FrameInfo ReadFrameYaml(const std::string& path);
+// Throws InputError naming `path` (field camera) unless the frame is of `camera`, the camera
+// the caller reads it for: the camera folder it lies in, the camera it is given for, or the
+// camera of the first of several frames (`why` says which, e.g. "the folder of camera 'kinect0'").
+void CheckFrameCamera(const FrameInfo& frame, const std::string& path, const std::string& camera,
+                      const std::string& why);
 FrameInfo ParseFrameYaml(const std::string& text, const std::string& source);
 void WriteFrameYaml(const std::string& path, const FrameInfo& frame);
 std::string FormatFrameYaml(const FrameInfo& frame);

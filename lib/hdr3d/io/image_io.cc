@@ -5,9 +5,13 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <new>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 #include <vector>
 
 #include "hdr3d/core/error.h"
@@ -161,10 +165,14 @@ void CheckImageFormat(const std::string& bytes, const std::string& source) {
   }
 }
 
-// The size a PNG, BMP, JPEG or WebP header declares, checked against kMaxImagePixels before
-// OpenCV allocates for it (a 50-byte BMP declaring 12808 x 44288 pixels made it allocate 1.7 GB;
-// found by fuzzing); an uncompressed BMP must also hold the pixels it declares. PNM sizes are
-// checked by CheckPnm; TIFF is left to libtiff, which checks strip sizes against the file.
+// The size a PNG, BMP, JPEG, WebP or TIFF header declares, checked against kMaxImagePixels
+// before OpenCV allocates for it (a 50-byte BMP declaring 12808 x 44288 pixels made it allocate
+// 1.7 GB; found by fuzzing); an uncompressed BMP must also hold the pixels it declares. PNM sizes
+// are checked by CheckPnm. A TIFF's compressed strips may all be one small strip (a 6.6 MB TIFF
+// decoded to 400 M pixels, 3.9 GB), and OpenCV 4.6 holds TIFF only to its own 2^30 pixels
+// (OPENCV_IO_MAX_IMAGE_PIXELS is read once as the library loads, before a tool could set it):
+// the ImageWidth and ImageLength of its first directory, the one cv::imdecode reads, are checked
+// here.
 void CheckImageSize(const std::string& bytes, const std::string& source) {
   const auto* u = reinterpret_cast<const unsigned char*>(bytes.data());
   const size_t n = bytes.size();
@@ -218,6 +226,28 @@ void CheckImageSize(const std::string& bytes, const std::string& source) {
       }
       at += 2 + be(at + 2, 2);
     }
+  } else if (n >= 8 &&
+             (bytes.compare(0, 4, "II*\0", 4) == 0 || bytes.compare(0, 4, "MM\0*", 4) == 0)) {
+    const bool little = u[0] == 'I';
+    auto get = [&](size_t at, int len) { return little ? le(at, len) : be(at, len); };
+    const uint64_t ifd = get(4, 4);
+    if (ifd < 8 || ifd > n - 2) {
+      throw InputError(source, "cannot decode image (truncated TIFF: its first directory at byte " +
+                                   std::to_string(ifd) + " is not in the file)");
+    }
+    const uint64_t entries = get(ifd, 2);
+    if (entries * 12 > n - ifd - 2) {
+      throw InputError(source, "cannot decode image (truncated TIFF: its first directory of " +
+                                   std::to_string(entries) + " entries ends after the file)");
+    }
+    for (uint64_t e = 0; e < entries; ++e) {
+      const size_t at = static_cast<size_t>(ifd + 2 + 12 * e);
+      const uint64_t tag = get(at, 2), type = get(at + 2, 2);
+      if (tag != 256 && tag != 257) continue;  // ImageWidth, ImageLength
+      // SHORT or LONG (the TIFF 6.0 types of both tags); libtiff refuses any other.
+      const uint64_t value = type == 3 ? get(at + 8, 2) : type == 4 ? get(at + 8, 4) : 0;
+      (tag == 256 ? w : h) = value;
+    }
   } else if (n >= 30 && bytes.compare(0, 4, "RIFF") == 0 && bytes.compare(8, 4, "WEBP") == 0) {
     if (bytes.compare(12, 4, "VP8 ") == 0) {
       w = le(26, 2) & 0x3FFF, h = le(28, 2) & 0x3FFF;
@@ -242,13 +272,34 @@ cv::Mat Decode(const std::string& bytes, int flags, const std::string& source) {
   CheckPngChunks(bytes, source);
   CheckPnm(bytes, source);
   cv::Mat image;
+  // cv::imdecode prints "imdecode_(''): can't read data: <OpenCV's exception text>" on std::cerr
+  // when a decoder fails inside (libtiff on a corrupt strip, an allocation), then returns an
+  // empty image: that line is taken off stderr here (the error below names the file instead).
+  static std::mutex cerr_mutex;
+  std::lock_guard<std::mutex> lock(cerr_mutex);
+  std::ostringstream opencv_said;
+  struct Restore {
+    std::streambuf* old;
+    ~Restore() { std::cerr.rdbuf(old); }
+  } restore{std::cerr.rdbuf(opencv_said.rdbuf())};
   try {
     image = cv::imdecode(
         cv::Mat(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), flags);
   } catch (const cv::Exception& e) {
+    if (e.code == cv::Error::StsNoMem) throw RuntimeError(source, "out of memory decoding image");
     throw InputError(source, "cannot decode image: " + e.err);
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(source, "out of memory decoding image");
   }
-  if (image.empty()) throw InputError(source, "cannot decode image (unknown format or corrupt)");
+  if (image.empty()) {
+    const std::string said = opencv_said.str();
+    if (said.find("Failed to allocate") != std::string::npos ||
+        said.find("Insufficient memory") != std::string::npos ||
+        said.find("bad_alloc") != std::string::npos) {
+      throw RuntimeError(source, "out of memory decoding image");
+    }
+    throw InputError(source, "cannot decode image (unknown format or corrupt)");
+  }
   return image;
 }
 

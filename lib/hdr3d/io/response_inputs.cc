@@ -19,6 +19,7 @@ CaptureColourFrames ReadCaptureColourFrames(const std::string& capture_dir,
   if (!fs::is_directory(folder)) throw InputError(folder.string(), "no such camera folder");
   for (const std::string& y : ScanCameraFrames(folder.string())) {
     const FrameInfo f = ReadFrameYaml(y);
+    CheckFrameCamera(f, y, camera, "the folder of camera '" + camera + "'");
     if (f.colour_file.empty()) continue;
     frames.files.push_back((folder / f.colour_file).string());
     frames.exposures.push_back(f.colour_exposure_k);

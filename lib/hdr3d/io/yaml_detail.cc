@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <new>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -284,7 +285,10 @@ cv::FileStorage OpenForReading(const std::string& text, const std::string& sourc
       throw InputError(source, "not a readable YAML file");
     }
   } catch (const cv::Exception& e) {
+    if (e.code == cv::Error::StsNoMem) throw RuntimeError(source, "out of memory reading YAML");
     throw InputError(source, "malformed YAML (" + e.err + ")");
+  } catch (const std::bad_alloc&) {
+    throw RuntimeError(source, "out of memory reading YAML");
   } catch (const std::exception& e) {
     // OpenCV's parser lets std::length_error escape on some malformed input (found by fuzzing).
     throw InputError(source, std::string("malformed YAML (") + e.what() + ")");
