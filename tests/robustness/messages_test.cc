@@ -5,6 +5,11 @@
 // --radiance NAME=FILE with an unknown NAME names the rig; --register names the clouds; and
 // hdr3d-calibrate gives the same bytes for any --threads.
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
@@ -135,14 +140,28 @@ TEST(Messages, TerminalEscapesInANameReachNoTerminal) {
 }
 
 TEST(Messages, ControlBytesEchoedFromAFileAreEscaped) {
+  // An EXR whose hdr3d_format attribute holds an escape sequence and a bell: the error echoes it.
   ScratchDir dir;
-  test::WriteText(dir / "rig.yaml", "%YAML:1.0\n---\nformat: \x1b[31mred\x1b[0m\nversion: 1\n");
+  Imf::Header header(2, 2);
+  header.insert("hdr3d_format", Imf::StringAttribute("radi\x1b"
+                                                     "c\x07"));
+  header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
+  std::vector<float> pixels(4, 0.5f);
+  Imf::FrameBuffer fb;
+  fb.insert("Y", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(pixels.data()), sizeof(float),
+                            2 * sizeof(float)));
+  {
+    Imf::OutputFile file((dir / "r.exr").c_str(), header);
+    file.setFrameBuffer(fb);
+    file.writePixels(2);
+  }
   const test::ToolResult r =
-      RunTool(dir, "hdr3d-render --cloud " + dir / "c.ply" + " --rig " + dir / "rig.yaml" +
-                       " --from-camera kinect0 --png " + dir / "v.png");
+      RunTool(dir, "hdr3d-tonemap " + dir / "r.exr" + " -o " + dir / "t.png");
   EXPECT_EQ(r.exit_code, 2);
-  ExpectOneLine(r, "hdr3d-render");
+  ExpectOneLine(r, "hdr3d-tonemap");
   EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\x07'), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("'radi\\033c\\a'"), std::string::npos) << r.err;
 }
 
 TEST(Messages, UsageErrorsEchoNoControlBytes) {

@@ -20,7 +20,7 @@ add_dependencies(tool_robustness_test hdr3d-convert-depth hdr3d-info hdr3d-conve
 # Messages, library noise, validation gaps and determinism (issue 27): one-line errors with
 # quoted names, no OpenCV/TBB text, the pixel limit on TIFF, frame cameras, calibrate's bytes.
 hdr3d_add_test(messages_test SOURCES robustness/messages_test.cc
-               LIBS opencv_imgcodecs opencv_imgproc opencv_calib3d)
+               LIBS opencv_imgcodecs opencv_imgproc opencv_calib3d OpenEXR::OpenEXR)
 add_dependencies(messages_test hdr3d-info hdr3d-synth hdr3d-tonemap hdr3d-render
                  hdr3d-convert-depth hdr3d-merge-image hdr3d-backproject hdr3d-estimate-response
                  hdr3d-merge-cloud hdr3d-calibrate)
