@@ -164,9 +164,11 @@ int main(int argc, char** argv) {
     for (const std::string& f : files) {
       json info = {{"file", f}};
       try {
-        // Described first: a bad file's name must not reach stdout before its error does.
+        // Described first: a bad file's name must not reach stdout before its error does. One
+        // line per file: the name quoted as the error lines quote it, and no control character
+        // of the file's own text (a camera name, an EXR attribute) printed raw.
         const std::string summary = Describe(f, &info);
-        std::cout << f << ": " << summary << "\n";
+        std::cout << hdr3d::QuoteName(f) << ": " << hdr3d::EscapeControls(summary) << "\n";
         info["valid"] = true;
       } catch (const hdr3d::Error& e) {
         std::cerr << t.name() << ": error: " << e.what() << "\n";
