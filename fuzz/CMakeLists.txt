@@ -25,22 +25,29 @@ set(HDR3D_FUZZ_LIB_SOURCES
     capture/recording_index.cc
     capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
     capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
-    io/image_io.cc io/scene_io.cc io/frame_io.cc)
+    io/image_io.cc io/scene_io.cc io/frame_io.cc
+    # The numeric target's merges, renderer and tonemaps (parsers_numeric.cc).
+    camera/fast_projector.cc cloud/merge_pipeline.cc cloud/merge_cloud.cc
+    cloud/merge_cloud_kernels.cc cloud/fuse_clouds.cc cloud/morton_kdtree.cc
+    cloud/multiview_registration.cc cloud/icp.cc render/render.cc render/render_kernels.cc
+    render/fill_holes.cc photometric/tonemap.cc depth/merge_depth.cc)
 list(TRANSFORM HDR3D_FUZZ_LIB_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/lib/hdr3d/)
 add_library(hdr3d_fuzz_lib STATIC ${HDR3D_FUZZ_LIB_SOURCES})
 target_include_directories(hdr3d_fuzz_lib PUBLIC ${PROJECT_SOURCE_DIR}/lib
                            ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(hdr3d_fuzz_lib PUBLIC ${HDR3D_FUZZ_FLAGS})
+# One build of the hot kernels (clang does not clone function templates; core/target_clones.h).
+target_compile_definitions(hdr3d_fuzz_lib PRIVATE HDR3D_NO_CLONES)
 target_link_libraries(hdr3d_fuzz_lib PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
-                      opencv_imgcodecs OpenEXR::OpenEXR)
+                      opencv_imgcodecs opencv_photo OpenEXR::OpenEXR Ceres::ceres)
 
 set(HDR3D_FUZZ_TARGETS
     ply rig_yaml response_yaml depth_model_yaml virtual_camera_yaml frame_yaml scene_yaml
     boards_yaml recording_yaml oni_log_yaml exposure_list depth_exr radiance_exr depth_image
-    colour_image)
+    colour_image numeric)
 
 # What each target does with an input (shared with the ctest regression test).
-add_library(hdr3d_fuzz_parsers STATIC parsers.cc)
+add_library(hdr3d_fuzz_parsers STATIC parsers.cc parsers_numeric.cc)
 target_compile_options(hdr3d_fuzz_parsers PRIVATE ${HDR3D_WARNINGS})
 target_include_directories(hdr3d_fuzz_parsers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hdr3d_fuzz_parsers PUBLIC hdr3d_fuzz_lib)

@@ -257,6 +257,8 @@ const std::vector<Target>& Targets() {
       {"depth_image", ParseDepthImage,
        "DecodeRawDepthImage: png16 (mm, x5000), kinect-pgm-le, kinect-pgm, sun-rgbd"},
       {"colour_image", ParseColourImage, "DecodeColourImage"},
+      {"numeric", ParseNumericInput,
+       "RunMergePipeline, RenderCloud, Tonemap, MergeDepth on extreme finite values"},
   };
   return targets;
 }

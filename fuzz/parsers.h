@@ -26,6 +26,10 @@ struct Target {
 // Every target except pcd (which needs PCL and lives in parsers_pcd.cc).
 const std::vector<Target>& Targets();
 
+// The numeric target (parsers_numeric.cc): the bytes are the values of small clouds and depth
+// maps with arbitrary finite floats, run through the merges, the renderer and the tonemaps.
+void ParseNumericInput(const std::string& bytes);
+
 // The PCD target (hdr3d_pcl). Declared here, defined in parsers_pcd.cc.
 void ParsePcdInput(const std::string& bytes);
 inline constexpr Target kPcdTarget = {"pcd", ParsePcdInput, "ReadPcd (via a temporary file)"};

@@ -1,6 +1,7 @@
 // hdr3d-merge-image: differently exposed images of one colour sensor -> one HDR radiance EXR
 // (paper §IV-B), the noise-optimal (inverse-variance) mean of q_i = f^-1(p_i) / k_i.
 
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utils/logger.hpp>
@@ -84,9 +85,11 @@ int main(int argc, char** argv) {
     const auto start_read = std::chrono::steady_clock::now();
     std::vector<std::string> files;
     std::vector<double> exposures;
+    std::vector<std::string> frame_files;  // the frame of each exposure, with --frames
     if (!frames.empty()) {
       if (!images.empty()) throw InputError("--frames", "give images or --frames, not both");
       for (const std::string& f : tool::ExpandInputs(frames, {".yaml"})) {
+        frame_files.push_back(f);
         const FrameInfo info = ReadFrameYaml(f);
         if (info.colour_file.empty()) throw InputError(f, "frame has no colour image");
         files.push_back((fs::path(f).parent_path() / info.colour_file).string());
@@ -140,7 +143,21 @@ int main(int argc, char** argv) {
                       : weighting == "certainty" ? MergeRadianceOptions::Weighting::kCertainty
                                                  : MergeRadianceOptions::Weighting::kNoiseOptimal;
     merge.clip_sigmas = clip_sigmas;
-    const RadianceImage radiance = MergeRadiance(mats, exposures, response, merge);
+    RadianceImage radiance;
+    try {
+      radiance = MergeRadiance(mats, exposures, response, merge);
+    } catch (const InputError& e) {
+      // An exposure out of the merge's range: name where the exposures came from.
+      if (e.source() != "exposures") throw;
+      size_t i = 0;  // the reason begins "exposure <i> "
+      if (std::sscanf(e.reason().c_str(), "exposure %zu", &i) != 1 || i >= frame_files.size()) {
+        i = 0;
+      }
+      const std::string source = !frame_files.empty()     ? frame_files[i]
+                                 : !exposure_file.empty() ? exposure_file
+                                                          : "--exposures";
+      throw InputError(source, frame_files.empty() ? "" : "colour.exposure_k", e.reason());
+    }
     t.Time("merge", seconds(start));
     start = std::chrono::steady_clock::now();
     WriteRadianceExr(out, radiance);

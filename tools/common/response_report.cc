@@ -50,6 +50,7 @@ nlohmann::json DepthModelFitReport(const DepthModelFit& fit) {
           {"r_min_m", fit.model.r_min_m},
           {"r_max_m", fit.model.r_max_m},
           {"pairs", fit.pairs},
+          {"outliers", fit.outliers},
           {"rms_residual", fit.rms_residual}};
 }
 

@@ -15,6 +15,12 @@
 namespace hdr3d {
 namespace {
 
+// A double result as a float, saturated at the float range (not rounded to infinity).
+float ToFloat(double v) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  return static_cast<float>(std::clamp(v, -kMax, kMax));
+}
+
 // One input point as fusion sees it: where its ray starts and points, its range along the ray,
 // and its uncertainty along and across the ray.
 struct Ray {
@@ -85,6 +91,8 @@ void MarkFlying(const std::vector<Point7>& all, const std::vector<Ray>& rays,
     const Eigen::Vector3d x = depth_from_ref * Eigen::Vector3d(p.x, p.y, p.z);
     Eigen::Vector2d px;
     if (!(x.z() > 0) || !cam.depth.Project(x, &px)) continue;
+    // (A far or degenerate projection, NaN included, is no pixel: never converted to one.)
+    if (!(std::abs(px.x()) < 1e9 && std::abs(px.y()) < 1e9)) continue;
     const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
     if (u < 0 || v < 0 || u >= w || v >= h) continue;
     const size_t k = size_t(v) * w + u;
@@ -341,7 +349,11 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
         const double cosine = ri.dir.dot(rj.dir);
         const double along = rj.sigma_t * rj.sigma_t +
                              (rj.sigma_r * rj.sigma_r - rj.sigma_t * rj.sigma_t) * cosine * cosine;
-        const double v = along + lateral2;
+        // along lies between sigma_r^2 and sigma_t^2 (their mix by cos^2 and sin^2), but far
+        // away (sigma_t >> sigma_r) it can cancel to 0: floored at half the smaller (never
+        // reached but by that cancellation), so that 1 / v stays finite.
+        const double v = std::max(along + lateral2,
+                                  0.5 * std::min(rj.sigma_r * rj.sigma_r, rj.sigma_t * rj.sigma_t));
         precision += 1 / v;
         sum += t / v;
         const double lj = all[j].light_certainty;
@@ -355,21 +367,21 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
       const double move = std::clamp(sum / precision - ri.range, -limit, limit);
       const Eigen::Vector3d x = ri.origin + (ri.range + move) * ri.dir;
       Point7& p = fused[i];
-      p.x = static_cast<float>(x.x());
-      p.y = static_cast<float>(x.y());
-      p.z = static_cast<float>(x.z());
+      // (Saturated at the float range: finite input near 3.4e38 sums beyond it in double.)
+      p.x = ToFloat(x.x());
+      p.y = ToFloat(x.y());
+      p.z = ToFloat(x.z());
       move_of[i] = std::abs(move);
       // The combined sigma along the ray, back to the depth model's certainty units.
       const double sigma = 1 / std::sqrt(precision);
-      p.certainty =
-          static_cast<float>(o.depth_model.CertaintyFromSigma(sigma, o.disparity_sigma_codes));
+      p.certainty = ToFloat(o.depth_model.CertaintyFromSigma(sigma, o.disparity_sigma_codes));
       if (flying[i]) p.certainty *= static_cast<float>(o.flying_weight);
       if (lc > 0) {
-        p.light_r = static_cast<float>(lr / lc);
-        p.light_g = static_cast<float>(lg / lc);
-        p.light_b = static_cast<float>(lb / lc);
-        p.exposure_k = static_cast<float>(le / lc);
-        p.light_certainty = static_cast<float>(lc);
+        p.light_r = ToFloat(lr / lc);
+        p.light_g = ToFloat(lg / lc);
+        p.light_b = ToFloat(lb / lc);
+        p.exposure_k = std::max(ToFloat(le / lc), std::numeric_limits<float>::denorm_min());
+        p.light_certainty = ToFloat(lc);
       }
     }
   });

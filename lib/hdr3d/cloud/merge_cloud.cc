@@ -67,23 +67,46 @@ class Fusion {
   size_t matched() const { return matched_; }
 
  private:
+  // The share of b in a running mean of a (weight wa) and b (weight wb), and the summed weight:
+  // in float, or where the float sum overflows (certainties near 3.4e38) in double, the sum then
+  // saturating at FLT_MAX (the mean stays exact; only the total certainty is clamped).
+  static float Share(float wa, float wb, float* sum) {
+    const float s = wa + wb;
+    if (s <= std::numeric_limits<float>::max()) {
+      *sum = s;
+      return s > 0 ? wb / s : 0.0f;
+    }
+    *sum = std::numeric_limits<float>::max();
+    return static_cast<float>(double(wb) / (double(wa) + double(wb)));
+  }
+  // a + f (b - a) for f in [0, 1], kept between a and b (where rounding would step out: an
+  // exposure of 0 from a = 3e38, b = 1e-45, f = 1), without the overflow of b - a for values of
+  // opposite signs near the float limit.
+  static float Towards(float a, float b, float f) {
+    const float d = b - a;
+    const float t = std::abs(d) <= std::numeric_limits<float>::max()
+                        ? a + f * d
+                        : static_cast<float>(a + f * (double(b) - double(a)));
+    return std::clamp(t, std::min(a, b), std::max(a, b));
+  }
+
   void Fuse(const Point7& b, int32_t i) {
     Point7& a = out_->points[i];
-    const float c = a.certainty + b.certainty;
+    float c = 0;
+    const float fc = Share(a.certainty, b.certainty, &c);
     if (c > 0) {
-      const float f = b.certainty / c;
-      a.x += f * (b.x - a.x);
-      a.y += f * (b.y - a.y);
-      a.z += f * (b.z - a.z);
+      a.x = Towards(a.x, b.x, fc);
+      a.y = Towards(a.y, b.y, fc);
+      a.z = Towards(a.z, b.z, fc);
     }
     a.certainty = c;
-    const float lc = a.light_certainty + b.light_certainty;
+    float lc = 0;
+    const float fl = Share(a.light_certainty, b.light_certainty, &lc);
     if (lc > 0) {
-      const float f = b.light_certainty / lc;
-      a.light_r += f * (b.light_r - a.light_r);
-      a.light_g += f * (b.light_g - a.light_g);
-      a.light_b += f * (b.light_b - a.light_b);
-      a.exposure_k += f * (b.exposure_k - a.exposure_k);
+      a.light_r = Towards(a.light_r, b.light_r, fl);
+      a.light_g = Towards(a.light_g, b.light_g, fl);
+      a.light_b = Towards(a.light_b, b.light_b, fl);
+      a.exposure_k = Towards(a.exposure_k, b.exposure_k, fl);
     }
     a.light_certainty = lc;
     if (b.certainty > best_c_[i]) best_c_[i] = b.certainty, a.camera_id = b.camera_id;

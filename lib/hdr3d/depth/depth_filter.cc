@@ -200,7 +200,7 @@ DepthMap TemporalDepthFilter::Add(const DepthMap& map) {
           },
           anchor, anchor, n, sigma_1m_, k2, eq8::OtherSurface::kStop);
       oz[x] = static_cast<float>(m.depth_m);
-      oc[x] = static_cast<float>(m.certainty);
+      oc[x] = eq8::SaturatedFloat(m.certainty);
       const int joined = m.joined;
       on[x] = static_cast<uint8_t>(std::min(joined, 255));
     }

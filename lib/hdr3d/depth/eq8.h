@@ -3,11 +3,19 @@
 // exposures, merge_depth.cc) and TemporalDepthFilter (over time, depth_filter.cc) share. Internal
 // to depth/ (not part of the library's interface).
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
+#include <type_traits>
 
 namespace hdr3d {
 namespace eq8 {
+
+// A double certainty (a sum of float ones) as a float: saturated at FLT_MAX, never infinite.
+inline float SaturatedFloat(double v) {
+  return static_cast<float>(std::min(v, double(std::numeric_limits<float>::max())));
+}
 
 // Two distance estimates z (metres) lie on one surface when they differ by at most
 // `consistency_sigmas` combined standard deviations, sigma(z) = sigma_1m * z^2
@@ -66,6 +74,19 @@ inline Merged<Real> MergeAtPixel(const Estimate& estimate, size_t begin, size_t 
     m.depth_m = z_anchor, m.certainty = c_anchor;
   } else {
     m.depth_m = sum_cz / sum_c, m.certainty = sum_c;
+    if constexpr (std::is_same_v<Real, float>) {
+      // Float sums of extreme finite estimates (c or z near 3.4e38, or products below the
+      // smallest float) overflow or underflow: then the pixel is merged again in double, its
+      // certainty saturated at FLT_MAX. Ordinary pixels never take this branch.
+      if (!(m.depth_m > 0 && m.depth_m <= std::numeric_limits<float>::max() &&
+            m.certainty <= std::numeric_limits<float>::max())) {
+        const Merged<double> d =
+            MergeAtPixel<double>(estimate, begin, anchor, n, double(sigma_1m), double(k2), other);
+        m.depth_m = static_cast<float>(d.depth_m);
+        m.certainty = SaturatedFloat(d.certainty);
+        m.joined = d.joined;
+      }
+    }
   }
   return m;
 }

@@ -97,7 +97,7 @@ DepthMap MergeDepth(const std::vector<DepthMap>& maps, const DepthModel& model,
                                         int* count) { *zi = z[i][x], *ci = c[i][x], *count = 1; },
                                     0, static_cast<size_t>(best), n, sigma_1m, k2, skip);
       oz[x] = static_cast<float>(m.depth_m);
-      oc[x] = static_cast<float>(m.certainty);
+      oc[x] = eq8::SaturatedFloat(m.certainty);
       on[x] = static_cast<uint8_t>(m.joined);
     }
   }

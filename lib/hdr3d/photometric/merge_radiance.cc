@@ -3,11 +3,30 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
+#include <sstream>
 
 #include "hdr3d/core/error.h"
 
 namespace hdr3d {
 namespace {
+
+// The exposure range the merge computes in (32-bit float tables of x / k and k^2 weights);
+// only the exposures' ratios matter, so a set outside it can always be scaled into it.
+constexpr double kMinExposure = 1e-12, kMaxExposure = 1e12;
+
+void CheckExposure(const std::vector<double>& exposures, size_t i) {
+  const double k = exposures[i];
+  if (!std::isfinite(k) || !(k > 0)) {
+    throw InputError("exposures", "exposure " + std::to_string(i) + " must be finite and > 0");
+  }
+  if (k < kMinExposure || k > kMaxExposure) {
+    std::ostringstream s;
+    s << "exposure " << i << " (" << k
+      << ") is outside [1e-12, 1e12]: the light f^-1(p) / k and the weights k^2 would leave "
+         "32-bit float (only the exposures' ratios matter: scale them nearer 1)";
+    throw InputError("exposures", s.str());
+  }
+}
 
 void CheckInputs(const std::vector<cv::Mat>& images, const std::vector<double>& exposures,
                  const Response& response) {
@@ -27,9 +46,7 @@ void CheckInputs(const std::vector<cv::Mat>& images, const std::vector<double>& 
     if (images[i].size() != first.size() || images[i].type() != first.type()) {
       throw InputError("images", "image " + std::to_string(i) + " differs in size or type");
     }
-    if (!std::isfinite(exposures[i]) || !(exposures[i] > 0)) {
-      throw InputError("exposures", "exposure " + std::to_string(i) + " must be finite and > 0");
-    }
+    CheckExposure(exposures, i);
   }
 }
 
@@ -273,11 +290,7 @@ ComparametricMergeTable::ComparametricMergeTable(double exposure_1, double expos
                                        std::to_string(response.bits));
   }
   const std::vector<double> exposures = {exposure_1, exposure_2};
-  for (size_t i = 0; i < 2; ++i) {
-    if (!std::isfinite(exposures[i]) || !(exposures[i] > 0)) {
-      throw InputError("exposures", "exposure " + std::to_string(i) + " must be finite and > 0");
-    }
-  }
+  for (size_t i = 0; i < 2; ++i) CheckExposure(exposures, i);
   levels_ = response.levels();
   channels_ = response.channels();
   const CodeTables tables(exposures, response, channels_, options);

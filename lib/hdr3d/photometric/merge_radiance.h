@@ -41,11 +41,13 @@ struct MergeRadianceOptions {
 };
 
 // images: same size and type, 8- or 16-bit, 1 or 3 channels (B G R), codes within the
-// response's bits; exposures k_i > 0. Each channel of each pixel is the weighted mean of its
-// samples' q_i = f^-1(p_i) / k_i (weights: options.weighting). A pixel clipped in every exposure
-// keeps the bound its least-clipped sample gives (darkest image if bright, brightest if dark)
-// with certainty 0. The output certainty of a pixel is the mean over its channels of the
-// weighting's certainty. Throws InputError on mismatched inputs.
+// response's bits; exposures k_i in [1e-12, 1e12] (the float range of the light and weights;
+// only their ratios matter, so any set can be scaled into it). Each channel of each pixel is the
+// weighted mean of its samples' q_i = f^-1(p_i) / k_i (weights: options.weighting). A pixel clipped
+// in every exposure keeps the bound its least-clipped sample gives (darkest image if bright,
+// brightest if dark) with certainty 0. The output certainty of a pixel is the mean over its
+// channels of the weighting's certainty. Throws InputError (source "exposures") on an exposure
+// outside that range, and on mismatched inputs.
 //
 // Both methods give bit-identical results. kAuto takes the comparametric table for two
 // exposures of a response of at most 8 bits when the table (levels^2 entries per channel) is no

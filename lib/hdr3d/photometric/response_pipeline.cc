@@ -1,5 +1,6 @@
 #include "hdr3d/photometric/response_pipeline.h"
 
+#include <cmath>
 #include <opencv2/core.hpp>
 
 #include "hdr3d/core/enum_names.h"
@@ -8,8 +9,25 @@
 
 namespace hdr3d {
 
-ResponsePipelineResult RunResponsePipeline(const WyckoffSet& set,
-                                           const ResponsePipelineOptions& options) {
+namespace {
+
+// Only the ratios of the exposures matter to a response (normalised at the middle code), but the
+// methods work in float (OpenCV's Robertson and Debevec) and with products of exposures and
+// codes: exposures far from 1 (times scaled by 1e300, say) overflow or underflow there. When any
+// lies outside [2^-60, 2^60] they are divided by the power of two nearest their geometric mean
+// (exact: the ratios are unchanged); 1 otherwise (the set is used as it is).
+double ExposureUnit(const std::vector<double>& exposures) {
+  double sum_log2 = 0;
+  bool extreme = false;
+  for (double k : exposures) {
+    sum_log2 += std::log2(k);
+    extreme |= !(k >= 0x1p-60 && k <= 0x1p60);
+  }
+  if (!extreme || exposures.empty()) return 1;
+  return std::exp2(std::round(sum_log2 / static_cast<double>(exposures.size())));
+}
+
+ResponsePipelineResult RunOnSet(const WyckoffSet& set, const ResponsePipelineOptions& options) {
   using Method = ResponsePipelineOptions::Method;
   ResponsePipelineResult result;
   result.exposures = set.exposures;
@@ -65,6 +83,22 @@ ResponsePipelineResult RunResponsePipeline(const WyckoffSet& set,
     result.white_balance_gains = WhiteBalanceGains(merged.light, merged.certainty, patch);
     ApplyWhiteBalance(&estimate.response, result.white_balance_gains, options.white_balance_method);
   }
+  return result;
+}
+
+}  // namespace
+
+ResponsePipelineResult RunResponsePipeline(const WyckoffSet& given,
+                                           const ResponsePipelineOptions& options) {
+  const double unit = ExposureUnit(given.exposures);
+  WyckoffSet normalised;
+  if (unit != 1) {
+    normalised = given;
+    for (double& k : normalised.exposures) k /= unit;
+  }
+  const WyckoffSet& set = unit != 1 ? normalised : given;
+  ResponsePipelineResult result = RunOnSet(set, options);
+  for (double& k : result.exposures) k *= unit;  // (refined ones in the caller's units)
   return result;
 }
 

@@ -36,9 +36,13 @@ double LogAverageLuminance(const cv::Mat& light) {
   return n > 0 ? std::exp(sum_log / n) : 0.0;
 }
 
+// v clamped to [0, 1], NaN to 0 (std::clamp passes NaN through, and a NaN must never become a
+// table index or a code).
+double ClampUnit(double v) { return v > 0 ? (v < 1 ? v : 1.0) : 0.0; }
+
 // The 8-bit sRGB code of a linear value (clamped to [0, 1]): the definition.
 uint8_t Srgb8(double v) {
-  v = std::clamp(v, 0.0, 1.0);
+  v = ClampUnit(v);
   const double s = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
   return static_cast<uint8_t>(std::lround(s * 255));
 }
@@ -73,7 +77,7 @@ class Srgb8Encoder {
   }
 
   uint8_t operator()(double v) const {
-    v = std::clamp(v, 0.0, 1.0);
+    v = ClampUnit(v);
     int code = bin_codes_[static_cast<int>(v * kBins)];
     while (code < 255 && v >= starts_[code + 1]) ++code;
     return static_cast<uint8_t>(code);
@@ -90,9 +94,7 @@ const Srgb8Encoder& SrgbEncoder() {
   return encoder;
 }
 
-uint8_t Linear8(double v) {
-  return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255));
-}
+uint8_t Linear8(double v) { return static_cast<uint8_t>(std::lround(ClampUnit(v) * 255)); }
 
 // Display value linear in log luminance between the 0.1th and 99.9th percentiles.
 cv::Mat TonemapLog(const cv::Mat& light) {
@@ -166,7 +168,15 @@ cv::Mat TonemapOpenCv(const cv::Mat& light, const TonemapOptions& options) {
       break;
   }
   cv::Mat mapped;
-  op->process(bgr, mapped);
+  try {
+    op->process(bgr, mapped);
+  } catch (const cv::Exception&) {
+    // Mantiuk's solver asserts when the image has no contrast at all (a uniform luminance, a
+    // single pixel): there its contrast mapping is the identity, which leaves OpenCV's plain
+    // min-max normalisation and gamma (cv::Tonemap). The other operators do not throw.
+    if (options.op != TonemapOptions::Operator::kMantiuk) throw;
+    cv::createTonemap(gamma)->process(bgr, mapped);
+  }
   // The operators first normalise by the image's minimum and maximum and later divide each
   // channel by the luminance: 0 / 0 at a pixel whose every channel is the minimum. Such a pixel
   // gets the operators' limit there, the bottom of the display range.

@@ -24,7 +24,10 @@ struct TonemapOptions {
     // OpenCV's photo module, each ending in OpenCV's min-max normalisation and gamma `gamma`:
     // cv::TonemapDrago (Drago et al. 2003, bias 0.85), cv::TonemapMantiuk (Mantiuk et al. 2006,
     // contrast scale 0.7) and cv::TonemapReinhard (Reinhard & Devlin 2005: intensity 0, light
-    // adaptation 1, colour adaptation 0). OpenCV 4 logs a one-time MatExpr notice through its
+    // adaptation 1, colour adaptation 0). On an image without contrast (a uniform luminance,
+    // one pixel) Mantiuk's mapping is the identity: OpenCV's min-max normalisation and gamma
+    // alone. A pixel whose every channel is the image's minimum (every pixel of a uniform grey
+    // image) is black under all three. OpenCV 4 logs a one-time MatExpr notice through its
     // logger when they run (tools lower OpenCV's log level to errors).
     kDrago,
     kMantiuk,

@@ -36,6 +36,32 @@ void RenderOptions::Validate() const {
   check(fill_holes_px >= 0 && fill_holes_px <= 32, "--fill-holes", "must be 0..32 pixels");
 }
 
+namespace {
+
+// 2^-e for the smallest e >= 0 that brings `bound` to at most 2^126.
+float ScaleFor(double bound) {
+  if (!(bound > 0x1p126)) return 1.0f;
+  int e = 0;
+  std::frexp(bound, &e);  // bound < 2^e
+  return std::ldexp(1.0f, -(e - 126));
+}
+
+// Pass 2's scales (FrameConstants): a pixel sums at most one term per drawn point, each weight is
+// at most 1, and drawn points have Z < kMaxZ, so the sums stay below 2^126 when
+//   drawn * max c * s_c * kMaxZ <= 2^126,  max |q| * s_q <= kMaxLight,
+//   drawn * max l * s_l * max(1, max |q| s_q) <= 2^126.
+// Ordinary clouds (certainties far below 2^40) get 1 for all three, and so exactly the sums of
+// the plain formula; the scales are powers of two, so on extreme clouds the means are those of
+// the unscaled sums wherever those would not have overflowed.
+void ChooseScales(size_t drawn, float max_c, float max_l, float max_q, FrameConstants* fc) {
+  const double n = static_cast<double>(drawn);
+  fc->certainty_scale = ScaleFor(n * max_c * kMaxZ);
+  fc->light_scale = max_q > kMaxLight ? ScaleFor(double(max_q) * 0x1p62) : 1.0f;
+  fc->light_certainty_scale = ScaleFor(n * max_l * std::max(1.0, double(max_q) * fc->light_scale));
+}
+
+}  // namespace
+
 CloudRenderer::CloudRenderer(const RenderOptions& options) : options_(options) {
   options_.Validate();
 }
@@ -119,7 +145,8 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   // Projection and pass 1 (the nearest Z at every pixel), a block at a time.
   front_.assign(buffer_pixels, kInf);
   float* const front = front_.data();
-  Block blk;  // 20 KB
+  Block blk;                              // 20 KB
+  float max_c = 0, max_l = 0, max_q = 0;  // over the cloud, for ChooseScales
   for (size_t first = 0; first < n; first += kBlock) {
     const int m = static_cast<int>(std::min<size_t>(kBlock, n - first));
     const SplatView out{all.packed + first,
@@ -132,6 +159,9 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
                            " but the rig has " + std::to_string(fc.rig_cameras) + " camera(s)");
     }
     NearestDepth(out.packed, blk.cam_z, m, stride, front);
+    max_c = std::max(max_c, blk.max_certainty);
+    max_l = std::max(max_l, blk.max_light_certainty);
+    max_q = std::max(max_q, blk.max_light);
     // The runs of points in one band (a block of points in image order mostly lies in one).
     if (blk.band_changes == 0 && blk.band[0] == run.band) {
       run.count += m;
@@ -139,6 +169,7 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
       for (int i = 0; i < m; ++i) {
         if (blk.band[i] != run.band) {
           if (run.band != kNoBand) runs_.push_back(run);
+          ChooseScales(stats.drawn, max_c, max_l, max_q, &fc);
           run = {static_cast<uint32_t>(first + i), 0, blk.band[i]};
         }
         ++run.count;
@@ -159,6 +190,7 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
   }
 
   if (run.band != kNoBand) runs_.push_back(run);
+  ChooseScales(stats.drawn, max_c, max_l, max_q, &fc);
   for (const LargeSplat& s : large) {
     for (int j = 0; j < s.ny; ++j) {
       float* row = front + (s.y0 + j) * stride + s.x0;
@@ -217,7 +249,7 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
     for (uint32_t k = band_large_first_[b]; k < band_large_first_[b + 1]; ++k) {
       const LargeSplat& sp = large[band_large_[k]];
       Vec8 values;
-      Values(cloud.points[sp.index], sp.z, &values);
+      Values(cloud.points[sp.index], sp.z, fc, &values);
       const int j0 = std::max(0, row0 - sp.y0), j1 = std::min(sp.ny, row0 + rows - sp.y0);
       for (int j = j0; j < j1; ++j) {
         const float wy = 1 - std::abs(j - sp.dv) * sp.support_y;
@@ -230,10 +262,11 @@ void CloudRenderer::Render(const PointCloud7& cloud, const VirtualCamera& camera
     }
     for (int j = 0; j < rows; ++j) {
       const int yy = row0 + j;
-      ResolveRow(sums + 8 * static_cast<size_t>(j) * stride, width, r.depth.depth_m.ptr<float>(yy),
-                 r.depth.certainty.ptr<float>(yy), r.depth.count.ptr<uint8_t>(yy),
-                 r.radiance.light.ptr<float>(yy), r.radiance.certainty.ptr<float>(yy),
-                 r.coverage.ptr<uint16_t>(yy), &covered, &contributions);
+      ResolveRow(sums + 8 * static_cast<size_t>(j) * stride, width, fc,
+                 r.depth.depth_m.ptr<float>(yy), r.depth.certainty.ptr<float>(yy),
+                 r.depth.count.ptr<uint8_t>(yy), r.radiance.light.ptr<float>(yy),
+                 r.radiance.certainty.ptr<float>(yy), r.coverage.ptr<uint16_t>(yy), &covered,
+                 &contributions);
     }
     // The next band starts from the extra row's sums (its first row), the rest zero.
     const size_t row_floats = 8 * stride;

@@ -43,6 +43,12 @@
 //     weighted mean of the window's certainties, 0 for empty pixels), lower than their
 //     neighbours'. It reads only rendered pixels (one pass).
 //
+// Extreme finite input (certainties or light near the float limit, 3.4e38): pass 2 sums in
+// float, so when the cloud's largest values could make a sum overflow, certainties, light
+// certainties and light enter the sums scaled by powers of two, undone in the output (exact;
+// ordinary clouds are never scaled); output certainties saturate at FLT_MAX, and a pixel whose
+// mean is not finite and positive stays empty. No NaN reaches the output or an index.
+//
 // Same input, same output: pass 2 runs over bands of 16 image rows (so that their sums stay in
 // cache), each band's points in cloud order, and the hot loops, compiled for AVX2 and for SSE2
 // (the CPU picks at load time), perform the same IEEE operations, so every machine gives the
@@ -81,7 +87,7 @@ struct RenderStats {
   size_t input_points = 0;
   size_t no_certainty = 0;    // certainty 0 (or not finite): not drawn
   size_t behind = 0;          // Z <= 0 in the virtual camera's frame (or not a number)
-  size_t outside = 0;         // splat covers no pixel centre of the image (or Z infinite)
+  size_t outside = 0;         // splat covers no pixel centre of the image (or Z >= 4.6e18 m)
   size_t drawn = 0;           // splatted (pass 1)
   size_t contributions = 0;   // (point, pixel) pairs that joined a pixel's mean (pass 2)
   size_t covered_pixels = 0;  // pixels with at least one point

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "hdr3d/camera/distortion.h"
 #include "hdr3d/core/target_clones.h"
@@ -52,12 +53,20 @@ HDR3D_CLONES int ProjectBlockImpl(const Point7* points, int m, const FrameConsta
   // Gather (scalar): positions out of the 44-byte records, certainty, footprint. Each point
   // also asks for the record one block ahead (the hardware prefetcher alone leaves this loop
   // waiting for memory).
+  float max_c = 0, max_l = 0, max_q = 0;
+  const auto tally = [&](const Point7& p) {
+    max_c = std::max(max_c, p.certainty < kInf ? p.certainty : 0.0f);
+    max_l = std::max(max_l, p.light_certainty < kInf ? p.light_certainty : 0.0f);
+    max_q = std::max(
+        max_q, std::max(std::abs(p.light_r), std::max(std::abs(p.light_g), std::abs(p.light_b))));
+  };
   if (c.footprints != nullptr) {
     // Camera ids past the rig's read its last camera's model here, and are reported below.
     const uint32_t last = static_cast<uint32_t>(c.rig_cameras - 1);
     uint32_t largest_id = 0;
     for (int i = 0; i < m; ++i) {
       const Point7& p = Gather(points, i, blk);
+      tally(p);
       const uint32_t id = p.camera_id;
       largest_id = std::max(largest_id, id);
       const FootprintModel& f = c.footprints[std::min(id, last)];
@@ -73,9 +82,13 @@ HDR3D_CLONES int ProjectBlockImpl(const Point7* points, int m, const FrameConsta
   } else {
     for (int i = 0; i < m; ++i) {
       const Point7& p = Gather(points, i, blk);
+      tally(p);
       blk->footprint_m[i] = c.spacing_rad * std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
     }
   }
+  blk->max_certainty = max_c;
+  blk->max_light_certainty = max_l;
+  blk->max_light = max_q;
   // Projection (vectorised, float): camera_from_ref * p, then CameraModel::Project's model
   // (Distort, NormalisedToPixel). Points behind the camera give cam_z <= 0 and meaningless u, v;
   // the caller drops them.
@@ -93,8 +106,10 @@ HDR3D_CLONES int ProjectBlockImpl(const Point7* points, int m, const FrameConsta
     const float x = cam_x * inv_z, y = cam_y * inv_z;
     float xd, yd, r2, radial;
     BrownDistort(x, y, k1, k2, p1, p2, k3, &xd, &yd, &r2, &radial);
-    blk->u[i] = fx * xd + skew * yd + cx;
-    blk->v[i] = fy * yd + cy;
+    // Bounded (NaN, from a position near the float limit, becomes -1e9), so that the splat's
+    // offsets and weights below are finite and their conversions to int defined.
+    blk->u[i] = std::min(1e9f, std::max(-1e9f, fx * xd + skew * yd + cx));
+    blk->v[i] = std::min(1e9f, std::max(-1e9f, fy * yd + cy));
     blk->cam_z[i] = cam_z;
     // Local scale of the distortion: the mean of its radial and tangential stretch.
     const float stretch = radial + r2 * (k1 + r2 * (2 * k2 + 3 * k3 * r2));
@@ -139,7 +154,7 @@ HDR3D_CLONES int ProjectBlockImpl(const Point7* points, int m, const FrameConsta
     const int no_certainty = 1 - blk->has_certainty[i];
     const int behind = static_cast<int>(!(z > 0));
     const int outside =
-        static_cast<int>(nx <= 0) | static_cast<int>(ny <= 0) | static_cast<int>(!(z < kInf));
+        static_cast<int>(nx <= 0) | static_cast<int>(ny <= 0) | static_cast<int>(!(z < kMaxZ));
     const int kind = no_certainty * kNoCertainty +
                      (1 - no_certainty) * (behind * kBehind + (1 - behind) * outside * kOutside);
     blk->kind[i] = kind;
@@ -212,7 +227,7 @@ HDR3D_CLONES void AccumulateSmallImpl(const SplatView& splats, size_t n, const P
     const float z = CameraZ(c, p.x, p.y, p.z);  // again (cheaper than storing it)
     const float w0 = splats.w[0][j] * kWeightUnit, w1 = splats.w[1][j] * kWeightUnit;
     Vec8 values;
-    Values(p, z, &values);
+    Values(p, z, c, &values);
     const size_t offset = packed & kOffsetMask;
     const float* const thr = threshold + offset;
     float* const acc = sums + 8 * (offset - base);
@@ -236,28 +251,35 @@ void AccumulateSmall(const SplatView& splats, size_t n, const Point7* points,
 
 // The output pixels of one row from its sums: depth = sum(w c Z) / sum(w c), light = sum(w l
 // q) / sum(w l), both divisions in one 4-lane operation.
-void ResolveRow(const float* acc, int width, float* depth, float* certainty, uint8_t* count,
-                float* light, float* light_certainty, uint16_t* coverage, size_t* covered,
-                size_t* contributions) {
+void ResolveRow(const float* acc, int width, const FrameConstants& c, float* depth,
+                float* certainty, uint8_t* count, float* light, float* light_certainty,
+                uint16_t* coverage, size_t* covered, size_t* contributions) {
   typedef float Vec4 __attribute__((vector_size(16)));
+  // The scales' inverses (powers of two: exact; 1 on ordinary data, where nothing changes).
+  const float c_inverse = 1.0f / c.certainty_scale, l_inverse = 1.0f / c.light_certainty_scale,
+              q_inverse = 1.0f / c.light_scale, kMax = std::numeric_limits<float>::max();
   for (int x = 0; x < width; ++x, acc += 8) {
     const float wc = acc[0], wl = acc[2];
     const uint32_t points = static_cast<uint32_t>(acc[3]);
     *contributions += points;
-    const bool has_depth = points > 0 && wc > 0, has_light = has_depth && wl > 0;
+    const bool has_sums = points > 0 && wc > 0, has_light_sums = has_sums && wl > 0;
     const Vec4 numerator = {acc[1], acc[4], acc[5], acc[6]};
-    const Vec4 denominator = {has_depth ? wc : 1.0f, has_light ? wl : 1.0f, has_light ? wl : 1.0f,
-                              has_light ? wl : 1.0f};
+    const Vec4 denominator = {has_sums ? wc : 1.0f, has_light_sums ? wl : 1.0f,
+                              has_light_sums ? wl : 1.0f, has_light_sums ? wl : 1.0f};
     const Vec4 q = numerator / denominator;
+    const bool has_depth = has_sums && q[0] > 0 && q[0] < kInf;
+    const bool has_light = has_depth && has_light_sums && std::abs(q[1]) < kInf &&
+                           std::abs(q[2]) < kInf && std::abs(q[3]) < kInf;
     depth[x] = has_depth ? q[0] : 0.0f;
-    certainty[x] = has_depth ? wc : 0.0f;
+    certainty[x] = has_depth ? std::min(wc * c_inverse, kMax) : 0.0f;
     count[x] = static_cast<uint8_t>(has_depth ? std::min<uint32_t>(points, 255) : 0);
     coverage[x] = static_cast<uint16_t>(has_depth ? std::min<uint32_t>(points, 65535) : 0);
     *covered += has_depth;
-    light[3 * x] = has_light ? q[1] : 0.0f;
-    light[3 * x + 1] = has_light ? q[2] : 0.0f;
-    light[3 * x + 2] = has_light ? q[3] : 0.0f;
-    light_certainty[x] = has_light ? wl : 0.0f;
+    // (Clamped: the mean of values at the float limit may round one step above it.)
+    light[3 * x] = has_light ? std::clamp(q[1] * q_inverse, -kMax, kMax) : 0.0f;
+    light[3 * x + 1] = has_light ? std::clamp(q[2] * q_inverse, -kMax, kMax) : 0.0f;
+    light[3 * x + 2] = has_light ? std::clamp(q[3] * q_inverse, -kMax, kMax) : 0.0f;
+    light_certainty[x] = has_light ? std::min(wl * l_inverse, kMax) : 0.0f;
   }
 }
 

@@ -19,6 +19,12 @@ namespace render_kernels {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
+// Points at Z >= kMaxZ (4.6e18 m, beyond any sensor) count as outside: with the certainty scale
+// below, no product c Z of pass 2 can then overflow.
+constexpr float kMaxZ = 0x1p62f;
+// Light values are scaled into [0, kMaxLight] for the sums when the cloud's largest exceeds it.
+constexpr float kMaxLight = 0x1p64f;
+
 // Eight floats in one AVX register (GCC/Clang vector extension: two SSE registers, or plain
 // scalar code, where there is no AVX).
 typedef float Vec8 __attribute__((vector_size(32)));
@@ -43,7 +49,11 @@ struct FrameConstants {
   float half_scale;  // splat_scale / 2
   float h_min, h_max;
   float width, height;
-  float spacing_rad;                           // used when there is no rig
+  float spacing_rad;  // used when there is no rig
+  // Pass 2's scales, powers of two (so exact), 1 unless the cloud's values could make a sum
+  // overflow (render.cc, ChooseScales): certainty c, light certainty l and light q enter the
+  // sums as c * certainty_scale, l * light_certainty_scale and q * light_scale.
+  float certainty_scale = 1, light_certainty_scale = 1, light_scale = 1;
   const FootprintModel* footprints = nullptr;  // per rig camera; null = no rig
   size_t rig_cameras = 0;
 };
@@ -65,6 +75,8 @@ struct Block {
   uint32_t band[kBlock];  // band of rows of a small splat's first row; kNoBand for other points
   // The block's tallies: points of each Kind, small splats, changes of band between neighbours.
   int kinds[4], small, band_changes;
+  // The block's largest finite certainty, light certainty and |light| (for the scales).
+  float max_certainty, max_light_certainty, max_light;
 };
 
 // The splats of all points, structure of arrays indexed like the cloud.
@@ -130,24 +142,26 @@ void SortByBand(size_t n, int bands, BandsOf bands_of, std::vector<uint32_t>* fi
 }
 
 // The eight sums a point adds to a pixel it joins, per unit of weight: [c, c Z, l, 1 (the
-// count), l q_B, l q_G, l q_R, 0], l = max(light certainty, 0). From one load of the record's
-// eight floats from light_r on, [r, g, b, k, c, l, -, -] (the last two lanes are the camera id,
-// the display colour and padding: never used), as [c, c, r, r, b, g, r, r] * [1, Z, 0, 0, l, l,
-// l, 0] + [0, 0, l, 1, 0, 0, 0, 0] (light is finite, so r * 0 adds nothing): the products of the
-// plain formula, in fewer instructions.
+// count), l q_B, l q_G, l q_R, 0], l = max(light certainty, 0), c, l and q times the frame's
+// scales (all 1 on ordinary data: then the products are those of the plain formula). From one
+// load of the record's eight floats from light_r on, [r, g, b, k, c, l, -, -] (the last two
+// lanes are the camera id, the display colour and padding: never used), as [c, c, r, r, b, g, r,
+// r] * [s_c, s_c Z, 0, 0, l s_q, l s_q, l s_q, 0] + [0, 0, l, 1, 0, 0, 0, 0] (light is finite, so
+// r * 0 adds nothing): the products of the plain formula, in fewer instructions.
 static_assert(offsetof(Point7, light_g) == offsetof(Point7, light_r) + 4 &&
                   offsetof(Point7, light_b) == offsetof(Point7, light_r) + 8 &&
                   offsetof(Point7, certainty) == offsetof(Point7, light_r) + 16 &&
                   offsetof(Point7, light_certainty) == offsetof(Point7, light_r) + 20 &&
                   offsetof(Point7, light_r) + 8 * sizeof(float) <= sizeof(Point7),
               "Values loads eight floats from light_r");
-inline void Values(const Point7& p, float z, Vec8* values) {
+inline void Values(const Point7& p, float z, const FrameConstants& c, Vec8* values) {
   Vec8 v;
   // (From the record's address: the 32 bytes span several members.)
   std::memcpy(&v, reinterpret_cast<const char*>(&p) + offsetof(Point7, light_r), sizeof(v));
-  const float l = p.light_certainty > 0 ? p.light_certainty : 0.0f;
+  const float l = (p.light_certainty > 0 ? p.light_certainty : 0.0f) * c.light_certainty_scale;
+  const float lq = l * c.light_scale, cs = c.certainty_scale;
   const Vec8 picked = __builtin_shufflevector(v, v, 4, 4, 0, 0, 2, 1, 0, 0);
-  const Vec8 scale = {1.0f, z, 0.0f, 0.0f, l, l, l, 0.0f};
+  const Vec8 scale = {cs, cs * z, 0.0f, 0.0f, lq, lq, lq, 0.0f};
   const Vec8 offset = {0.0f, 0.0f, l, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f};
   *values = picked * scale + offset;
 }
@@ -180,10 +194,12 @@ void AccumulateSmall(const SplatView& splats, size_t n, const Point7* points,
                      float* sums);
 
 // The output pixels of one row from its sums: depth = sum(w c Z) / sum(w c), light = sum(w l
-// q) / sum(w l).
-void ResolveRow(const float* acc, int width, float* depth, float* certainty, uint8_t* count,
-                float* light, float* light_certainty, uint16_t* coverage, size_t* covered,
-                size_t* contributions);
+// q) / sum(w l), the frame's scales undone (certainties saturate at FLT_MAX). A pixel whose
+// depth is not a positive finite number (sums that underflowed, on extreme input) stays empty,
+// as does its light when a light value is not finite.
+void ResolveRow(const float* acc, int width, const FrameConstants& c, float* depth,
+                float* certainty, uint8_t* count, float* light, float* light_certainty,
+                uint16_t* coverage, size_t* covered, size_t* contributions);
 
 }  // namespace render_kernels
 }  // namespace hdr3d
