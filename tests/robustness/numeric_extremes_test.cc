@@ -33,7 +33,16 @@ namespace {
 constexpr float kFloatMax = std::numeric_limits<float>::max();
 const std::string kExamples = std::string(HDR3D_SOURCE_DIR) + "/examples";
 
-bool AllFinite(const cv::Mat& m) { return m.empty() || cv::checkRange(m); }
+// (Not cv::checkRange: it counts FLT_MAX, a finite saturated certainty, as out of range.)
+bool AllFinite(const cv::Mat& m) {
+  const cv::Mat flat = m.reshape(1, static_cast<int>(m.total()));
+  for (int i = 0; i < flat.rows; ++i) {
+    for (int c = 0; c < flat.cols; ++c) {
+      if (!std::isfinite(flat.at<float>(i, c))) return false;
+    }
+  }
+  return true;
+}
 
 VirtualCamera SmallCamera() {
   VirtualCamera camera;
@@ -95,7 +104,9 @@ TEST(NumericExtremes, RenderOfCertaintiesAndLightAt3p4e38IsFiniteAndExact) {
     EXPECT_NEAR(q[2] / v.light, 1.0, 1e-6);
     EXPECT_NEAR(q[0] / v.light, 0.25, 1e-6);
     EXPECT_GT(r.radiance.certainty(6, 8), 0.0f);
-    if (v.c > 1) EXPECT_EQ(r.depth.certainty(6, 8), kFloatMax);  // saturated, not infinite
+    if (v.c > 1) {
+      EXPECT_EQ(r.depth.certainty(6, 8), kFloatMax);  // saturated, not infinite
+    }
     for (TonemapOptions::Operator op : kOperators) {
       TonemapOptions options;
       options.op = op;
@@ -123,9 +134,10 @@ TEST(NumericExtremes, RenderScalesOnlyExtremeClouds) {
 // table; they come out black.
 TEST(NumericExtremes, TonemapNeverTurnsNanIntoAnIndex) {
   RadianceImage radiance;
-  radiance.light = cv::Mat3f(2, 3, cv::Vec3f(0.2f, 0.3f, 0.4f));
-  radiance.light(0, 0) = cv::Vec3f(std::nanf(""), std::nanf(""), std::nanf(""));
-  radiance.light(0, 1) = cv::Vec3f(1, std::numeric_limits<float>::infinity(), 1);
+  cv::Mat3f light(2, 3, cv::Vec3f(0.2f, 0.3f, 0.4f));
+  light(0, 0) = cv::Vec3f(std::nanf(""), std::nanf(""), std::nanf(""));
+  light(0, 1) = cv::Vec3f(1, std::numeric_limits<float>::infinity(), 1);
+  radiance.light = light;
   radiance.certainty = cv::Mat1f(2, 3, 1.0f);
   for (TonemapOptions::Operator op : kOperators) {
     TonemapOptions options;
@@ -143,7 +155,7 @@ TEST(NumericExtremes, MantiukOnUniformAndTinyImagesGivesAnImage) {
   mantiuk.op = TonemapOptions::Operator::kMantiuk;
   for (const cv::Size size : {cv::Size(8, 8), cv::Size(1, 1), cv::Size(1, 5), cv::Size(7, 1),
                               cv::Size(2, 2), cv::Size(3, 3)}) {
-    for (const cv::Vec3f value : {cv::Vec3f(0.5f, 0.5f, 0.5f), cv::Vec3f(0.1f, 0.4f, 0.9f)}) {
+    for (const cv::Vec3f& value : {cv::Vec3f(0.5f, 0.5f, 0.5f), cv::Vec3f(0.1f, 0.4f, 0.9f)}) {
       RadianceImage radiance;
       radiance.light = cv::Mat3f(size, value);
       radiance.certainty = cv::Mat1f(size, 1.0f);
@@ -158,8 +170,9 @@ TEST(NumericExtremes, MantiukOnUniformAndTinyImagesGivesAnImage) {
   }
   // A varied image of a few pixels still goes through Mantiuk's operator.
   RadianceImage varied;
-  varied.light = cv::Mat3f(4, 4, cv::Vec3f(0.2f, 0.2f, 0.2f));
-  varied.light(1, 1) = cv::Vec3f(2, 2, 2);
+  cv::Mat3f varied_light(4, 4, cv::Vec3f(0.2f, 0.2f, 0.2f));
+  varied_light(1, 1) = cv::Vec3f(2, 2, 2);
+  varied.light = varied_light;
   varied.certainty = cv::Mat1f(4, 4, 1.0f);
   const cv::Mat out = Tonemap(varied, mantiuk);
   EXPECT_GT(out.at<cv::Vec3b>(1, 1)[1], out.at<cv::Vec3b>(0, 0)[1]);
@@ -289,7 +302,7 @@ TEST_F(NumericExtremesTools, RenderOfTenPointsAt3p4e38Succeeds) {
     const std::string ply = Path(std::string(name) + ".ply");
     WritePly(ply, cloud);
     const test::ToolResult r =
-        Run("hdr3d-render " + ply + " --camera " + Path("camera.yaml") + " --png " +
+        Run("hdr3d-render --cloud " + ply + " --camera " + Path("camera.yaml") + " --png " +
             Path("out.png") + " --radiance " + Path("out.exr") + " --depth " + Path("depth.exr"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const RadianceImage radiance = ReadRadianceExr(Path("out.exr"));

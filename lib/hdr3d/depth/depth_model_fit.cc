@@ -82,9 +82,10 @@ DepthModelFit FitDepthModel(const std::vector<cv::Mat1w>& raw, const std::vector
   const auto all = [](double, double) { return true; };
   Line line = fit_line(all);
   if (n < 100) throw InputError("depth pairs", "fewer than 100 valid pairs");
-  // Robust refit: pairs more than 10 robust standard deviations (1.4826 x the median absolute
-  // residual) off the first fit are outliers (a wrong truth pixel) and are left out of a second
-  // fit. Noise never reaches 10 sigma, so on clean pairs the first fit stands unchanged.
+  // Robust refit: a pair is an outlier (a wrong truth pixel) when it lies more than 10 robust
+  // standard deviations (1.4826 x the median absolute residual) off the first fit and its code
+  // is more than 10% of the depth off (a gross error no sensor makes at a right pixel); outliers
+  // are left out of a second fit. Clean pairs have none, so their fit stands unchanged.
   std::vector<double> abs_residuals;
   ForEachPair(raw, truth, invalid_code, all, [&](double code, double z) {
     abs_residuals.push_back(std::abs(residual(line, code, z)));
@@ -93,10 +94,11 @@ DepthModelFit FitDepthModel(const std::vector<cv::Mat1w>& raw, const std::vector
   std::nth_element(abs_residuals.begin(), mid, abs_residuals.end());
   const double limit = 10 * 1.4826 * *mid;
   const Line first = line;
-  // (Never tighter than one code: exact synthetic codes have residuals of rounding only.)
   const auto far_off = [&](double code, double z) {
-    const double one_code = disparity ? 1.0 : 1.0 / (std::abs(first.a) * z * z);
-    return !(std::abs(residual(first, code, z)) <= std::max(limit, one_code));
+    // The residual of a 10% depth error at z: |dcode/dz| 0.1 z in codes (disparity), or
+    // 0.1 z / z^2 in metres at 1 m (metric).
+    const double gross = disparity ? 0.1 * std::abs(first.a) / z : 0.1 / z;
+    return !(std::abs(residual(first, code, z)) <= std::max(limit, gross));
   };
   long long outliers = 0;
   if (std::isfinite(limit)) {  // (a degenerate first fit is refused below)

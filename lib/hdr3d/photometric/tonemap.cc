@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/photo.hpp>
 #include <utility>
@@ -144,6 +145,10 @@ cv::Mat TonemapOpenCv(const cv::Mat& light, const TonemapOptions& options) {
   } else {
     cv::merge(std::vector<cv::Mat>{light, light, light}, bgr);
   }
+  // (Light from a reader is finite; NaN becomes 0 and infinities the float limit here, so that
+  // OpenCV's operators see numbers.)
+  cv::patchNaNs(bgr, 0);
+  cv::min(bgr, std::numeric_limits<float>::max(), bgr);
   double min_positive = 0;
   for (int y = 0; y < bgr.rows; ++y) {
     const float* q = bgr.ptr<float>(y);
