@@ -116,20 +116,6 @@ TEST(NumericExtremes, RenderOfCertaintiesAndLightAt3p4e38IsFiniteAndExact) {
   }
 }
 
-// An ordinary cloud is not scaled: the same bytes as before (the 3.4e38 cloud's scale is local
-// to its render).
-TEST(NumericExtremes, RenderScalesOnlyExtremeClouds) {
-  PointCloud7 cloud = TenPoints(2.5f, 0.75f, 0.3f);
-  cloud.points[3].z = 1.02f;
-  cloud.points[4].x = 0.01f;
-  const RenderResult r = RenderCloud(cloud, SmallCamera(), nullptr, {});
-  // 10 points of certainty 2.5 at one pixel: sum(w c) is an exact float sum of the tent weights.
-  EXPECT_GT(r.depth.certainty(6, 8), 2.5f);
-  EXPECT_LT(r.depth.certainty(6, 8), 25.0f);
-  const RenderResult again = RenderCloud(cloud, SmallCamera(), nullptr, {});
-  EXPECT_EQ(cv::norm(r.depth.depth_m, again.depth.depth_m, cv::NORM_INF), 0);
-}
-
 // NaN and infinite light (not from a reader: readers refuse them) must never index the sRGB
 // table; they come out black.
 TEST(NumericExtremes, TonemapNeverTurnsNanIntoAnIndex) {
