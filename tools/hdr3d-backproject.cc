@@ -194,7 +194,13 @@ int main(int argc, char** argv) {
       const RigCamera& c = rig.cameras[rig.Find(s.camera)];
       if (s.kind == "frame") {
         const cv::Mat image = ReadColourImage(s.image);
-        radiance[i] = MergeRadiance({image}, {s.k}, response);
+        try {
+          radiance[i] = MergeRadiance({image}, {s.k}, response);
+        } catch (const InputError& e) {
+          // An exposure out of the merge's range: the frame's.
+          if (e.source() != "exposures") throw;
+          throw InputError(s.file, "colour.exposure_k", e.reason());
+        }
       } else {
         radiance[i] = ReadRadianceExr(s.file);
       }

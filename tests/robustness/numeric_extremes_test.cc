@@ -330,6 +330,47 @@ TEST_F(NumericExtremesTools, MergeImageNamesExposuresBeyondTheFloatRange) {
   }
 }
 
+// A frame whose colour.exposure_k is 1e300 (a valid frame file): the tools that turn it into light
+// name the frame, where the writer used to refuse the infinite output.
+TEST_F(NumericExtremesTools, FrameExposuresBeyondTheFloatRangeNameTheFrame) {
+  Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  for (RigCamera& c : rig.cameras) {
+    for (CameraModel* m : {&c.colour, &c.depth}) {
+      Intrinsics k = m->intrinsics();
+      const double s = 64.0 / k.width;
+      k.fx *= s, k.fy *= s, k.cx = (k.cx + 0.5) * s - 0.5, k.cy = (k.cy + 0.5) * s - 0.5;
+      k.skew *= s, k.width = 64, k.height = 48;
+      *m = CameraModel(k, m->distortion());
+    }
+  }
+  WriteRigYaml(Path("rig.yaml"), rig);
+  const test::ToolResult synth =
+      Run("hdr3d-synth --scene " + kExamples + "/scenes/bulb-room.yaml --rig " + Path("rig.yaml") +
+          " --exposures 1 --frames 1 --supersampling 1 -o " + Path("cap"));
+  ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  const std::string frame = Path("cap/kinect0/000000.yaml");
+  std::string text = test::ReadText(frame);
+  const size_t at = text.find("exposure_k: ");
+  ASSERT_NE(at, std::string::npos);
+  text = text.substr(0, at) + "exposure_k: 1e300" + text.substr(text.find('\n', at));
+  test::WriteText(frame, text);
+  const std::string response = Path("cap/gt/response.yaml");
+  for (const std::string& args :
+       {"hdr3d-backproject --rig " + Path("rig.yaml") + " --camera kinect0 --depth " +
+            Path("cap/gt/kinect0.depth.exr") + " --frame " + frame + " --response " + response +
+            " -o " + Path("out.ply"),
+        "hdr3d-merge-image --frames " + frame + " --response " + response + " -o " +
+            Path("out.exr")}) {
+    SCOPED_TRACE(args);
+    const test::ToolResult r = Run(args);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(test::Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(frame), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("exposure_k"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("outside [1e-12, 1e12]"), std::string::npos) << r.err;
+  }
+}
+
 // A Wyckoff set of a linear 8-bit sensor: a gradient of light over 4 exposures.
 void WriteWyckoffSet(const test::ScratchDir& dir) {
   for (int i = 0; i < 4; ++i) {

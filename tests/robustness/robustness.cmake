@@ -23,4 +23,4 @@ add_dependencies(tool_robustness_test hdr3d-convert-depth hdr3d-info hdr3d-conve
 hdr3d_add_test(numeric_extremes_test SOURCES robustness/numeric_extremes_test.cc
                LIBS opencv_imgcodecs)
 add_dependencies(numeric_extremes_test hdr3d-render hdr3d-merge-cloud hdr3d-merge-image
-                 hdr3d-estimate-response hdr3d-tonemap)
+                 hdr3d-estimate-response hdr3d-tonemap hdr3d-synth hdr3d-backproject)
