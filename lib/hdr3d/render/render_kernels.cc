@@ -217,6 +217,7 @@ namespace {
 // where it lies within the depth tolerance of the front (`threshold`), eight sums per pixel
 // (Values) in the band's buffer `sums`, whose first pixel is the image buffer's pixel `base`:
 // one 8-float operation per pixel with AVX2, two with SSE2.
+template <bool kScaled>
 HDR3D_CLONES void AccumulateSmallImpl(const SplatView& splats, size_t n, const Point7* points,
                                       const FrameConstants& c, const float* threshold,
                                       size_t stride, size_t base, float* sums) {
@@ -227,7 +228,7 @@ HDR3D_CLONES void AccumulateSmallImpl(const SplatView& splats, size_t n, const P
     const float z = CameraZ(c, p.x, p.y, p.z);  // again (cheaper than storing it)
     const float w0 = splats.w[0][j] * kWeightUnit, w1 = splats.w[1][j] * kWeightUnit;
     Vec8 values;
-    Values(p, z, c, &values);
+    Values<kScaled>(p, z, c, &values);
     const size_t offset = packed & kOffsetMask;
     const float* const thr = threshold + offset;
     float* const acc = sums + 8 * (offset - base);
@@ -246,16 +247,25 @@ HDR3D_CLONES void AccumulateSmallImpl(const SplatView& splats, size_t n, const P
 void AccumulateSmall(const SplatView& splats, size_t n, const Point7* points,
                      const FrameConstants& c, const float* threshold, size_t stride, size_t base,
                      float* sums) {
-  AccumulateSmallImpl(splats, n, points, c, threshold, stride, base, sums);
+  if (Unscaled(c)) {
+    AccumulateSmallImpl<false>(splats, n, points, c, threshold, stride, base, sums);
+  } else {
+    AccumulateSmallImpl<true>(splats, n, points, c, threshold, stride, base, sums);
+  }
 }
 
 // The output pixels of one row from its sums: depth = sum(w c Z) / sum(w c), light = sum(w l
 // q) / sum(w l), both divisions in one 4-lane operation.
-void ResolveRow(const float* acc, int width, const FrameConstants& c, float* depth,
-                float* certainty, uint8_t* count, float* light, float* light_certainty,
-                uint16_t* coverage, size_t* covered, size_t* contributions) {
+namespace {
+
+// ResolveRow's loop; kScaled: undo the frame's scales and guard against non-finite means (only
+// for clouds that needed scales: ordinary ones take the plain loop, as fast as before).
+template <bool kScaled>
+void ResolveRowImpl(const float* acc, int width, const FrameConstants& c, float* depth,
+                    float* certainty, uint8_t* count, float* light, float* light_certainty,
+                    uint16_t* coverage, size_t* covered, size_t* contributions) {
   typedef float Vec4 __attribute__((vector_size(16)));
-  // The scales' inverses (powers of two: exact; 1 on ordinary data, where nothing changes).
+  // The scales' inverses (powers of two: exact).
   const float c_inverse = 1.0f / c.certainty_scale, l_inverse = 1.0f / c.light_certainty_scale,
               q_inverse = 1.0f / c.light_scale, kMax = std::numeric_limits<float>::max();
   for (int x = 0; x < width; ++x, acc += 8) {
@@ -267,6 +277,18 @@ void ResolveRow(const float* acc, int width, const FrameConstants& c, float* dep
     const Vec4 denominator = {has_sums ? wc : 1.0f, has_light_sums ? wl : 1.0f,
                               has_light_sums ? wl : 1.0f, has_light_sums ? wl : 1.0f};
     const Vec4 q = numerator / denominator;
+    if (!kScaled) {
+      depth[x] = has_sums ? q[0] : 0.0f;
+      certainty[x] = has_sums ? wc : 0.0f;
+      count[x] = static_cast<uint8_t>(has_sums ? std::min<uint32_t>(points, 255) : 0);
+      coverage[x] = static_cast<uint16_t>(has_sums ? std::min<uint32_t>(points, 65535) : 0);
+      *covered += has_sums;
+      light[3 * x] = has_light_sums ? q[1] : 0.0f;
+      light[3 * x + 1] = has_light_sums ? q[2] : 0.0f;
+      light[3 * x + 2] = has_light_sums ? q[3] : 0.0f;
+      light_certainty[x] = has_light_sums ? wl : 0.0f;
+      continue;
+    }
     const bool has_depth = has_sums && q[0] > 0 && q[0] < kInf;
     const bool has_light = has_depth && has_light_sums && std::abs(q[1]) < kInf &&
                            std::abs(q[2]) < kInf && std::abs(q[3]) < kInf;
@@ -280,6 +302,20 @@ void ResolveRow(const float* acc, int width, const FrameConstants& c, float* dep
     light[3 * x + 1] = has_light ? std::clamp(q[2] * q_inverse, -kMax, kMax) : 0.0f;
     light[3 * x + 2] = has_light ? std::clamp(q[3] * q_inverse, -kMax, kMax) : 0.0f;
     light_certainty[x] = has_light ? std::min(wl * l_inverse, kMax) : 0.0f;
+  }
+}
+
+}  // namespace
+
+void ResolveRow(const float* acc, int width, const FrameConstants& c, float* depth,
+                float* certainty, uint8_t* count, float* light, float* light_certainty,
+                uint16_t* coverage, size_t* covered, size_t* contributions) {
+  if (Unscaled(c)) {
+    ResolveRowImpl<false>(acc, width, c, depth, certainty, count, light, light_certainty, coverage,
+                          covered, contributions);
+  } else {
+    ResolveRowImpl<true>(acc, width, c, depth, certainty, count, light, light_certainty, coverage,
+                         covered, contributions);
   }
 }
 

@@ -154,16 +154,28 @@ static_assert(offsetof(Point7, light_g) == offsetof(Point7, light_r) + 4 &&
                   offsetof(Point7, light_certainty) == offsetof(Point7, light_r) + 20 &&
                   offsetof(Point7, light_r) + 8 * sizeof(float) <= sizeof(Point7),
               "Values loads eight floats from light_r");
+// kScaled = false: the frame's scales are all 1 (every ordinary cloud) and are not applied.
+template <bool kScaled = true>
 inline void Values(const Point7& p, float z, const FrameConstants& c, Vec8* values) {
   Vec8 v;
   // (From the record's address: the 32 bytes span several members.)
   std::memcpy(&v, reinterpret_cast<const char*>(&p) + offsetof(Point7, light_r), sizeof(v));
-  const float l = (p.light_certainty > 0 ? p.light_certainty : 0.0f) * c.light_certainty_scale;
-  const float lq = l * c.light_scale, cs = c.certainty_scale;
+  float l = p.light_certainty > 0 ? p.light_certainty : 0.0f, lq = l, cs = 1.0f, csz = z;
+  if (kScaled) {
+    l *= c.light_certainty_scale;
+    lq = l * c.light_scale;
+    cs = c.certainty_scale;
+    csz = cs * z;
+  }
   const Vec8 picked = __builtin_shufflevector(v, v, 4, 4, 0, 0, 2, 1, 0, 0);
-  const Vec8 scale = {cs, cs * z, 0.0f, 0.0f, lq, lq, lq, 0.0f};
+  const Vec8 scale = {cs, csz, 0.0f, 0.0f, lq, lq, lq, 0.0f};
   const Vec8 offset = {0.0f, 0.0f, l, 1.0f, 0.0f, 0.0f, 0.0f, 0.0f};
   *values = picked * scale + offset;
+}
+
+// Whether the frame's scales are all 1.
+inline bool Unscaled(const FrameConstants& c) {
+  return c.certainty_scale == 1 && c.light_certainty_scale == 1 && c.light_scale == 1;
 }
 
 // Adds `values` with weight w to the sums at `acc` when it joins (the count lane gets 1).
