@@ -278,15 +278,17 @@ void ResolveRowImpl(const float* acc, int width, const FrameConstants& c, float*
                               has_light_sums ? wl : 1.0f, has_light_sums ? wl : 1.0f};
     const Vec4 q = numerator / denominator;
     if (!kScaled) {
-      depth[x] = has_sums ? q[0] : 0.0f;
-      certainty[x] = has_sums ? wc : 0.0f;
-      count[x] = static_cast<uint8_t>(has_sums ? std::min<uint32_t>(points, 255) : 0);
-      coverage[x] = static_cast<uint16_t>(has_sums ? std::min<uint32_t>(points, 65535) : 0);
-      *covered += has_sums;
-      light[3 * x] = has_light_sums ? q[1] : 0.0f;
-      light[3 * x + 1] = has_light_sums ? q[2] : 0.0f;
-      light[3 * x + 2] = has_light_sums ? q[3] : 0.0f;
-      light_certainty[x] = has_light_sums ? wl : 0.0f;
+      // (Unscaled sums cannot overflow, but sum(w c Z) of points at Z ~ 1e-38 can underflow.)
+      const bool has_depth = has_sums && q[0] > 0, has_light = has_depth && wl > 0;
+      depth[x] = has_depth ? q[0] : 0.0f;
+      certainty[x] = has_depth ? wc : 0.0f;
+      count[x] = static_cast<uint8_t>(has_depth ? std::min<uint32_t>(points, 255) : 0);
+      coverage[x] = static_cast<uint16_t>(has_depth ? std::min<uint32_t>(points, 65535) : 0);
+      *covered += has_depth;
+      light[3 * x] = has_light ? q[1] : 0.0f;
+      light[3 * x + 1] = has_light ? q[2] : 0.0f;
+      light[3 * x + 2] = has_light ? q[3] : 0.0f;
+      light_certainty[x] = has_light ? wl : 0.0f;
       continue;
     }
     const bool has_depth = has_sums && q[0] > 0 && q[0] < kInf;
