@@ -67,6 +67,10 @@ int main(int argc, char** argv) {
                            (kind.empty() ? std::string("one-channel image") : kind + " EXR") +
                            ": " + allowed + ")");
     };
+    std::string ext = std::filesystem::path(in).extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    // A .exr that is neither kind: the depth reader says what is wrong with it.
+    if (kind.empty() && ext == ".exr") ParseDepthExr(bytes, in);
     if (kind == "depth") {
       const DepthMap depth = ParseDepthExr(bytes, in);
       if (channel.empty() || channel == "Z") {

@@ -637,6 +637,20 @@ TEST(BadInputs, Tonemap) {
   Check("hdr3d-tonemap", cases);
 }
 
+TEST(BadInputs, Colourmap) {
+  std::vector<Case> cases;
+  AddBad(&cases, kBadExrs, "{BAD} -o {O}/c.png");
+  AddBad(&cases, kBadImages, "{BAD} -o {O}/c.png");
+  cases.push_back(
+      {"{G}/depth.exr --channel luminance -o {O}/c.png", 2, "--channel", "not a channel"});
+  cases.push_back({"{G}/depth.exr --range 5,1 -o {O}/c.png", 2, "--range", "LO < HI"});
+  cases.push_back({"{G}/depth.exr --range 1 -o {O}/c.png", 2, "--range", "LO,HI"});
+  cases.push_back({"{G}/depth.exr -o {O}/c.unknown", 2, "{O}/c.unknown", ""});
+  cases.push_back({"{G}/depth.exr -o {G}/depth.exr", 2, "{G}/depth.exr", "overwrite an input"});
+  AddOutputFailures(&cases, "{G}/depth.exr -o {OUT}", "c.png");
+  Check("hdr3d-colourmap", cases);
+}
+
 TEST(BadInputs, Backproject) {
   std::vector<Case> cases;
   const std::string base = "--rig {G}/rig.yaml --camera kinect0 ";
