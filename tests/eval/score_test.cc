@@ -582,7 +582,11 @@ TEST(ScoreTool, BadInputsExitTwoWithOneLine) {
     EXPECT_EQ(Lines(r.err), 1) << k.args << "\n" << r.err;
     EXPECT_NE(r.err.find(k.fragment), std::string::npos) << k.args << "\n" << r.err;
     EXPECT_EQ(r.out, "") << k.args;
-    EXPECT_FALSE(std::filesystem::exists(dir / "r.json")) << k.args;
+    // The report of a failed run records the error (docs/tools.md), and nothing else is written.
+    const std::string report = test::ReadText(dir / "r.json");
+    EXPECT_NE(report.find("\"exit_code\": 2"), std::string::npos) << k.args << "\n" << report;
+    EXPECT_EQ(report.find("\"results\""), std::string::npos) << k.args << "\n" << report;
+    std::filesystem::remove(dir / "r.json");
   }
 }
 

@@ -223,6 +223,21 @@ TEST(Info, SummarisesValidFilesAndFlagsInvalidOnes) {
   EXPECT_EQ(Lines(bad.out), 1);
   EXPECT_EQ(Lines(bad.err), 1);
   EXPECT_NE(bad.err.find(dir / "broken.ply"), std::string::npos) << bad.err;
+  // The report records the command line and its schema, and a failed run's report says why.
+  Result reported = RunTool(dir, "hdr3d-info " + dir / "c.ply" + " " + dir / "broken.ply" +
+                                     " --report " + dir / "r.json");
+  EXPECT_EQ(reported.exit_code, 2);
+  const std::string report = test::ReadText(dir / "r.json");
+  EXPECT_NE(report.find("\"schema_version\": 2"), std::string::npos) << report;
+  EXPECT_NE(report.find("\"command_line\": ["), std::string::npos) << report;
+  EXPECT_NE(report.find("\"--report\""), std::string::npos) << report;
+  Result failed = RunTool(dir, "hdr3d-convert-cloud " + dir / "broken.ply" + " -o " +
+                                   dir / "out.ply --report " + dir / "f.json");
+  EXPECT_EQ(failed.exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.ply"));
+  const std::string failure = test::ReadText(dir / "f.json");
+  EXPECT_NE(failure.find("\"exit_code\": 2"), std::string::npos) << failure;
+  EXPECT_NE(failure.find("broken.ply"), std::string::npos) << failure;
   // A bad file first: its name must not reach stdout, glued to the next file's line.
   Result bad_first = RunTool(dir, "hdr3d-info " + dir / "broken.ply" + " " + dir / "c.ply");
   EXPECT_EQ(bad_first.exit_code, 2);

@@ -62,13 +62,27 @@ void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> o
   for (const std::string& folder : output_folders) CheckOutputFolder(folder);
   for (const std::string& output : all_outputs) CheckOutputPath(output);
   outputs_.insert(outputs_.end(), output_folders.begin(), output_folders.end());
+  io_declared_ = true;
 }
 
 void Tool::WriteReport() {
   if (report_path_.empty()) return;
   report_["inputs"] = inputs_;
   report_["outputs"] = outputs_;
-  WriteFileAtomically(report_path_, report_.dump(2) + "\n");
+  // Names and arguments need not be UTF-8: invalid bytes become U+FFFD rather than an exception.
+  WriteFileAtomically(report_path_,
+                      report_.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+}
+
+void Tool::WriteFailureReport(int exit_code, const std::string& message) {
+  // Only once the report path was checked against the inputs (DeclareIO): a report must never
+  // replace an input, even on the way out.
+  if (report_path_.empty() || !io_declared_) return;
+  report_["error"] = {{"exit_code", exit_code}, {"message", message}};
+  try {
+    WriteReport();
+  } catch (...) {
+  }
 }
 
 void Tool::WriteReportBeforeFailing() {
@@ -110,6 +124,8 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     if (!stage_file_.empty()) at += " on " + QuoteName(stage_file_);
     return at;
   };
+  std::string message;  // of a failure
+  int code = 1;
   try {
     cv::redirectError(SilentOpenCvError);
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
@@ -119,6 +135,8 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     cv::setNumThreads(threads_ == 0 ? -1 : std::min(threads_, cores));
     report_["tool"] = name_;
     report_["version"] = kVersion;
+    report_["schema_version"] = kReportSchemaVersion;
+    report_["command_line"] = std::vector<std::string>(argv, argv + argc);
     std::optional<OutputTransaction> outputs;
     if (defer_outputs_) outputs.emplace();
     work();
@@ -135,27 +153,47 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
                                  std::strerror(errno != 0 ? errno : EIO));
     }
     if (outputs) outputs->Commit();
+    if (verbose_ && !quiet_) {
+      // What was written and where the time went, stage by stage (the report's timings_s).
+      std::string stages;
+      for (const auto& [stage, seconds] : report_["timings_s"].items()) {
+        if (stage == "total") continue;
+        char buf[64];
+        std::snprintf(buf, sizeof(buf), "%s%s %.3f s", stages.empty() ? "" : ", ", stage.c_str(),
+                      seconds.get<double>());
+        stages += buf;
+      }
+      std::vector<std::string> written = outputs_;
+      if (!report_path_.empty()) written.push_back(report_path_);
+      std::string names;
+      for (const std::string& o : written) names += (names.empty() ? "" : ", ") + QuoteName(o);
+      if (!names.empty()) Info("wrote " + names);
+      if (!stages.empty()) Info("stages: " + stages);
+    }
     Info("done in " + std::to_string(elapsed) + " s");
     return 0;
   } catch (const Error& e) {
-    std::cerr << name_ << ": error: " << e.what() << "\n";
-    return e.kind() == Error::Kind::kInput ? 2 : 1;
+    message = e.what();
+    code = e.kind() == Error::Kind::kInput ? 2 : 1;
   } catch (const std::bad_alloc&) {
-    std::cerr << name_ << ": error: out of memory" << where() << "\n";
-    return 1;
+    message = "out of memory" + where();
+    code = 1;
   } catch (const cv::Exception& e) {
     if (e.code == cv::Error::StsNoMem) {
-      std::cerr << name_ << ": error: out of memory" << where()
-                << " (OpenCV: " << EscapeControls(e.err) << ")\n";
+      message = "out of memory" + where() + " (OpenCV: " + EscapeControls(e.err) + ")";
     } else {
-      std::cerr << name_ << ": error: OpenCV failed" << where() << ": " << EscapeControls(e.err)
-                << " (in " << EscapeControls(e.func) << ")\n";
+      message = "OpenCV failed" + where() + ": " + EscapeControls(e.err) + " (in " +
+                EscapeControls(e.func) + ")";
     }
-    return 1;
+    code = 1;
   } catch (const std::exception& e) {
-    std::cerr << name_ << ": error: " << EscapeControls(e.what()) << where() << "\n";
-    return 1;
+    message = EscapeControls(e.what()) + where();
+    code = 1;
   }
+  // Every output was rolled back; the report, when asked for, says what failed.
+  std::cerr << name_ << ": error: " << message << "\n";
+  WriteFailureReport(code, message);
+  return code;
 }
 
 Progress::Progress(const Tool& tool, std::string label, size_t total)

@@ -14,6 +14,9 @@
 
 namespace hdr3d::tool {
 
+// The --report document's layout version: 2 added schema_version, command_line and error.
+inline constexpr int kReportSchemaVersion = 2;
+
 class Tool {
  public:
   Tool(std::string name, std::string description);
@@ -24,8 +27,10 @@ class Tool {
   bool verbose() const { return verbose_; }
   int threads() const { return threads_; }
 
-  // The --report document: {"tool", "version", "inputs", "parameters", "results", "timings_s"}.
-  // Tools fill "inputs", "parameters" and "results"; Run() adds the rest.
+  // The --report document (schema kReportSchemaVersion, docs/tools.md): {"tool", "version",
+  // "schema_version", "command_line", "inputs", "outputs", "parameters", "results", "timings_s"},
+  // and "error" {"exit_code", "message"} when the run failed. Tools fill "parameters" and
+  // "results"; Run() adds the rest.
   nlohmann::json& report() { return report_; }
   const std::string& report_path() const { return report_path_; }
 
@@ -72,6 +77,8 @@ class Tool {
 
  private:
   void WriteReport();  // with inputs and outputs, when --report was given
+  // After a failure, once DeclareIO has checked the report path: the report with "error".
+  void WriteFailureReport(int exit_code, const std::string& message);
 
   std::string name_;
   cli::App app_;
@@ -79,6 +86,7 @@ class Tool {
   bool quiet_ = false;
   bool verbose_ = false;
   bool defer_outputs_ = true;
+  bool io_declared_ = false;
   std::string report_path_;
   std::string stage_, stage_file_;
   nlohmann::json report_;
