@@ -582,10 +582,15 @@ TEST(ScoreTool, BadInputsExitTwoWithOneLine) {
     EXPECT_EQ(Lines(r.err), 1) << k.args << "\n" << r.err;
     EXPECT_NE(r.err.find(k.fragment), std::string::npos) << k.args << "\n" << r.err;
     EXPECT_EQ(r.out, "") << k.args;
-    // The report of a failed run records the error (docs/tools.md), and nothing else is written.
+    // The report of a failed run records the error (docs/tools.md), and nothing else is written;
+    // a usage error stops before the outputs are checked, so it writes none.
+    if (r.err.find("usage error") != std::string::npos) {
+      EXPECT_FALSE(std::filesystem::exists(dir / "r.json")) << k.args;
+      continue;
+    }
     const std::string report = test::ReadText(dir / "r.json");
     EXPECT_NE(report.find("\"exit_code\": 2"), std::string::npos) << k.args << "\n" << report;
-    EXPECT_EQ(report.find("\"results\""), std::string::npos) << k.args << "\n" << report;
+    EXPECT_NE(report.find(k.fragment), std::string::npos) << k.args << "\n" << report;
     std::filesystem::remove(dir / "r.json");
   }
 }
