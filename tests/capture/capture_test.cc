@@ -461,13 +461,15 @@ TEST(CaptureRecordingWriter, ASlowDiskDropsVisiblyAndTheIndexStaysConsistent) {
   o.out = dir / "rec";
   o.queue_capacity = 2;
   o.threads = 1;
-  o.simulated_write_delay_ms = 20;
+  // 200 ms per set: even when a loaded machine stretches the producer's 2 ms sleeps tenfold, the
+  // disk takes at most a few of the 30 sets while they arrive (20 ms made the test flaky).
+  o.simulated_write_delay_ms = 200;
   o.index_interval_s = 0;
   RecordingWriter w(o, OneCamera());
   int refused = 0;
   for (int i = 0; i < 30; ++i) {
     refused += !w.Submit(MakeSet(i, 16, i));
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));  // 500 sets/s into a 50/s disk
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));  // 500 sets/s into a 5/s disk
     if (i == 15) ExpectConsistent(o.out, ReadRecordingIndex(w.index_path()), false);  // mid-way
   }
   const RecordingIndex index = w.Finish("frames", false);
