@@ -19,7 +19,8 @@ set(HDR3D_FUZZ_LIB_SOURCES
     core/error.cc camera/camera_model.cc camera/rig.cc photometric/response.cc
     photometric/radiance_image.cc photometric/response_estimation.cc photometric/response_fit.cc
     photometric/full_well.cc photometric/noise_fit.cc photometric/response_table.cc
-    photometric/response_diagnostics.cc photometric/white_balance.cc io/yaml_detail.cc
+    photometric/response_diagnostics.cc photometric/white_balance.cc photometric/plot_axes.cc
+    io/yaml_detail.cc
     depth/depth_model.cc
     depth/depth_map.cc cloud/point_cloud7.cc synth/colour_curve.cc synth/scene.cc
     capture/recording_index.cc
