@@ -10,8 +10,21 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace hdr3d::test {
+
+// Files under `dir` (recursively) whose names hold ".tmp": the temporaries AtomicOutput writes
+// (.hdr3d.tmp<pid>_<n><ext>, and .<stem>.tmp... of earlier versions).
+inline std::vector<std::string> Temporaries(const std::filesystem::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (e.path().filename().string().find(".tmp") != std::string::npos) {
+      out.push_back(e.path().string());
+    }
+  }
+  return out;
+}
 
 // ../shared/data/dev beside the repository, or "" when this clone has no such folder.
 inline std::string DevDataDir() {

@@ -38,16 +38,7 @@ const bool kSignalsRestored = [] {
   return true;
 }();
 
-// Temporaries are named .<stem>.tmp<pid>_<n><ext> (atomic_file.cc).
-std::vector<std::string> Temporaries(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.path().filename().string().find(".tmp") != std::string::npos) {
-      out.push_back(e.path().string());
-    }
-  }
-  return out;
-}
+using test::Temporaries;
 
 // Starts HDR3D_TOOLS_DIR/<args[0]> with stdout and stderr to /dev/null; returns its pid.
 pid_t Spawn(const std::vector<std::string>& args) {

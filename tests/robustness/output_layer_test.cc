@@ -101,16 +101,7 @@ struct stat Lstat(const std::string& p) {
   return st;
 }
 
-// Names in `dir` (recursively) that are temporaries (".hdr3d.tmp..." now, ".<stem>.tmp..." before).
-std::vector<std::string> Temporaries(const fs::path& dir) {
-  std::vector<std::string> out;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.path().filename().string().find(".tmp") != std::string::npos) {
-      out.push_back(e.path().string());
-    }
-  }
-  return out;
-}
+using test::Temporaries;
 
 // Every regular file under `root` with its inode and bytes (a replaced file has a new inode).
 std::map<std::string, std::string> Snapshot(const fs::path& root) {
