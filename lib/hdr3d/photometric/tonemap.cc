@@ -176,10 +176,11 @@ cv::Mat TonemapOpenCv(const cv::Mat& light, const TonemapOptions& options) {
   try {
     op->process(bgr, mapped);
   } catch (const cv::Exception&) {
-    // Mantiuk's solver asserts when the image has no contrast at all (a uniform luminance, a
-    // single pixel): there its contrast mapping is the identity, which leaves OpenCV's plain
-    // min-max normalisation and gamma (cv::Tonemap). The other operators do not throw.
-    if (options.op != TonemapOptions::Operator::kMantiuk) throw;
+    // The operators assert on images without contrast: Mantiuk's solver on a uniform luminance
+    // or a single pixel, Drago on a normalised luminance with no positive maximum (found by the
+    // numeric fuzz target: fuzz/regressions/numeric/drago-no-positive-maximum). There their
+    // mapping is the identity, which leaves OpenCV's plain min-max normalisation and gamma
+    // (cv::Tonemap), which does not assert.
     cv::createTonemap(gamma)->process(bgr, mapped);
   }
   // The operators first normalise by the image's minimum and maximum and later divide each
