@@ -20,7 +20,14 @@ option(HDR3D_BUILD_FUZZERS "Build the libFuzzer targets (clang only; fuzz/, docs
 add_link_options(LINKER:--as-needed)
 
 if(HDR3D_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # UBSan's arithmetic checks (and float-cast-overflow, which GCC's -fsanitize=undefined leaves
+  # out: a NaN or an out-of-range float turned into an index). Its four pointer checks are left
+  # to ASan, which already stops a null or out-of-bounds access; they instrumented every access
+  # and made each file 2-3 times slower to compile (docs/robustness.md). The clang fuzz tree
+  # keeps the full -fsanitize=undefined.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow
+                      -fno-sanitize=alignment,null,object-size,pointer-overflow
+                      -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

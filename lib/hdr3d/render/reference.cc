@@ -48,10 +48,15 @@ RenderResult RenderCloud(const PointCloud7& cloud, const VirtualCamera& view, co
             0,
             0,
             0};
-    s.x0 = std::max(0, static_cast<int>(std::ceil(s.u - s.hx)));
-    s.x1 = std::min(w - 1, static_cast<int>(std::floor(s.u + s.hx)));
-    s.y0 = std::max(0, static_cast<int>(std::ceil(s.v - s.hy)));
-    s.y1 = std::min(h - 1, static_cast<int>(std::floor(s.v + s.hy)));
+    // Clamped in floating point first: a point far outside the view projects beyond int's range.
+    const auto index = [](double v, int size) {
+      return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(size)));
+    };
+    if (!std::isfinite(s.u) || !std::isfinite(s.v)) continue;
+    s.x0 = std::max(0, index(std::ceil(s.u - s.hx), w));
+    s.x1 = std::min(w - 1, index(std::floor(s.u + s.hx), w));
+    s.y0 = std::max(0, index(std::ceil(s.v - s.hy), h));
+    s.y1 = std::min(h - 1, index(std::floor(s.v + s.hy), h));
     if (s.x0 <= s.x1 && s.y0 <= s.y1) splats.push_back(s);
   }
   cv::Mat1f front(h, w, std::numeric_limits<float>::infinity());
