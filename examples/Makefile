@@ -87,7 +87,7 @@ $(OUT)/%.depth.exr: $$(call depth_files,$$(*D),$$(*F)) $(DEPTH_MODEL)
 # HDR radiance of one camera's colour sensor in one group.
 $(OUT)/%.radiance.exr: $$(call group_frames,$$(*D),$$(*F)) $$(call colour_files,$$(*D),$$(*F)) $(RESPONSE)
 	@mkdir -p $(@D)
-	$(TOOLS)/hdr3d-merge-image --frames $(call group_frames,$(*D),$(*F)) --response $(RESPONSE) -o $@
+	$(TOOLS)/hdr3d-merge-image --frame $(call group_frames,$(*D),$(*F)) --response $(RESPONSE) -o $@
 
 # 7-D points of one camera, with light from every camera's HDR radiance (eq. 4, 5, 9).
 $(OUT)/%.ply: $(OUT)/%.depth.exr $$(foreach c,$(CAMERAS),$(OUT)/$$(*D)/$$(c).radiance.exr) $(RIG)
@@ -101,8 +101,8 @@ $(OUT)/%/merged.ply: $$(foreach c,$(CAMERAS),$(OUT)/$$*/$$(c).ply) $(DEPTH_MODEL
 
 # The view of the virtual camera: tonemapped PNG, radiance EXR, depth EXR and coverage.
 $(OUT)/%/view.png: $(OUT)/%/merged.ply $(VIEW) $(RIG)
-	$(TOOLS)/hdr3d-render --cloud $< --camera $(VIEW) --rig $(RIG) --png $@ --radiance $(@D)/view.exr \
-	  --depth $(@D)/view-depth.exr --coverage $(@D)/view-coverage.png --report $(@D)/render.json
+	$(TOOLS)/hdr3d-render --cloud $< --view $(VIEW) --rig $(RIG) --png $@ \
+	  --out-radiance $(@D)/view.exr --out-depth $(@D)/view-depth.exr --coverage $(@D)/view-coverage.png --report $(@D)/render.json
 
 clean:
 	rm -rf $(OUT)

@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
       ->check(cli::IsMember({"kinect", "mm", "tum"}))
       ->excludes(model_opt);
   auto* out_opt = app.add_option("-o,--out", out, "Output EXR (only with exactly one input)");
-  app.add_option("--out-dir", out_dir, "Output folder: one <input stem>.exr per input")
+  app.add_option("--out-dir", out_dir,
+                 "Output folder (created if missing): one <input stem>.exr per input")
       ->excludes(out_opt);
 
   return t.Run(argc, argv, [&] {
@@ -65,16 +66,14 @@ int main(int argc, char** argv) {
       throw InputError("--out", "takes exactly one input; use --out-dir for " +
                                     std::to_string(inputs.size()) + " inputs");
     }
-    if (!out_dir.empty() && !std::filesystem::is_directory(out_dir)) {
-      throw RuntimeError(out_dir, "output folder does not exist");
-    }
     std::vector<std::string> outputs;
     for (const std::string& in : inputs) {
       outputs.push_back(out.empty() ? tool::OutputInDir(out_dir, in, ".exr") : out);
     }
     std::vector<std::string> declared = inputs;
     if (!model_path.empty()) declared.push_back(model_path);
-    t.DeclareIO(declared, outputs);
+    t.DeclareIO(declared, outputs,
+                out_dir.empty() ? std::vector<std::string>{} : std::vector<std::string>{out_dir});
     t.report()["parameters"] = {{"format", ToString(format)}, {"depth_model", model.Describe()}};
 
     tool::Progress progress(t, "converting", inputs.size());

@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
   app.add_option("--capture", capture,
                  "colour: a capture folder (docs/capture-layout.md) instead "
                  "of images; exposures come from its frame YAML");
-  app.add_option("--camera", camera, "colour: the camera folder inside --capture");
+  app.add_option("--camera", camera,
+                 "colour: the rig camera whose frames are used (its folder in --capture)");
   app.add_option("--exposures", exposures_text,
                  "colour: comma-separated exposures k (or times in s), one per image, e.g. "
                  "32,16,8 or 1/2,1/4");

@@ -92,10 +92,12 @@ int main(int argc, char** argv) {
                  "Gate: |Xa - Xb| <= gate * (e_a + e_b) + 2 * spacing * range")
       ->capture_default_str()
       ->check(cli::PositiveNumber);
-  app.add_option("--sample-spacing-rad", o.sample_spacing_rad,
-                 "Angular pixel spacing of the depth sensors, radians (1/fx)")
+  app.add_option("--spacing-rad", o.sample_spacing_rad,
+                 "Angular pixel spacing of the depth sensors, radians (1/fx; Kinect v1 depth: "
+                 "1/580)")
       ->capture_default_str()
       ->check(cli::NonNegativeNumber);
+  app.alias("--sample-spacing-rad", "--spacing-rad");
   app.add_option("--max-radius-m", o.max_radius_m, "Never match beyond this distance, metres")
       ->capture_default_str()
       ->check(cli::PositiveNumber);
@@ -122,13 +124,14 @@ int main(int argc, char** argv) {
   MultiviewOptions& multiview = options.multiview;
   IcpOptions& icp = multiview.icp;
   icp.max_distance_m = 0.08;
-  app.add_flag("--refine-icp,--register", refine_icp,
+  app.add_flag("--register", refine_icp,
                "Before merging, register the clouds' poses together (multi-view: coloured ICP of "
                "every overlapping pair, Park et al. 2017 as Open3D's colored ICP, residuals "
                "weighted by the points' uncertainties from --depth-model; then one pose graph of "
                "all poses, Ceres; the first cloud holds its pose), for approximate poses or a "
                "drifted rig. Three rounds, correspondences within --icp-max-distance-m, then 0.4 "
                "and 0.2 of it. A pair whose ICP stops at its cap is said on stderr");
+  app.alias("--refine-icp", "--register");
   app.add_option("--icp-max-distance-m", icp.max_distance_m,
                  "ICP: the first round's correspondence limit, metres")
       ->capture_default_str();

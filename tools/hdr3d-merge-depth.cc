@@ -90,10 +90,10 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(cli::Range(0, 32));
   app.add_option("-o,--out", out, "Output depth EXR (Z, certainty, count)");
-  app.add_option(
-      "--out-dir", out_dir,
-      "With --group: output folder (existing), one <stem of the group's first input>.exr "
-      "per group");
+  app.add_option("--out-dir", out_dir,
+                 "With --group: output folder (created if missing), one <stem of the group's first "
+                 "input>.exr "
+                 "per group");
 
   return t.Run(argc, argv, [&] {
     const auto start_read = std::chrono::steady_clock::now();
@@ -116,16 +116,14 @@ int main(int argc, char** argv) {
     if (!out_dir.empty() && group == 0) throw InputError("--out-dir", "needs --group");
     if (temporal_hold && temporal == 0) throw InputError("--temporal-hold", "needs --temporal");
     if (temporal == 1) throw InputError("--temporal", "needs a window of at least 2 maps");
-    if (!out_dir.empty() && !std::filesystem::is_directory(out_dir)) {
-      throw RuntimeError(out_dir, "output folder does not exist");
-    }
     std::vector<std::string> outputs;
     for (size_t g = 0; g < groups; ++g) {
       outputs.push_back(out.empty() ? tool::OutputInDir(out_dir, inputs[g * m], ".exr") : out);
     }
     std::vector<std::string> declared = inputs;
     declared.push_back(model_path);
-    t.DeclareIO(declared, outputs);
+    t.DeclareIO(declared, outputs,
+                out_dir.empty() ? std::vector<std::string>{} : std::vector<std::string>{out_dir});
     const DepthModel model = ReadDepthModelYaml(model_path);
     const DepthImageFormat format = ParseDepthImageFormat(format_name, "--format");
 

@@ -34,9 +34,10 @@ int main(int argc, char** argv) {
   double key = 0.18, gamma = 2.2, saturation = 1.0, clip_sigmas = 3;
   cli::App& app = t.app();
   app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
-  app.add_option("--frames", frames,
-                 "Instead of images: frame YAML files of one camera (capture layout); their "
-                 "colour images and colour.exposure_k are used");
+  app.add_option("--frame", frames,
+                 "Instead of images: frame YAML files of one camera (capture layout; globs, "
+                 "folders, @list); their colour images and colour.exposure_k are used");
+  app.alias("--frames", "--frame");
   app.add_option("--exposures", exposures_text,
                  "Comma-separated exposures k (or times in s, fractions allowed), one per image");
   app.add_option("--exposure-file", exposure_file,
@@ -83,9 +84,9 @@ int main(int argc, char** argv) {
     const auto start_read = std::chrono::steady_clock::now();
     std::vector<std::string> files;
     std::vector<double> exposures;
-    std::vector<std::string> frame_files;  // the frame of each exposure, with --frames
+    std::vector<std::string> frame_files;  // the frame of each exposure, with --frame
     if (!frames.empty()) {
-      if (!images.empty()) throw InputError("--frames", "give images or --frames, not both");
+      if (!images.empty()) throw InputError("--frame", "give images or --frame, not both");
       std::string first_frame, first_camera;
       for (const std::string& f : tool::ExpandInputs(frames, {".yaml"})) {
         frame_files.push_back(f);
@@ -119,7 +120,7 @@ int main(int argc, char** argv) {
       }
     }
     if (!frames.empty() && (!exposures_text.empty() || !exposure_file.empty())) {
-      throw InputError("--frames", "take their exposures from the frames: no --exposures");
+      throw InputError("--frame", "take their exposures from the frames: no --exposures");
     }
     if (files.empty()) throw InputError("images", "no images given");
     if (files.size() != exposures.size()) {

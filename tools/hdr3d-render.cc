@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <opencv2/core.hpp>
 
 #include "common/tool.h"
@@ -56,33 +57,36 @@ int main(int argc, char** argv) {
   cli::App& app = t.app();
   app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
       ->required();
-  app.add_option("--camera", camera_path,
+  app.add_option("--view", camera_path,
                  "Virtual camera YAML (format hdr3d-virtual-camera: intrinsics with distortion, "
                  "image size, ref_from_camera)");
   app.add_option("--rig", rig_path,
                  "Rig YAML: gives each point's footprint through its camera id (else "
-                 "--spacing-rad), and the cameras --from-camera names");
-  app.add_option("--from-camera", from_camera,
-                 "Instead of --camera: the view of this rig camera's sensor (needs --rig), moved "
+                 "--spacing-rad), and the cameras --camera names");
+  app.add_option("--camera", from_camera,
+                 "Instead of --view: the view of this rig camera's sensor (needs --rig), moved "
                  "by --offset-m and --rotate-deg");
-  app.add_option("--sensor", sensor_name, "With --from-camera: colour or depth")
-      ->check(cli::IsMember({"colour", "color", "depth"}))
+  app.alias("--from-camera", "--camera");
+  app.add_option("--sensor", sensor_name, "With --camera: colour or depth")
+      ->check(cli::IsMember({"colour", "depth"}, {{"color", "colour"}}))
       ->capture_default_str();
   app.add_option("--offset-m", offset_m,
-                 "With --from-camera: x,y,z translation of the virtual camera in the sensor's "
+                 "With --camera: x,y,z translation of the virtual camera in the sensor's "
                  "frame, metres (x right, y down, z forward)")
       ->delimiter(',');
   app.add_option("--rotate-deg", rotate_deg,
-                 "With --from-camera: rx,ry,rz rotation of the virtual camera relative to the "
+                 "With --camera: rx,ry,rz rotation of the virtual camera relative to the "
                  "sensor, degrees, R = Rz Ry Rx")
       ->delimiter(',');
   app.add_option("--png", png_path, "Tonemapped 8-bit sRGB PNG (Reinhard global, --key)");
-  app.add_option("--radiance", radiance_path,
+  app.add_option("--out-radiance", radiance_path,
                  "Radiance EXR: R G B light q (certainty-weighted mean of the points), certainty "
                  "= sum of their weighted light certainties");
-  app.add_option("--depth", depth_path,
+  app.alias("--radiance", "--out-radiance");
+  app.add_option("--out-depth", depth_path,
                  "Depth EXR: Z in metres along the virtual camera's optical axis, certainty = sum "
                  "of the weighted point certainties, count = points per pixel (max 255)");
+  app.alias("--depth", "--out-depth");
   app.add_option("--coverage", coverage_path,
                  "Coverage map: 16-bit PNG (or TIFF) of the number of points that joined each "
                  "pixel, 0 = hole");
@@ -113,18 +117,27 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   return t.Run(argc, argv, [&] {
+    // Before 0.2, --camera named the virtual camera YAML that --view names now: such a value
+    // (a .yaml file; a rig camera's name holds no '/' and is no file) still works this release.
+    if (camera_path.empty() && (EndsWith(from_camera, ".yaml") || EndsWith(from_camera, ".yml")) &&
+        std::filesystem::is_regular_file(from_camera)) {
+      t.Warn("--camera FILE is now --view FILE (the old meaning goes in the next release)");
+      camera_path = from_camera;
+      from_camera.clear();
+    }
     if (camera_path.empty() == from_camera.empty()) {
-      throw InputError("--camera", "give either --camera or --from-camera (with --rig)");
+      throw InputError("--view", "give either --view or --camera (with --rig)");
     }
     if (!from_camera.empty() && rig_path.empty()) {
-      throw InputError("--from-camera", "needs --rig");
+      throw InputError("--camera", "needs --rig");
     }
     if (from_camera.empty() &&
         (!offset_m.empty() || !rotate_deg.empty() || app.count("--sensor") > 0)) {
-      throw InputError("--offset-m", "--sensor, --offset-m and --rotate-deg go with --from-camera");
+      throw InputError("--offset-m", "--sensor, --offset-m and --rotate-deg go with --camera");
     }
     if (png_path.empty() && radiance_path.empty() && depth_path.empty() && coverage_path.empty()) {
-      throw InputError("--png", "give at least one output: --png, --radiance, --depth, --coverage");
+      throw InputError("--png",
+                       "give at least one output: --png, --out-radiance, --out-depth, --coverage");
     }
     if (!coverage_path.empty() && EndsWith(coverage_path, ".exr")) {
       throw InputError("--coverage",

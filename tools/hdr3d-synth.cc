@@ -62,9 +62,9 @@ int main(int argc, char** argv) {
                  "default 1; wyckoff: always one per exposure). Frames of a static scene differ "
                  "in their noise only (a time series)")
       ->check(cli::Range(0, 100000));
-  app.add_option("--camera", camera, "Rig camera index for sequence and wyckoff modes")
-      ->capture_default_str()
-      ->check(cli::Range(0, 63));
+  std::string camera_name;
+  app.add_option("--camera", camera_name,
+                 "Rig camera (its name) for sequence and wyckoff modes (default: the first)");
   app.add_option("--views", views, "Board poses (checkerboard mode)")
       ->capture_default_str()
       ->check(cli::Range(1, 1000));
@@ -107,9 +107,20 @@ int main(int argc, char** argv) {
     for (double v : nd) {
       if (v > 1) throw InputError("--nd-transmission", "a transmission must be in (0, 1]");
     }
-    if (camera >= static_cast<int>(rig.cameras.size())) {
-      throw InputError("--camera",
-                       "the rig has " + std::to_string(rig.cameras.size()) + " camera(s)");
+    if (!camera_name.empty()) {
+      camera = rig.Find(camera_name);
+      // Before 0.2, --camera was the camera's index: a number that is no camera's name still
+      // works this release.
+      const bool digits = camera_name.find_first_not_of("0123456789") == std::string::npos;
+      if (camera < 0 && digits && camera_name.size() <= 2 &&
+          std::stoi(camera_name) < static_cast<int>(rig.cameras.size())) {
+        camera = std::stoi(camera_name);
+        t.Warn("--camera takes the camera's name now ('" + rig.cameras[camera].name +
+               "'); an index goes in the next release");
+      }
+      if (camera < 0) {
+        throw InputError(rig_path, "cameras", "no camera named " + QuoteName(camera_name));
+      }
     }
     if (mode == "nd-pair" && nd.size() != rig.cameras.size()) {
       throw InputError("--nd-transmission", "needs one value per rig camera (" +

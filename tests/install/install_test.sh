@@ -61,6 +61,6 @@ reply=$(PATH=$prefix/bin:$PATH bash -c 'source "$1"
   COMP_WORDS=(hdr3d-render --sensor ""); COMP_CWORD=2; _hdr3d_complete; echo "${COMPREPLY[*]}"
   complete -p hdr3d-merge-cloud' _ "$completion")
 [[ $(sed -n 1p <<<"$reply") == "--splat-scale" ]] || fail "completion of --splat: '$reply'"
-[[ $(sed -n 2p <<<"$reply") == "colour color depth" ]] || fail "completion of --sensor: '$reply'"
+[[ $(sed -n 2p <<<"$reply") == "colour depth" ]] || fail "completion of --sensor: '$reply'"
 grep -q "_hdr3d_complete" <<<"$(sed -n 3p <<<"$reply")" || fail "merge-cloud has no completion"
 echo "install_test: ${#tools[@]} tools, $(wc -l <"$tmp/all.cc") headers, both consumers ran"

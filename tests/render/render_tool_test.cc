@@ -45,9 +45,9 @@ TEST(RenderTool, WritesAllOutputsOfOneRender) {
   const Inputs in = WriteInputs(dir);
   const test::ToolResult r = RunTool(
       dir, "hdr3d-render --cloud " + in.cloud + " --rig " + in.rig +
-               " --from-camera kinect1 --sensor depth --offset-m 0.02,0,0.05 --rotate-deg 0,2,0"
+               " --camera kinect1 --sensor depth --offset-m 0.02,0,0.05 --rotate-deg 0,2,0"
                " --png " +
-               dir / "view.png --radiance " + dir / "view.exr --depth " +
+               dir / "view.png --out-radiance " + dir / "view.exr --out-depth " +
                dir / "depth.exr --coverage " + dir / "coverage.png --report " + dir / "r.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, "");
@@ -87,7 +87,7 @@ TEST(RenderTool, RendersAVirtualCameraFileAndIsDeterministic) {
   test::ScratchDir dir;
   const Inputs in = WriteInputs(dir);
   for (const char* name : {"a.png", "b.png"}) {
-    const test::ToolResult r = RunTool(dir, "hdr3d-render --cloud " + in.cloud + " --camera " +
+    const test::ToolResult r = RunTool(dir, "hdr3d-render --cloud " + in.cloud + " --view " +
                                                 in.camera + " --fill-holes 1 --png " + dir / name);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
@@ -100,22 +100,22 @@ TEST(RenderTool, BadInputExitsTwoAndWritesNothing) {
   const Inputs in = WriteInputs(dir);
   test::WriteText(dir / "bad.yaml", "%YAML:1.0\n---\nformat: hdr3d-virtual-camera\nversion: 1\n");
   test::WriteText(dir / "bad.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n");
-  const std::string outs = " --png " + dir / "o.png --depth " + dir / "o.exr";
+  const std::string outs = " --png " + dir / "o.png --out-depth " + dir / "o.exr";
   const std::vector<std::string> cases = {
-      "--cloud " + dir / "missing.ply --camera " + in.camera + outs,
-      "--cloud " + in.cloud + " --camera " + dir / "bad.yaml" + outs,
-      "--cloud " + dir / "bad.ply --camera " + in.camera + outs,
-      "--cloud " + in.cloud + " --camera " + dir / "missing.yaml" + outs,
-      "--cloud " + in.cloud + " --rig " + in.rig + " --from-camera nosuch" + outs,
-      "--cloud " + in.cloud + " --from-camera kinect0" + outs,  // no --rig
-      "--cloud " + in.cloud + " --camera " + in.camera + " --from-camera kinect0 --rig " + in.rig +
-          outs,                                          // both views
-      "--cloud " + in.cloud + " --camera " + in.camera,  // no output
-      "--cloud " + in.cloud + " --camera " + in.camera + " --offset-m 1,2" + outs,
-      "--cloud " + in.cloud + " --rig " + in.rig + " --from-camera kinect0 --offset-m 1,2" + outs,
-      "--cloud " + in.cloud + " --camera " + in.camera + " --min-splat-px 0.2" + outs,
-      "--cloud " + in.cloud + " --camera " + in.camera + " --coverage " + dir / "c.exr",
-      "--cloud " + in.cloud + " --camera " + in.camera + " --png " + in.cloud,  // overwrite input
+      "--cloud " + dir / "missing.ply --view " + in.camera + outs,
+      "--cloud " + in.cloud + " --view " + dir / "bad.yaml" + outs,
+      "--cloud " + dir / "bad.ply --view " + in.camera + outs,
+      "--cloud " + in.cloud + " --view " + dir / "missing.yaml" + outs,
+      "--cloud " + in.cloud + " --rig " + in.rig + " --camera nosuch" + outs,
+      "--cloud " + in.cloud + " --camera kinect0" + outs,  // no --rig
+      "--cloud " + in.cloud + " --view " + in.camera + " --camera kinect0 --rig " + in.rig +
+          outs,                                        // both views
+      "--cloud " + in.cloud + " --view " + in.camera,  // no output
+      "--cloud " + in.cloud + " --view " + in.camera + " --offset-m 1,2" + outs,
+      "--cloud " + in.cloud + " --rig " + in.rig + " --camera kinect0 --offset-m 1,2" + outs,
+      "--cloud " + in.cloud + " --view " + in.camera + " --min-splat-px 0.2" + outs,
+      "--cloud " + in.cloud + " --view " + in.camera + " --coverage " + dir / "c.exr",
+      "--cloud " + in.cloud + " --view " + in.camera + " --png " + in.cloud,  // overwrite input
   };
   for (const std::string& args : cases) {
     const test::ToolResult r = RunTool(dir, "hdr3d-render " + args);
@@ -130,7 +130,7 @@ TEST(RenderTool, BadInputExitsTwoAndWritesNothing) {
   one.cameras.resize(1);
   WriteRigYaml(dir / "one.yaml", one);
   const test::ToolResult r = RunTool(dir, "hdr3d-render --cloud " + in.cloud + " --rig " +
-                                              dir / "one.yaml" + " --camera " + in.camera + outs);
+                                              dir / "one.yaml" + " --view " + in.camera + outs);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find(in.cloud), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("camera id 1"), std::string::npos) << r.err;

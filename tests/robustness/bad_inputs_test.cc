@@ -431,8 +431,9 @@ TEST(BadInputs, ConvertDepth) {
                    "{B}/model-v9.yaml", "unknown format version 9"});
   cases.push_back({kK0 + "/000000.depth.png -o " + kK0 + "/000000.depth.png", 2,
                    kK0 + "/000000.depth.png", "overwrite an input"});
-  cases.push_back(
-      {kK0 + "/000000.depth.png --out-dir {O}/no/such", 1, "{O}/no/such", "does not exist"});
+  // A missing --out-dir is created (tools_test); a file in its place is refused.
+  cases.push_back({kK0 + "/000000.depth.png --out-dir {G}/rig.yaml", 2, "{G}/rig.yaml",
+                   "exists and is not a folder"});
   AddOutputFailures(&cases,
                     kK0 + "/000000.depth.png --depth-model " + kCap + "/depth-model.yaml -o {OUT}",
                     "out.exr");
@@ -493,7 +494,8 @@ TEST(BadInputs, Synth) {
   }
   cases.push_back({scene + " --rig {G}/rig.yaml --mode nd-pair --nd-transmission 1,2 -o {O}/s", 2,
                    "--nd-transmission", ""});
-  cases.push_back({scene + " --rig {G}/rig.yaml --camera 5 -o {O}/s", 2, "--camera", ""});
+  cases.push_back(
+      {scene + " --rig {G}/rig.yaml --camera 5 -o {O}/s", 2, "{G}/rig.yaml", "no camera named"});
   cases.push_back({scene + " --rig {G}/rig.yaml -o {G}/rig.yaml", 2, "{G}/rig.yaml", ""});
   cases.push_back(
       {scene + " --rig {G}/rig.yaml -o {RO}/s", 1, "{RO}/s", "", Need::kReadOnlyFolder});
@@ -613,7 +615,7 @@ TEST(BadInputs, MergeImage) {
   }
   for (const char* f : {"zero", "negative", "nan"}) {
     const std::string frame = "{B}/frames/" + std::string(f) + ".yaml";
-    cases.push_back({"--frames " + frame + response + " -o {O}/r.exr", 2, frame, "exposure_k"});
+    cases.push_back({"--frame " + frame + response + " -o {O}/r.exr", 2, frame, "exposure_k"});
   }
   cases.push_back(
       {wy + "000000.colour.png {G}/small.colour.png --exposures 1,2" + response + " -o {O}/r.exr",
@@ -688,17 +690,16 @@ TEST(BadInputs, MergeCloud) {
 
 TEST(BadInputs, Render) {
   std::vector<Case> cases;
-  const std::string view = " --rig {G}/rig.yaml --from-camera kinect0";
+  const std::string view = " --rig {G}/rig.yaml --camera kinect0";
   AddBad(&cases, kBadPlys, "--cloud {BAD}" + view + " --png {O}/v.png");
-  AddBad(&cases, kBadRigs,
-         "--cloud {G}/cloud.ply --rig {BAD} --from-camera kinect0 --png {O}/v.png");
-  AddBad(&cases, kBadRigs, "--cloud {G}/cloud.ply --camera {BAD} --png {O}/v.png");
-  cases.push_back({"--cloud {G}/cloud.ply --rig {G}/rig.yaml --from-camera kinect7 --png {O}/v.png",
-                   2, "kinect7", "rig"});
+  AddBad(&cases, kBadRigs, "--cloud {G}/cloud.ply --rig {BAD} --camera kinect0 --png {O}/v.png");
+  AddBad(&cases, kBadRigs, "--cloud {G}/cloud.ply --view {BAD} --png {O}/v.png");
+  cases.push_back({"--cloud {G}/cloud.ply --rig {G}/rig.yaml --camera kinect7 --png {O}/v.png", 2,
+                   "kinect7", "rig"});
   cases.push_back({"--cloud {G}/cloud.ply" + view + " --png {G}/cloud.ply", 2, "{G}/cloud.ply",
                    "overwrite an input"});
   AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --png {OUT}", "v.png");
-  AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --radiance {OUT}", "v.exr");
+  AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --out-radiance {OUT}", "v.exr");
   Check("hdr3d-render", cases);
 }
 

@@ -368,7 +368,7 @@ TEST(FrameCamera, MergeImageRefusesFramesOfTwoCameras) {
   const std::string second =
       FrameOfCamera(cap + "/kinect0/000001.yaml", "kinect1", dir / "000001.yaml");
   const std::string args = "hdr3d-merge-image --response " + cap + "/gt/response.yaml -o " +
-                           dir / "r.exr --frames " + cap + "/kinect0/000000.yaml ";
+                           dir / "r.exr --frame " + cap + "/kinect0/000000.yaml ";
   test::ToolResult r = RunTool(dir, args + second);
   EXPECT_EQ(r.exit_code, 2) << r.err;
   ExpectOneLine(r, "hdr3d-merge-image");

@@ -288,8 +288,9 @@ TEST_F(NumericExtremesTools, RenderOfTenPointsAt3p4e38Succeeds) {
     const std::string ply = Path(std::string(name) + ".ply");
     WritePly(ply, cloud);
     const test::ToolResult r =
-        Run("hdr3d-render --cloud " + ply + " --camera " + Path("camera.yaml") + " --png " +
-            Path("out.png") + " --radiance " + Path("out.exr") + " --depth " + Path("depth.exr"));
+        Run("hdr3d-render --cloud " + ply + " --view " + Path("camera.yaml") + " --png " +
+            Path("out.png") + " --out-radiance " + Path("out.exr") + " --out-depth " +
+            Path("depth.exr"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const RadianceImage radiance = ReadRadianceExr(Path("out.exr"));
     EXPECT_TRUE(AllFinite(radiance.light));
@@ -359,7 +360,7 @@ TEST_F(NumericExtremesTools, FrameExposuresBeyondTheFloatRangeNameTheFrame) {
        {"hdr3d-backproject --rig " + Path("rig.yaml") + " --camera kinect0 --depth " +
             Path("cap/gt/kinect0.depth.exr") + " --frame " + frame + " --response " + response +
             " -o " + Path("out.ply"),
-        "hdr3d-merge-image --frames " + frame + " --response " + response + " -o " +
+        "hdr3d-merge-image --frame " + frame + " --response " + response + " -o " +
             Path("out.exr")}) {
     SCOPED_TRACE(args);
     const test::ToolResult r = Run(args);

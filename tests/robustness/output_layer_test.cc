@@ -301,13 +301,13 @@ TEST_F(OutputLayer, AToolKilledBySigxfszLeavesNoTemporary) {
 
 TEST_F(OutputLayer, RenderChecksEveryOutputBeforeWritingAny) {
   WriteTinyRig(dir_ / "rig.yaml");
-  const std::string render = Tool("hdr3d-render") + " --cloud a.ply --rig rig.yaml --from-camera " +
-                             "kinect0 --png v.png --depth d.exr";
+  const std::string render = Tool("hdr3d-render") + " --cloud a.ply --rig rig.yaml --camera " +
+                             "kinect0 --png v.png --out-depth d.exr";
   ASSERT_EQ(RunSh(dir_, render).exit_code, 0);
   const auto before = Snapshot(dir_.path());
-  for (const std::string& bad :
-       {std::string(" --coverage c.foo"), std::string(" --coverage c"),
-        std::string(" --radiance no/such/folder/r.exr"), std::string(" --report no/such/r.json")}) {
+  for (const std::string& bad : {std::string(" --coverage c.foo"), std::string(" --coverage c"),
+                                 std::string(" --out-radiance no/such/folder/r.exr"),
+                                 std::string(" --report no/such/r.json")}) {
     const Sh r = RunSh(dir_, render + bad);
     EXPECT_NE(r.exit_code, 0) << bad;
     EXPECT_EQ(test::Lines(r.err), 1) << r.err;

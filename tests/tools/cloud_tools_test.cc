@@ -125,7 +125,7 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
                                     cap / "nd/rig.yaml -o " + dir / "proj.ply");
   ASSERT_EQ(p.exit_code, 0) << p.err;
   EXPECT_GT(ScoreCloud(ReadPly(dir / "proj.ply"), truth).completeness, sa.completeness);
-  // --refine-icp (the tool's plumbing; the method's accuracy is ColouredIcp's test): kinect0's
+  // --register (the tool's plumbing; the method's accuracy is ColouredIcp's test): kinect0's
   // own cloud moved by 2 cm along x comes back onto it, and the report says how far.
   PointCloud7 shifted = a;
   for (Point7& q : shifted.points) q.x += 0.02f;
@@ -133,7 +133,7 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   const Result icp =
       RunTool(dir, "hdr3d-merge-cloud " + dir / "kinect0.ply " + dir / "shifted.ply" +
                        " --depth-model " + cap / "nd/depth-model.yaml" +
-                       " --refine-icp --dedupe -o " + dir / "icp.ply --report " + dir / "icp.json");
+                       " --register --dedupe -o " + dir / "icp.ply --report " + dir / "icp.json");
   ASSERT_EQ(icp.exit_code, 0) << icp.err;
   EXPECT_EQ(icp.err, "");
   const nlohmann::json ir = nlohmann::json::parse(test::ReadText(dir / "icp.json"));
@@ -142,7 +142,7 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   const double dx = ir["results"]["icp"][1]["base_from_input"][0][3].get<double>();
   const nlohmann::json& pair = ir["results"]["registration"]["pairs"][0];
   std::printf(
-      "--refine-icp on a 2 cm shift: x moved by %.2f mm, fitness %.3f, rmse %.2f -> %.2f mm\n",
+      "--register on a 2 cm shift: x moved by %.2f mm, fitness %.3f, rmse %.2f -> %.2f mm\n",
       1e3 * dx, pair["fitness"].get<double>(), 1e3 * pair["initial_rmse_m"].get<double>(),
       1e3 * pair["rmse_m"].get<double>());
   EXPECT_TRUE(ir["results"]["registration"]["graph_converged"].get<bool>());
@@ -183,10 +183,10 @@ TEST(CloudTools, BadInputsExitTwoWithOneLineAndNoOutput) {
            nd + "/gt/kinect0.depth.exr",
        "kinect0.depth.exr"},
       {"hdr3d-merge-cloud " + ply + " -o " + dir / "o.ply", "at least 2"},
-      {"hdr3d-merge-cloud " + ply + " " + ply + " --refine-icp --icp-iterations -1 -o " +
+      {"hdr3d-merge-cloud " + ply + " " + ply + " --register --icp-iterations -1 -o " +
            dir / "o.ply",
        "--icp-iterations"},
-      {"hdr3d-merge-cloud " + ply + " " + ply + " --refine-icp --icp-lambda-geometric 0 -o " +
+      {"hdr3d-merge-cloud " + ply + " " + ply + " --register --icp-lambda-geometric 0 -o " +
            dir / "o.ply",
        "--icp-lambda-geometric"},
       {"hdr3d-merge-cloud " + ply + " " + dir / "empty.ply -o " + dir / "o.ply", "empty.ply"},

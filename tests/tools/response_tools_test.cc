@@ -181,7 +181,7 @@ TEST(MergeImageTool, FramesToRadianceAndTonemap) {
                                   "/rig-two-kinects.yaml --exposures 1,0.125 -o " + dir / "s");
   ASSERT_EQ(synth.exit_code, 0) << synth.err;
   Result r =
-      RunTool(dir, "hdr3d-merge-image --frames " + dir / "s/kinect0/000000.yaml " +
+      RunTool(dir, "hdr3d-merge-image --frame " + dir / "s/kinect0/000000.yaml " +
                        dir / "s/kinect0/000001.yaml --response " + dir / "s/gt/response.yaml" +
                        " -o " + dir / "hdr.exr --tonemap " + dir / "hdr.png");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -231,7 +231,7 @@ TEST(MergeImageTool, FramesToRadianceAndTonemap) {
   EXPECT_EQ(Lines(bad_op.err), 1) << bad_op.err;
   // Two 8-bit exposures merge through the comparametric table.
   Result rep =
-      RunTool(dir, "hdr3d-merge-image --frames " + dir / "s/kinect0/000000.yaml " +
+      RunTool(dir, "hdr3d-merge-image --frame " + dir / "s/kinect0/000000.yaml " +
                        dir / "s/kinect0/000001.yaml --response " + dir / "s/gt/response.yaml -o " +
                        dir / "hdr2.exr --report " + dir / "mi.json");
   ASSERT_EQ(rep.exit_code, 0) << rep.err;

@@ -85,6 +85,22 @@ TEST(ConvertDepth, ConvertsABatchAndWritesAReport) {
   EXPECT_NE(report.find("\"timings_s\""), std::string::npos);
 }
 
+// --out-dir is created when missing, as -o DIR is by hdr3d-synth (one vocabulary, docs/tools.md);
+// a failing run removes the folders it created.
+TEST(ConvertDepth, OutDirIsCreatedAndAFailedRunRemovesIt) {
+  test::ScratchDir dir;
+  cv::imwrite(dir / "a.png", cv::Mat1w(48, 64, static_cast<uint16_t>(1500)));
+  Result r = RunTool(dir, "hdr3d-convert-depth " + dir / "a.png" + " --out-dir " + dir / "new/sub");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_FLOAT_EQ(ReadDepthExr(dir / "new/sub/a.exr").depth_m(3, 3), 1.5f);
+  test::WriteText(dir / "bad.png", "not a PNG");
+  r = RunTool(dir, "hdr3d-convert-depth " + dir / "bad.png" + " --out-dir " + dir / "other/sub");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.png"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "other")) << "a failed run left its folder";
+}
+
 // Two runs give the same bytes (no time stamp or uninitialised padding in the EXR). The
 // conversion is single-threaded, so --threads is not varied: that would test nothing.
 TEST(ConvertDepth, OutputIsByteIdenticalAcrossRuns) {

@@ -145,7 +145,8 @@ struct Row {
 
 std::map<std::string, Row> SharedFlagTable(const std::vector<std::string>& tools) {
   std::map<std::string, Row> table;
-  for (const auto& cells : TableRows(test::ReadText(kDoc), "## One vocabulary: the flags several tools share")) {
+  for (const auto& cells :
+       TableRows(test::ReadText(kDoc), "## One vocabulary: the flags several tools share")) {
     EXPECT_EQ(cells.size(), 5u) << cells[0];
     if (cells.size() != 5) continue;
     Row row;
@@ -212,8 +213,8 @@ TEST(Vocabulary, EverySharedFlagHasOneMeaningOneValueAndOneUnit) {
   }
   // A unit in a name is the same unit everywhere, shared or not.
   const std::map<std::string, std::string> suffixes = {
-      {"-m", "metres"},       {"-rad", "radians"}, {"-px", "pixels"},   {"-ms", "milliseconds"},
-      {"-s", "seconds"},      {"-deg", "degrees"}, {"-mb", "megabytes"}};
+      {"-m", "metres"},  {"-rad", "radians"}, {"-px", "pixels"},   {"-ms", "milliseconds"},
+      {"-s", "seconds"}, {"-deg", "degrees"}, {"-mb", "megabytes"}};
   for (const auto& [name, row] : table) {
     for (const auto& [suffix, unit] : suffixes) {
       if (name.size() > suffix.size() &&
@@ -235,8 +236,8 @@ TEST(Vocabulary, RenamedOptionsStillWorkWithAWarningAndAreHidden) {
   // run ends once the warning is printed).
   const std::string missing = dir / "missing";
   const std::map<std::string, std::string> rest = {
-      {"hdr3d-render", "--cloud " + missing + ".ply --rig " + missing + ".yaml --png " +
-                           dir / "o.png"},
+      {"hdr3d-render",
+       "--cloud " + missing + ".ply --rig " + missing + ".yaml --png " + dir / "o.png"},
       {"hdr3d-merge-image", "--response " + missing + ".yaml -o " + dir / "o.exr"},
       {"hdr3d-merge-cloud", missing + "1.ply " + missing + "2.ply -o " + dir / "o.ply"},
       {"hdr3d-synth", "--rig " + missing + ".yaml --scene " + missing + "s.yaml -o " + dir / "o"}};
@@ -259,8 +260,8 @@ TEST(Vocabulary, RenamedOptionsStillWorkWithAWarningAndAreHidden) {
     if (old_name == "--from-camera") value = "kinect0";
     if (old_name == "--sample-spacing-rad") value = "0.002";
     if (old_name == "--refine-icp") value = "";
-    const test::ToolResult r = test::RunTool(dir, tool + " " + old_name + " " + value + " " +
-                                                      rest.at(tool));
+    const test::ToolResult r =
+        test::RunTool(dir, tool + " " + old_name + " " + value + " " + rest.at(tool));
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("warning: " + old_name + " is now " + new_name), std::string::npos)
         << tool << " " << old_name << ":\n"
@@ -271,20 +272,20 @@ TEST(Vocabulary, RenamedOptionsStillWorkWithAWarningAndAreHidden) {
   EXPECT_GE(option_renames, 6);
   // render --camera with a virtual camera YAML (the old meaning) is read as --view.
   test::WriteText(dir / "view.yaml", "%YAML:1.0\n---\nformat: hdr3d-virtual-camera\nversion: 1\n");
-  const test::ToolResult r = test::RunTool(
-      dir, "hdr3d-render --cloud " + missing + ".ply --camera " + dir / "view.yaml" + " --png " +
-               dir / "o.png");
+  const test::ToolResult r =
+      test::RunTool(dir, "hdr3d-render --cloud " + missing + ".ply --camera " + dir / "view.yaml" +
+                             " --png " + dir / "o.png");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--camera FILE is now --view FILE"), std::string::npos) << r.err;
   // American spellings of "colour" options and choices are read silently.
-  const test::ToolResult c = test::RunTool(
-      dir, "hdr3d-render --cloud " + missing + ".ply --rig " + missing + ".yaml --camera k " +
-               "--sensor color --png " + dir / "o.png");
+  const test::ToolResult c =
+      test::RunTool(dir, "hdr3d-render --cloud " + missing + ".ply --rig " + missing +
+                             ".yaml --camera k " + "--sensor color --png " + dir / "o.png");
   EXPECT_EQ(c.exit_code, 2);
   EXPECT_EQ(c.err.find("usage error"), std::string::npos) << c.err;
   EXPECT_EQ(c.err.find("warning"), std::string::npos) << c.err;
-  const test::ToolResult m =
-      test::RunTool(dir, "hdr3d-comparagram " + missing + "1.png " + missing + "2.png --mask-color 0,0,255");
+  const test::ToolResult m = test::RunTool(
+      dir, "hdr3d-comparagram " + missing + "1.png " + missing + "2.png --mask-color 0,0,255");
   EXPECT_EQ(m.exit_code, 2);
   EXPECT_EQ(m.err.find("usage error"), std::string::npos) << m.err;
   EXPECT_NE(m.err.find("missing1.png"), std::string::npos) << m.err;
@@ -304,9 +305,8 @@ TEST(Vocabulary, EachToolsDocsNameOnlyItsFlags) {
       const std::string name = LongName(cells[0]);
       if (name.empty()) continue;
       ++checked;
-      EXPECT_TRUE(options.count(name))
-          << kDoc << ", section " << tool << ": documents " << name << ", which " << tool
-          << " --help does not list";
+      EXPECT_TRUE(options.count(name)) << kDoc << ", section " << tool << ": documents " << name
+                                       << ", which " << tool << " --help does not list";
     }
   }
   EXPECT_GT(checked, 100);

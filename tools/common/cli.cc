@@ -1,6 +1,7 @@
 #include "common/cli.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 
 namespace hdr3d::cli {
@@ -34,9 +35,11 @@ Check Range(double min, double max) {
   return c;
 }
 
-Check IsMember(std::vector<std::string> members) {
+Check IsMember(std::vector<std::string> members,
+               std::vector<std::pair<std::string, std::string>> value_aliases) {
   Check c = OfKind(Check::Kind::kIsMember);
   c.members = std::move(members);
+  c.value_aliases = std::move(value_aliases);
   return c;
 }
 
@@ -57,6 +60,25 @@ CLI::Validator SignCheck(bool positive) {
       },
       desc);
 }
+// CLI::IsMember's message and help text ({a,b,c}), with hidden spellings read as their member.
+CLI::Validator MemberCheck(const std::vector<std::string>& members,
+                           const std::vector<std::pair<std::string, std::string>>& aliases) {
+  std::string desc = "{";
+  for (const std::string& m : members) desc += (desc.size() > 1 ? "," : "") + m;
+  desc += "}";
+  return CLI::Validator(
+      [members, aliases, desc](std::string& input) {
+        for (const auto& [old, member] : aliases) {
+          if (input == old) input = member;
+        }
+        for (const std::string& m : members) {
+          if (input == m) return std::string{};
+        }
+        return input + " not in " + desc;
+      },
+      desc);
+}
+
 }  // namespace
 
 const Check PositiveNumber = OfKind(Check::Kind::kPositive);
@@ -79,7 +101,7 @@ Option* Option::check(const Check& c) {
       option_->check(CLI::Range(c.min, c.max));
       break;
     case Check::Kind::kIsMember:
-      option_->check(CLI::IsMember(c.members));
+      option_->check(MemberCheck(c.members, c.value_aliases));
       break;
     case Check::Kind::kPositive:
       option_->check(SignCheck(true));
@@ -138,9 +160,49 @@ void App::set_version_flag(std::string name, std::string version_text) {
 
 void App::column_width(int width) { app_->get_formatter()->column_width(width); }
 
-bool App::Parse(int argc, char** argv, int* exit_code, std::string* error) {
+void App::alias(std::string old_name, std::string name) {
+  aliases_.emplace_back(std::move(old_name), std::move(name));
+}
+
+bool App::Parse(int argc, char** argv, int* exit_code, std::string* error,
+                std::vector<std::string>* renamed) {
+  // The long names CLI11 knows, to recognise "--...color..." spellings of them.
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app_->get_options()) {
+    for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
+  }
+  const auto known = [&](const std::string& n) {
+    return std::find(names.begin(), names.end(), n) != names.end();
+  };
+  // CLI11 parses argv[argc - 1] first (it takes a reversed copy): rewrite a copy in order.
+  std::vector<std::string> args;
+  bool options_ended = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (!options_ended && a == "--") options_ended = true;
+    if (!options_ended && a.rfind("--", 0) == 0 && a.size() > 2) {
+      const size_t eq = a.find('=');
+      std::string name = a.substr(0, eq);
+      const std::string rest = eq == std::string::npos ? "" : a.substr(eq);
+      for (const auto& [old, now] : aliases_) {
+        if (name == old) {
+          if (renamed != nullptr) renamed->push_back(old + " is now " + now);
+          name = now;
+          break;
+        }
+      }
+      for (size_t at = name.find("color"); at != std::string::npos && !known(name);
+           at = name.find("color", at + 1)) {
+        const std::string british = name.substr(0, at) + "colour" + name.substr(at + 5);
+        if (known(british)) name = british;
+      }
+      a = name + rest;
+    }
+    args.push_back(std::move(a));
+  }
+  std::reverse(args.begin(), args.end());
   try {
-    app_->parse(argc, argv);
+    app_->parse(args);
     return true;
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) {  // --help, --version

@@ -9,6 +9,7 @@
 #include <deque>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace CLI {
@@ -25,13 +26,18 @@ struct Check {
   double min = 0, max = 0;
   int64_t min_i = 0, max_i = 0;
   std::vector<std::string> members;
+  std::vector<std::pair<std::string, std::string>> value_aliases;  // {old, member}
 };
 
 // CLI::Range checks the text as the type of its bounds: Range(1, 64) refuses "1.5".
 Check Range(int min, int max);
 Check Range(int64_t min, int64_t max);
 Check Range(double min, double max);
-Check IsMember(std::vector<std::string> members);
+// One of `members` (shown in --help as {a,b,c}). `value_aliases` ({old, member}) are accepted and
+// read as their member without being shown: other spellings ("color", "gray") and values kept
+// for one release after a rename.
+Check IsMember(std::vector<std::string> members,
+               std::vector<std::pair<std::string, std::string>> value_aliases = {});
 extern const Check PositiveNumber;
 extern const Check NonNegativeNumber;
 
@@ -64,17 +70,26 @@ class App {
   // How many times an option was given.
   size_t count(const std::string& name) const;
 
+  // An old option name kept for one release (docs/tools.md, "Renamed options"): `old_name` is
+  // read as `name` (argv is rewritten before CLI11 parses it, so every form works: "--old v",
+  // "--old=v"), it is not shown in --help, and Parse reports its use so that the tool can warn.
+  // Every option whose name holds "colour" is also accepted spelt "color", silently.
+  void alias(std::string old_name, std::string name);
+
   void set_version_flag(std::string name, std::string version_text);
   void column_width(int width);  // of the option column in --help
 
   // Parses argv. Returns true to go on; false when the parse ended it: --help or --version was
   // printed (*exit_code 0), or a usage error (*exit_code 2, *error its message, nothing printed).
-  bool Parse(int argc, char** argv, int* exit_code, std::string* error);
+  // *renamed gets one "--old is now --new" line per old name used (see alias()).
+  bool Parse(int argc, char** argv, int* exit_code, std::string* error,
+             std::vector<std::string>* renamed = nullptr);
 
  private:
   Option* Keep(CLI::Option* option);
   std::unique_ptr<CLI::App> app_;
-  std::deque<Option> options_;  // stable addresses
+  std::deque<Option> options_;                                // stable addresses
+  std::vector<std::pair<std::string, std::string>> aliases_;  // {old, new}
 };
 
 }  // namespace hdr3d::cli

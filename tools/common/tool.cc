@@ -60,6 +60,21 @@ void Tool::DeclareIO(std::vector<std::string> inputs, std::vector<std::string> o
   distinct.insert(distinct.end(), output_folders.begin(), output_folders.end());
   CheckOutputsDistinct(inputs_, distinct);
   for (const std::string& folder : output_folders) CheckOutputFolder(folder);
+  // The folders are made now, so that the outputs in them can be checked; a failing run removes
+  // the ones it made (when they are still empty).
+  for (const std::string& folder : output_folders) {
+    std::vector<fs::path> missing;
+    std::error_code ec;
+    for (fs::path p = folder; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+      missing.push_back(p);
+      if (p == p.parent_path()) break;
+    }
+    fs::create_directories(folder, ec);
+    if (!fs::is_directory(folder, ec)) {
+      throw RuntimeError(folder, "cannot create the output folder: " + ec.message());
+    }
+    created_folders_.insert(created_folders_.end(), missing.begin(), missing.end());
+  }
   for (const std::string& output : all_outputs) CheckOutputPath(output);
   outputs_.insert(outputs_.end(), output_folders.begin(), output_folders.end());
   io_declared_ = true;
@@ -105,7 +120,8 @@ int SilentOpenCvError(int, const char*, const char*, const char*, int, void*) { 
 int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
   int exit_code = 0;
   std::string usage_error;
-  if (!app_.Parse(argc, argv, &exit_code, &usage_error)) {
+  std::vector<std::string> renamed;
+  if (!app_.Parse(argc, argv, &exit_code, &usage_error, &renamed)) {
     if (exit_code != 0) {
       std::cerr << name_ << ": usage error: " << EscapeControls(usage_error) << " (see " << name_
                 << " --help)\n";
@@ -116,6 +132,8 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     std::cerr << name_ << ": usage error: --quiet and --verbose exclude each other\n";
     return 2;
   }
+  // Old option names still work for one release (docs/tools.md, "Renamed options").
+  for (const std::string& r : renamed) Warn(r + " (the old name goes in the next release)");
   const auto start = std::chrono::steady_clock::now();
   // Where a failure that names neither happened: "in stage 'merge' on FILE".
   const auto where = [this] {
@@ -191,6 +209,12 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     code = 1;
   }
   // Every output was rolled back; the report, when asked for, says what failed.
+  for (const fs::path& folder : created_folders_) {  // deepest first; only empty ones go
+    std::error_code ec;
+    if (report_path_.empty() || fs::path(report_path_).parent_path() != folder) {
+      fs::remove(folder, ec);
+    }
+  }
   std::cerr << name_ << ": error: " << message << "\n";
   WriteFailureReport(code, message);
   return code;

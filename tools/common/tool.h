@@ -5,6 +5,7 @@
 // slow to compile, CLI11 more so: only cli.cc includes it; the library never sees either).
 
 #include <chrono>
+#include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -65,7 +66,8 @@ class Tool {
   // Declares what the tool reads and writes before any work: throws InputError when an output
   // (or the --report file) names an input or another output, and checks every output path
   // (CheckOutputPath: its folder exists and is writable, "-" and special files are writable)
-  // and every folder the tool will create outputs in (CheckOutputFolder). Listed in the report.
+  // and every folder the tool will create outputs in (CheckOutputFolder), which it then creates
+  // (a failing run removes those it created while they are empty). Listed in the report.
   void DeclareIO(std::vector<std::string> inputs, std::vector<std::string> outputs,
                  std::vector<std::string> output_folders = {});
 
@@ -91,6 +93,7 @@ class Tool {
   std::string stage_, stage_file_;
   nlohmann::json report_;
   std::vector<std::string> inputs_, outputs_;
+  std::vector<std::filesystem::path> created_folders_;  // by DeclareIO, deepest first
 };
 
 // A progress bar on stderr, drawn only when stderr is a terminal and not --quiet.
