@@ -41,6 +41,7 @@ add_library(hdr3d STATIC
   hdr3d/render/fill_holes.cc
   hdr3d/render/render_kernels.cc
   hdr3d/render/reference.cc
+  hdr3d/render/orbit.cc
   hdr3d/io/atomic_file.cc
   hdr3d/io/yaml_io.cc
   hdr3d/io/yaml_detail.cc

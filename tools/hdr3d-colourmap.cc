@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
       ->delimiter(',');
   app.add_flag("--log", log_scale, "Colour by log10 of the value (pixels <= 0 are holes)");
   app.add_option("--map", map_name, "Colour map: turbo, viridis, inferno or grey")
-      ->check(cli::IsMember({"turbo", "viridis", "inferno", "grey", "gray"}))
+      ->check(cli::IsMember({"turbo", "viridis", "inferno", "grey"}, {{"gray", "grey"}}))
       ->capture_default_str();
   app.add_flag("--reverse", reverse, "Reverse the map (e.g. near = red for depth)");
   app.add_flag("--no-bar", no_bar, "The picture alone, without the colour bar");

@@ -1,8 +1,10 @@
 // hdr3d-render: a 7-D point cloud seen from a virtual camera (paper §IV-D) -> a tonemapped PNG,
 // a radiance EXR, a depth EXR and a coverage map, all from one deterministic CPU render.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/core.hpp>
 
@@ -14,6 +16,7 @@
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/clipping.h"
 #include "hdr3d/photometric/tonemap.h"
+#include "hdr3d/render/orbit.h"
 #include "hdr3d/render/render.h"
 
 namespace {
@@ -54,6 +57,7 @@ int main(int argc, char** argv) {
   std::vector<double> offset_m, rotate_deg;
   RenderOptions options;
   double key = 0.18;
+  int orbit = 0;
   cli::App& app = t.app();
   app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
       ->required();
@@ -110,6 +114,14 @@ int main(int argc, char** argv) {
                  "Without --rig: a point's footprint is its distance from the rig origin times "
                  "this angle, radians (Kinect v1 depth: 1/580)")
       ->capture_default_str();
+  app.add_option("--orbit", orbit,
+                 "A turntable: N views, the first the one given, each next turned by 360/N "
+                 "degrees round the vertical axis (the view's y) through the middle of what it "
+                 "sees (its optical axis at the median depth of the points); every output is "
+                 "written per view, numbered: view.png -> view-000.png, view-001.png, ... "
+                 "(0 = one view)")
+      ->capture_default_str()
+      ->check(cli::Range(0, 3600));
   app.add_option("--fill-holes", options.fill_holes_px,
                  "Fill empty pixels from rendered ones within N pixels (certainty-weighted "
                  "normalised convolution that neither crosses depth edges nor grows "
@@ -148,9 +160,23 @@ int main(int argc, char** argv) {
     std::vector<std::string> inputs = {cloud_path};
     if (!camera_path.empty()) inputs.push_back(camera_path);
     if (!rig_path.empty()) inputs.push_back(rig_path);
+    // With --orbit, each output once per view: NAME-000.EXT, NAME-001.EXT, ...
+    const int views = std::max(1, orbit);
+    const auto numbered = [&](const std::string& path, int view) {
+      if (orbit == 0 || path.empty()) return path;
+      const std::filesystem::path p(path);
+      char suffix[16];
+      std::snprintf(suffix, sizeof(suffix), "-%03d", view);
+      return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+    };
     std::vector<std::string> outputs;
-    for (const std::string* o : {&png_path, &radiance_path, &depth_path, &coverage_path}) {
-      if (!o->empty()) outputs.push_back(*o);
+    for (int v = 0; v < views; ++v) {
+      for (const std::string* o : {&png_path, &radiance_path, &depth_path, &coverage_path}) {
+        if (!o->empty()) outputs.push_back(numbered(*o, v));
+      }
+    }
+    if (orbit > 0 && (png_path == "-" || radiance_path == "-" || depth_path == "-")) {
+      throw InputError("--orbit", "writes one file per view: name files, not '-'");
     }
     t.DeclareIO(inputs, outputs);
     if (!png_path.empty()) CheckImageOutputName(png_path);
@@ -176,61 +202,89 @@ int main(int argc, char** argv) {
     }
     const PointCloud7 cloud = ReadPly(cloud_path);
     t.Time("read", Seconds(start));
+    double render_s = 0, tonemap_s = 0, write_s = 0;
 
-    t.Stage("render", cloud_path);
-    start = std::chrono::steady_clock::now();
-    RenderResult r;
-    try {
-      r = RenderCloud(cloud, camera, rig_path.empty() ? nullptr : &rig, options);
-    } catch (const InputError& e) {
-      const std::string source = e.source() == "cloud" ? cloud_path
-                                 : e.source() == "virtual camera"
-                                     ? (camera_path.empty() ? rig_path : camera_path)
-                                     : e.source();
-      throw InputError(source, e.field(), e.reason());
+    std::vector<VirtualCamera> cameras = {camera};
+    Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+    if (orbit > 0) {
+      pivot = OrbitPivot(cloud, camera);
+      cameras = OrbitViews(camera, pivot, orbit);
     }
-    t.Time("render", Seconds(start));
+    nlohmann::json per_view = nlohmann::json::array();
+    tool::Progress progress(t, "rendering", cameras.size());
+    for (size_t v = 0; v < cameras.size(); ++v) {
+      t.Stage("render", cloud_path);
+      start = std::chrono::steady_clock::now();
+      RenderResult r;
+      try {
+        r = RenderCloud(cloud, cameras[v], rig_path.empty() ? nullptr : &rig, options);
+      } catch (const InputError& e) {
+        const std::string source = e.source() == "cloud" ? cloud_path
+                                   : e.source() == "virtual camera"
+                                       ? (camera_path.empty() ? rig_path : camera_path)
+                                       : e.source();
+        throw InputError(source, e.field(), e.reason());
+      }
+      render_s += Seconds(start);
 
-    t.Stage("tonemap");
-    start = std::chrono::steady_clock::now();
-    const cv::Mat tonemapped = Tonemap(r.radiance, key);
-    const cv::Mat has_light = r.radiance.certainty > 0;
-    const double clipped = ClippedFraction(tonemapped, has_light);
-    const double washed_out = ClippedFraction(tonemapped, has_light, true);
-    t.Time("tonemap", Seconds(start));
+      t.Stage("tonemap");
+      start = std::chrono::steady_clock::now();
+      const cv::Mat tonemapped = Tonemap(r.radiance, key);
+      const cv::Mat has_light = r.radiance.certainty > 0;
+      const double clipped = ClippedFraction(tonemapped, has_light);
+      const double washed_out = ClippedFraction(tonemapped, has_light, true);
+      tonemap_s += Seconds(start);
 
-    t.Stage("write");
-    start = std::chrono::steady_clock::now();
-    if (!png_path.empty()) WriteImage(png_path, tonemapped);
-    if (!radiance_path.empty()) WriteRadianceExr(radiance_path, r.radiance);
-    if (!depth_path.empty()) WriteDepthExr(depth_path, r.depth);
-    if (!coverage_path.empty()) WriteImage(coverage_path, r.coverage);
-    t.Time("write", Seconds(start));
+      t.Stage("write");
+      start = std::chrono::steady_clock::now();
+      if (!png_path.empty()) WriteImage(numbered(png_path, v), tonemapped);
+      if (!radiance_path.empty()) WriteRadianceExr(numbered(radiance_path, v), r.radiance);
+      if (!depth_path.empty()) WriteDepthExr(numbered(depth_path, v), r.depth);
+      if (!coverage_path.empty()) WriteImage(numbered(coverage_path, v), r.coverage);
+      write_s += Seconds(start);
+      progress.Step(v + 1);
 
-    const double pixels = static_cast<double>(r.coverage.total());
-    const RenderStats& s = r.stats;
-    t.report()["parameters"] = {{"camera", camera.name},
-                                {"width", camera.model.width()},
-                                {"height", camera.model.height()},
-                                {"footprint", rig_path.empty() ? "spacing-rad" : "rig"},
-                                {"splat_scale", options.splat_scale},
-                                {"min_splat_px", options.min_splat_radius_px},
-                                {"max_splat_px", options.max_splat_radius_px},
-                                {"depth_tolerance", options.depth_tolerance},
-                                {"spacing_rad", options.default_spacing_rad},
-                                {"fill_holes", options.fill_holes_px},
-                                {"key", key}};
-    t.report()["results"] = {
-        {"points", s.input_points},
-        {"points_drawn", s.drawn},
-        {"points_behind", s.behind},
-        {"points_outside", s.outside},
-        {"points_without_certainty", s.no_certainty},
-        {"contributions", s.contributions},
-        {"coverage_fraction", static_cast<double>(s.covered_pixels) / pixels},
-        {"filled_fraction", static_cast<double>(s.filled_pixels) / pixels},
-        {"light_fraction", static_cast<double>(cv::countNonZero(has_light)) / pixels},
-        {"clipped_fraction", clipped},
-        {"washed_out_fraction", washed_out}};
+      const double pixels = static_cast<double>(r.coverage.total());
+      const RenderStats& s = r.stats;
+      t.report()["parameters"] = {{"camera", camera.name},
+                                  {"width", camera.model.width()},
+                                  {"height", camera.model.height()},
+                                  {"footprint", rig_path.empty() ? "spacing-rad" : "rig"},
+                                  {"splat_scale", options.splat_scale},
+                                  {"min_splat_px", options.min_splat_radius_px},
+                                  {"max_splat_px", options.max_splat_radius_px},
+                                  {"depth_tolerance", options.depth_tolerance},
+                                  {"spacing_rad", options.default_spacing_rad},
+                                  {"fill_holes", options.fill_holes_px},
+                                  {"key", key}};
+      nlohmann::json view_results = {
+          {"points", s.input_points},
+          {"points_drawn", s.drawn},
+          {"points_behind", s.behind},
+          {"points_outside", s.outside},
+          {"points_without_certainty", s.no_certainty},
+          {"contributions", s.contributions},
+          {"coverage_fraction", static_cast<double>(s.covered_pixels) / pixels},
+          {"filled_fraction", static_cast<double>(s.filled_pixels) / pixels},
+          {"light_fraction", static_cast<double>(cv::countNonZero(has_light)) / pixels},
+          {"clipped_fraction", clipped},
+          {"washed_out_fraction", washed_out}};
+      if (v == 0) t.report()["results"] = view_results;
+      if (orbit > 0) {
+        view_results["view"] = v;
+        view_results["ref_from_camera_translation_m"] = {
+            cameras[v].ref_from_camera.translation.x(), cameras[v].ref_from_camera.translation.y(),
+            cameras[v].ref_from_camera.translation.z()};
+        per_view.push_back(view_results);
+      }
+    }
+    t.Time("render", render_s);
+    t.Time("tonemap", tonemap_s);
+    t.Time("write", write_s);
+    if (orbit > 0) {
+      t.report()["parameters"]["orbit"] = orbit;
+      t.report()["results"]["orbit"] = {{"pivot_m", {pivot.x(), pivot.y(), pivot.z()}},
+                                        {"views", per_view}};
+    }
   });
 }

@@ -17,6 +17,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/photometric/clipping.h"
 #include "hdr3d/photometric/tonemap.h"
+#include "hdr3d/render/orbit.h"
 #include "hdr3d/render/reference.h"
 #include "render_test_util.h"
 
@@ -668,6 +669,50 @@ TEST(Render, VirtualCameraFromRigPlacesTheViewInTheSensorsFrame) {
             1e-12);
   // Rotated 90 degrees about the sensor's y axis: the virtual z axis is the sensor's x axis.
   EXPECT_LT((v.ref_from_camera.rotation.col(2) - ref_from_colour.rotation.col(0)).norm(), 1e-12);
+}
+
+// hdr3d-render --orbit's turntable: the pivot on the start's optical axis at the median depth of
+// what it sees, the views on a circle round it about the start's vertical, the pivot held at the
+// principal point of every view.
+TEST(Orbit, ViewsCircleThePivotAndKeepItAtThePrincipalPoint) {
+  const test::BulbRoom& room = test::SharedBulbRoom();
+  const VirtualCamera start = VirtualCameraFromRig(room.rig, 0, RigSensor::kColour, Pose{});
+  const Eigen::Vector3d pivot = OrbitPivot(room.merged, start);
+  const Pose camera_from_ref = start.ref_from_camera.Inverse();
+  const Eigen::Vector3d local = camera_from_ref * pivot;
+  EXPECT_NEAR(local.x(), 0, 1e-9);
+  EXPECT_NEAR(local.y(), 0, 1e-9);
+  std::vector<double> z;  // the median depth, computed plainly
+  for (const Point7& p : room.merged.points) {
+    const Eigen::Vector3d x = camera_from_ref * Eigen::Vector3d(p.x, p.y, p.z);
+    if (p.certainty > 0 && x.z() > 0) z.push_back(x.z());
+  }
+  std::sort(z.begin(), z.end());
+  ASSERT_FALSE(z.empty());
+  EXPECT_NEAR(local.z(), z[z.size() / 2], 1e-9);
+  EXPECT_GT(local.z(), 1.0);  // the room is metres deep
+
+  const std::vector<VirtualCamera> views = OrbitViews(start, pivot, 8);
+  ASSERT_EQ(views.size(), 8u);
+  const Eigen::Vector3d c0 = start.ref_from_camera.translation;
+  EXPECT_LT((views[0].ref_from_camera.translation - c0).norm(), 1e-12);
+  const Intrinsics& k = start.model.intrinsics();
+  for (size_t i = 0; i < views.size(); ++i) {
+    const Pose& pose = views[i].ref_from_camera;
+    Eigen::Vector2d px;
+    ASSERT_TRUE(views[i].model.Project(pose.Inverse() * pivot, &px)) << i;
+    EXPECT_NEAR(px.x(), k.cx, 1e-6) << i;
+    EXPECT_NEAR(px.y(), k.cy, 1e-6) << i;
+    EXPECT_NEAR((pose.translation - pivot).norm(), (c0 - pivot).norm(), 1e-9) << i;
+    EXPECT_LT((pose.rotation.col(1) - start.ref_from_camera.rotation.col(1)).norm(), 1e-12) << i;
+    EXPECT_LT((pose.rotation.transpose() * pose.rotation - Eigen::Matrix3d::Identity()).norm(),
+              1e-12);
+  }
+  // A quarter turn moves the camera to its right; half a turn to the far side of the pivot.
+  EXPECT_GT((views[2].ref_from_camera.translation - c0).dot(start.ref_from_camera.rotation.col(0)),
+            0.5 * (c0 - pivot).norm());
+  EXPECT_LT((views[4].ref_from_camera.translation - (2 * pivot - c0)).norm(), 1e-9);
+  EXPECT_THROW(OrbitViews(start, pivot, 0), InputError);
 }
 
 }  // namespace

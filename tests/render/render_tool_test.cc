@@ -95,6 +95,41 @@ TEST(RenderTool, RendersAVirtualCameraFileAndIsDeterministic) {
   EXPECT_GT(test::ReadText(dir / "a.png").size(), 1000u);
 }
 
+// --orbit N: every output once per view, numbered; the first view is the plain render, each is
+// a picture (not blank) and no two are alike; the report lists the views.
+TEST(RenderTool, OrbitWritesATurntableOfNumberedViews) {
+  test::ScratchDir dir;
+  const Inputs in = WriteInputs(dir);
+  const std::string view =
+      "hdr3d-render --cloud " + in.cloud + " --rig " + in.rig + " --view " + in.camera;
+  ASSERT_EQ(RunTool(dir, view + " --png " + dir / "plain.png").exit_code, 0);
+  const test::ToolResult r = RunTool(dir, view + " --orbit 4 --png " + dir / "o.png --coverage " +
+                                              dir / "c.png" + " --report " + dir / "r.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.png"));
+  EXPECT_EQ(test::ReadText(dir / "o-000.png"), test::ReadText(dir / "plain.png"));
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < 4; ++i) {
+    const std::string n = "-00" + std::to_string(i) + ".png";
+    const cv::Mat png = cv::imread(dir / ("o" + n)),
+                  coverage = cv::imread(dir / ("c" + n), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(png.empty()) << n;
+    ASSERT_EQ(coverage.type(), CV_16UC1) << n;
+    EXPECT_GT(cv::countNonZero(coverage), static_cast<int>(coverage.total() / 5)) << n;
+    cv::Scalar mean, sd;
+    cv::meanStdDev(png, mean, sd);
+    EXPECT_GT(sd[1], 10.0) << n << ": no contrast";
+    for (const cv::Mat& f : frames) EXPECT_GT(cv::norm(f, png, cv::NORM_L1), 0.0) << n;
+    frames.push_back(png);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "o-004.png"));
+  const nlohmann::json report = nlohmann::json::parse(test::ReadText(dir / "r.json"));
+  ASSERT_EQ(report["results"]["orbit"]["views"].size(), 4u);
+  EXPECT_EQ(report["parameters"]["orbit"], 4);
+  EXPECT_EQ(report["outputs"].size(), 8u);
+}
+
 TEST(RenderTool, BadInputExitsTwoAndWritesNothing) {
   test::ScratchDir dir;
   const Inputs in = WriteInputs(dir);
