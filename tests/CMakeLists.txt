@@ -74,6 +74,12 @@ add_test(NAME pipeline_make_and_snakemake
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(pipeline_make_and_snakemake PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# Every tool's --report against its JSON Schema (docs/schemas/).
+add_test(NAME report_schemas
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/report_schemas_test.py
+                 ${PROJECT_BINARY_DIR}/tools ${PROJECT_SOURCE_DIR})
+set_tests_properties(report_schemas PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 # Robustness (docs/robustness.md): fuzz regressions, every tool's bad inputs, interrupts.
 if(HDR3D_WITH_PCL)
   include(${CMAKE_CURRENT_SOURCE_DIR}/robustness/robustness.cmake)
