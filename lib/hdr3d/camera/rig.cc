@@ -15,7 +15,7 @@ RigSensor ParseRigSensor(const std::string& name, const std::string& option) {
 VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
                                    const Pose& sensor_from_virtual) {
   if (camera < 0 || camera >= static_cast<int>(rig.cameras.size())) {
-    throw InputError("--from-camera", "the rig has no camera " + std::to_string(camera));
+    throw InputError("--camera", "the rig has no camera " + std::to_string(camera));
   }
   const RigCamera& c = rig.cameras[camera];
   VirtualCamera v;
