@@ -101,6 +101,26 @@ TEST(ConvertDepth, OutDirIsCreatedAndAFailedRunRemovesIt) {
   EXPECT_FALSE(std::filesystem::exists(dir / "other")) << "a failed run left its folder";
 }
 
+// --verbose names the outputs and the stages in the order they ran: read, merge, write (the
+// report's timings_s keys are sorted, and were printed in that order before).
+TEST(Verbose, ListsTheStagesInTheOrderTheyRan) {
+  test::ScratchDir dir;
+  cv::imwrite(dir / "a.png", cv::Mat1w(48, 64, static_cast<uint16_t>(7500)));
+  cv::imwrite(dir / "b.png", cv::Mat1w(48, 64, static_cast<uint16_t>(7600)));
+  const Result r = RunTool(dir, "hdr3d-merge-depth " + dir / "a.png " + dir / "b.png" +
+                                    " --depth-model " + std::string(HDR3D_SOURCE_DIR) +
+                                    "/examples/depth-model-tum.yaml -o " + dir / "m.exr --verbose");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const size_t at = r.err.find("stages: ");
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const std::string line = r.err.substr(at, r.err.find('\n', at) - at);
+  const size_t read = line.find("read "), merge = line.find("merge "), write = line.find("write ");
+  ASSERT_NE(write, std::string::npos) << line;
+  EXPECT_LT(read, merge) << line;
+  EXPECT_LT(merge, write) << line;
+  EXPECT_NE(r.err.find("wrote " + dir / "m.exr"), std::string::npos) << r.err;
+}
+
 // Two runs give the same bytes (no time stamp or uninitialised padding in the EXR). The
 // conversion is single-threaded, so --threads is not varied: that would test nothing.
 TEST(ConvertDepth, OutputIsByteIdenticalAcrossRuns) {

@@ -107,7 +107,12 @@ void Tool::WriteReportBeforeFailing() {
   }
 }
 
-void Tool::Time(const std::string& stage, double seconds) { report_["timings_s"][stage] = seconds; }
+void Tool::Time(const std::string& stage, double seconds) {
+  report_["timings_s"][stage] = seconds;
+  if (std::find(stage_order_.begin(), stage_order_.end(), stage) == stage_order_.end()) {
+    stage_order_.push_back(stage);
+  }
+}
 
 namespace {
 
@@ -173,12 +178,12 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
     if (outputs) outputs->Commit();
     if (verbose_ && !quiet_) {
       // What was written and where the time went, stage by stage (the report's timings_s).
-      std::string stages;
-      for (const auto& [stage, seconds] : report_["timings_s"].items()) {
+      std::string stages;  // in the order they were first timed (the report's keys are sorted)
+      for (const std::string& stage : stage_order_) {
         if (stage == "total") continue;
         char buf[64];
         std::snprintf(buf, sizeof(buf), "%s%s %.3f s", stages.empty() ? "" : ", ", stage.c_str(),
-                      seconds.get<double>());
+                      report_["timings_s"][stage].get<double>());
         stages += buf;
       }
       std::vector<std::string> written = outputs_;

@@ -94,6 +94,7 @@ class Tool {
   nlohmann::json report_;
   std::vector<std::string> inputs_, outputs_;
   std::vector<std::filesystem::path> created_folders_;  // by DeclareIO, deepest first
+  std::vector<std::string> stage_order_;                // of Time(), first call first
 };
 
 // A progress bar on stderr, drawn only when stderr is a terminal and not --quiet.
