@@ -67,8 +67,7 @@ int main(int argc, char** argv) {
                            (kind.empty() ? std::string("one-channel image") : kind + " EXR") +
                            ": " + allowed + ")");
     };
-    std::string ext = std::filesystem::path(in).extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const std::string ext = tool::Extension(in);
     // A .exr that is neither kind: the depth reader says what is wrong with it.
     if (kind.empty() && ext == ".exr") ParseDepthExr(bytes, in);
     if (kind == "depth") {

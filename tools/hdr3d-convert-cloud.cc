@@ -45,8 +45,7 @@ int main(int argc, char** argv) {
     if (normals == 0 && (normal_radius_m > 0 || !rig_path.empty())) {
       throw InputError("--normal-radius-m/--rig", "need --normals");
     }
-    std::string ext = std::filesystem::path(in).extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const std::string ext = tool::Extension(in);
     PointCloud7 cloud;
     if (ext == ".pcd") {
       cloud = ReadPcd(in);

@@ -22,11 +22,6 @@ namespace {
 using hdr3d::InputError;
 using nlohmann::json;
 
-std::string Lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
 std::string Model(const hdr3d::CameraModel& m) {
   std::ostringstream s;
   s.precision(6);
@@ -39,7 +34,7 @@ std::string Model(const hdr3d::CameraModel& m) {
 // Reads and validates one file; returns the summary line and fills `info`.
 std::string Describe(const std::string& path, json* info) {
   using namespace hdr3d;
-  const std::string ext = Lower(std::filesystem::path(path).extension().string());
+  const std::string ext = hdr3d::tool::Extension(path);
   std::ostringstream s;
   s.precision(6);
   if (ext == ".yaml" || ext == ".yml") {

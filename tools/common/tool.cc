@@ -249,12 +249,17 @@ namespace {
 
 bool HasExtension(const fs::path& p, const std::vector<std::string>& extensions) {
   if (extensions.empty()) return true;
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  const std::string ext = Extension(p.string());
   return std::find(extensions.begin(), extensions.end(), ext) != extensions.end();
 }
 
 }  // namespace
+
+std::string Extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
 
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
                                       const std::vector<std::string>& extensions) {

@@ -120,6 +120,9 @@ class Progress {
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
                                       const std::vector<std::string>& extensions);
 
+// The extension of `path` with its dot, lower-cased ("A.EXR" -> ".exr"; "" when it has none).
+std::string Extension(const std::string& path);
+
 // The output path for `input` inside `out_dir`: out_dir / (stem of input + new_extension).
 std::string OutputInDir(const std::string& out_dir, const std::string& input,
                         const std::string& new_extension);
