@@ -145,7 +145,6 @@ int main(int argc, char** argv) {
 
   return t.Run(argc, argv, [&] {
     const std::vector<std::string> inputs = tool::ExpandInputs(args, {".ply"});
-    if (inputs.size() < 2) throw InputError("inputs", "need at least 2 clouds to merge");
     if (association == "projective" && rig_path.empty()) {
       throw InputError("--association", "projective association needs --rig");
     }
@@ -196,6 +195,17 @@ int main(int argc, char** argv) {
     }
     const double read_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // One cloud (one camera, or a group missing its other cameras): nothing to merge or
+    // register, so it is written unchanged (issue 23), its points and display colours as read.
+    if (clouds.size() == 1) {
+      t.Time("read", read_s);
+      t.Stage("write", out);
+      WritePly(out, clouds[0], ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
+      t.report()["parameters"] = {{"method", method}, {"inputs", inputs}};
+      t.report()["results"] = {
+          {"points_in", sizes}, {"points_out", clouds[0].size()}, {"passed_through", true}};
+      return;
+    }
     if (refine_icp) {
       if (!(std::isfinite(icp.max_distance_m) && icp.max_distance_m > 0)) {
         throw InputError("--icp-max-distance-m", "must be > 0 metres");

@@ -99,9 +99,8 @@ int main(int argc, char** argv) {
     const auto start_read = std::chrono::steady_clock::now();
     const std::vector<std::string> inputs =
         tool::ExpandInputs(args, {".exr", ".png", ".pgm", ".tif", ".tiff"});
-    if (group == 0 && inputs.size() < 2) {
-      throw InputError("inputs", "need at least 2 depth maps to merge");
-    }
+    // One input (a setup with one exposure per camera, or a group missing its other frames) is
+    // passed through: decoded, with its certainty (issue 23).
     const size_t m = group == 0 ? inputs.size() : size_t(group);
     if (inputs.size() % m != 0) {
       throw InputError("--group", std::to_string(inputs.size()) + " inputs are not a multiple of " +

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "hdr3d/eval/score.h"
+#include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "test_util.h"
 
@@ -159,6 +161,41 @@ TEST(CloudTools, BackprojectAndMergeTheNdPair) {
   EXPECT_LT(ReadPly(dir / "icp.ply").size(), a.size() + a.size() / 100);
 }
 
+// The degenerate inputs of the capture setups (issue 23): merge-cloud of one cloud writes it
+// unchanged; merge-depth of one depth map passes it through with its certainty.
+TEST(CloudTools, OneInputIsPassedThrough) {
+  const SharedCapture& cap = Capture();
+  test::ScratchDir dir;
+  ASSERT_EQ(RunTool(dir, Backproject(cap, "kinect0", "kinect1", dir / "a.ply")).exit_code, 0);
+  Result r = RunTool(dir, "hdr3d-merge-cloud " + dir / "a.ply" + " -o " + dir / "o.ply" +
+                              " --report " + dir / "r.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const PointCloud7 in = ReadPly(dir / "a.ply"), out = ReadPly(dir / "o.ply");
+  ASSERT_EQ(out.size(), in.size());
+  for (size_t i = 0; i < in.size(); ++i) {
+    const Point7 &a = in.points[i], &b = out.points[i];
+    const bool same = a.x == b.x && a.y == b.y && a.z == b.z && a.light_r == b.light_r &&
+                      a.light_g == b.light_g && a.light_b == b.light_b &&
+                      a.exposure_k == b.exposure_k && a.certainty == b.certainty &&
+                      a.light_certainty == b.light_certainty && a.camera_id == b.camera_id &&
+                      a.red == b.red && a.green == b.green && a.blue == b.blue;
+    ASSERT_TRUE(same) << "point " << i;
+  }
+  const std::string nd = cap / "nd";
+  r = RunTool(dir, "hdr3d-merge-depth " + nd + "/kinect0/000000.depth.png --depth-model " + nd +
+                       "/depth-model.yaml -o " + dir / "one.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-convert-depth " + nd + "/kinect0/000000.depth.png --depth-model " + nd +
+                       "/depth-model.yaml -o " + dir / "converted.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const DepthMap one = ReadDepthExr(dir / "one.exr"),
+                 converted = ReadDepthExr(dir / "converted.exr");
+  EXPECT_EQ(cv::norm(one.depth_m, converted.depth_m, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(one.certainty, converted.certainty, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(one.certainty), static_cast<int>(one.certainty.total() / 2));
+}
+
 TEST(CloudTools, BadInputsExitTwoWithOneLineAndNoOutput) {
   const SharedCapture& cap = Capture();
   test::ScratchDir dir;
@@ -182,7 +219,6 @@ TEST(CloudTools, BadInputsExitTwoWithOneLineAndNoOutput) {
       {"hdr3d-backproject --rig " + nd + "/rig.yaml --depth " + nd + "/gt/kinect0.depth.exr -o " +
            nd + "/gt/kinect0.depth.exr",
        "kinect0.depth.exr"},
-      {"hdr3d-merge-cloud " + ply + " -o " + dir / "o.ply", "at least 2"},
       {"hdr3d-merge-cloud " + ply + " " + ply + " --register --icp-iterations -1 -o " +
            dir / "o.ply",
        "--icp-iterations"},

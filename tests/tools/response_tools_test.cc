@@ -96,10 +96,9 @@ TEST(MergeDepthTool, MergesASyntheticSequenceAndRefusesBadInput) {
   cv::bitwise_or(da.depth_m > 0, db.depth_m > 0, union_valid);
   EXPECT_EQ(cv::countNonZero(merged.depth_m > 0), cv::countNonZero(union_valid));
   EXPECT_GT(cv::countNonZero(merged.count == 2), 1000);
+  // (One input is passed through: CloudTools.OneInputIsPassedThrough.)
   for (const std::string& bad :
-       {"hdr3d-merge-depth " + a + " --depth-model " + dir / "s/depth-model.yaml -o " +
-            dir / "x.exr",
-        "hdr3d-merge-depth " + a + " " + dir / "s/kinect0/000000.colour.png --depth-model " +
+       {"hdr3d-merge-depth " + a + " " + dir / "s/kinect0/000000.colour.png --depth-model " +
             dir / "s/depth-model.yaml -o " + dir / "x.exr",
         "hdr3d-merge-depth " + a + " " + b + " --depth-model " + a + " -o " + dir / "x.exr",
         "hdr3d-merge-depth " + a + " " + b + " --depth-model " + dir / "s/depth-model.yaml -o " +
