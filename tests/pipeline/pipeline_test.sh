@@ -38,6 +38,24 @@ grep -q "g000001/kinect1.depth.exr" "$work/changed.log" || fail "kinect1 depth o
 grep -q "hdr3d-merge-image" "$work/changed.log" && { cat "$work/changed.log"; fail "radiance re-run"; }
 grep -q "g000001/view.png" "$work/changed.log" || fail "view of group 1 not re-run"
 
+# The paper's two other setups (issue 23), which once stopped at "need at least 2 ...": one camera
+# alternating two exposures (merge-cloud of one cloud), and two cameras with an ND filter at one
+# exposure each (G=1: merge-depth and merge-image of one frame).
+"$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
+  --rig "$src/examples/rig-two-kinects.yaml" --mode sequence --exposures 1,0.25 --frames 2 \
+  --supersampling 1 -q -o "$work/onecam"
+"$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
+  --rig "$src/examples/rig-two-kinects.yaml" --mode nd-pair --exposures 1 \
+  --nd-transmission 1,0.25 --frames 1 --supersampling 1 -q -o "$work/ndone"
+for setup in "onecam 2" "ndone 1"; do
+  read -r name g <<<"$setup"
+  make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$work/$name" TOOLS="$tools" \
+    G="$g" OUT="$work/$name-out" > "$work/$name.log" 2>&1 \
+    || { cat "$work/$name.log"; fail "make on $name"; }
+  [[ -s "$work/$name-out/g000000/view.png" && -s "$work/$name-out/g000000/merged.ply" ]] \
+    || fail "make on $name wrote no view"
+done
+
 if command -v snakemake > /dev/null; then
   (cd "$work" && snakemake -s "$src/examples/Snakefile" -j2 -q --config capture="$work/cap" tools="$tools" g=2 \
     out="$work/snake") > "$work/snake.log" 2>&1 || { cat "$work/snake.log"; fail "snakemake"; }
