@@ -201,9 +201,14 @@ int main(int argc, char** argv) {
       t.Time("read", read_s);
       t.Stage("write", out);
       WritePly(out, clouds[0], ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
-      t.report()["parameters"] = {{"method", method}, {"inputs", inputs}};
-      t.report()["results"] = {
-          {"points_in", sizes}, {"points_out", clouds[0].size()}, {"passed_through", true}};
+      options.method = method == "fuse" ? MergePipelineOptions::Method::kFuse
+                                        : MergePipelineOptions::Method::kPaper;
+      MergePipelineResult r;  // the report of a merge that matched nothing
+      r.fuse_stats.points_in = r.fuse_stats.points_out = clouds[0].size();
+      r.merge_stats.points_in = r.merge_stats.points_out = clouds[0].size();
+      t.report()["parameters"] = tool::MergeParametersReport(options, r, inputs, origin_text);
+      t.report()["results"] = tool::MergeResultsReport(options, r, inputs, sizes);
+      t.report()["results"]["passed_through"] = true;
       return;
     }
     if (refine_icp) {

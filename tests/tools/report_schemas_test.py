@@ -57,10 +57,10 @@ def keep(tool, *args, env=None):
 
 keep("hdr3d-synth", "--scene", scene, "--rig", rig, "--exposures", "1,0.25", "--frames", "2",
      "--supersampling", "1", "-o", cap)
-run("hdr3d-synth", "--scene", os.path.join(ex, "scenes", "wyckoff-chart.yaml"), "--rig", rig,
+keep("hdr3d-synth", "--scene", os.path.join(ex, "scenes", "wyckoff-chart.yaml"), "--rig", rig,
     "--mode", "wyckoff", "--exposures", "0.125,0.25,0.5,1", "--supersampling", "1", "--no-gt",
     "-o", wy)
-run("hdr3d-synth", "--rig", rig, "--mode", "checkerboard", "--views", "5", "--board", "9x6",
+keep("hdr3d-synth", "--rig", rig, "--mode", "checkerboard", "--views", "5", "--board", "9x6",
     "--supersampling", "1", "-o", board)
 k0 = os.path.join(cap, "kinect0")
 model = os.path.join(cap, "depth-model.yaml")
@@ -82,6 +82,15 @@ keep("hdr3d-backproject", "--rig", os.path.join(cap, "rig.yaml"), "--camera", "k
 keep("hdr3d-convert-cloud", w("k0.ply"), "-o", w("k0-copy.ply"))
 keep("hdr3d-merge-cloud", w("k0.ply"), os.path.join(cap, "gt", "points.ply"), "--depth-model",
      model, "-o", w("merged.ply"))
+keep("hdr3d-merge-cloud", w("k0.ply"), os.path.join(cap, "gt", "points.ply"), "--depth-model",
+     model, "--method", "paper", "-o", w("merged-paper.ply"))
+keep("hdr3d-merge-cloud", w("k0.ply"), "-o", w("one.ply"))  # one cloud: written unchanged
+keep("hdr3d-estimate-response", "--kind", "distance", "--raw", os.path.join(k0, "000000.depth.png"),
+     "--truth", os.path.join(cap, "gt", "kinect0.depth.exr"), "-o", w("fitted-model.yaml"))
+keep("hdr3d-comparagram", "--kind", "depth", w("d0.exr"), w("merged.exr"))
+keep("hdr3d-score", "--kind", "cloud", "--estimate", w("k0.ply"), "--truth",
+     os.path.join(cap, "gt", "points.ply"))
+keep("hdr3d-score", "--kind", "rig", "--estimate", os.path.join(cap, "rig.yaml"), "--truth", rig)
 keep("hdr3d-render", "--cloud", w("merged.ply"), "--rig", os.path.join(cap, "rig.yaml"),
      "--camera", "kinect0", "--png", w("view.png"))
 keep("hdr3d-score", "--kind", "depth", "--estimate", w("merged.exr"), "--truth",
