@@ -195,14 +195,14 @@ int main(int argc, char** argv) {
     }
     const double read_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    options.method = method == "fuse" ? MergePipelineOptions::Method::kFuse
+                                      : MergePipelineOptions::Method::kPaper;
     // One cloud (one camera, or a group missing its other cameras): nothing to merge or
     // register, so it is written unchanged (issue 23), its points and display colours as read.
     if (clouds.size() == 1) {
       t.Time("read", read_s);
       t.Stage("write", out);
       WritePly(out, clouds[0], ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
-      options.method = method == "fuse" ? MergePipelineOptions::Method::kFuse
-                                        : MergePipelineOptions::Method::kPaper;
       MergePipelineResult r;  // the report of a merge that matched nothing
       r.fuse_stats.points_in = r.fuse_stats.points_out = clouds[0].size();
       r.merge_stats.points_in = r.merge_stats.points_out = clouds[0].size();
@@ -226,8 +226,6 @@ int main(int argc, char** argv) {
     f.flying = flying == "drop"   ? FuseCloudsOptions::Flying::kDrop
                : flying == "keep" ? FuseCloudsOptions::Flying::kKeep
                                   : FuseCloudsOptions::Flying::kDownweight;
-    options.method = method == "fuse" ? MergePipelineOptions::Method::kFuse
-                                      : MergePipelineOptions::Method::kPaper;
     multiview.cloud_names = inputs;  // the warnings and errors of --register name the files
     t.Stage(refine_icp ? "register_merge" : "merge");
     MergePipelineResult r = RunMergePipeline(std::move(clouds), rig_path.empty() ? nullptr : &rig,

@@ -210,6 +210,17 @@ int main(int argc, char** argv) {
       pivot = OrbitPivot(cloud, camera);
       cameras = OrbitViews(camera, pivot, orbit);
     }
+    t.report()["parameters"] = {{"camera", camera.name},
+                                {"width", camera.model.width()},
+                                {"height", camera.model.height()},
+                                {"footprint", rig_path.empty() ? "spacing-rad" : "rig"},
+                                {"splat_scale", options.splat_scale},
+                                {"min_splat_px", options.min_splat_radius_px},
+                                {"max_splat_px", options.max_splat_radius_px},
+                                {"depth_tolerance", options.depth_tolerance},
+                                {"spacing_rad", options.default_spacing_rad},
+                                {"fill_holes", options.fill_holes_px},
+                                {"key", key}};
     nlohmann::json per_view = nlohmann::json::array();
     tool::Progress progress(t, "rendering", cameras.size());
     for (size_t v = 0; v < cameras.size(); ++v) {
@@ -246,17 +257,6 @@ int main(int argc, char** argv) {
 
       const double pixels = static_cast<double>(r.coverage.total());
       const RenderStats& s = r.stats;
-      t.report()["parameters"] = {{"camera", camera.name},
-                                  {"width", camera.model.width()},
-                                  {"height", camera.model.height()},
-                                  {"footprint", rig_path.empty() ? "spacing-rad" : "rig"},
-                                  {"splat_scale", options.splat_scale},
-                                  {"min_splat_px", options.min_splat_radius_px},
-                                  {"max_splat_px", options.max_splat_radius_px},
-                                  {"depth_tolerance", options.depth_tolerance},
-                                  {"spacing_rad", options.default_spacing_rad},
-                                  {"fill_holes", options.fill_holes_px},
-                                  {"key", key}};
       nlohmann::json view_results = {
           {"points", s.input_points},
           {"points_drawn", s.drawn},

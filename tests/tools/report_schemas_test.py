@@ -127,18 +127,11 @@ def validate(instance, schema, what):
 
 
 def type_of(v):
-    if isinstance(v, bool):
-        return "boolean"
-    if isinstance(v, int):
-        return "integer"
-    if isinstance(v, float):
-        return "number"
-    if isinstance(v, str):
-        return "string"
-    if isinstance(v, list):
-        return "array"
-    if isinstance(v, dict):
-        return "object"
+    """The JSON Schema type of a decoded JSON value (bool before int: True is an int)."""
+    for kind, name in ((bool, "boolean"), (int, "integer"), (float, "number"), (str, "string"),
+                       (list, "array"), (dict, "object")):
+        if isinstance(v, kind):
+            return name
     return "null"
 
 
