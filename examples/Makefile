@@ -1,6 +1,7 @@
 # The hdr3d pipeline over a capture folder (docs/pipeline.md):
 #
 #   capture (hdr3d-synth or hdr3d-capture, docs/capture-layout.md)
+#     -> plan the groups          (hdr3d-groups: cameras and exposure groups, from the capture)
 #     -> calibrate the rig        (hdr3d-calibrate, from a checkerboard capture; optional)
 #     -> estimate the response    (hdr3d-estimate-response, from a Wyckoff capture; optional)
 #     -> per exposure group and camera:
@@ -10,56 +11,90 @@
 #     -> per group: merge-cloud   (hdr3d-merge-cloud: one cloud, eq. 10-11)
 #                   render        (hdr3d-render: the view of a virtual camera)
 #
-# A group is G consecutive frames of every camera (G = the number of exposures in the cycle):
-# frames gG .. gG+G-1 form group g. Every output depends only on its inputs, so `make -j2`
-# processes groups and cameras in parallel and re-runs only what changed.
+# Every capture setup runs through the same rules: one camera x M exposures, N cameras x one
+# exposure (ND filter or gain), N x M. A group is one cycle of the exposure sequence: frames
+# gS .. gS+S-1 of every camera, with S = G when given, else the recorded sequence's length
+# (recording.yaml) or the period of the frames' recorded exposures (hdr3d-groups). A group
+# missing a frame or a camera (a dropped frame) is processed with the frames present and counted
+# in one warning line. Every output depends only on its inputs, so `make -j2` processes groups
+# and cameras in parallel and re-runs only what changed: a changed file, and a changed parameter
+# (RIG, RESPONSE, DEPTH_MODEL, VIEW, G or a stage's *_OPTS, recorded in OUT/.params/).
 #
-#   make -f examples/Makefile CAPTURE=out/capture TOOLS=build/tools G=2 \
+#   make -f examples/Makefile CAPTURE=out/capture TOOLS=build/tools [G=frames-per-group] \
 #        [OUT=CAPTURE/pipeline] [RESPONSE=response.yaml | WYCKOFF=wyckoff-capture] \
 #        [RIG=rig.yaml | CALIBRATION=checkerboard-capture BOARD=11x8 SQUARE_M=0.035] \
-#        [VIEW=examples/virtual-camera-eye.yaml]
+#        [DEPTH_MODEL=CAPTURE/depth-model.yaml] [VIEW=examples/virtual-camera-eye.yaml] \
+#        [MERGE_DEPTH_OPTS=...] [MERGE_IMAGE_OPTS=...] [BACKPROJECT_OPTS=...] \
+#        [MERGE_CLOUD_OPTS=...] [RENDER_OPTS=...]
 #
-# Defaults: the capture's own rig.yaml, the capture's gt/response.yaml when it is synthetic
-# (give RESPONSE or WYCKOFF for real data), and the shipped point-of-eye virtual camera.
+# Defaults: the capture's own rig.yaml and depth-model.yaml, its gt/response.yaml when it is
+# synthetic (give RESPONSE or WYCKOFF for real data), and the shipped point-of-eye virtual camera.
 
 CAPTURE ?= $(error give CAPTURE=capture-folder)
 TOOLS ?= build/tools
-G ?= 2
+G ?= 0
 OUT ?= $(CAPTURE)/pipeline
 HERE := $(dir $(lastword $(MAKEFILE_LIST)))
 VIEW ?= $(HERE)virtual-camera-eye.yaml
 BOARD ?= 11x8
 SQUARE_M ?= 0.035
+DEPTH_MODEL ?= $(CAPTURE)/depth-model.yaml
 
-CAMERAS := $(notdir $(patsubst %/,%,$(dir $(wildcard $(CAPTURE)/*/000000.yaml))))
-CAMERAS := $(filter-out gt pipeline,$(CAMERAS))
-FIRST := $(firstword $(CAMERAS))
-NFRAMES := $(words $(wildcard $(CAPTURE)/$(FIRST)/[0-9][0-9][0-9][0-9][0-9][0-9].yaml))
-NGROUPS := $(shell echo $$(( $(NFRAMES) / $(G) )))
-GROUPS := $(shell n=0; while [ $$n -lt $(NGROUPS) ]; do printf 'g%06d ' $$n; n=$$((n+1)); done)
+# The plan (OUT/groups.mk): cameras, groups and each group's frames, read from the capture by
+# hdr3d-groups on every run. A wrong or empty capture stops here with the tool's one-line error.
+PLAN := $(OUT)/groups.mk
+PLAN_MESSAGES := $(shell '$(TOOLS)/hdr3d-groups' --capture '$(CAPTURE)' --group-size '$(G)' \
+  -o '$(PLAN)' 2>&1)
+ifneq ($(.SHELLSTATUS),0)
+$(error $(or $(PLAN_MESSAGES),$(TOOLS)/hdr3d-groups failed))
+endif
+ifneq ($(PLAN_MESSAGES),)
+$(warning $(PLAN_MESSAGES))
+endif
+include $(PLAN)
+CAMERAS := $(HDR3D_CAMERAS)
+GROUPS := $(HDR3D_GROUPS)
 
 ifdef CALIBRATION
 RIG := $(OUT)/calibrated-rig.yaml
 else
 RIG ?= $(CAPTURE)/rig.yaml
+$(if $(wildcard $(RIG)),,$(error RIG=$(RIG): no such file))
 endif
 ifdef WYCKOFF
 RESPONSE := $(OUT)/response.yaml
 else
 RESPONSE ?= $(CAPTURE)/gt/response.yaml
+$(if $(wildcard $(RESPONSE)),,$(error RESPONSE=$(RESPONSE): no such file (a real capture has no \
+  gt/: give RESPONSE=response.yaml or WYCKOFF=wyckoff-capture)))
 endif
-DEPTH_MODEL := $(CAPTURE)/depth-model.yaml
+$(if $(wildcard $(DEPTH_MODEL)),,$(error DEPTH_MODEL=$(DEPTH_MODEL): no such file))
 
-# Frame YAML files of group $(1) (g000003) of camera $(2).
-frame_number = $(shell expr $(patsubst g%,%,$(1)) \* $(G) + $(2))
-group_frames = $(foreach i,$(shell n=0; while [ $$n -lt $(G) ]; do echo $$n; n=$$((n+1)); done),\
-  $(CAPTURE)/$(2)/$(shell printf %06d $(call frame_number,$(1),$(i))).yaml)
-depth_files = $(patsubst %.yaml,%.depth.png,$(call group_frames,$(1),$(2)))
-colour_files = $(patsubst %.yaml,%.colour.png,$(call group_frames,$(1),$(2)))
+# What each stage's outputs depend on besides their input files, one file per stage in
+# OUT/.params/, rewritten (here, while make reads this file) only when its text changes, so a
+# changed path or option re-runs that stage and everything after it. A dry run (make -n) writes
+# nothing: a changed stamp is only shown as out of date.
+PARAMS := $(OUT)/.params
+.DEFAULT_GOAL := all
+DRY_RUN := $(findstring n,$(firstword -$(MAKEFLAGS)))
+stamp = $(if $(DRY_RUN),\
+  $(if $(shell printf '%s\n' $(2) | cmp -s - '$(PARAMS)/$(1)' 2>/dev/null || echo changed),\
+    $(eval $(PARAMS)/$(1): FORCE ; @:)),\
+  $(shell mkdir -p '$(PARAMS)' && printf '%s\n' $(2) > '$(PARAMS)/$(1).new' && \
+    { cmp -s '$(PARAMS)/$(1).new' '$(PARAMS)/$(1)' && rm '$(PARAMS)/$(1).new' || \
+      mv '$(PARAMS)/$(1).new' '$(PARAMS)/$(1)'; }))
+$(call stamp,merge-depth,'$(DEPTH_MODEL)' '$(HDR3D_GROUP_SIZE)' '$(MERGE_DEPTH_OPTS)')
+$(call stamp,merge-image,'$(RESPONSE)' '$(HDR3D_GROUP_SIZE)' '$(MERGE_IMAGE_OPTS)')
+$(call stamp,backproject,'$(RIG)' '$(BACKPROJECT_OPTS)')
+$(call stamp,merge-cloud,'$(RIG)' '$(DEPTH_MODEL)' '$(MERGE_CLOUD_OPTS)')
+$(call stamp,render,'$(RIG)' '$(VIEW)' '$(RENDER_OPTS)')
+
+# Capture files of group $(1) (g000003), camera $(2): FRAMES, DEPTH or COLOUR ($(3)).
+capture_files = $(addprefix $(CAPTURE)/,$($(1)_$(2)_$(3)))
 
 VIEWS := $(foreach g,$(GROUPS),$(OUT)/$(g)/view.png)
 
-.PHONY: all clouds clean
+.PHONY: all clouds clean FORCE
 .DELETE_ON_ERROR:
 .SECONDARY:  # keep every stage's output: they are results, not temporaries
 .SECONDEXPANSION:
@@ -74,35 +109,47 @@ $(OUT)/calibrated-rig.yaml: $(wildcard $(CALIBRATION)/*/*.yaml)
 	$(TOOLS)/hdr3d-calibrate --capture $(CALIBRATION) --board $(BOARD) --square-m $(SQUARE_M) \
 	  -o $@ --report $(OUT)/calibration.json
 
-$(OUT)/response.yaml: $(wildcard $(WYCKOFF)/$(FIRST)/*.yaml)
+$(OUT)/response.yaml: $(wildcard $(WYCKOFF)/$(firstword $(CAMERAS))/*.yaml)
 	@mkdir -p $(@D)
-	$(TOOLS)/hdr3d-estimate-response --capture $(WYCKOFF) --camera $(FIRST) -o $@ \
+	$(TOOLS)/hdr3d-estimate-response --capture $(WYCKOFF) --camera $(firstword $(CAMERAS)) -o $@ \
 	  --report $(OUT)/response.json
 
-# HDR depth of one camera in one group (paper eq. 8).
-$(OUT)/%.depth.exr: $$(call depth_files,$$(*D),$$(*F)) $(DEPTH_MODEL)
+# HDR depth of one camera in one group (paper eq. 8); one frame is passed through.
+$(OUT)/%.depth.exr: $$(call capture_files,$$(*D),$$(*F),DEPTH) $(DEPTH_MODEL) $(PARAMS)/merge-depth
 	@mkdir -p $(@D)
-	$(TOOLS)/hdr3d-merge-depth $(call depth_files,$(*D),$(*F)) --depth-model $(DEPTH_MODEL) -o $@
+	$(TOOLS)/hdr3d-merge-depth $(call capture_files,$(*D),$(*F),DEPTH) \
+	  --depth-model $(DEPTH_MODEL) $(MERGE_DEPTH_OPTS) -o $@
 
 # HDR radiance of one camera's colour sensor in one group.
-$(OUT)/%.radiance.exr: $$(call group_frames,$$(*D),$$(*F)) $$(call colour_files,$$(*D),$$(*F)) $(RESPONSE)
+$(OUT)/%.radiance.exr: $$(call capture_files,$$(*D),$$(*F),FRAMES) \
+                       $$(call capture_files,$$(*D),$$(*F),COLOUR) $(RESPONSE) $(PARAMS)/merge-image
 	@mkdir -p $(@D)
-	$(TOOLS)/hdr3d-merge-image --frame $(call group_frames,$(*D),$(*F)) --response $(RESPONSE) -o $@
+	$(TOOLS)/hdr3d-merge-image --frame $(call capture_files,$(*D),$(*F),FRAMES) \
+	  --response $(RESPONSE) $(MERGE_IMAGE_OPTS) -o $@
 
-# 7-D points of one camera, with light from every camera's HDR radiance (eq. 4, 5, 9).
-$(OUT)/%.ply: $(OUT)/%.depth.exr $$(foreach c,$(CAMERAS),$(OUT)/$$(*D)/$$(c).radiance.exr) $(RIG)
+# 7-D points of one camera, with light from the HDR radiance of every camera of the group
+# (eq. 4, 5, 9).
+$(OUT)/%.ply: $(OUT)/%.depth.exr $$(foreach c,$$($$(*D)_CAMERAS),$(OUT)/$$(*D)/$$(c).radiance.exr) \
+              $(RIG) $(PARAMS)/backproject
 	$(TOOLS)/hdr3d-backproject --rig $(RIG) --camera $(*F) --depth $< \
-	  $(foreach c,$(CAMERAS),--radiance $(c)=$(OUT)/$(*D)/$(c).radiance.exr) -o $@
+	  $(foreach c,$($(*D)_CAMERAS),--radiance $(c)=$(OUT)/$(*D)/$(c).radiance.exr) \
+	  $(BACKPROJECT_OPTS) -o $@
 
-# One cloud per group (the order-free fusion; the rig gives each point's sensor origin).
-$(OUT)/%/merged.ply: $$(foreach c,$(CAMERAS),$(OUT)/$$*/$$(c).ply) $(DEPTH_MODEL) $(RIG)
-	$(TOOLS)/hdr3d-merge-cloud $(foreach c,$(CAMERAS),$(OUT)/$*/$(c).ply) \
-	  --depth-model $(DEPTH_MODEL) --rig $(RIG) -o $@ --report $(@D)/merge-cloud.json
+# One cloud per group (the order-free fusion; the rig gives each point's sensor origin); one
+# camera's cloud is written unchanged.
+$(OUT)/%/merged.ply: $$(foreach c,$$($$*_CAMERAS),$(OUT)/$$*/$$(c).ply) $(DEPTH_MODEL) $(RIG) \
+                     $(PARAMS)/merge-cloud
+	$(TOOLS)/hdr3d-merge-cloud $(foreach c,$($*_CAMERAS),$(OUT)/$*/$(c).ply) \
+	  --depth-model $(DEPTH_MODEL) --rig $(RIG) $(MERGE_CLOUD_OPTS) -o $@ \
+	  --report $(@D)/merge-cloud.json
 
 # The view of the virtual camera: tonemapped PNG, radiance EXR, depth EXR and coverage.
-$(OUT)/%/view.png: $(OUT)/%/merged.ply $(VIEW) $(RIG)
-	$(TOOLS)/hdr3d-render --cloud $< --view $(VIEW) --rig $(RIG) --png $@ \
-	  --out-radiance $(@D)/view.exr --out-depth $(@D)/view-depth.exr --coverage $(@D)/view-coverage.png --report $(@D)/render.json
+$(OUT)/%/view.png: $(OUT)/%/merged.ply $(VIEW) $(RIG) $(PARAMS)/render
+	$(TOOLS)/hdr3d-render --cloud $< --view $(VIEW) --rig $(RIG) $(RENDER_OPTS) --png $@ \
+	  --out-radiance $(@D)/view.exr --out-depth $(@D)/view-depth.exr \
+	  --coverage $(@D)/view-coverage.png --report $(@D)/render.json
 
 clean:
 	rm -rf $(OUT)
+
+FORCE:

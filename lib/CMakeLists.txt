@@ -70,6 +70,7 @@ add_library(hdr3d STATIC
   hdr3d/capture/frame_pairing.cc
   hdr3d/capture/capture_controller.cc
   hdr3d/capture/oni_frame_log.cc
+  hdr3d/capture/exposure_groups.cc
   hdr3d/capture/recording_index.cc
   hdr3d/capture/recording_writer.cc
   hdr3d/capture/recording_session.cc

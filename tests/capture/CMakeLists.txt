@@ -3,7 +3,7 @@
 # end to end through the real libOpenNI2 and the project's test driver, found in the build tree
 # only (nothing is installed system-wide).
 
-hdr3d_add_test(capture_test SOURCES capture_test.cc capture_session_test.cc LIBS opencv_imgcodecs)
+hdr3d_add_test(capture_test SOURCES capture_test.cc capture_session_test.cc exposure_groups_test.cc LIBS opencv_imgcodecs)
 target_include_directories(capture_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 if(TARGET hdr3d_openni2)

@@ -1,71 +1,163 @@
 #!/usr/bin/env bash
-# examples/Makefile and examples/Snakefile on a small synthetic capture: both run the whole chain
-# with -j2 and produce byte-identical outputs; a second make does nothing; touching one frame
-# re-runs only what depends on it. Usage: pipeline_test.sh TOOLS_DIR SOURCE_DIR
+# examples/Makefile and examples/Snakefile over every capture setup (issue 23, docs/pipeline.md):
+# one camera x 3 exposures, two cameras x one exposure behind ND filters, two cameras x two
+# exposures, a capture with a dropped frame, a real capture without gt/. For each, Make (-j2)
+# and Snakemake (-j2) write byte-identical outputs and a second run does nothing. On the 2 x 2
+# capture: touching a frame re-runs only what depends on it, touching the rig re-runs
+# back-projection onwards, a changed RIG= (an older file) or stage option re-runs its stage; a
+# wrong or empty capture path exits non-zero with one line; the Slurm profile's dry run plans
+# every job. Usage: pipeline_test.sh TOOLS_DIR SOURCE_DIR
 set -euo pipefail
 tools=$(cd "$1" && pwd)
 src=$(cd "$2" && pwd)
 work=$(mktemp -d /tmp/hdr3d-pipeline-test.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
+have_snakemake=1
+command -v snakemake > /dev/null || have_snakemake=0
 
-"$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
-  --rig "$src/examples/rig-two-kinects.yaml" --mode nd-pair --exposures 1,0.25 \
-  --nd-transmission 1,0.25 --frames 4 -o "$work/cap"
-
-make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$work/cap" TOOLS="$tools" G=2 \
-  OUT="$work/make" > "$work/make.log" 2>&1 || { cat "$work/make.log"; fail "make"; }
-for g in g000000 g000001; do
-  for f in kinect0.depth.exr kinect1.radiance.exr kinect0.ply merged.ply view.png view.exr \
-           view-depth.exr view-coverage.png; do
-    [[ -s "$work/make/$g/$f" ]] || fail "make did not write $g/$f"
+synth() {  # synth NAME ARGS...: a small capture of the bulb room
+  local name=$1; shift
+  "$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
+    --rig "$src/examples/rig-two-kinects.yaml" --supersampling 1 -q -o "$work/$name" "$@"
+}
+run_make() {  # run_make CAPTURE OUT [VAR=value...]
+  local cap=$1 out=$2; shift 2
+  make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$cap" TOOLS="$tools" \
+    OUT="$out" "$@"
+}
+run_snake() {  # run_snake CAPTURE OUT [key=value...] [-- snakemake options]
+  local cap=$1 out=$2; shift 2
+  local config=() opts=()
+  while (($#)); do
+    if [[ $1 == -- ]]; then shift; opts=("$@"); break; fi
+    config+=("$1"); shift
   done
-done
+  (cd "$work" && snakemake -s "$src/examples/Snakefile" -j2 -q "${opts[@]}" \
+     --config capture="$cap" tools="$tools" out="$out" "${config[@]}")
+}
+tool_runs() { grep -o "$tools/hdr3d-[a-z-]*" "$1" | sed "s|$tools/||" | sort | uniq -c | tr -s ' ' | tr '\n' ';'; }
 
-# Nothing to do the second time.
-make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$work/cap" TOOLS="$tools" G=2 \
-  OUT="$work/make" -n > "$work/again.log"
-grep -q "$tools/hdr3d-" "$work/again.log" && { cat "$work/again.log"; fail "a second make re-runs tools"; }
+synth onecam --mode sequence --exposures 1,0.5,0.25 --frames 3
+synth ndone --mode nd-pair --exposures 1 --nd-transmission 1,0.25 --frames 2
+synth twotwo --mode nd-pair --exposures 1,0.25 --nd-transmission 1,0.25 --frames 4
+cp -r "$work/twotwo" "$work/dropped"
+rm "$work"/dropped/kinect1/000003.*
+synth nogt --mode nd-pair --exposures 1,0.25 --nd-transmission 1,0.25 --frames 2 --no-gt
+[[ ! -e "$work/nogt/gt" ]] || fail "--no-gt wrote gt/"
+cp "$work/twotwo/gt/response.yaml" "$work/response.yaml"
 
-# A changed frame of group 1, camera 1: only that group's depth of kinect1, its clouds, merge and
-# view are redone; group 0 is untouched.
+# setup name, expected groups, cameras per group, extra variables (Make) / config (Snakemake)
+check_setup() {
+  local name=$1 groups=$2 cameras=$3 make_var=${4:-} snake_var=${5:-}
+  local cap="$work/$name" out="$work/$name-make"
+  run_make "$cap" "$out" $make_var > "$work/$name.log" 2>&1 || { cat "$work/$name.log"; fail "make on $name"; }
+  grep -q "pipeline outputs in $out: $groups group(s) x $cameras camera(s)" "$work/$name.log" \
+    || { cat "$work/$name.log"; fail "make on $name: not $groups group(s) x $cameras camera(s)"; }
+  local n
+  n=$(ls "$out"/g*/view.png | wc -l)
+  [[ $n == "$groups" ]] || fail "make on $name wrote $n views, not $groups"
+  run_make "$cap" "$out" $make_var -n > "$work/$name-again.log" 2>&1
+  grep -q "$tools/hdr3d-" "$work/$name-again.log" && { cat "$work/$name-again.log"; fail "a second make on $name re-runs tools"; }
+  if ((have_snakemake)); then
+    run_snake "$cap" "$work/$name-snake" $snake_var > "$work/$name-snake.log" 2>&1 \
+      || { cat "$work/$name-snake.log"; fail "snakemake on $name"; }
+    local files=0
+    for f in $(cd "$out" && ls g*/* | grep -v '\.json$'); do
+      cmp -s "$out/$f" "$work/$name-snake/$f" || fail "make and snakemake differ on $name: $f"
+      files=$((files + 1))
+    done
+    [[ -z $(cd "$work/$name-snake" && ls g*/* | grep -v '\.json$' | while read -r f; do [[ -e "$out/$f" ]] || echo "$f"; done) ]] \
+      || fail "snakemake on $name wrote files make did not"
+    run_snake "$cap" "$work/$name-snake" $snake_var -- -n > "$work/$name-snake-again.log" 2>&1
+    grep -q "Nothing to be done" "$work/$name-snake-again.log" \
+      || { cat "$work/$name-snake-again.log"; fail "a second snakemake on $name has work"; }
+    echo "$name: make and snakemake agree on $files files of $groups group(s)"
+  fi
+}
+check_setup onecam 1 1          # one group of 3 exposures (the period of 1, 0.5, 0.25)
+check_setup ndone 2 2           # every frame its own group (one exposure per camera)
+check_setup twotwo 2 2
+check_setup dropped 2 2
+grep -q "warning: .*1 of 2 group(s) incomplete.*g000001 (kinect1 has 1 of 2 frames)" \
+  "$work/dropped.log" || { cat "$work/dropped.log"; fail "no warning for the dropped frame"; }
+[[ $(grep -c "warning" "$work/dropped.log") == 1 ]] || fail "more than one warning line"
+check_setup nogt 1 2 "RESPONSE=$work/response.yaml" "response=$work/response.yaml"
+cmp -s "$work/twotwo-make/g000000/merged.ply" "$work/dropped-make/g000000/merged.ply" \
+  || fail "the complete group of the capture with a dropped frame differs"
+
+# Without RESPONSE a capture with no gt/ is refused in one line.
+if run_make "$work/nogt" "$work/nogt-x" > "$work/noresp.log" 2>&1; then fail "make without RESPONSE"; fi
+grep -q "a real capture has no gt/" "$work/noresp.log" && [[ $(wc -l < "$work/noresp.log") == 1 ]] \
+  || { cat "$work/noresp.log"; fail "make without RESPONSE: not one line"; }
+
+# What re-runs on the 2 x 2 capture.
+cap="$work/twotwo" out="$work/twotwo-make"
 sleep 1
-touch "$work/cap/kinect1/000003.depth.png"
-make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$work/cap" TOOLS="$tools" G=2 \
-  OUT="$work/make" -n > "$work/changed.log"
+touch "$cap/kinect1/000003.depth.png"
+run_make "$cap" "$out" -n > "$work/changed.log"
 grep -q g000000 "$work/changed.log" && { cat "$work/changed.log"; fail "group 0 re-run"; }
 grep -q "g000001/kinect1.depth.exr" "$work/changed.log" || fail "kinect1 depth of group 1 not re-run"
 grep -q "hdr3d-merge-image" "$work/changed.log" && { cat "$work/changed.log"; fail "radiance re-run"; }
 grep -q "g000001/view.png" "$work/changed.log" || fail "view of group 1 not re-run"
+run_make "$cap" "$out" > /dev/null 2>&1
 
-# The paper's two other setups (issue 23), which once stopped at "need at least 2 ...": one camera
-# alternating two exposures (merge-cloud of one cloud), and two cameras with an ND filter at one
-# exposure each (G=1: merge-depth and merge-image of one frame).
-"$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
-  --rig "$src/examples/rig-two-kinects.yaml" --mode sequence --exposures 1,0.25 --frames 2 \
-  --supersampling 1 -q -o "$work/onecam"
-"$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
-  --rig "$src/examples/rig-two-kinects.yaml" --mode nd-pair --exposures 1 \
-  --nd-transmission 1,0.25 --frames 1 --supersampling 1 -q -o "$work/ndone"
-for setup in "onecam 2" "ndone 1"; do
-  read -r name g <<<"$setup"
-  make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$work/$name" TOOLS="$tools" \
-    G="$g" OUT="$work/$name-out" > "$work/$name.log" 2>&1 \
-    || { cat "$work/$name.log"; fail "make on $name"; }
-  [[ -s "$work/$name-out/g000000/view.png" && -s "$work/$name-out/g000000/merged.ply" ]] \
-    || fail "make on $name wrote no view"
+expect_runs() {  # expect_runs LOG WHAT "counts": the tools a run would do
+  local got
+  got=$(tool_runs "$1")
+  [[ $got == "$3" ]] || { cat "$1"; fail "$2 runs '$got', not '$3'"; }
+}
+touch "$cap/rig.yaml"
+run_make "$cap" "$out" -n > "$work/rig.log"
+expect_runs "$work/rig.log" "touching the rig" " 4 hdr3d-backproject; 2 hdr3d-merge-cloud; 2 hdr3d-render;"
+run_make "$cap" "$out" > /dev/null 2>&1
+# Another rig file, older than every output: its path is a parameter of back-projection onwards.
+cp -p "$cap/rig.yaml" "$work/old-rig.yaml"
+touch -d '2000-01-01' "$work/old-rig.yaml"
+run_make "$cap" "$out" RIG="$work/old-rig.yaml" -n > "$work/oldrig.log"
+expect_runs "$work/oldrig.log" "RIG= an older file" " 4 hdr3d-backproject; 2 hdr3d-merge-cloud; 2 hdr3d-render;"
+# A dry run changes nothing: the plain run still has nothing to do.
+run_make "$cap" "$out" -n > "$work/plain.log"
+grep -q "$tools/hdr3d-" "$work/plain.log" && { cat "$work/plain.log"; fail "a dry run with RIG= changed state"; }
+run_make "$cap" "$out" MERGE_CLOUD_OPTS=--register -n > "$work/opts.log"
+expect_runs "$work/opts.log" "MERGE_CLOUD_OPTS" " 2 hdr3d-merge-cloud; 2 hdr3d-render;"
+run_make "$cap" "$out" RESPONSE="$work/response.yaml" -n > "$work/resp.log"
+expect_runs "$work/resp.log" "RESPONSE= another file" " 4 hdr3d-backproject; 2 hdr3d-merge-cloud; 4 hdr3d-merge-image; 2 hdr3d-render;"
+run_make "$cap" "$out" G=1 -n > "$work/g1.log"
+[[ $(grep -c "hdr3d-merge-depth" "$work/g1.log") == 8 ]] || { cat "$work/g1.log"; fail "G=1 does not re-plan 4 groups"; }
+if ((have_snakemake)); then
+  run_snake "$cap" "$work/twotwo-snake" rig="$work/old-rig.yaml" -- -n > "$work/snake-rig.log" 2>&1
+  grep -qE "^backproject +4 " "$work/snake-rig.log" && ! grep -q "^merge_depth " "$work/snake-rig.log" \
+    || { cat "$work/snake-rig.log"; fail "snakemake: rig= an older file does not re-run from back-projection"; }
+  run_snake "$cap" "$work/twotwo-snake" merge_cloud_opts=--register -- -n > "$work/snake-opts.log" 2>&1
+  grep -qE "^merge_cloud +2 " "$work/snake-opts.log" && ! grep -q "^backproject " "$work/snake-opts.log" \
+    || { cat "$work/snake-opts.log"; fail "snakemake: merge_cloud_opts does not re-run merge_cloud only"; }
+fi
+
+# A wrong or empty capture path: non-zero, one line, no folder created.
+mkdir "$work/empty"
+for bad in "$work/no-such-capture" "$work/empty"; do
+  if run_make "$bad" "$bad/pipeline" > "$work/bad.log" 2>&1; then fail "make on $bad exits 0"; fi
+  [[ $(wc -l < "$work/bad.log") == 1 ]] || { cat "$work/bad.log"; fail "make on $bad: not one line"; }
+  grep -q "hdr3d-groups: error: .*$(basename "$bad")" "$work/bad.log" || { cat "$work/bad.log"; fail "make on $bad: no error naming it"; }
+  [[ ! -e "$bad/pipeline" ]] || fail "make on $bad created its OUT"
+  if ((have_snakemake)); then
+    if run_snake "$bad" "$bad/pipeline" > "$work/bad.log" 2>&1; then fail "snakemake on $bad exits 0"; fi
+    [[ $(wc -l < "$work/bad.log") == 1 ]] || { cat "$work/bad.log"; fail "snakemake on $bad: not one line"; }
+  fi
 done
 
-if command -v snakemake > /dev/null; then
-  (cd "$work" && snakemake -s "$src/examples/Snakefile" -j2 -q --config capture="$work/cap" tools="$tools" g=2 \
-    out="$work/snake") > "$work/snake.log" 2>&1 || { cat "$work/snake.log"; fail "snakemake"; }
-  for g in g000000 g000001; do
-    for f in kinect0.depth.exr kinect1.depth.exr kinect0.radiance.exr kinect1.radiance.exr \
-             kinect0.ply kinect1.ply merged.ply view.png view.exr view-depth.exr view-coverage.png; do
-      cmp -s "$work/make/$g/$f" "$work/snake/$g/$f" || fail "make and snakemake differ in $g/$f"
-    done
+if ((have_snakemake)); then
+  # The Slurm profile plans every job of a fresh output folder (a dry run needs no cluster).
+  (cd "$work" && snakemake -s "$src/examples/Snakefile" --profile "$src/examples/profiles/slurm" -n \
+     --config capture="$cap" tools="$tools" out="$work/slurm") > "$work/slurm.log" 2>&1 \
+    || { cat "$work/slurm.log"; fail "the Slurm profile's dry run"; }
+  for rule in merge_depth merge_image backproject merge_cloud render; do
+    grep -q "^rule $rule:" "$work/slurm.log" || fail "the Slurm dry run plans no $rule"
   done
-  echo "make and snakemake agree on $(ls "$work"/snake/g*/* | wc -l) files"
+  grep -q "slurm_partition=main" "$work/slurm.log" || fail "the Slurm dry run has no partition"
+  grep -qE "^total +17 " "$work/slurm.log" || { grep total "$work/slurm.log"; fail "the Slurm dry run is not 17 jobs"; }
+  echo "the Slurm profile's dry run plans 17 jobs"
 else
   echo "snakemake is not installed (scripts/install-deps installs it): skipped that half"
   exit 77

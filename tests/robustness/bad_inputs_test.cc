@@ -653,6 +653,26 @@ TEST(BadInputs, Colourmap) {
   Check("hdr3d-colourmap", cases);
 }
 
+TEST(BadInputs, Groups) {
+  std::vector<Case> cases;
+  cases.push_back(
+      {"--capture {B}/missing -o {O}/p.mk", 2, "{B}/missing", "no such capture folder"});
+  cases.push_back({"--capture {G}/rig.yaml -o {O}/p.mk", 2, "{G}/rig.yaml", "is not a folder"});
+  cases.push_back({"--capture {B} -o {O}/p.mk", 2, "{B}", "has no rig.yaml"});
+  // {G} holds a rig.yaml but only captures, no camera folder.
+  cases.push_back({"--capture {G} -o {O}/p.mk", 2, "{G}", "holds no frames"});
+  cases.push_back({"--capture " + kCap + " -o {O}/p.txt", 2, "{O}/p.txt", "unknown plan type"});
+  cases.push_back({"--capture " + kCap + " --group-size -1 -o {O}/p.mk", 2, "--group-size", ""});
+  cases.push_back({"--capture " + kCap + " -o " + kCap + "/rig.yaml", 2, kCap + "/rig.yaml",
+                   "overwrite an input"});
+  // The plan's folder is created when missing (the pipeline's OUT), so only these two fail.
+  cases.push_back(
+      {"--capture " + kCap + " -o {RO}/p.mk", 1, "{RO}", "not writable", Need::kReadOnlyFolder});
+  cases.push_back(
+      {"--capture " + kCap + " -o {FULL}/p.json", 1, "{FULL}/p.json", "", Need::kFullDisk});
+  Check("hdr3d-groups", cases);
+}
+
 TEST(BadInputs, Backproject) {
   std::vector<Case> cases;
   const std::string base = "--rig {G}/rig.yaml --camera kinect0 ";

@@ -66,6 +66,8 @@ k0 = os.path.join(cap, "kinect0")
 model = os.path.join(cap, "depth-model.yaml")
 response = os.path.join(cap, "gt", "response.yaml")
 keep("hdr3d-info", os.path.join(cap, "rig.yaml"), model)
+keep("hdr3d-groups", "--capture", cap, "-o", w("groups.mk"))
+keep("hdr3d-groups", "--capture", cap, "--group-size", "1", "-o", w("groups.json"))
 keep("hdr3d-convert-depth", os.path.join(k0, "000000.depth.png"), "--depth-model", model,
      "-o", w("d0.exr"))
 keep("hdr3d-merge-depth", os.path.join(k0, "000000.depth.png"), os.path.join(k0, "000001.depth.png"),

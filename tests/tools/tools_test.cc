@@ -23,9 +23,9 @@ using test::Lines;
 using test::RunTool;
 using Result = test::ToolResult;
 
-const std::vector<std::string> kTools = {"hdr3d-convert-depth", "hdr3d-info",
-                                         "hdr3d-convert-cloud", "hdr3d-synth",
-                                         "hdr3d-score",         "hdr3d-colourmap"};
+const std::vector<std::string> kTools = {
+    "hdr3d-convert-depth", "hdr3d-info",      "hdr3d-convert-cloud", "hdr3d-synth",
+    "hdr3d-score",         "hdr3d-colourmap", "hdr3d-groups"};
 
 TEST(Tools, HelpAndVersion) {
   test::ScratchDir dir;
