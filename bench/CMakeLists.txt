@@ -11,3 +11,16 @@ if(HDR3D_WITH_PCL)
   target_compile_definitions(hdr3d_bench PRIVATE ${PCL_DEFINITIONS})
   target_link_libraries(hdr3d_bench PRIVATE ${PCL_KDTREE_LIBRARIES})
 endif()
+
+# The in-process reference of bench/pipeline: the Makefile's chain over a capture in one process.
+add_executable(hdr3d_inprocess_chain inprocess_chain.cc)
+target_compile_options(hdr3d_inprocess_chain PRIVATE ${HDR3D_WARNINGS})
+target_link_libraries(hdr3d_inprocess_chain PRIVATE hdr3d nlohmann_json::nlohmann_json)
+if(HDR3D_BUILD_TESTS)
+  # bench/pipeline on 2 groups: every runner writes the in-process chain's final files byte for
+  # byte (the speed goals are measured by running bench/pipeline itself, not in the suite).
+  add_test(NAME pipeline_bench_smoke
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/pipeline --smoke --no-snakemake
+                   --build ${PROJECT_BINARY_DIR})
+  set_tests_properties(pipeline_bench_smoke PROPERTIES TIMEOUT 600)
+endif()

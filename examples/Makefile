@@ -39,6 +39,9 @@ VIEW ?= $(HERE)virtual-camera-eye.yaml
 BOARD ?= 11x8
 SQUARE_M ?= 0.035
 DEPTH_MODEL ?= $(CAPTURE)/depth-model.yaml
+BATCH ?= 1
+THREADS ?= 1
+INTERMEDIATE_EXR ?= none
 
 # The plan (OUT/groups.mk): cameras, groups and each group's frames, read from the capture by
 # hdr3d-groups on every run. A wrong or empty capture stops here with the tool's one-line error.
@@ -83,8 +86,8 @@ stamp = $(if $(DRY_RUN),\
   $(shell mkdir -p '$(PARAMS)' && printf '%s\n' $(2) > '$(PARAMS)/$(1).new' && \
     { cmp -s '$(PARAMS)/$(1).new' '$(PARAMS)/$(1)' && rm '$(PARAMS)/$(1).new' || \
       mv '$(PARAMS)/$(1).new' '$(PARAMS)/$(1)'; }))
-$(call stamp,merge-depth,'$(DEPTH_MODEL)' '$(HDR3D_GROUP_SIZE)' '$(MERGE_DEPTH_OPTS)')
-$(call stamp,merge-image,'$(RESPONSE)' '$(HDR3D_GROUP_SIZE)' '$(MERGE_IMAGE_OPTS)')
+$(call stamp,merge-depth,'$(DEPTH_MODEL)' '$(HDR3D_GROUP_SIZE)' '$(INTERMEDIATE_EXR)' '$(MERGE_DEPTH_OPTS)')
+$(call stamp,merge-image,'$(RESPONSE)' '$(HDR3D_GROUP_SIZE)' '$(INTERMEDIATE_EXR)' '$(MERGE_IMAGE_OPTS)')
 $(call stamp,backproject,'$(RIG)' '$(BACKPROJECT_OPTS)')
 $(call stamp,merge-cloud,'$(RIG)' '$(DEPTH_MODEL)' '$(MERGE_CLOUD_OPTS)')
 $(call stamp,render,'$(RIG)' '$(VIEW)' '$(RENDER_OPTS)')
@@ -94,12 +97,56 @@ capture_files = $(addprefix $(CAPTURE)/,$($(1)_$(2)_$(3)))
 
 VIEWS := $(foreach g,$(GROUPS),$(OUT)/$(g)/view.png)
 
+# How a stage's job runs. BATCH=1 (the default): make decides, file by file as always, which
+# outputs are out of date, but each job is queued (in OUT/.queue/<tool>.jobs; its old output is
+# removed, so that everything after it is redone too) and the queues are run at the end, stage by
+# stage, by `hdr3d-<tool> --batch`: one process per stage and part instead of one per job, with
+# byte-identical outputs. The queue of each stage is split into PARTS parts (default 2; GNU make
+# 4.3 does not tell a makefile its -j, so give PARTS=N with -jN for N > 2) that make runs in
+# parallel. BATCH=0: each job is its own process, run by its rule. A dry run (make -n) lists
+# the jobs either way.
+PARTS ?= 2
+QUEUE := $(OUT)/.queue
+ifeq ($(BATCH)$(DRY_RUN),1)
+# The job is appended by make itself ($(file), no shell) and the old output removed by one exec.
+run = $(file >>$(QUEUE)/$(1).jobs,$(TOOLS)/hdr3d-$(1) $(strip $(2)))rm -f $@
+$(shell rm -rf '$(QUEUE)' && mkdir -p '$(QUEUE)')
+else ifeq ($(BATCH),1)
+run = @rm -f $@ && printf '%s\n' '$(TOOLS)/hdr3d-$(1) $(strip $(2))' >> $(QUEUE)/$(1).jobs
+else
+run = $(TOOLS)/hdr3d-$(1) $(2)
+endif
+# Every group's folder, made once here rather than by one process per rule.
+ifeq ($(DRY_RUN),)
+$(shell mkdir -p $(addprefix '$(OUT)'/,$(GROUPS)))
+endif
+
 .PHONY: all clouds clean FORCE
 .DELETE_ON_ERROR:
 .SECONDARY:  # keep every stage's output: they are results, not temporaries
 .SECONDEXPANSION:
 
+ifeq ($(BATCH)$(DRY_RUN),1)
+# flush-<tool>-<part>: part <part> of the tool's queue (its jobs part, part + PARTS, ...) in one
+# process, after the stages it reads from.
+PART_LIST := $(shell seq 0 $$(($(PARTS) - 1)))
+flush_after = $(foreach t,$(1),$(foreach p,$(PART_LIST),flush-$(t)-$(p)))
+define flush_rule
+flush-$(1)-$(2): $(3)
+	@[ ! -s $(QUEUE)/$(1).jobs ] || awk 'NR % $(PARTS) == $(2)' $(QUEUE)/$(1).jobs \
+	  | sed 's/^[^ ]* //' | $(TOOLS)/hdr3d-$(1) --batch -
+.PHONY: flush-$(1)-$(2)
+endef
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-depth,$(p),$(VIEWS))))
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-image,$(p),$(VIEWS))))
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,backproject,$(p),\
+  $(call flush_after,merge-depth merge-image))))
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-cloud,$(p),$(call flush_after,backproject))))
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,render,$(p),$(call flush_after,merge-cloud))))
+all: $(call flush_after,render)
+else
 all: $(VIEWS)
+endif
 	@echo "pipeline outputs in $(OUT): $(words $(GROUPS)) group(s) x $(words $(CAMERAS)) camera(s)"
 
 clouds: $(foreach g,$(GROUPS),$(OUT)/$(g)/merged.ply)
@@ -116,38 +163,36 @@ $(OUT)/response.yaml: $(wildcard $(WYCKOFF)/$(firstword $(CAMERAS))/*.yaml)
 
 # HDR depth of one camera in one group (paper eq. 8); one frame is passed through.
 $(OUT)/%.depth.exr: $$(call capture_files,$$(*D),$$(*F),DEPTH) $(DEPTH_MODEL) $(PARAMS)/merge-depth
-	@mkdir -p $(@D)
-	$(TOOLS)/hdr3d-merge-depth $(call capture_files,$(*D),$(*F),DEPTH) \
-	  --depth-model $(DEPTH_MODEL) $(MERGE_DEPTH_OPTS) -o $@
+	$(call run,merge-depth,--threads $(THREADS) $(call capture_files,$(*D),$(*F),DEPTH) \
+	  --depth-model $(DEPTH_MODEL) --exr-compression $(INTERMEDIATE_EXR) $(MERGE_DEPTH_OPTS) -o $@)
 
 # HDR radiance of one camera's colour sensor in one group.
 $(OUT)/%.radiance.exr: $$(call capture_files,$$(*D),$$(*F),FRAMES) \
                        $$(call capture_files,$$(*D),$$(*F),COLOUR) $(RESPONSE) $(PARAMS)/merge-image
-	@mkdir -p $(@D)
-	$(TOOLS)/hdr3d-merge-image --frame $(call capture_files,$(*D),$(*F),FRAMES) \
-	  --response $(RESPONSE) $(MERGE_IMAGE_OPTS) -o $@
+	$(call run,merge-image,--threads $(THREADS) --frame $(call capture_files,$(*D),$(*F),FRAMES) \
+	  --response $(RESPONSE) --exr-compression $(INTERMEDIATE_EXR) $(MERGE_IMAGE_OPTS) -o $@)
 
 # 7-D points of one camera, with light from the HDR radiance of every camera of the group
 # (eq. 4, 5, 9).
 $(OUT)/%.ply: $(OUT)/%.depth.exr $$(foreach c,$$($$(*D)_CAMERAS),$(OUT)/$$(*D)/$$(c).radiance.exr) \
               $(RIG) $(PARAMS)/backproject
-	$(TOOLS)/hdr3d-backproject --rig $(RIG) --camera $(*F) --depth $< \
+	$(call run,backproject,--threads $(THREADS) --rig $(RIG) --camera $(*F) --depth $< \
 	  $(foreach c,$($(*D)_CAMERAS),--radiance $(c)=$(OUT)/$(*D)/$(c).radiance.exr) \
-	  $(BACKPROJECT_OPTS) -o $@
+	  $(BACKPROJECT_OPTS) -o $@)
 
 # One cloud per group (the order-free fusion; the rig gives each point's sensor origin); one
 # camera's cloud is written unchanged.
 $(OUT)/%/merged.ply: $$(foreach c,$$($$*_CAMERAS),$(OUT)/$$*/$$(c).ply) $(DEPTH_MODEL) $(RIG) \
                      $(PARAMS)/merge-cloud
-	$(TOOLS)/hdr3d-merge-cloud $(foreach c,$($*_CAMERAS),$(OUT)/$*/$(c).ply) \
+	$(call run,merge-cloud,--threads $(THREADS) $(foreach c,$($*_CAMERAS),$(OUT)/$*/$(c).ply) \
 	  --depth-model $(DEPTH_MODEL) --rig $(RIG) $(MERGE_CLOUD_OPTS) -o $@ \
-	  --report $(@D)/merge-cloud.json
+	  --report $(@D)/merge-cloud.json)
 
 # The view of the virtual camera: tonemapped PNG, radiance EXR, depth EXR and coverage.
 $(OUT)/%/view.png: $(OUT)/%/merged.ply $(VIEW) $(RIG) $(PARAMS)/render
-	$(TOOLS)/hdr3d-render --cloud $< --view $(VIEW) --rig $(RIG) $(RENDER_OPTS) --png $@ \
-	  --out-radiance $(@D)/view.exr --out-depth $(@D)/view-depth.exr \
-	  --coverage $(@D)/view-coverage.png --report $(@D)/render.json
+	$(call run,render,--threads $(THREADS) --cloud $< --view $(VIEW) --rig $(RIG) $(RENDER_OPTS) \
+	  --png $@ --out-radiance $(@D)/view.exr --out-depth $(@D)/view-depth.exr \
+	  --coverage $(@D)/view-coverage.png --report $(@D)/render.json)
 
 clean:
 	rm -rf $(OUT)

@@ -48,8 +48,8 @@ if(HDR3D_WITH_PCL)
   hdr3d_add_test(ply_test SOURCES io/ply_io_test.cc io/pcd_io_test.cc
                  LIBS hdr3d_pcl ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
   target_include_directories(ply_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  hdr3d_add_test(tools_test SOURCES tools/tools_test.cc tools/vocabulary_test.cc
-                 LIBS opencv_imgcodecs)
+  hdr3d_add_test(tools_test SOURCES tools/tools_test.cc tools/vocabulary_test.cc tools/batch_test.cc
+                 LIBS opencv_imgcodecs hdr3d_tool)
   hdr3d_add_test(response_tools_test SOURCES tools/response_tools_test.cc
                  LIBS nlohmann_json::nlohmann_json opencv_imgcodecs)
   add_dependencies(response_tools_test hdr3d-synth hdr3d-estimate-response hdr3d-comparagram

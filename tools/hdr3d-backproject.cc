@@ -45,7 +45,7 @@ bool EndsWith(const std::string& s, const std::string& tail) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-backproject",
                "Back-project one depth map of a rig camera into a 7-D point cloud PLY in the rig's "
@@ -263,3 +263,5 @@ int main(int argc, char** argv) {
                              {"colour_sources", per_source}};
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

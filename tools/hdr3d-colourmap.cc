@@ -12,7 +12,7 @@
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/photometric/colour_map.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-colourmap",
                "Draw one channel of a depth EXR (Z in metres, certainty, count), a radiance EXR "
@@ -129,3 +129,5 @@ int main(int argc, char** argv) {
                              {"height", result.picture.rows}};
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

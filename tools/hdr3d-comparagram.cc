@@ -16,7 +16,7 @@
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/comparagram.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-comparagram",
                "Comparagram of two differently exposed images of one scene: cell (a, b) counts "
@@ -184,3 +184,5 @@ int main(int argc, char** argv) {
     }
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

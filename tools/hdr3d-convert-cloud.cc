@@ -8,7 +8,7 @@
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-convert-cloud",
                "Convert a point cloud (hdr3d or foreign PLY, PCL PCD) into a hdr3d PLY: x y z in "
@@ -83,3 +83,5 @@ int main(int argc, char** argv) {
     t.report()["results"]["points"] = cloud.size();
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

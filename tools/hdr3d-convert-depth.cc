@@ -11,7 +11,7 @@
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/yaml_io.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-convert-depth",
                "Decode raw depth images (OpenNI/Kinect millimetre PNG, TUM x5000 PNG, Kinect raw "
@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
                "channel Z in metres (0 = no depth) and the certainty of each depth.");
   std::vector<std::string> args;
   std::string format_name = "png16", model_path, preset, out, out_dir;
+  std::string exr_compression = "zip";
   cli::App& app = t.app();
   app.add_option("inputs", args, "Depth images, folders of them, glob patterns or @list.txt")
       ->required();
@@ -43,6 +44,11 @@ int main(int argc, char** argv) {
                  "Output folder (created if missing): one <input stem>.exr per input")
       ->excludes(out_opt);
 
+  app.add_option("--exr-compression", exr_compression,
+                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
+                 "and read ~5x faster, for intermediates no person reads; same pixels)")
+      ->check(cli::IsMember({"zip", "none"}))
+      ->capture_default_str();
   return t.Run(argc, argv, [&] {
     const DepthImageFormat format = ParseDepthImageFormat(format_name, "--format");
     const bool kinect =
@@ -81,7 +87,7 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < inputs.size(); ++i) {
       const cv::Mat1w raw = ReadRawDepthImage(inputs[i], format);
       const DepthMap depth = DecodeDepth(raw, model);
-      WriteDepthExr(outputs[i], depth);
+      WriteDepthExr(outputs[i], depth, ParseExrCompression(exr_compression, "--exr-compression"));
       std::vector<float> valid;
       valid.reserve(depth.depth_m.total());
       for (float z : depth.depth_m) {
@@ -105,3 +111,5 @@ int main(int argc, char** argv) {
     t.report()["results"]["frames"] = frames;
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

@@ -12,7 +12,7 @@
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t(
       "hdr3d-merge-cloud",
@@ -251,3 +251,5 @@ int main(int argc, char** argv) {
     t.report()["results"] = tool::MergeResultsReport(options, r, inputs, sizes);
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

@@ -25,7 +25,7 @@ double Fraction(const cv::Mat& mask) { return double(cv::countNonZero(mask)) / m
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-merge-depth",
                "Merge N >= 2 depth maps of one camera taken at different exposures into one depth "
@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   double consistency = 3.0, disparity_sigma = 0.5;
   int group = 0, temporal = 0, fill_radius = 0;
   bool temporal_hold = false;
+  std::string exr_compression = "zip";
   cli::App& app = t.app();
   app.add_option("inputs", args, "Depth maps (EXR or raw PNG/PGM), folders, globs or @list.txt")
       ->required();
@@ -95,7 +96,13 @@ int main(int argc, char** argv) {
                  "input>.exr "
                  "per group");
 
+  app.add_option("--exr-compression", exr_compression,
+                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
+                 "and read ~5x faster, for intermediates no person reads; same pixels)")
+      ->check(cli::IsMember({"zip", "none"}))
+      ->capture_default_str();
   return t.Run(argc, argv, [&] {
+    const ExrCompression compression = ParseExrCompression(exr_compression, "--exr-compression");
     const auto start_read = std::chrono::steady_clock::now();
     const std::vector<std::string> inputs =
         tool::ExpandInputs(args, {".exr", ".png", ".pgm", ".tif", ".tiff"});
@@ -184,7 +191,7 @@ int main(int argc, char** argv) {
       }
       t.Stage("write", outputs[g]);
       start = std::chrono::steady_clock::now();
-      WriteDepthExr(outputs[g], merged);
+      WriteDepthExr(outputs[g], merged, compression);
       write_s += Seconds(start);
       nlohmann::json result = {{"output", outputs[g]},
                                {"valid_fraction", Fraction(merged.depth_m)},
@@ -216,3 +223,5 @@ int main(int argc, char** argv) {
     }
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

@@ -16,7 +16,7 @@
 #include "hdr3d/photometric/response_estimation.h"
 #include "hdr3d/photometric/tonemap.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   namespace fs = std::filesystem;
   tool::Tool t("hdr3d-merge-image",
@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   std::string exposures_text, exposure_file, response_path, out, tonemap_path, op_name = "reinhard",
                                                                                weighting = "noise";
   double key = 0.18, gamma = 2.2, saturation = 1.0, clip_sigmas = 3;
+  std::string exr_compression = "zip";
   cli::App& app = t.app();
   app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
   app.add_option("--frame", frames,
@@ -74,6 +75,11 @@ int main(int argc, char** argv) {
   app.add_option("--saturation", saturation, "Tonemap (drago, mantiuk): colour saturation")
       ->capture_default_str()
       ->check(cli::Range(0.0, 10.0));
+  app.add_option("--exr-compression", exr_compression,
+                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
+                 "and read ~5x faster, for intermediates no person reads; same pixels)")
+      ->check(cli::IsMember({"zip", "none"}))
+      ->capture_default_str();
   return t.Run(argc, argv, [&] {
     TonemapOptions tonemap;
     tonemap.op = ParseTonemapOperator(op_name, "--operator");
@@ -171,7 +177,7 @@ int main(int argc, char** argv) {
     t.Time("merge", seconds(start));
     t.Stage("write", out);
     start = std::chrono::steady_clock::now();
-    WriteRadianceExr(out, radiance);
+    WriteRadianceExr(out, radiance, ParseExrCompression(exr_compression, "--exr-compression"));
     t.Time("write", seconds(start));
     if (!tonemap_path.empty()) {
       t.Stage("tonemap");
@@ -200,3 +206,5 @@ int main(int argc, char** argv) {
          double(cv::countNonZero(radiance.certainty == 0)) / radiance.certainty.total()}};
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

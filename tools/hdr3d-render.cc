@@ -42,7 +42,7 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-render",
                "Render a 7-D point cloud (PLY, positions in the rig frame) from a virtual camera: "
@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   RenderOptions options;
   double key = 0.18;
   int orbit = 0;
+  std::string exr_compression = "zip";
   cli::App& app = t.app();
   app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
       ->required();
@@ -128,7 +129,13 @@ int main(int argc, char** argv) {
                  "silhouettes); 0 = leave holes empty")
       ->capture_default_str();
 
+  app.add_option("--exr-compression", exr_compression,
+                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
+                 "and read ~5x faster, for intermediates no person reads; same pixels)")
+      ->check(cli::IsMember({"zip", "none"}))
+      ->capture_default_str();
   return t.Run(argc, argv, [&] {
+    const ExrCompression compression = ParseExrCompression(exr_compression, "--exr-compression");
     // Before 0.2, --camera named the virtual camera YAML that --view names now: such a value
     // (a .yaml file; a rig camera's name holds no '/' and is no file) still works this release.
     if (camera_path.empty() && (EndsWith(from_camera, ".yaml") || EndsWith(from_camera, ".yml")) &&
@@ -249,8 +256,10 @@ int main(int argc, char** argv) {
       t.Stage("write");
       start = std::chrono::steady_clock::now();
       if (!png_path.empty()) WriteImage(numbered(png_path, v), tonemapped);
-      if (!radiance_path.empty()) WriteRadianceExr(numbered(radiance_path, v), r.radiance);
-      if (!depth_path.empty()) WriteDepthExr(numbered(depth_path, v), r.depth);
+      if (!radiance_path.empty()) {
+        WriteRadianceExr(numbered(radiance_path, v), r.radiance, compression);
+      }
+      if (!depth_path.empty()) WriteDepthExr(numbered(depth_path, v), r.depth, compression);
       if (!coverage_path.empty()) WriteImage(numbered(coverage_path, v), r.coverage);
       write_s += Seconds(start);
       progress.Step(v + 1);
@@ -288,3 +297,5 @@ int main(int argc, char** argv) {
     }
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

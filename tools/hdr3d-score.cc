@@ -86,7 +86,7 @@ json PoseJson(const hdr3d::PoseScore& s, const std::string& prefix, Summary* sum
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-score",
                "Score an estimate against its ground truth: depth EXR (coverage, errors in "
@@ -245,3 +245,5 @@ int main(int argc, char** argv) {
     if (!t.quiet()) std::cout << summary.text() << std::flush;
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

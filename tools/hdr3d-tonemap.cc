@@ -7,7 +7,7 @@
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/photometric/tonemap.h"
 
-int main(int argc, char** argv) {
+static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-tonemap",
                "Tonemap a radiance EXR (hdr3d-merge-image, or any R G B / Y float EXR) to an "
@@ -78,3 +78,5 @@ int main(int argc, char** argv) {
                              {"white_fraction", cv::countNonZero(highest == 255) / pixels}};
   });
 }
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }

@@ -16,15 +16,36 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 have_snakemake=1
 command -v snakemake > /dev/null || have_snakemake=0
 
+# The shipped rig and point-of-eye camera at a quarter of their size (160 x 120, 200 x 150): the
+# test is about the pipeline's logic, not pixels.
+scale() {  # scale IN OUT: every width, height and camera matrix divided by 4
+  /usr/bin/python3 - "$1" "$2" <<'EOF'
+import re, sys
+def mat(m):
+    v = [float(x) for x in m.group(2).replace("\n", " ").split(",")]
+    v[0], v[4] = v[0] / 4, v[4] / 4
+    v[2], v[5] = (v[2] + 0.5) / 4 - 0.5, (v[5] + 0.5) / 4 - 0.5
+    return m.group(1) + "[ " + ", ".join(repr(x) for x in v) + " ]"
+t = open(sys.argv[1]).read()
+t = re.sub(r"(\b(?:width|height): )(\d+)", lambda m: m.group(1) + str(int(m.group(2)) // 4), t)
+t = re.sub(r"(camera_matrix: !!opencv-matrix\s+rows: 3\s+cols: 3\s+dt: d\s+data: )\[([^\]]*)\]",
+           mat, t)
+open(sys.argv[2], "w").write(t)
+EOF
+}
+scale "$src/examples/rig-two-kinects.yaml" "$work/rig.yaml"
+scale "$src/examples/virtual-camera-eye.yaml" "$work/view.yaml"
+"$tools/hdr3d-info" "$work/rig.yaml" "$work/view.yaml" > /dev/null || fail "the scaled rig or view"
+
 synth() {  # synth NAME ARGS...: a small capture of the bulb room
   local name=$1; shift
   "$tools/hdr3d-synth" --scene "$src/examples/scenes/bulb-room.yaml" \
-    --rig "$src/examples/rig-two-kinects.yaml" --supersampling 1 -q -o "$work/$name" "$@"
+    --rig "$work/rig.yaml" --supersampling 1 -q -o "$work/$name" "$@"
 }
 run_make() {  # run_make CAPTURE OUT [VAR=value...]
   local cap=$1 out=$2; shift 2
   make --no-print-directory -f "$src/examples/Makefile" -j2 CAPTURE="$cap" TOOLS="$tools" \
-    OUT="$out" "$@"
+    OUT="$out" VIEW="$work/view.yaml" "$@"
 }
 run_snake() {  # run_snake CAPTURE OUT [key=value...] [-- snakemake options]
   local cap=$1 out=$2; shift 2
@@ -34,7 +55,7 @@ run_snake() {  # run_snake CAPTURE OUT [key=value...] [-- snakemake options]
     config+=("$1"); shift
   done
   (cd "$work" && snakemake -s "$src/examples/Snakefile" -j2 -q "${opts[@]}" \
-     --config capture="$cap" tools="$tools" out="$out" "${config[@]}")
+     --config capture="$cap" tools="$tools" out="$out" view="$work/view.yaml" "${config[@]}")
 }
 tool_runs() { grep -o "$tools/hdr3d-[a-z-]*" "$1" | sed "s|$tools/||" | sort | uniq -c | tr -s ' ' | tr '\n' ';'; }
 
@@ -78,6 +99,36 @@ check_setup() {
 check_setup onecam 1 1          # one group of 3 exposures (the period of 1, 0.5, 0.25)
 check_setup ndone 2 2           # every frame its own group (one exposure per camera)
 check_setup twotwo 2 2
+# One process per job (BATCH=0) writes the same files as the batches.
+run_make "$work/twotwo" "$work/twotwo-direct" BATCH=0 > "$work/direct.log" 2>&1 \
+  || { cat "$work/direct.log"; fail "make BATCH=0"; }
+for f in $(cd "$work/twotwo-make" && ls g*/* | grep -v '\.json$'); do
+  cmp -s "$work/twotwo-make/$f" "$work/twotwo-direct/$f" || fail "BATCH=0 and BATCH=1 differ: $f"
+done
+grep -q "hdr3d-merge-depth --batch" "$work/direct.log" && fail "BATCH=0 ran a batch"
+# A job that fails in a batch: make exits non-zero, the tool's error names the file, the other
+# jobs of that stage are done (the stages after it are not: make stops, as without batches), and
+# the next run, once the frame is repaired, ends with the same files.
+cp -r "$work/twotwo" "$work/broken"
+echo "not a PNG" > "$work/broken/kinect1/000002.depth.png"
+if run_make "$work/broken" "$work/broken-make" > "$work/broken.log" 2>&1; then
+  fail "make on a broken frame exits 0"
+fi
+grep -q "hdr3d-merge-depth: error: .*broken/kinect1/000002.depth.png" "$work/broken.log" \
+  || { cat "$work/broken.log"; fail "the batch's error does not name the broken frame"; }
+for f in g000000/kinect0 g000000/kinect1 g000001/kinect0; do
+  [[ -s "$work/broken-make/$f.depth.exr" ]] || fail "the batch did not finish the job of $f"
+done
+[[ ! -e "$work/broken-make/g000001/kinect1.depth.exr" ]] || fail "a failed job left an output"
+cp -p "$work/twotwo/kinect1/000002.depth.png" "$work/broken/kinect1/000002.depth.png"
+touch "$work/broken/kinect1/000002.depth.png"
+run_make "$work/broken" "$work/broken-make" > "$work/repaired.log" 2>&1 \
+  || { cat "$work/repaired.log"; fail "make after the repair"; }
+grep -q "g000000/kinect0.depth.exr" "$work/broken-make/.queue/merge-depth.jobs" \
+  && fail "the repaired run redid a finished job"
+for f in $(cd "$work/twotwo-make" && ls g*/* | grep -v '\.json$'); do
+  cmp -s "$work/twotwo-make/$f" "$work/broken-make/$f" || fail "the repaired run differs: $f"
+done
 check_setup dropped 2 2
 grep -q "warning: .*1 of 2 group(s) incomplete.*g000001 (kinect1 has 1 of 2 frames)" \
   "$work/dropped.log" || { cat "$work/dropped.log"; fail "no warning for the dropped frame"; }

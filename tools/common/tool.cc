@@ -1,6 +1,7 @@
 #include "common/tool.h"
 
 #include <glob.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,9 +24,19 @@
 namespace hdr3d::tool {
 namespace fs = std::filesystem;
 
+namespace {
+bool batch_capable = false;  // set by Main: the tool documents --batch
+}  // namespace
+
 Tool::Tool(std::string name, std::string description)
     : name_(std::move(name)), app_(std::move(description), name_) {
   app_.set_version_flag("--version", name_ + " (hdr3d) " + std::string(kVersion));
+  if (batch_capable) {
+    app_.add_option("--batch", batch_file_,
+                    "Run many jobs in one process, paying the start-up once: FILE (- = stdin) "
+                    "holds one job's arguments per line (quotes as in a shell; # comments); each "
+                    "job runs as its own command line would. Takes no other argument");
+  }
   app_.add_option("--threads", threads_,
                   "Worker threads for parallel stages; 0 = all cores. Results do not depend on it.")
       ->capture_default_str()
@@ -135,6 +146,11 @@ int Tool::Run(int argc, char** argv, const std::function<void()>& work) {
   }
   if (quiet_ && verbose_) {
     std::cerr << name_ << ": usage error: --quiet and --verbose exclude each other\n";
+    return 2;
+  }
+  if (!batch_file_.empty()) {  // Main runs a batch before parsing; here it came with more
+    std::cerr << name_ << ": usage error: --batch takes no other argument (see " << name_
+              << " --help)\n";
     return 2;
   }
   // Old option names still work for one release (docs/tools.md, "Renamed options").
@@ -312,6 +328,128 @@ std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
 std::string OutputInDir(const std::string& out_dir, const std::string& input,
                         const std::string& new_extension) {
   return (fs::path(out_dir) / (fs::path(input).stem().string() + new_extension)).string();
+}
+
+std::vector<std::string> SplitJobLine(const std::string& line, const std::string& source) {
+  enum class In { kSpace, kWord, kSingle, kDouble } in = In::kSpace;
+  std::vector<std::string> words;
+  std::string word;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (in == In::kSingle) {
+      if (c == '\'') {
+        in = In::kWord;
+      } else {
+        word += c;
+      }
+    } else if (in == In::kDouble) {
+      if (c == '"') {
+        in = In::kWord;
+      } else if (c == '\\' && i + 1 < line.size() && (line[i + 1] == '"' || line[i + 1] == '\\')) {
+        word += line[++i];
+      } else {
+        word += c;
+      }
+    } else if (c == ' ' || c == '\t' || c == '\r') {
+      if (in == In::kWord) words.push_back(std::move(word));
+      word.clear();
+      in = In::kSpace;
+    } else if (c == '\'') {
+      in = In::kSingle;
+    } else if (c == '"') {
+      in = In::kDouble;
+    } else if (c == '\\') {
+      if (i + 1 == line.size()) throw InputError(source, "a backslash ends the line");
+      word += line[++i];
+      in = In::kWord;
+    } else {
+      word += c;
+      in = In::kWord;
+    }
+  }
+  if (in == In::kSingle || in == In::kDouble) throw InputError(source, "unterminated quote");
+  if (in == In::kWord) words.push_back(std::move(word));
+  return words;
+}
+
+int Main(int argc, char** argv, int (*entry)(int, char**)) {
+  batch_capable = true;
+  std::string file;
+  if (argc == 3 && std::string(argv[1]) == "--batch") file = argv[2];
+  if (argc == 2 && std::string(argv[1]).rfind("--batch=", 0) == 0) file = argv[1] + 8;
+  const std::string name = fs::path(argv[0]).filename().string();
+  if (file.empty()) {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--batch" || a.rfind("--batch=", 0) == 0) {
+        std::cerr << name << ": usage error: --batch takes no other argument (see " << name
+                  << " --help)\n";
+        return 2;
+      }
+    }
+    return entry(argc, argv);
+  }
+  std::string text;
+  try {
+    if (file == "-") {
+      std::ostringstream in;
+      in << std::cin.rdbuf();
+      text = in.str();
+    } else {
+      text = ReadFileBytes(file);
+    }
+  } catch (const Error& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return 2;
+  }
+  std::vector<std::vector<std::string>> jobs;
+  std::vector<int> lines;
+  std::istringstream in(text);
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    try {
+      jobs.push_back(SplitJobLine(line, file + ":" + std::to_string(n)));
+    } catch (const Error& e) {
+      std::cerr << name << ": error: " << e.what() << "\n";
+      return 2;
+    }
+    if (!jobs.back().empty() &&
+        (jobs.back()[0] == "--batch" || jobs.back()[0].rfind("--batch=", 0) == 0)) {
+      std::cerr << name << ": error: " << QuoteName(file + ":" + std::to_string(n))
+                << ": a job cannot be a --batch\n";
+      return 2;
+    }
+    lines.push_back(n);
+  }
+  // The jobs allocate and free the same large images again and again: kept on the heap rather
+  // than returned to the system after each job (glibc's default), a job does not fault its
+  // memory in anew (about 1/3 of a batch's system time otherwise).
+  mallopt(M_MMAP_THRESHOLD, 512 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  int first_code = 0;
+  std::vector<int> failed;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    std::vector<char*> job_argv = {argv[0]};
+    for (std::string& w : jobs[j]) job_argv.push_back(w.data());
+    job_argv.push_back(nullptr);
+    const int code = entry(int(job_argv.size()) - 1, job_argv.data());
+    if (code != 0) {
+      if (first_code == 0) first_code = code;
+      failed.push_back(lines[j]);
+    }
+  }
+  if (!failed.empty()) {
+    std::string list;
+    for (size_t i = 0; i < failed.size() && i < 8; ++i) {
+      list += (i ? ", " : "") + std::to_string(failed[i]);
+    }
+    if (failed.size() > 8) list += ", ...";
+    std::cerr << name << ": error: " << QuoteName(file) << ": " << failed.size() << " of "
+              << jobs.size() << " job(s) failed (line " << list << ")\n";
+  }
+  return first_code;
 }
 
 }  // namespace hdr3d::tool

@@ -90,12 +90,26 @@ class Tool {
   bool defer_outputs_ = true;
   bool io_declared_ = false;
   std::string report_path_;
+  std::string batch_file_;  // only to refuse --batch with other arguments (Main runs batches)
   std::string stage_, stage_file_;
   nlohmann::json report_;
   std::vector<std::string> inputs_, outputs_;
   std::vector<std::filesystem::path> created_folders_;  // by DeclareIO, deepest first
   std::vector<std::string> stage_order_;                // of Time(), first call first
 };
+
+// A tool's main: runs `entry` (the tool's whole command line, as main would) once, or, for
+// `TOOL --batch FILE`, once per job of FILE ("-" = standard input): one job per line, its
+// arguments as on a command line (words split at white space; '...' and "..." quote, \ escapes
+// one character; blank lines and lines starting with # skipped). Every job runs as a run of its
+// own would: its own options, outputs committed or discarded alone, its own error line, so the
+// outputs are byte-identical to one process per job; only the start-up is paid once. A failing
+// job does not stop the others; the batch then ends with one line counting the failures and the
+// exit code of the first (docs/tools.md, "Batches").
+int Main(int argc, char** argv, int (*entry)(int, char**));
+
+// The words of one --batch line (throws InputError naming `source` on an open quote).
+std::vector<std::string> SplitJobLine(const std::string& line, const std::string& source);
 
 // A progress bar on stderr, drawn only when stderr is a terminal and not --quiet.
 class Progress {

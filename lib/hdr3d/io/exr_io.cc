@@ -54,11 +54,12 @@ class MemoryIStream : public Imf::IStream {
   uint64_t position_ = 0;
 };
 
-Imf::Header MakeHeader(int width, int height, const char* format) {
+Imf::Header MakeHeader(int width, int height, const char* format, ExrCompression compression) {
   Imf::Header header(width, height);
   // Lossless ZIP at zlib level 1 (read by every EXR reader). On a Kinect-like VGA depth frame
   // (bench/foundation_bench.cc): 30 ms to write, 0.9 MB; PIZ 21 ms, 1.1 MB; none 5 ms, 2.5 MB.
-  header.compression() = Imf::ZIP_COMPRESSION;
+  header.compression() =
+      compression == ExrCompression::kNone ? Imf::NO_COMPRESSION : Imf::ZIP_COMPRESSION;
   header.zipCompressionLevel() = 1;
   header.insert(kFormatAttribute, Imf::StringAttribute(format));
   header.insert(kVersionAttribute, Imf::IntAttribute(kExrFormatVersion));
@@ -331,9 +332,15 @@ void ReadPixels(OpenedExr& exr, const Imf::FrameBuffer& fb, const std::string& s
 
 }  // namespace
 
-void WriteDepthExr(const std::string& path, const DepthMap& depth) {
+ExrCompression ParseExrCompression(const std::string& name, const std::string& option) {
+  if (name == "zip") return ExrCompression::kZip;
+  if (name == "none") return ExrCompression::kNone;
+  throw InputError(option, "unknown EXR compression '" + name + "' (zip or none)");
+}
+
+void WriteDepthExr(const std::string& path, const DepthMap& depth, ExrCompression compression) {
   depth.Validate(path);
-  Imf::Header header = MakeHeader(depth.width(), depth.height(), "depth");
+  Imf::Header header = MakeHeader(depth.width(), depth.height(), "depth", compression);
   header.insert(kModelAttribute, Imf::StringAttribute(depth.model));
   header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
   header.channels().insert("certainty", Imf::Channel(Imf::FLOAT));
@@ -401,10 +408,11 @@ DepthMap ParseDepthExr(const std::string& bytes, const std::string& source) {
 
 DepthMap ReadDepthExr(const std::string& path) { return ParseDepthExr(ReadFileBytes(path), path); }
 
-void WriteRadianceExr(const std::string& path, const RadianceImage& radiance) {
+void WriteRadianceExr(const std::string& path, const RadianceImage& radiance,
+                      ExrCompression compression) {
   radiance.Validate(path);
   const int w = radiance.light.cols, h = radiance.light.rows;
-  Imf::Header header = MakeHeader(w, h, "radiance");
+  Imf::Header header = MakeHeader(w, h, "radiance", compression);
   cv::Mat light = radiance.light.isContinuous() ? radiance.light : radiance.light.clone();
   cv::Mat1f c = radiance.certainty.isContinuous() ? radiance.certainty : radiance.certainty.clone();
   Imf::FrameBuffer fb;
