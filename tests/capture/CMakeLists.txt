@@ -55,5 +55,6 @@ if(TARGET hdr3d_openni2)
   target_compile_definitions(capture_tool_test PRIVATE
     HDR3D_OPENNI2_RUNTIME="${HDR3D_OPENNI2_RUNTIME}")
   add_dependencies(capture_tool_test hdr3d-capture hdr3d_synth_driver hdr3d-synth
-                   hdr3d-merge-depth)
+                   hdr3d-merge-depth hdr3d-groups hdr3d-merge-image hdr3d-backproject
+                   hdr3d-merge-cloud hdr3d-render)
 endif()

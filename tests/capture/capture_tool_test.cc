@@ -362,6 +362,48 @@ TEST_F(CaptureTool, RecordsAnAlternatingSequenceThatMergesAndPlaysBack) {
   }
 }
 
+// A recording goes through examples/Makefile as it is (issue 23): the groups come from its
+// recorded exposure sequence (recording.yaml: 2 entries held for 3 frames, a cycle of 6), a
+// dropped frame leaves its group incomplete (processed, counted in one warning line) without
+// shifting the next, and a real capture has no gt/ (the response is given).
+TEST_F(CaptureTool, ARecordingRunsThroughThePipelineInGroupsOfItsRecordedSequence) {
+  const std::string out = dir_ / "rec";
+  Result r = Capture({"-o", out, "--rig", dir_ / "rig.yaml", "--frames", "12", "--exposures-ms",
+                      "16,4", "--hold", "3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_FALSE(fs::exists(out + "/gt"));
+  for (const char* suffix : {".yaml", ".colour.png", ".depth.png"}) {  // frame 4 was dropped
+    fs::remove(out + "/kinect0/000004" + std::string(suffix));
+  }
+  r = RunProcess(dir_, {Tool("hdr3d-groups"), "--capture", out, "-o", dir_ / "plan.json"}, env_);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("1 of 2 group(s) incomplete, planned with the frames present: g000000 "
+                       "(kinect0 has 5 of 6 frames)"),
+            std::string::npos)
+      << r.err;
+  const nlohmann::json plan = ReadJson(dir_ / "plan.json");
+  EXPECT_EQ(plan["group_size"], 6);
+  EXPECT_EQ(plan["group_size_from"], "recording");
+  ASSERT_EQ(plan["groups"].size(), 2u);
+  EXPECT_EQ(plan["groups"][1]["frames"]["kinect0"]["frames"][0], "kinect0/000006.yaml");
+  EXPECT_EQ(plan["groups"][1]["frames"]["kinect0"]["exposure_k"],
+            (std::vector<double>{1, 1, 1, 0.25, 0.25, 0.25}));
+
+  WriteResponseYaml(dir_ / "response.yaml", synth::TrueResponse(scene_.sensor));
+  r = RunProcess(dir_,
+                 {"/usr/bin/make", "--no-print-directory", "-f",
+                  std::string(HDR3D_SOURCE_DIR) + "/examples/Makefile", "-j2", "CAPTURE=" + out,
+                  std::string("TOOLS=") + HDR3D_TOOLS_DIR, "OUT=" + dir_ / "pipeline",
+                  "RESPONSE=" + dir_ / "response.yaml"},
+                 env_, 300);
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("2 group(s) x 1 camera(s)"), std::string::npos) << r.out;
+  for (const char* g : {"g000000", "g000001"}) {
+    const RadianceImage view = ReadRadianceExr(dir_ / "pipeline/" + g + "/view.exr");
+    EXPECT_GT(cv::countNonZero(view.certainty > 0), int(view.certainty.total() / 10)) << g;
+  }
+}
+
 TEST_F(CaptureTool, TwoDevicesBySerialWithTimestampSkew) {
   const std::string out = dir_ / "rec";
   const Result r = Capture({"-o", out, "--device", "hdr3d-synth://0", "--device", "HDR3DSYNTH1",

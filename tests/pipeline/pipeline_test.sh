@@ -177,12 +177,23 @@ expect_runs "$work/resp.log" "RESPONSE= another file" " 4 hdr3d-backproject; 2 h
 run_make "$cap" "$out" G=1 -n > "$work/g1.log"
 [[ $(grep -c "hdr3d-merge-depth" "$work/g1.log") == 8 ]] || { cat "$work/g1.log"; fail "G=1 does not re-plan 4 groups"; }
 if ((have_snakemake)); then
+  # The rig was touched above, after snakemake's run, but Snakemake 7 re-runs a job only when an
+  # input's content changed (it keeps their checksums): a touch alone re-runs nothing, a change
+  # re-runs back-projection onwards.
+  run_snake "$cap" "$work/twotwo-snake" -- -n > "$work/snake-touch.log" 2>&1
+  grep -q "Nothing to be done" "$work/snake-touch.log" \
+    || { cat "$work/snake-touch.log"; fail "snakemake: a touched rig re-runs jobs"; }
   run_snake "$cap" "$work/twotwo-snake" rig="$work/old-rig.yaml" -- -n > "$work/snake-rig.log" 2>&1
   grep -qE "^backproject +4 " "$work/snake-rig.log" && ! grep -q "^merge_depth " "$work/snake-rig.log" \
     || { cat "$work/snake-rig.log"; fail "snakemake: rig= an older file does not re-run from back-projection"; }
   run_snake "$cap" "$work/twotwo-snake" merge_cloud_opts=--register -- -n > "$work/snake-opts.log" 2>&1
   grep -qE "^merge_cloud +2 " "$work/snake-opts.log" && ! grep -q "^backproject " "$work/snake-opts.log" \
     || { cat "$work/snake-opts.log"; fail "snakemake: merge_cloud_opts does not re-run merge_cloud only"; }
+  printf '\n' >> "$cap/rig.yaml"
+  run_snake "$cap" "$work/twotwo-snake" -- -n > "$work/snake-touch.log" 2>&1
+  grep -qE "^backproject +4 " "$work/snake-touch.log" && grep -qE "^render +2 " "$work/snake-touch.log" \
+    && ! grep -q "^merge_depth " "$work/snake-touch.log" \
+    || { cat "$work/snake-touch.log"; fail "snakemake: a changed rig does not re-run from back-projection"; }
 fi
 
 # A wrong or empty capture path: non-zero, one line, no folder created.
