@@ -26,7 +26,7 @@ set(HDR3D_FUZZ_LIB_SOURCES
     capture/recording_index.cc
     capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
     capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
-    io/image_io.cc io/scene_io.cc io/frame_io.cc
+    io/image_io.cc io/depth_image_format.cc io/scene_io.cc io/frame_io.cc
     # The numeric target's merges, renderer and tonemaps (parsers_numeric.cc).
     camera/fast_projector.cc cloud/merge_pipeline.cc cloud/merge_cloud.cc
     cloud/merge_cloud_kernels.cc cloud/fuse_clouds.cc cloud/morton_kdtree.cc

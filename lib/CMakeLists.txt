@@ -51,6 +51,8 @@ add_library(hdr3d STATIC
   hdr3d/io/scene_io.cc
   hdr3d/io/frame_io.cc
   hdr3d/io/capture_layout.cc
+  hdr3d/io/capture_frame_writer.cc
+  hdr3d/io/depth_image_format.cc
   hdr3d/io/response_inputs.cc
   hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc

@@ -19,29 +19,6 @@
 
 namespace hdr3d {
 
-DepthImageFormat ParseDepthImageFormat(const std::string& name, const std::string& option) {
-  if (name == "png16") return DepthImageFormat::kPng16;
-  if (name == "kinect-pgm-le") return DepthImageFormat::kKinectPgmLE;
-  if (name == "kinect-pgm") return DepthImageFormat::kKinectPgm;
-  if (name == "sun-rgbd") return DepthImageFormat::kSunRgbd;
-  throw InputError(option, "unknown depth image format '" + name +
-                               "' (expected png16, kinect-pgm-le, kinect-pgm or sun-rgbd)");
-}
-
-const char* ToString(DepthImageFormat format) {
-  switch (format) {
-    case DepthImageFormat::kPng16:
-      return "png16";
-    case DepthImageFormat::kKinectPgmLE:
-      return "kinect-pgm-le";
-    case DepthImageFormat::kKinectPgm:
-      return "kinect-pgm";
-    case DepthImageFormat::kSunRgbd:
-      return "sun-rgbd";
-  }
-  return "?";
-}
-
 namespace {
 
 constexpr char kPngSignature[8] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n'};
