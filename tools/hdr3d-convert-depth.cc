@@ -16,12 +16,17 @@ static int ToolMain(int argc, char** argv) {
   tool::Tool t("hdr3d-convert-depth",
                "Decode raw depth images (OpenNI/Kinect millimetre PNG, TUM x5000 PNG, Kinect raw "
                "11-bit disparity PGM as in NYU Depth v2, SUN RGB-D) into hdr3d depth EXR files: "
-               "channel Z in metres (0 = no depth) and the certainty of each depth.");
+               "channel Z in metres (0 = no depth) and the certainty of each depth. Or export "
+               "depth (raw images or depth EXRs: hdr3d's, or any single-channel EXR in metres) "
+               "to 16-bit millimetre PNG or TIFF (round(1000 Z), 0 = no depth: the TUM, Open3D "
+               "and OpenNI convention, which every image reader opens). The output's type "
+               "follows its extension.");
   std::vector<std::string> args;
-  std::string format_name = "png16", model_path, preset, out, out_dir;
+  std::string format_name = "png16", model_path, preset, out, out_dir, out_ext = ".exr";
   std::string exr_compression = "zip";
   cli::App& app = t.app();
-  app.add_option("inputs", args, "Depth images, folders of them, glob patterns or @list.txt")
+  app.add_option("inputs", args,
+                 "Raw depth images or depth EXRs, folders of them, glob patterns or @list.txt")
       ->required();
   app.add_option("--format", format_name,
                  "How the image stores raw codes: png16 (16-bit codes as stored), kinect-pgm-le "
@@ -39,10 +44,18 @@ static int ToolMain(int argc, char** argv) {
                  "otherwise")
       ->check(cli::IsMember({"kinect", "mm", "tum"}))
       ->excludes(model_opt);
-  auto* out_opt = app.add_option("-o,--out", out, "Output EXR (only with exactly one input)");
+  auto* out_opt = app.add_option(
+      "-o,--out", out,
+      "Output (only with exactly one input): .exr a depth EXR, .png/.tif/.tiff 16-bit "
+      "millimetres; any other extension is refused");
   app.add_option("--out-dir", out_dir,
-                 "Output folder (created if missing): one <input stem>.exr per input")
+                 "Output folder (created if missing): one <input stem><--out-ext> per input")
       ->excludes(out_opt);
+  app.add_option("--out-ext", out_ext,
+                 "With --out-dir: the outputs' type, .exr (depth EXR) or .png/.tif (16-bit "
+                 "millimetres)")
+      ->check(cli::IsMember({".exr", ".png", ".tif", ".tiff"}))
+      ->capture_default_str();
 
   app.add_option("--exr-compression", exr_compression,
                  "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
@@ -66,7 +79,7 @@ static int ToolMain(int argc, char** argv) {
       throw InputError("--format", "Kinect raw disparity needs a disparity depth model");
     }
     const std::vector<std::string> inputs =
-        tool::ExpandInputs(args, {".png", ".pgm", ".tif", ".tiff"});
+        tool::ExpandInputs(args, {".png", ".pgm", ".tif", ".tiff", ".exr"});
     if (out.empty() && out_dir.empty()) throw InputError("--out", "give --out or --out-dir");
     if (!out.empty() && inputs.size() != 1) {
       throw InputError("--out", "takes exactly one input; use --out-dir for " +
@@ -74,7 +87,13 @@ static int ToolMain(int argc, char** argv) {
     }
     std::vector<std::string> outputs;
     for (const std::string& in : inputs) {
-      outputs.push_back(out.empty() ? tool::OutputInDir(out_dir, in, ".exr") : out);
+      outputs.push_back(out.empty() ? tool::OutputInDir(out_dir, in, out_ext) : out);
+      const std::string ext = tool::Extension(outputs.back());
+      if (ext != ".exr" && ext != ".png" && ext != ".tif" && ext != ".tiff") {
+        throw InputError(outputs.back(),
+                         "unknown depth output type (expected .exr, or .png/.tif/.tiff for 16-bit "
+                         "millimetres)");
+      }
     }
     std::vector<std::string> declared = inputs;
     if (!model_path.empty()) declared.push_back(model_path);
@@ -85,9 +104,15 @@ static int ToolMain(int argc, char** argv) {
     tool::Progress progress(t, "converting", inputs.size());
     nlohmann::json frames = nlohmann::json::array();
     for (size_t i = 0; i < inputs.size(); ++i) {
-      const cv::Mat1w raw = ReadRawDepthImage(inputs[i], format);
-      const DepthMap depth = DecodeDepth(raw, model);
-      WriteDepthExr(outputs[i], depth, ParseExrCompression(exr_compression, "--exr-compression"));
+      const DepthMap depth = tool::Extension(inputs[i]) == ".exr"
+                                 ? ReadDepthExr(inputs[i])
+                                 : DecodeDepth(ReadRawDepthImage(inputs[i], format), model);
+      size_t lost = 0;
+      if (tool::Extension(outputs[i]) == ".exr") {
+        WriteDepthExr(outputs[i], depth, ParseExrCompression(exr_compression, "--exr-compression"));
+      } else {
+        WriteImage(outputs[i], EncodeMillimetres(depth.depth_m, inputs[i], &lost));
+      }
       std::vector<float> valid;
       valid.reserve(depth.depth_m.total());
       for (float z : depth.depth_m) {
@@ -97,7 +122,8 @@ static int ToolMain(int argc, char** argv) {
                               {"output", outputs[i]},
                               {"width", depth.width()},
                               {"height", depth.height()},
-                              {"valid_fraction", double(valid.size()) / depth.depth_m.total()}};
+                              {"valid_fraction", double(valid.size()) / depth.depth_m.total()},
+                              {"below_1mm", lost}};
       if (!valid.empty()) {
         std::nth_element(valid.begin(), valid.begin() + valid.size() / 2, valid.end());
         frame["median_m"] = valid[valid.size() / 2];

@@ -431,6 +431,8 @@ TEST(BadInputs, ConvertDepth) {
                    "{B}/model-v9.yaml", "unknown format version 9"});
   cases.push_back({kK0 + "/000000.depth.png -o " + kK0 + "/000000.depth.png", 2,
                    kK0 + "/000000.depth.png", "overwrite an input"});
+  cases.push_back(
+      {kK0 + "/000000.depth.png -o {O}/out.jpg", 2, "{O}/out.jpg", "unknown depth output type"});
   // A missing --out-dir is created (tools_test); a file in its place is refused.
   cases.push_back({kK0 + "/000000.depth.png --out-dir {G}/rig.yaml", 2, "{G}/rig.yaml",
                    "exists and is not a folder"});

@@ -437,3 +437,91 @@ TEST(Colourmap, DepthRampGreyCodesHolesAndBar) {
 
 }  // namespace
 }  // namespace hdr3d
+
+namespace hdr3d {
+namespace {
+
+// Depth people can open (issue 22): hdr3d-convert-depth exports raw images and depth EXRs to
+// 16-bit millimetre PNG/TIFF, which OpenCV and Open3D read back to the same millimetres; a
+// single-channel EXR written by OpenCV ('Y') is read as depth; an output's type follows its
+// extension, and an extension that names no depth type is refused.
+TEST(ConvertDepth, ExportsMillimetresThatOpenCvAndOpen3dRead) {
+  test::ScratchDir dir;
+  cv::Mat1w mm(30, 40);
+  cv::randu(mm, 300, 9000);
+  mm(3, 4) = 0;  // a hole
+  cv::imwrite(dir / "raw.png", mm);
+  // Raw -> EXR -> PNG and raw -> TIFF: the millimetres come back exactly.
+  ASSERT_EQ(
+      RunTool(dir, "hdr3d-convert-depth " + dir / "raw.png" + " -o " + dir / "d.exr").exit_code, 0);
+  Result r = RunTool(dir, "hdr3d-convert-depth " + dir / "d.exr" + " -o " + dir / "back.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(RunTool(dir, "hdr3d-convert-depth " + dir / "raw.png" + " -o " + dir / "direct.tif")
+                .exit_code,
+            0);
+  for (const char* f : {"back.png", "direct.tif"}) {
+    const cv::Mat back = cv::imread(dir / f, cv::IMREAD_ANYDEPTH);
+    ASSERT_EQ(back.type(), CV_16UC1) << f;
+    EXPECT_EQ(cv::countNonZero(back != mm), 0) << f;
+  }
+  // --out-dir with --out-ext.
+  r = RunTool(
+      dir, "hdr3d-convert-depth " + dir / "d.exr" + " --out-dir " + dir / "mm" + " --out-ext .png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(dir / "mm/d.png"), test::ReadText(dir / "back.png"));
+
+  // OpenCV's own single-channel float EXR ('Y', metres) is read as depth.
+  if (std::filesystem::exists("/usr/bin/python3")) {
+    const std::string py =
+        "OPENCV_IO_ENABLE_OPENEXR=1 /usr/bin/python3 -c \"import cv2, numpy as np, sys; "
+        "d = np.zeros((3, 5), np.float32); d[1, 2] = 1.25; d[2, 4] = 2.5; "
+        "sys.exit(0 if cv2.imwrite('" +
+        dir / "cv.exr" + "', d) else 1)\"";
+    ASSERT_EQ(std::system(py.c_str()), 0);
+    r = RunTool(dir, "hdr3d-convert-depth " + dir / "cv.exr" + " -o " + dir / "cv.png");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const cv::Mat1w cv_mm = cv::imread(dir / "cv.png", cv::IMREAD_ANYDEPTH);
+    EXPECT_EQ(cv_mm(1, 2), 1250);
+    EXPECT_EQ(cv_mm(2, 4), 2500);
+    EXPECT_EQ(cv::countNonZero(cv_mm), 2);
+
+    // Open3D reads the exported PNG to the same millimetres.
+    const std::string o3d =
+        "/usr/bin/python3 -c \"import sys, numpy as np\ntry:\n import open3d as o3d\nexcept "
+        "ImportError:\n sys.exit(77)\nimport cv2\na = np.asarray(o3d.io.read_image('" +
+        dir / "back.png" + "'))\nb = cv2.imread('" + dir / "raw.png" +
+        "', cv2.IMREAD_ANYDEPTH)\nsys.exit(0 if a.dtype == np.uint16 and (a == b).all() else "
+        "1)\" > " +
+        dir / "o3d.log" + " 2>&1";
+    const int status = std::system(o3d.c_str());
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    if (code != 77) {
+      EXPECT_EQ(code, 0) << test::ReadText(dir / "o3d.log");
+    }
+  }
+}
+
+TEST(ConvertDepth, AnOutputTypeFollowsItsExtensionOrIsRefused) {
+  test::ScratchDir dir;
+  cv::imwrite(dir / "raw.png", cv::Mat1w(8, 8, uint16_t{1000}));
+  for (const char* name : {"out.jpg", "out.ply", "out"}) {
+    const Result r = RunTool(dir, "hdr3d-convert-depth " + dir / "raw.png" + " -o " + dir / name);
+    EXPECT_EQ(r.exit_code, 2) << name;
+    EXPECT_EQ(Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("unknown depth output type"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / name)) << name;
+  }
+  // Beyond 65.535 m a millimetre image cannot hold the depth: refused, naming the input.
+  DepthMap far;
+  far.depth_m = cv::Mat1f(4, 4, 70.0f);
+  far.certainty = cv::Mat1f(4, 4, 1.0f);
+  WriteDepthExr(dir / "far.exr", far);
+  const Result r = RunTool(dir, "hdr3d-convert-depth " + dir / "far.exr" + " -o " + dir / "f.png");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("far.exr"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("65.535 m"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "f.png"));
+}
+
+}  // namespace
+}  // namespace hdr3d

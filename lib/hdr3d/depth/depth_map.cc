@@ -63,4 +63,29 @@ DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model) {
   return depth;
 }
 
+cv::Mat1w EncodeMillimetres(const cv::Mat1f& depth_m, const std::string& source, size_t* lost) {
+  cv::Mat1w mm(depth_m.size(), uint16_t{0});
+  size_t below = 0;
+  for (int y = 0; y < depth_m.rows; ++y) {
+    const float* z = depth_m.ptr<float>(y);
+    uint16_t* out = mm.ptr<uint16_t>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      if (!(z[x] > 0)) continue;  // no depth (and NaN, which Validate refuses anyway)
+      const double code = std::round(double(z[x]) * 1000.0);
+      if (code > 65535) {
+        throw InputError(source, "a depth of " + std::to_string(z[x]) + " m at pixel (" +
+                                     std::to_string(x) + ", " + std::to_string(y) +
+                                     ") is beyond what 16-bit millimetres hold (65.535 m)");
+      }
+      if (code < 1) {
+        ++below;
+        continue;
+      }
+      out[x] = static_cast<uint16_t>(code);
+    }
+  }
+  if (lost != nullptr) *lost = below;
+  return mm;
+}
+
 }  // namespace hdr3d

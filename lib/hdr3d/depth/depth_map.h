@@ -30,4 +30,10 @@ struct DepthMap {
 // the map of DepthModel::DistanceM and DepthModel::Certainty over the image, 0 where either is.
 DepthMap DecodeDepth(const cv::Mat1w& raw, const DepthModel& model);
 
+// Z in metres -> 16-bit millimetres (the TUM/Open3D/OpenNI convention: round(1000 Z), 0 = no
+// depth), what every image reader opens. Throws InputError naming `source` for a depth beyond
+// 65.535 m; depths below 0.5 mm become 0 (no depth) and are counted in `*lost` when given.
+cv::Mat1w EncodeMillimetres(const cv::Mat1f& depth_m, const std::string& source,
+                            size_t* lost = nullptr);
+
 }  // namespace hdr3d

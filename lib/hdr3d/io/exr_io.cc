@@ -363,8 +363,20 @@ void WriteDepthExr(const std::string& path, const DepthMap& depth, ExrCompressio
 
 DepthMap ParseDepthExr(const std::string& bytes, const std::string& source) {
   OpenedExr exr = OpenExr(bytes, source, "depth");
+  // A single-channel EXR of another program (OpenCV writes a one-channel float image as 'Y') is
+  // read as a plain depth map: its one channel is Z in metres.
+  const char* z = "Z";
   if (!HasChannel(exr, "Z", true)) {
-    throw InputError(source, "Z", "missing FLOAT or HALF channel 'Z' (depth in metres)");
+    const Imf::ChannelList& channels = exr.file->header().channels();
+    const bool one_channel =
+        channels.begin() != channels.end() && ++channels.begin() == channels.end();
+    if (one_channel && HasChannel(exr, "Y", true)) {
+      z = "Y";
+    } else {
+      throw InputError(source, "Z",
+                       "missing FLOAT or HALF channel 'Z' (depth in metres; a single-channel "
+                       "EXR's 'Y' is read as Z)");
+    }
   }
   const bool has_certainty = HasChannel(exr, "certainty", true);
   const bool has_count = HasChannel(exr, "count", false);
@@ -373,8 +385,8 @@ DepthMap ParseDepthExr(const std::string& bytes, const std::string& source) {
   depth.certainty.create(exr.height, exr.width);
   Imf::FrameBuffer fb;
   const size_t row = sizeof(float) * exr.width;
-  fb.insert("Z", SliceAt(exr, Imf::FLOAT, reinterpret_cast<char*>(depth.depth_m.ptr<float>()),
-                         sizeof(float), row));
+  fb.insert(z, SliceAt(exr, Imf::FLOAT, reinterpret_cast<char*>(depth.depth_m.ptr<float>()),
+                       sizeof(float), row));
   if (has_certainty) {
     fb.insert("certainty",
               SliceAt(exr, Imf::FLOAT, reinterpret_cast<char*>(depth.certainty.ptr<float>()),
