@@ -96,6 +96,7 @@ $(call stamp,render,'$(RIG)' '$(VIEW)' '$(RENDER_OPTS)')
 capture_files = $(addprefix $(CAPTURE)/,$($(1)_$(2)_$(3)))
 
 VIEWS := $(foreach g,$(GROUPS),$(OUT)/$(g)/view.png)
+CLOUDS := $(foreach g,$(GROUPS),$(OUT)/$(g)/merged.ply)
 
 # How a stage's job runs. BATCH=1 (the default): make decides, file by file as always, which
 # outputs are out of date, but each job is queued (in OUT/.queue/<tool>.jobs; its old output is
@@ -106,6 +107,7 @@ VIEWS := $(foreach g,$(GROUPS),$(OUT)/$(g)/view.png)
 # parallel. BATCH=0: each job is its own process, run by its rule. A dry run (make -n) lists
 # the jobs either way.
 PARTS ?= 2
+$(if $(filter-out 0,$(PARTS)),,$(error PARTS=$(PARTS): give 1 or more processes per stage))
 QUEUE := $(OUT)/.queue
 ifeq ($(BATCH)$(DRY_RUN),1)
 # The job is appended by make itself ($(file), no shell) and the old output removed by one exec.
@@ -137,19 +139,22 @@ flush-$(1)-$(2): $(3)
 	  | sed 's/^[^ ]* //' | $(TOOLS)/hdr3d-$(1) --batch -
 .PHONY: flush-$(1)-$(2)
 endef
-$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-depth,$(p),$(VIEWS))))
-$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-image,$(p),$(VIEWS))))
+# What the goal needs queued first: every view, or with `make clouds` every merged cloud.
+QUEUED := $(if $(filter clouds,$(MAKECMDGOALS)),$(CLOUDS),$(VIEWS))
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-depth,$(p),$(QUEUED))))
+$(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-image,$(p),$(QUEUED))))
 $(foreach p,$(PART_LIST),$(eval $(call flush_rule,backproject,$(p),\
   $(call flush_after,merge-depth merge-image))))
 $(foreach p,$(PART_LIST),$(eval $(call flush_rule,merge-cloud,$(p),$(call flush_after,backproject))))
 $(foreach p,$(PART_LIST),$(eval $(call flush_rule,render,$(p),$(call flush_after,merge-cloud))))
 all: $(call flush_after,render)
+clouds: $(call flush_after,merge-cloud)
 else
 all: $(VIEWS)
+clouds: $(CLOUDS)
 endif
+all:
 	@echo "pipeline outputs in $(OUT): $(words $(GROUPS)) group(s) x $(words $(CAMERAS)) camera(s)"
-
-clouds: $(foreach g,$(GROUPS),$(OUT)/$(g)/merged.ply)
 
 $(OUT)/calibrated-rig.yaml: $(wildcard $(CALIBRATION)/*/*.yaml)
 	@mkdir -p $(@D)

@@ -106,6 +106,14 @@ for f in $(cd "$work/twotwo-make" && ls g*/* | grep -v '\.json$'); do
   cmp -s "$work/twotwo-make/$f" "$work/twotwo-direct/$f" || fail "BATCH=0 and BATCH=1 differ: $f"
 done
 grep -q "hdr3d-merge-depth --batch" "$work/direct.log" && fail "BATCH=0 ran a batch"
+# `make clouds` stops at the merged clouds, batched or not.
+for batch in 0 1; do
+  run_make "$work/twotwo" "$work/clouds-$batch" BATCH=$batch clouds > "$work/clouds.log" 2>&1 \
+    || { cat "$work/clouds.log"; fail "make clouds BATCH=$batch"; }
+  cmp -s "$work/twotwo-make/g000001/merged.ply" "$work/clouds-$batch/g000001/merged.ply" \
+    || fail "make clouds BATCH=$batch: another merged cloud"
+  [[ ! -e "$work/clouds-$batch/g000001/view.png" ]] || fail "make clouds BATCH=$batch rendered"
+done
 # A job that fails in a batch: make exits non-zero, the tool's error names the file, the other
 # jobs of that stage are done (the stages after it are not: make stops, as without batches), and
 # the next run, once the frame is repaired, ends with the same files.
