@@ -56,12 +56,7 @@ static int ToolMain(int argc, char** argv) {
                  "millimetres)")
       ->check(cli::IsMember({".exr", ".png", ".tif", ".tiff"}))
       ->capture_default_str();
-
-  app.add_option("--exr-compression", exr_compression,
-                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
-                 "and read ~5x faster, for intermediates no person reads; same pixels)")
-      ->check(cli::IsMember({"zip", "none"}))
-      ->capture_default_str();
+  tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     const DepthImageFormat format = ParseDepthImageFormat(format_name, "--format");
     const bool kinect =

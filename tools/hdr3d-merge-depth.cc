@@ -95,12 +95,7 @@ static int ToolMain(int argc, char** argv) {
                  "With --group: output folder (created if missing), one <stem of the group's first "
                  "input>.exr "
                  "per group");
-
-  app.add_option("--exr-compression", exr_compression,
-                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
-                 "and read ~5x faster, for intermediates no person reads; same pixels)")
-      ->check(cli::IsMember({"zip", "none"}))
-      ->capture_default_str();
+  tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     const ExrCompression compression = ParseExrCompression(exr_compression, "--exr-compression");
     const auto start_read = std::chrono::steady_clock::now();

@@ -75,11 +75,7 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--saturation", saturation, "Tonemap (drago, mantiuk): colour saturation")
       ->capture_default_str()
       ->check(cli::Range(0.0, 10.0));
-  app.add_option("--exr-compression", exr_compression,
-                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
-                 "and read ~5x faster, for intermediates no person reads; same pixels)")
-      ->check(cli::IsMember({"zip", "none"}))
-      ->capture_default_str();
+  tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     TonemapOptions tonemap;
     tonemap.op = ParseTonemapOperator(op_name, "--operator");

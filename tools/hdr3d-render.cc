@@ -128,12 +128,7 @@ static int ToolMain(int argc, char** argv) {
                  "normalised convolution that neither crosses depth edges nor grows "
                  "silhouettes); 0 = leave holes empty")
       ->capture_default_str();
-
-  app.add_option("--exr-compression", exr_compression,
-                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
-                 "and read ~5x faster, for intermediates no person reads; same pixels)")
-      ->check(cli::IsMember({"zip", "none"}))
-      ->capture_default_str();
+  tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     const ExrCompression compression = ParseExrCompression(exr_compression, "--exr-compression");
     // Before 0.2, --camera named the virtual camera YAML that --view names now: such a value

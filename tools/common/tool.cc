@@ -330,6 +330,15 @@ std::string OutputInDir(const std::string& out_dir, const std::string& input,
   return (fs::path(out_dir) / (fs::path(input).stem().string() + new_extension)).string();
 }
 
+void AddExrCompressionOption(cli::App& app, std::string& value) {
+  value = "zip";
+  app.add_option("--exr-compression", value,
+                 "EXR outputs: zip (lossless, zlib level 1) or none (uncompressed: written ~10x "
+                 "and read ~5x faster, for intermediates no person reads; same pixels)")
+      ->check(cli::IsMember({"zip", "none"}))
+      ->capture_default_str();
+}
+
 std::vector<std::string> SplitJobLine(const std::string& line, const std::string& source) {
   enum class In { kSpace, kWord, kSingle, kDouble } in = In::kSpace;
   std::vector<std::string> words;

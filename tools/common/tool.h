@@ -134,6 +134,10 @@ class Progress {
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
                                       const std::vector<std::string>& extensions);
 
+// --exr-compression zip|none (default zip) of the tools that write EXRs, into `value`
+// (hdr3d::ParseExrCompression reads it).
+void AddExrCompressionOption(cli::App& app, std::string& value);
+
 // The extension of `path` with its dot, lower-cased ("A.EXR" -> ".exr"; "" when it has none).
 std::string Extension(const std::string& path);
 
