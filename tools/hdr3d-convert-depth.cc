@@ -23,7 +23,7 @@ static int ToolMain(int argc, char** argv) {
                "follows its extension.");
   std::vector<std::string> args;
   std::string format_name = "png16", model_path, preset, out, out_dir, out_ext = ".exr";
-  std::string exr_compression = "zip";
+  std::string exr_compression;  // its default: tool::AddExrCompressionOption
   cli::App& app = t.app();
   app.add_option("inputs", args,
                  "Raw depth images or depth EXRs, folders of them, glob patterns or @list.txt")
@@ -59,6 +59,7 @@ static int ToolMain(int argc, char** argv) {
   tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     const DepthImageFormat format = ParseDepthImageFormat(format_name, "--format");
+    const ExrCompression compression = ParseExrCompression(exr_compression, "--exr-compression");
     const bool kinect =
         format == DepthImageFormat::kKinectPgm || format == DepthImageFormat::kKinectPgmLE;
     DepthModel model;
@@ -104,7 +105,7 @@ static int ToolMain(int argc, char** argv) {
                                  : DecodeDepth(ReadRawDepthImage(inputs[i], format), model);
       size_t lost = 0;
       if (tool::Extension(outputs[i]) == ".exr") {
-        WriteDepthExr(outputs[i], depth, ParseExrCompression(exr_compression, "--exr-compression"));
+        WriteDepthExr(outputs[i], depth, compression);
       } else {
         WriteImage(outputs[i], EncodeMillimetres(depth.depth_m, inputs[i], &lost));
       }

@@ -101,9 +101,6 @@ int main(int argc, char** argv) {
     const capture::ExposureGrouping grouping =
         capture::FormExposureGroups(exposures, options, capture_dir);
 
-    // Frame number -> position in its camera's list.
-    std::vector<std::vector<int64_t>> numbers;
-    for (const auto& e : exposures) numbers.push_back(e.numbers);
     auto camera_of = [&](const std::string& name) {
       for (size_t c = 0; c < capture.cameras.size(); ++c) {
         if (capture.cameras[c].name == name) return c;
@@ -122,8 +119,10 @@ int main(int argc, char** argv) {
         p.colour.emplace_back();
         p.exposure_k.emplace_back();
         for (int64_t n : g.frames[i]) {
-          const size_t k = size_t(std::lower_bound(numbers[c].begin(), numbers[c].end(), n) -
-                                  numbers[c].begin());
+          // The frame's position in its camera's list (numbers are increasing).
+          const std::vector<int64_t>& numbers = exposures[c].numbers;
+          const size_t k =
+              size_t(std::lower_bound(numbers.begin(), numbers.end(), n) - numbers.begin());
           const FrameInfo& f = cam.frames[k];
           const std::string source = (std::filesystem::path(capture_dir) / cam.yaml[k]).string();
           if (f.depth_file.empty() || f.colour_file.empty()) {

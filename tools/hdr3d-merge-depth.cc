@@ -42,7 +42,7 @@ static int ToolMain(int argc, char** argv) {
   double consistency = 3.0, disparity_sigma = 0.5;
   int group = 0, temporal = 0, fill_radius = 0;
   bool temporal_hold = false;
-  std::string exr_compression = "zip";
+  std::string exr_compression;  // its default: tool::AddExrCompressionOption
   cli::App& app = t.app();
   app.add_option("inputs", args, "Depth maps (EXR or raw PNG/PGM), folders, globs or @list.txt")
       ->required();

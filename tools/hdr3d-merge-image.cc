@@ -32,7 +32,7 @@ static int ToolMain(int argc, char** argv) {
   std::string exposures_text, exposure_file, response_path, out, tonemap_path, op_name = "reinhard",
                                                                                weighting = "noise";
   double key = 0.18, gamma = 2.2, saturation = 1.0, clip_sigmas = 3;
-  std::string exr_compression = "zip";
+  std::string exr_compression;  // its default: tool::AddExrCompressionOption
   cli::App& app = t.app();
   app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
   app.add_option("--frame", frames,

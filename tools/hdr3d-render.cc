@@ -58,7 +58,7 @@ static int ToolMain(int argc, char** argv) {
   RenderOptions options;
   double key = 0.18;
   int orbit = 0;
-  std::string exr_compression = "zip";
+  std::string exr_compression;  // its default: tool::AddExrCompressionOption
   cli::App& app = t.app();
   app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
       ->required();
