@@ -109,14 +109,15 @@ int main(int argc, char** argv) {
         BackProjectColoured(depth[c], rays[size_t(index[c])], rc.ref_from_depth,
                             static_cast<uint16_t>(index[c]), bp, sources, ColourOptions{},
                             &clouds[c]);
-        AssignDisplayColours(&clouds[c]);  // as written by hdr3d-backproject
+        AssignDisplayColours(&clouds[c],
+                             DisplayColours::kCamera);  // as written by hdr3d-backproject
       }
       PointCloud7 merged;
       if (clouds.size() == 1) {
         merged = std::move(clouds[0]);
       } else {
         merged = RunMergePipeline(std::move(clouds), &rig, {}, merge_options).merged;
-        AssignDisplayColours(&merged);
+        AssignDisplayColours(&merged, DisplayColours::kCamera);
       }
       WritePly((dir / "merged.ply").string(), merged, PlyEncoding::kBinaryLittleEndian);
       const RenderResult r = RenderCloud(merged, view, &rig, render_options);

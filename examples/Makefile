@@ -68,9 +68,12 @@ ifdef WYCKOFF
 RESPONSE := $(OUT)/response.yaml
 else
 RESPONSE ?= $(CAPTURE)/gt/response.yaml
-$(if $(wildcard $(RESPONSE)),,$(error RESPONSE=$(RESPONSE): no such file (a real capture has no \
-  gt/: give RESPONSE=response.yaml or WYCKOFF=wyckoff-capture)))
+# srgb, rec709, linear: the tools' built-in 8-bit responses, no file.
+$(if $(filter srgb rec709 linear,$(RESPONSE))$(wildcard $(RESPONSE)),,$(error \
+  RESPONSE=$(RESPONSE): no such file (a real capture has no gt/: give RESPONSE=response.yaml, \
+  RESPONSE=srgb or WYCKOFF=wyckoff-capture)))
 endif
+RESPONSE_FILE := $(filter-out srgb rec709 linear,$(RESPONSE))
 $(if $(wildcard $(DEPTH_MODEL)),,$(error DEPTH_MODEL=$(DEPTH_MODEL): no such file))
 
 # What each stage's outputs depend on besides their input files, one file per stage in
@@ -173,7 +176,7 @@ $(OUT)/%.depth.exr: $$(call capture_files,$$(*D),$$(*F),DEPTH) $(DEPTH_MODEL) $(
 
 # HDR radiance of one camera's colour sensor in one group.
 $(OUT)/%.radiance.exr: $$(call capture_files,$$(*D),$$(*F),FRAMES) \
-                       $$(call capture_files,$$(*D),$$(*F),COLOUR) $(RESPONSE) $(PARAMS)/merge-image
+                       $$(call capture_files,$$(*D),$$(*F),COLOUR) $(RESPONSE_FILE) $(PARAMS)/merge-image
 	$(call run,merge-image,--threads $(THREADS) --frame $(call capture_files,$(*D),$(*F),FRAMES) \
 	  --response $(RESPONSE) --exr-compression $(INTERMEDIATE_EXR) $(MERGE_IMAGE_OPTS) -o $@)
 

@@ -26,7 +26,7 @@ set(HDR3D_FUZZ_LIB_SOURCES
     capture/recording_index.cc
     capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
     capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
-    io/image_io.cc io/depth_image_format.cc io/scene_io.cc io/frame_io.cc
+    io/image_io.cc io/depth_image_format.cc io/scene_io.cc io/frame_io.cc io/camera_formats.cc
     # The numeric target's merges, renderer and tonemaps (parsers_numeric.cc).
     camera/fast_projector.cc cloud/merge_pipeline.cc cloud/merge_cloud.cc
     cloud/merge_cloud_kernels.cc cloud/fuse_clouds.cc cloud/morton_kdtree.cc
@@ -40,12 +40,13 @@ target_compile_options(hdr3d_fuzz_lib PUBLIC ${HDR3D_FUZZ_FLAGS})
 # One build of the hot kernels (clang does not clone function templates; core/target_clones.h).
 target_compile_definitions(hdr3d_fuzz_lib PRIVATE HDR3D_NO_CLONES)
 target_link_libraries(hdr3d_fuzz_lib PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
-                      opencv_imgcodecs opencv_photo OpenEXR::OpenEXR Ceres::ceres)
+                      opencv_imgcodecs opencv_photo OpenEXR::OpenEXR Ceres::ceres
+                      nlohmann_json::nlohmann_json)
 
 set(HDR3D_FUZZ_TARGETS
     ply rig_yaml response_yaml depth_model_yaml virtual_camera_yaml frame_yaml scene_yaml
     boards_yaml recording_yaml oni_log_yaml exposure_list depth_exr radiance_exr depth_image
-    colour_image numeric)
+    colour_image numeric camera_file)
 
 # What each target does with an input (shared with the ctest regression test).
 add_library(hdr3d_fuzz_parsers STATIC parsers.cc parsers_numeric.cc)

@@ -18,6 +18,7 @@
 #include "hdr3d/capture/recording_index.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/ply_io.h"
@@ -217,6 +218,19 @@ void YamlSeeds(const fs::path& source) {
   WriteBoardsYaml((boards / "two-views.yaml").string(), views);
 
   Put("exposure_list", "fractions.txt", "# shutter times\n1/32\n1/16\n\n0.125  # s\n1/4\n1\n");
+  Put("exposure_list", "named.txt", "a.png 1/32\nb.png 0.25\n");
+  Put("exposure_list", "debevec.txt",
+      "# Filename exposure 1/shutter_speed f/stop gain(db) ND_filters\n"
+      "m61.png 32 0.03125 8 0 0\nm62.png 16 0.0625 11 6 0\n");
+  CameraModel cam(Intrinsics{525, 525, 0, 319.5, 239.5, 640, 480}, {0.1, -0.2, 0.001, 0.002, 0.05});
+  Put("camera_file", "ros.yaml", FormatCameraModel(cam, CameraFormat::kRos, "cam"));
+  Put("camera_file", "opencv.yml", FormatCameraModel(cam, CameraFormat::kOpenCv, "cam"));
+  Put("camera_file", "open3d.json",
+      FormatCameraModel(CameraModel(cam.intrinsics(), {}), CameraFormat::kOpen3d, "cam"));
+  Put("camera_file", "tum.txt",
+      "1305031102.175304 1.3 0.6 1.6 0.65 0.65 -0.29 -0.22\n1305031102.21 1.31 0.61 1.6 0.65 "
+      "0.65 -0.29 -0.22\n");
+  Put("camera_file", "redwood.log", "0 0 1\n1 0 0 2\n0 1 0 2\n0 0 1 -0.3\n0 0 0 1\n");
 }
 
 void ExrSeeds() {

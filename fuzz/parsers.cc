@@ -14,6 +14,7 @@
 #include "hdr3d/capture/recording_index.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
@@ -118,6 +119,48 @@ void ParseExposures(const std::string& bytes) {
       if (!std::isfinite(k) || !(k > 0)) Bug("exposure list accepted a value that is not > 0");
     }
   } catch (const InputError&) {
+  }
+  try {
+    const std::vector<ExposureEntry> entries = ParseExposureEntries(bytes, kSource);
+    for (const ExposureEntry& e : entries) {
+      if (!std::isfinite(e.exposure) || !(e.exposure > 0)) {
+        Bug("exposure entries accepted a value that is not > 0");
+      }
+      if (e.image.empty() != entries.front().image.empty()) Bug("named and unnamed lines mixed");
+    }
+  } catch (const InputError&) {
+  }
+}
+
+// Other tools' camera files and pose lists: whatever is accepted is a valid model (or rigid
+// poses), and a model written back in the same format reads back bit-identical.
+void ParseCameraFile(const std::string& bytes) {
+  try {
+    const CameraFormat format = SniffCameraFormat(bytes, kSource);
+    const CameraModel model = ParseCameraModel(bytes, kSource, format);
+    model.Validate("fuzz");
+    std::string text;
+    try {
+      text = FormatCameraModel(model, format, "fuzz");
+    } catch (const InputError&) {
+      return;  // Open3D cannot hold skew (a JSON with a skewed matrix reads, not writes)
+    }
+    const CameraModel back = ParseCameraModel(text, kSource, format);
+    const Intrinsics &a = model.intrinsics(), &b = back.intrinsics();
+    if (a.fx != b.fx || a.fy != b.fy || a.cx != b.cx || a.cy != b.cy || a.skew != b.skew ||
+        a.width != b.width || a.height != b.height ||
+        model.distortion().AsArray() != back.distortion().AsArray()) {
+      Bug("a camera file written back reads back different");
+    }
+  } catch (const InputError&) {
+  }
+  for (PoseListFormat f : {PoseListFormat::kTum, PoseListFormat::kRedwoodLog}) {
+    try {
+      for (const LabelledPose& p : ParsePoseList(bytes, kSource, f)) {
+        if (!p.world_from_camera.HasValidRotation(1e-6)) Bug("a pose list gave a non-rotation");
+      }
+    } catch (const InputError&) {
+    }
   }
 }
 
@@ -250,7 +293,11 @@ const std::vector<Target>& Targets() {
       {"recording_yaml", ParseRecording,
        "capture::ParseRecordingIndex, capture::FormatRecordingIndex"},
       {"oni_log_yaml", ParseOniLog, "capture::ParseOniFrameLog, capture::FormatOniFrameLog"},
-      {"exposure_list", ParseExposures, "ParseExposureList (shutter-time lists)"},
+      {"exposure_list", ParseExposures,
+       "ParseExposureList, ParseExposureEntries (shutter-time lists, Debevec's image_list.txt)"},
+      {"camera_file", ParseCameraFile,
+       "SniffCameraFormat, ParseCameraModel, FormatCameraModel (Open3D, ROS, OpenCV); "
+       "ParsePoseList (TUM, Redwood)"},
       {"depth_exr", ParseDepthExrInput, "SniffExrKind, ParseDepthExr, WriteDepthExr, ReadDepthExr"},
       {"radiance_exr", ParseRadianceExrInput,
        "SniffExrKind, ParseRadianceExr, WriteRadianceExr, ReadRadianceExr"},

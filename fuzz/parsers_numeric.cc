@@ -127,7 +127,7 @@ void Clouds(Reader* in) {
     return;
   }
   CheckCloud(merged, "merged cloud");
-  AssignDisplayColours(&merged);
+  AssignDisplayColours(&merged, DisplayColours::kNormalised);
 
   VirtualCamera camera;
   camera.name = "fuzz";

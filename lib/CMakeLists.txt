@@ -3,6 +3,7 @@ add_library(hdr3d STATIC
   hdr3d/core/error.cc
   hdr3d/camera/camera_model.cc
   hdr3d/camera/rig.cc
+  hdr3d/camera/rgbd_presets.cc
   hdr3d/camera/fast_projector.cc
   hdr3d/photometric/response.cc
   hdr3d/photometric/radiance_image.cc
@@ -54,6 +55,7 @@ add_library(hdr3d STATIC
   hdr3d/io/capture_frame_writer.cc
   hdr3d/io/depth_image_format.cc
   hdr3d/io/response_inputs.cc
+  hdr3d/io/camera_formats.cc
   hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
@@ -73,6 +75,7 @@ add_library(hdr3d STATIC
   hdr3d/capture/capture_controller.cc
   hdr3d/capture/oni_frame_log.cc
   hdr3d/capture/exposure_groups.cc
+  hdr3d/capture/dataset_lists.cc
   hdr3d/capture/recording_index.cc
   hdr3d/capture/recording_writer.cc
   hdr3d/capture/recording_session.cc
@@ -98,6 +101,7 @@ target_link_libraries(hdr3d
   PUBLIC Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR)
 target_link_libraries(hdr3d PRIVATE nanoflann::nanoflann)  # eval/score.cc KD-trees
+target_link_libraries(hdr3d PRIVATE nlohmann_json::nlohmann_json)  # io/camera_formats.cc: Open3D JSON
 # calib/: checkerboard detection and Zhang calibration (OpenCV), joint refinement (Ceres; kept
 # out of the public headers).
 target_link_libraries(hdr3d PRIVATE opencv_calib3d Ceres::ceres)

@@ -3,9 +3,11 @@
 // rig (eq. 5, 9), z-buffered so that hidden points get no colour.
 
 #include <filesystem>
+#include <limits>
 #include <opencv2/core.hpp>
 
 #include "common/tool.h"
+#include "hdr3d/camera/rgbd_presets.h"
 #include "hdr3d/cloud/backproject.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
@@ -54,19 +56,67 @@ static int ToolMain(int argc, char** argv) {
                "bilinear, certainty-weighted, fused across cameras by certainty; a point hidden "
                "from a colour camera (depth buffer) or outside its image gets no light from it.");
   std::string rig_path, camera, depth_path, model_path, response_path, format_name = "png16", out;
-  std::vector<std::string> frames, radiances, occluder_paths;
+  std::vector<std::string> frames, radiances, occluder_paths, colour_images;
+  std::string camera_preset, depth_preset, distortion_text, display_colour = "camera";
+  double fx = 0, fy = 0, cx = -1, cy = -1, exposure_k = 1;
+  bool registered = false;
   double z_min = 0, z_max = 1e30;
   ColourOptions colour_options;
   bool ascii = false;
   cli::App& app = t.app();
-  app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig): sensor models and poses")->required();
+  auto* rig_opt =
+      app.add_option("--rig", rig_path,
+                     "Rig YAML (hdr3d-rig): sensor models and poses. Without it: one camera from "
+                     "--camera-preset or --fx --fy --cx --cy (its image size the depth map's)");
+  auto* preset_opt = app.add_option("--camera-preset", camera_preset,
+                                    "Without --rig: a registered RGB-D camera's published model: " +
+                                        RgbdPresetNames() + " (docs/tools.md)")
+                         ->excludes(rig_opt);
+  auto* fx_opt = app.add_option("--fx", fx, "Without --rig: focal length in x, pixels")
+                     ->check(cli::PositiveNumber)
+                     ->excludes(rig_opt)
+                     ->excludes(preset_opt);
+  auto* fy_opt =
+      app.add_option("--fy", fy, "Without --rig: focal length in y, pixels (default --fx)")
+          ->check(cli::PositiveNumber)
+          ->excludes(rig_opt)
+          ->excludes(preset_opt);
+  auto* cx_opt = app.add_option("--cx", cx,
+                                "Without --rig: principal point x, pixels, (0, 0) the centre of "
+                                "the top-left pixel (default (width - 1) / 2)")
+                     ->excludes(rig_opt)
+                     ->excludes(preset_opt);
+  auto* cy_opt =
+      app.add_option("--cy", cy,
+                     "Without --rig: principal point y, pixels (default (height - 1) / 2)")
+          ->excludes(rig_opt)
+          ->excludes(preset_opt);
+  app.add_option("--distortion", distortion_text,
+                 "Without --rig: Brown distortion k1,k2,p1,p2,k3 (OpenCV's order; default none)")
+      ->excludes(rig_opt)
+      ->excludes(preset_opt);
+  app.add_flag("--registered", registered,
+               "Without --rig: the colour images are aligned to the depth map pixel for pixel "
+               "(OpenNI registration, TUM, Open3D), so one model serves both; needed for colour "
+               "without a rig (a --camera-preset is registered)")
+      ->excludes(rig_opt);
+  (void)fy_opt;
+  (void)cx_opt;
+  (void)cy_opt;
+  (void)fx_opt;
   app.add_option("--camera", camera, "Rig camera whose depth map this is (default: the first)");
   app.add_option("--depth", depth_path,
                  "Depth map: depth EXR (hdr3d-convert-depth, hdr3d-merge-depth) or a raw depth "
                  "image decoded with --depth-model. Default: the depth file of the first --frame "
                  "of --camera");
-  app.add_option("--depth-model", model_path,
-                 "Depth model YAML (hdr3d-depth-model) for raw depth images");
+  auto* model_opt = app.add_option("--depth-model", model_path,
+                                   "Depth model YAML (hdr3d-depth-model) for raw depth images");
+  app.add_option("--preset", depth_preset,
+                 "Built-in depth model for raw depth images instead of --depth-model, as "
+                 "hdr3d-convert-depth's: kinect, mm (1000 codes/m), tum (5000 codes/m). Default: "
+                 "the --camera-preset's (mm or tum)")
+      ->check(cli::IsMember({"kinect", "mm", "tum"}))
+      ->excludes(model_opt);
   app.add_option("--format", format_name, "Raw depth: png16, kinect-pgm-le, kinect-pgm, sun-rgbd")
       ->capture_default_str();
   app.add_option(
@@ -77,7 +127,17 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--radiance", radiances,
                  "[CAMERA=]RADIANCE.exr (repeatable): an HDR radiance EXR (hdr3d-merge-image) of "
                  "CAMERA's colour sensor (default --camera); recorded with exposure_k 1");
-  app.add_option("--response", response_path, "Colour response YAML (hdr3d-response) for --frame");
+  app.add_option("--colour", colour_images,
+                 "[CAMERA=]IMAGE (repeatable): a plain colour image (8- or 16-bit PNG, JPEG, "
+                 "TIFF) of CAMERA's colour sensor (default --camera) taken at --exposure-k, "
+                 "decoded with --response (default srgb)");
+  app.add_option("--exposure-k", exposure_k,
+                 "The exposure k of every --colour image (relative: time x gain x ND)")
+      ->capture_default_str()
+      ->check(cli::PositiveNumber);
+  app.add_option("--response", response_path,
+                 "Colour response for --frame and --colour: a response YAML "
+                 "(hdr3d-estimate-response) or a built-in 8-bit RGB curve: srgb, rec709, linear");
   app.add_option("--occluders", occluder_paths,
                  "PLY clouds (rig frame) of surfaces this depth map may lack, added to the colour "
                  "cameras' depth buffers (e.g. the other camera's cloud)");
@@ -99,16 +159,40 @@ static int ToolMain(int argc, char** argv) {
                  "colour sensor has more pixels per angle than the depth sensor")
       ->capture_default_str()
       ->check(cli::Range(1, 8));
+  app.add_option("--display-colour", display_colour,
+                 "The PLY's red green blue: camera (sRGB of the light, clipped: an 8-bit sRGB "
+                 "image's own RGB) or normalised (99th-percentile luminance -> white, then sRGB)")
+      ->check(cli::IsMember({"camera", "normalised"}))
+      ->capture_default_str();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
   app.add_option("-o,--out", out, "Output PLY (hdr3d 7-D points, docs/formats.md)")->required();
 
   return t.Run(argc, argv, [&] {
     t.Stage("read");
-    const Rig rig = ReadRigYaml(rig_path);
+    const DisplayColours colours = ParseDisplayColours(display_colour, "--display-colour");
+    const bool rig_from_flags = rig_path.empty();
+    if (rig_from_flags && camera_preset.empty() && fx == 0) {
+      throw InputError("--rig", "give --rig, --camera-preset, or --fx (with --fy --cx --cy)");
+    }
+    if (!camera_preset.empty()) {
+      registered = true;
+      if (depth_preset.empty() && model_path.empty()) {
+        depth_preset = FindRgbdPreset(camera_preset, "--camera-preset").depth_preset;
+      }
+    }
+    // The rig of the flags needs the image size: the depth map's, read below.
+    Rig rig;
+    if (!rig_from_flags) rig = ReadRigYaml(rig_path);
+    const std::string rig_name = rig_from_flags ? std::string("--fx/--camera-preset") : rig_path;
+    if (rig_from_flags) {
+      if (camera.empty()) camera = "camera";
+      // A placeholder with the camera's name, so that CAMERA= prefixes resolve; its model is
+      // made once the depth map's size is known.
+      rig = RegisteredRig(camera, CameraModel(Intrinsics{1, 1, 0, 0, 0, 1, 1}, {}));
+    }
     if (camera.empty()) camera = rig.cameras.front().name;
     const int cam_index = rig.Find(camera);
     if (cam_index < 0) throw InputError(rig_path, "has no camera '" + camera + "' (--camera)");
-    const RigCamera& cam = rig.cameras[cam_index];
 
     struct Source {
       std::string camera, file, kind;  // kind: "frame" or "radiance"
@@ -116,9 +200,10 @@ static int ToolMain(int argc, char** argv) {
       std::string image;  // frame: the colour image
     };
     std::vector<Source> sources;
-    std::vector<std::string> inputs = {rig_path};
+    std::vector<std::string> inputs;
+    if (!rig_from_flags) inputs.push_back(rig_path);
     for (const std::string& arg : frames) {
-      auto [c, f] = SplitCamera(arg, rig, rig_path, camera, "--frame");
+      auto [c, f] = SplitCamera(arg, rig, rig_name, camera, "--frame");
       const FrameInfo info = ReadFrameYaml(f);
       if (rig.Find(info.camera) < 0) {
         throw InputError(f, "camera",
@@ -142,9 +227,19 @@ static int ToolMain(int argc, char** argv) {
       }
     }
     for (const std::string& arg : radiances) {
-      auto [c, f] = SplitCamera(arg, rig, rig_path, camera, "--radiance");
+      auto [c, f] = SplitCamera(arg, rig, rig_name, camera, "--radiance");
       sources.push_back({c, f, "radiance", 1, ""});
       inputs.push_back(f);
+    }
+    for (const std::string& arg : colour_images) {
+      auto [c, f] = SplitCamera(arg, rig, rig_name, camera, "--colour");
+      sources.push_back({c, f, "image", exposure_k, f});
+      inputs.push_back(f);
+    }
+    if (rig_from_flags && !sources.empty() && !registered) {
+      throw InputError("--registered",
+                       "colour without --rig needs --registered (colour aligned to depth), or a "
+                       "rig with the colour sensor's model");
     }
     if (depth_path.empty()) {
       throw InputError("--depth", "no depth map: give --depth or a --frame of " + camera +
@@ -153,17 +248,22 @@ static int ToolMain(int argc, char** argv) {
     inputs.push_back(depth_path);
     const bool depth_is_exr = EndsWith(depth_path, ".exr");
     if (!depth_is_exr) {
-      if (model_path.empty()) {
-        throw InputError(depth_path, "is a raw depth image: give --depth-model to decode it");
+      if (model_path.empty() && depth_preset.empty()) {
+        throw InputError(depth_path,
+                         "is a raw depth image: give --depth-model or --preset to decode it");
       }
-      inputs.push_back(model_path);
+      if (!model_path.empty()) inputs.push_back(model_path);
     }
     bool need_response = false;
     for (const Source& s : sources) need_response |= s.kind == "frame";
+    bool plain_images = false;
+    for (const Source& s : sources) plain_images |= s.kind == "image";
+    if (plain_images && response_path.empty()) response_path = "srgb";
+    need_response |= plain_images;
     if (need_response && response_path.empty()) {
       throw InputError("--response", "is needed to decode the colour of --frame");
     }
-    if (need_response) inputs.push_back(response_path);
+    if (need_response && !IsResponsePreset(response_path)) inputs.push_back(response_path);
     for (const std::string& o : occluder_paths) inputs.push_back(o);
     t.DeclareIO(inputs, {out});
 
@@ -171,16 +271,46 @@ static int ToolMain(int argc, char** argv) {
         depth_is_exr ? ReadDepthExr(depth_path)
                      : DecodeDepth(ReadRawDepthImage(
                                        depth_path, ParseDepthImageFormat(format_name, "--format")),
-                                   ReadDepthModelYaml(model_path));
+                                   model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
+                                                      : ReadDepthModelYaml(model_path));
+    if (rig_from_flags) {
+      // One registered camera of the depth map's size.
+      Intrinsics in;
+      Distortion d;
+      if (!camera_preset.empty()) {
+        const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
+        if (p.intrinsics.width != depth.width() || p.intrinsics.height != depth.height()) {
+          throw InputError(depth_path, "is " + std::to_string(depth.width()) + "x" +
+                                           std::to_string(depth.height()) + " but the preset " +
+                                           camera_preset + " is " +
+                                           std::to_string(p.intrinsics.width) + "x" +
+                                           std::to_string(p.intrinsics.height));
+        }
+        in = p.intrinsics;
+        d = p.distortion;
+      } else {
+        in.width = depth.width();
+        in.height = depth.height();
+        in.fx = fx;
+        in.fy = fy > 0 ? fy : fx;
+        in.cx = cx >= 0 ? cx : (in.width - 1) / 2.0;
+        in.cy = cy >= 0 ? cy : (in.height - 1) / 2.0;
+        if (!distortion_text.empty()) d = ParseDistortion(distortion_text, "--distortion");
+      }
+      CameraModel model(in, d);
+      model.Validate("--fx/--fy/--cx/--cy");
+      rig = RegisteredRig(camera, model);
+    }
+    const RigCamera& cam = rig.cameras[cam_index];
     if (depth.width() != cam.depth.width() || depth.height() != cam.depth.height()) {
       throw InputError(depth_path, "is " + std::to_string(depth.width()) + "x" +
                                        std::to_string(depth.height()) + " but " + camera +
-                                       "'s depth sensor in " + rig_path + " is " +
+                                       "'s depth sensor in " + rig_name + " is " +
                                        std::to_string(cam.depth.width()) + "x" +
                                        std::to_string(cam.depth.height()));
     }
     Response response;
-    if (need_response) response = ReadResponseYaml(response_path);
+    if (need_response) response = ReadResponse(response_path);
     PointCloud7 occluders;
     for (const std::string& o : occluder_paths) {
       const PointCloud7 c = ReadPly(o);
@@ -205,7 +335,7 @@ static int ToolMain(int argc, char** argv) {
     for (size_t i = 0; i < sources.size(); ++i) {
       const Source& s = sources[i];
       const RigCamera& c = rig.cameras[rig.Find(s.camera)];
-      if (s.kind == "frame") {
+      if (s.kind == "frame" || s.kind == "image") {
         const cv::Mat image = ReadColourImage(s.image);
         try {
           radiance[i] = MergeRadiance({image}, {s.k}, response);
@@ -219,16 +349,30 @@ static int ToolMain(int argc, char** argv) {
       }
       if (radiance[i].light.cols != c.colour.width() ||
           radiance[i].light.rows != c.colour.height()) {
-        throw InputError(s.kind == "frame" ? s.image : s.file,
+        throw InputError(s.kind == "radiance" ? s.file : s.image,
                          "is " + std::to_string(radiance[i].light.cols) + "x" +
                              std::to_string(radiance[i].light.rows) + " but " + s.camera +
-                             "'s colour sensor in " + rig_path + " is " +
+                             "'s colour sensor in " + rig_name + " is " +
                              std::to_string(c.colour.width()) + "x" +
                              std::to_string(c.colour.height()));
       }
       colour_sources.push_back({&radiance[i], s.k, &c.colour, c.ref_from_colour().Inverse()});
     }
     lap("read_colour");
+    // A registered camera colouring its own depth map sees through the depth pixel's own ray:
+    // nothing can hide a point from it (a depth buffer would only hide points at depth edges
+    // behind their neighbours' splats).
+    bool all_registered = !sources.empty() && occluder_paths.empty();
+    for (const Source& s : sources) {
+      const RigCamera& c = rig.cameras[rig.Find(s.camera)];
+      const Intrinsics &a = c.colour.intrinsics(), &b = c.depth.intrinsics();
+      const Distortion &da = c.colour.distortion(), &db = c.depth.distortion();
+      all_registered &= s.camera == camera && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+                        a.cy == b.cy && a.skew == b.skew && a.width == b.width &&
+                        a.height == b.height && da.AsArray() == db.AsArray() &&
+                        c.colour_from_depth.Matrix() == Eigen::Matrix4d::Identity();
+    }
+    if (all_registered) colour_options.occlusion_rel = std::numeric_limits<double>::infinity();
     t.Stage("backproject_colour", depth_path);
     PointCloud7 cloud;
     const std::vector<ColourStats> colour_stats =
@@ -248,10 +392,11 @@ static int ToolMain(int argc, char** argv) {
     size_t certain = 0;
     for (const Point7& p : cloud.points) certain += p.light_certainty > 0;
     t.Stage("write", out);
-    AssignDisplayColours(&cloud);
+    AssignDisplayColours(&cloud, colours);
     WritePly(out, cloud, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
     lap("write");
     t.report()["parameters"] = {{"camera", camera},
+                                {"display_colour", display_colour},
                                 {"z_min_m", z_min},
                                 {"z_max_m", z_max},
                                 {"occlusion_rel", colour_options.occlusion_rel},

@@ -36,7 +36,8 @@ static int ToolMain(int argc, char** argv) {
       ->check(cli::IsMember({"image", "depth"}))
       ->capture_default_str();
   app.add_option("--response", response_path,
-                 "image: response YAML; reports the exposure ratio k2/k1 (median of "
+                 "image: response YAML (or srgb, rec709, linear: built-in 8-bit curves); reports "
+                 "the exposure ratio k2/k1 (median of "
                  "f^-1(b)/f^-1(a) over well-exposed pixels)");
   app.add_option("--mask-colour", mask_text, "image: B,G,R of a fill colour to ignore");
   app.add_flag("--keep-saturated", keep_saturated,
@@ -59,7 +60,9 @@ static int ToolMain(int argc, char** argv) {
 
   return t.Run(argc, argv, [&] {
     std::vector<std::string> inputs = {image1, image2};
-    if (!response_path.empty()) inputs.push_back(response_path);
+    if (!response_path.empty() && !IsResponsePreset(response_path)) {
+      inputs.push_back(response_path);
+    }
     // Plot names: one per channel, _R _G _B before the extension (known once the images are read).
     auto plot_name = [&](int channel, int channels) {
       if (channels != 3) return plot_path;
@@ -127,7 +130,7 @@ static int ToolMain(int argc, char** argv) {
       }
       c = ComputeComparagram(a, b, mask, o);
       if (!response_path.empty()) {
-        const Response response = ReadResponseYaml(response_path);
+        const Response response = ReadResponse(response_path);
         const RatioEstimate r = EstimateExposureRatio(a, b, mask, response);
         results["exposure_ratio"] = r.ratio;
         results["exposure_ratio_log_spread"] = r.spread;

@@ -15,6 +15,7 @@ static int ToolMain(int argc, char** argv) {
                "metres, light, exposure, certainty, camera id and an 8-bit display colour.");
   std::string in, out, rig_path;
   bool ascii = false, recolour = false;
+  std::string display_colour;
   int normals = 0;
   double normal_radius_m = 0;
   cli::App& app = t.app();
@@ -22,8 +23,12 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("-o,--out", out, "Output PLY")->required();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
   app.add_flag("--recolour", recolour,
-               "Recompute the display colour from the light (99th-percentile luminance -> white, "
-               "sRGB curve)");
+               "Recompute the display colour from the light as --display-colour normalised "
+               "(99th-percentile luminance -> white, sRGB curve)");
+  app.add_option("--display-colour", display_colour,
+                 "Recompute the display colour from the light: camera (sRGB of the light, "
+                 "clipped) or normalised; default: keep the input's")
+      ->check(cli::IsMember({"camera", "normalised"}));
   app.add_option("--normals", normals,
                  "Also write normals nx ny nz (for shading in MeshLab, CloudCompare, Open3D): the "
                  "plane through each point's N nearest neighbours, turned to face the point's "
@@ -54,7 +59,13 @@ static int ToolMain(int argc, char** argv) {
     } else {
       throw InputError(in, "unknown point cloud type (expected .ply or .pcd)");
     }
-    if (recolour) AssignDisplayColours(&cloud);
+    if (recolour && display_colour == "camera") {
+      throw InputError("--recolour", "means --display-colour normalised; give one of them");
+    }
+    if (recolour) display_colour = "normalised";
+    if (!display_colour.empty()) {
+      AssignDisplayColours(&cloud, ParseDisplayColours(display_colour, "--display-colour"));
+    }
     std::vector<Normal> normal_list;
     if (normals > 0) {
       NormalOptions options;

@@ -67,9 +67,7 @@ static int ToolMain(int argc, char** argv) {
       model = ReadDepthModelYaml(model_path);
     } else {
       if (preset.empty()) preset = kinect ? "kinect" : "mm";
-      model = preset == "kinect" ? DepthModel::KinectDisparity()
-              : preset == "tum"  ? DepthModel::MetricTum()
-                                 : DepthModel::MetricMillimetres();
+      model = DepthModel::Preset(preset, "--preset");
     }
     if (kinect && model.encoding != DepthModel::Encoding::kDisparity) {
       throw InputError("--format", "Kinect raw disparity needs a disparity depth model");

@@ -41,7 +41,9 @@ int main(int argc, char** argv) {
   app.add_option("--kind", kind, "colour or distance")
       ->check(cli::IsMember({"colour", "distance"}))
       ->capture_default_str();
-  app.add_option("images", images, "colour: the images of the Wyckoff set (globs, folders, @list)");
+  app.add_option("images", images,
+                 "colour: the images of the Wyckoff set (globs, folders, @list); none when "
+                 "--exposure-file names them");
   app.add_option("--capture", capture,
                  "colour: a capture folder (docs/capture-layout.md) instead "
                  "of images; exposures come from its frame YAML");
@@ -51,7 +53,9 @@ int main(int argc, char** argv) {
                  "colour: comma-separated exposures k (or times in s), one per image, e.g. "
                  "32,16,8 or 1/2,1/4");
   app.add_option("--exposure-file", exposure_file,
-                 "colour: exposures one per line (decimal or fraction 1/32), one per image");
+                 "colour: exposures, one line per image: k or the time in s (decimal or fraction "
+                 "1/32), or IMAGE VALUE (images matched by name, or read from the list's folder "
+                 "when no image is given), or Debevec's image_list.txt (docs/formats.md)");
   app.add_option("--mask-colour", mask_text,
                  "colour: B,G,R of a fill colour to ignore wherever any image shows it (e.g. "
                  "0,0,255 for the memorial set's blue border)");
@@ -151,23 +155,16 @@ int main(int argc, char** argv) {
       set.exposures = frames.exposures;
       if (bits == 0 && frames.bits > 8) bits = frames.bits;  // 10/12-bit codes in 16-bit PNGs
     } else {
-      files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
-      if (!exposure_file.empty() && !exposures_text.empty()) {
-        throw InputError("--exposures", "give --exposures or --exposure-file, not both");
-      }
-      if (!exposure_file.empty()) {
-        set.exposures = ParseExposureList(ReadFileBytes(exposure_file, 1 << 20), exposure_file);
-      } else if (!exposures_text.empty()) {
-        std::string lines = exposures_text;
-        std::replace(lines.begin(), lines.end(), ',', '\n');
-        set.exposures = ParseExposureList(lines, "--exposures");
-      } else {
+      if (exposure_file.empty() && exposures_text.empty()) {
         throw InputError("--exposures", "give --exposures, --exposure-file or --capture");
       }
-    }
-    if (set.exposures.size() != files.size()) {
-      throw InputError("--exposures", std::to_string(set.exposures.size()) + " exposures for " +
-                                          std::to_string(files.size()) + " images");
+      const ImageExposures listed = ResolveImageExposures(
+          images.empty()
+              ? std::vector<std::string>{}
+              : tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"}),
+          exposures_text, exposure_file);
+      files = listed.files;
+      set.exposures = listed.exposures;
     }
     std::vector<std::string> inputs = files;
     if (!exposure_file.empty()) inputs.push_back(exposure_file);

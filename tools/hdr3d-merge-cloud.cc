@@ -40,6 +40,7 @@ static int ToolMain(int argc, char** argv) {
   bool& certainty_from_model = options.recompute_certainty;
   int max_candidates = -1;
   bool ascii = false;
+  std::string depth_preset, display_colour = "camera";
   cli::App& app = t.app();
   app.add_option("inputs", args, "PLY clouds (files, folders, globs or @list.txt), base first")
       ->required();
@@ -80,9 +81,14 @@ static int ToolMain(int argc, char** argv) {
       ->check(cli::IsMember({"kdtree", "projective"}))
       ->capture_default_str();
   app.add_option("--rig", rig_path, "Rig YAML (hdr3d-rig), needed for --association projective");
-  app.add_option("--depth-model", model_path,
-                 "Depth model YAML that produced the clouds' certainties (default: the paper's "
-                 "Kinect model, certainty eq. 7)");
+  auto* model_opt = app.add_option("--depth-model", model_path,
+                                   "Depth model YAML that produced the clouds' certainties "
+                                   "(default: the paper's Kinect model, certainty eq. 7)");
+  app.add_option("--preset", depth_preset,
+                 "Built-in depth model instead of --depth-model, as hdr3d-convert-depth's: "
+                 "kinect (the default), mm (1000 codes/m), tum (5000 codes/m)")
+      ->check(cli::IsMember({"kinect", "mm", "tum"}))
+      ->excludes(model_opt);
   app.add_option("--disparity-sigma-codes", o.disparity_sigma_codes,
                  "Disparity noise incl. quantisation, codes RMS: e(Z) = this / certainty (paper "
                  "certainty); inverse-variance certainties give e = 1/sqrt(c)")
@@ -141,6 +147,11 @@ static int ToolMain(int argc, char** argv) {
                  "ICP: weight of the geometric term (1 - it: the light term; 1 = point-to-plane "
                  "ICP), in (0, 1]")
       ->capture_default_str();
+  app.add_option("--display-colour", display_colour,
+                 "The merged PLY's red green blue: camera (sRGB of the light, clipped) or "
+                 "normalised (99th-percentile luminance -> white, then sRGB)")
+      ->check(cli::IsMember({"camera", "normalised"}))
+      ->capture_default_str();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
 
   return t.Run(argc, argv, [&] {
@@ -174,6 +185,8 @@ static int ToolMain(int argc, char** argv) {
     Rig rig;
     if (!rig_path.empty()) rig = ReadRigYaml(rig_path);
     if (!model_path.empty()) o.depth_model = ReadDepthModelYaml(model_path);
+    if (!depth_preset.empty()) o.depth_model = DepthModel::Preset(depth_preset, "--preset");
+    const DisplayColours colours = ParseDisplayColours(display_colour, "--display-colour");
     o.association = association == "projective" ? MergeCloudOptions::Association::kProjective
                                                 : MergeCloudOptions::Association::kKdTree;
     std::vector<PointCloud7> clouds;
@@ -243,7 +256,7 @@ static int ToolMain(int argc, char** argv) {
     t.Time("merge", r.merge_s);
     t.Stage("write", out);
     const auto write_start = std::chrono::steady_clock::now();
-    AssignDisplayColours(&r.merged);
+    AssignDisplayColours(&r.merged, colours);
     WritePly(out, r.merged, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
     t.Time("write",
            std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());

@@ -46,10 +46,16 @@ static int ToolMain(int argc, char** argv) {
   cli::App& app = t.app();
   app.add_option("inputs", args, "Depth maps (EXR or raw PNG/PGM), folders, globs or @list.txt")
       ->required();
-  app.add_option("--depth-model", model_path,
-                 "Depth model YAML of the sensor (hdr3d-depth-model): decodes raw inputs and gives "
-                 "each estimate's noise for the surface guard")
-      ->required();
+  std::string depth_preset;
+  auto* model_opt =
+      app.add_option("--depth-model", model_path,
+                     "Depth model YAML of the sensor (hdr3d-depth-model): decodes raw inputs and "
+                     "gives each estimate's noise for the surface guard (or --preset)");
+  app.add_option("--preset", depth_preset,
+                 "Built-in depth model instead of --depth-model, as hdr3d-convert-depth's: "
+                 "kinect, mm (1000 codes/m), tum (5000 codes/m)")
+      ->check(cli::IsMember({"kinect", "mm", "tum"}))
+      ->excludes(model_opt);
   app.add_option("--format", format_name, "Raw inputs: png16, kinect-pgm-le, kinect-pgm, sun-rgbd")
       ->capture_default_str();
   app.add_option("--rule", rule,
@@ -122,10 +128,14 @@ static int ToolMain(int argc, char** argv) {
       outputs.push_back(out.empty() ? tool::OutputInDir(out_dir, inputs[g * m], ".exr") : out);
     }
     std::vector<std::string> declared = inputs;
-    declared.push_back(model_path);
+    if (model_path.empty() && depth_preset.empty()) {
+      throw InputError("--depth-model", "give --depth-model or --preset");
+    }
+    if (!model_path.empty()) declared.push_back(model_path);
     t.DeclareIO(declared, outputs,
                 out_dir.empty() ? std::vector<std::string>{} : std::vector<std::string>{out_dir});
-    const DepthModel model = ReadDepthModelYaml(model_path);
+    const DepthModel model = model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
+                                                : ReadDepthModelYaml(model_path);
     const DepthImageFormat format = ParseDepthImageFormat(format_name, "--format");
 
     MergeDepthOptions options;

@@ -11,6 +11,7 @@
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
+#include "hdr3d/io/response_inputs.h"
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/merge_radiance.h"
 #include "hdr3d/photometric/response_estimation.h"
@@ -34,7 +35,9 @@ static int ToolMain(int argc, char** argv) {
   double key = 0.18, gamma = 2.2, saturation = 1.0, clip_sigmas = 3;
   std::string exr_compression;  // its default: tool::AddExrCompressionOption
   cli::App& app = t.app();
-  app.add_option("images", images, "Images (globs, folders, @list) with --exposures");
+  app.add_option("images", images,
+                 "Images (globs, folders, @list) with --exposures or --exposure-file; none when "
+                 "the exposure file names them");
   app.add_option("--frame", frames,
                  "Instead of images: frame YAML files of one camera (capture layout; globs, "
                  "folders, @list); their colour images and colour.exposure_k are used");
@@ -42,8 +45,12 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--exposures", exposures_text,
                  "Comma-separated exposures k (or times in s, fractions allowed), one per image");
   app.add_option("--exposure-file", exposure_file,
-                 "Exposures one per line (decimal or fraction 1/32; '#' comments), one per image");
-  app.add_option("--response", response_path, "Response YAML (hdr3d-estimate-response)")
+                 "Exposures, one line per image: k or the time in s (decimal or fraction 1/32), "
+                 "or IMAGE VALUE (images matched by name, or read from the list's folder when "
+                 "no image is given), or Debevec's image_list.txt (docs/formats.md)");
+  app.add_option("--response", response_path,
+                 "Response YAML (hdr3d-estimate-response), or a built-in 8-bit RGB curve: srgb, "
+                 "rec709 or linear")
       ->required();
   app.add_option("--weighting", weighting,
                  "noise: inverse variance under the response's noise model (the default); "
@@ -106,20 +113,13 @@ static int ToolMain(int argc, char** argv) {
         exposures.push_back(info.colour_exposure_k);
       }
     } else {
-      files = tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"});
-      if (!exposure_file.empty() && !exposures_text.empty()) {
-        throw InputError("--exposures", "give --exposures or --exposure-file, not both");
-      }
-      if (!exposure_file.empty()) {
-        exposures = ParseExposureList(ReadFileBytes(exposure_file, 1 << 20), exposure_file);
-      } else {
-        std::string lines = exposures_text;
-        std::replace(lines.begin(), lines.end(), ',', '\n');
-        if (exposures_text.empty()) {
-          throw InputError("--exposures", "give one exposure per image (or --exposure-file)");
-        }
-        exposures = ParseExposureList(lines, "--exposures");
-      }
+      const ImageExposures listed = ResolveImageExposures(
+          images.empty()
+              ? std::vector<std::string>{}
+              : tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"}),
+          exposures_text, exposure_file);
+      files = listed.files;
+      exposures = listed.exposures;
     }
     if (!frames.empty() && (!exposures_text.empty() || !exposure_file.empty())) {
       throw InputError("--frame", "take their exposures from the frames: no --exposures");
@@ -130,13 +130,13 @@ static int ToolMain(int argc, char** argv) {
                                           std::to_string(files.size()) + " images");
     }
     std::vector<std::string> inputs = files;
-    inputs.push_back(response_path);
+    if (!IsResponsePreset(response_path)) inputs.push_back(response_path);
     if (!exposure_file.empty()) inputs.push_back(exposure_file);
     std::vector<std::string> outputs = {out};
     if (!tonemap_path.empty()) outputs.push_back(tonemap_path);
     t.DeclareIO(inputs, outputs);
     if (!tonemap_path.empty()) CheckImageOutputName(tonemap_path);
-    const Response response = ReadResponseYaml(response_path);
+    const Response response = ReadResponse(response_path);
     std::vector<cv::Mat> mats;
     for (const std::string& f : files) {
       mats.push_back(ReadColourImage(f));

@@ -938,8 +938,9 @@ TEST(ColouredIcp, AgreesWithOpen3dsColouredIcp) {
     PointCloud7 target = noisy ? pair.noisy[0] : pair.exact[0];
     PointCloud7 moved = noisy ? pair.noisy[1] : pair.exact[1];
     TransformCloud(drift, &moved);
-    AssignDisplayColours(&target);  // Open3D reads the 8-bit display colours
-    AssignDisplayColours(&moved);
+    AssignDisplayColours(&target,
+                         DisplayColours::kNormalised);  // Open3D reads the 8-bit display colours
+    AssignDisplayColours(&moved, DisplayColours::kNormalised);
     test::ScratchDir dir;
     WritePly(dir / "target.ply", target);
     WritePly(dir / "source.ply", moved);

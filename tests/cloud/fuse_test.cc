@@ -505,7 +505,7 @@ TEST(RegisterMultiview, BringsPerturbedRedwoodPosesBackAndMatchesOpen3dsMultiway
                     "/tests/peers/multiway_open3d.py 0.01 0.08 0.015";
   for (int i = 0; i < 5; ++i) {
     PointCloud7 c = moved[i];
-    AssignDisplayColours(&c);
+    AssignDisplayColours(&c, DisplayColours::kNormalised);
     WritePly(dir / ("cloud" + std::to_string(i) + ".ply"), c);
     cmd += " " + (dir / ("cloud" + std::to_string(i) + ".ply"));
   }

@@ -35,7 +35,7 @@ PointCloud7 TestCloud(size_t n) {
     p.camera_id = static_cast<uint16_t>(i % 3);
     c.points.push_back(p);
   }
-  AssignDisplayColours(&c);
+  AssignDisplayColours(&c, DisplayColours::kNormalised);
   return c;
 }
 

@@ -675,6 +675,43 @@ TEST(BadInputs, Groups) {
   Check("hdr3d-groups", cases);
 }
 
+TEST(BadInputs, Rig) {
+  std::vector<Case> cases;
+  AddBad(&cases, kBadRigs, "--rig {BAD} --export ros -o {O}/c.yaml");
+  cases.push_back({"-o {O}/r.yaml", 2, "--fx", "give --fx"});
+  cases.push_back({"--fx 500 -o {O}/r.yaml", 2, "--width", "--height"});
+  cases.push_back({"--fx 500 --width 64 --height 48 --distortion 1,x -o {O}/r.yaml", 2,
+                   "--distortion", "k1,k2,p1,p2,k3"});
+  cases.push_back({"--camera-preset nosuch -o {O}/r.yaml", 2, "--camera-preset", "tum-fr2"});
+  cases.push_back({"--import {B}/missing.json -o {O}/r.yaml", 2, "{B}/missing.json", ""});
+  cases.push_back({"--import {G}/rig.yaml -o {O}/r.yaml", 2, "{G}/rig.yaml", "hdr3d YAML"});
+  cases.push_back({"--import {G}/depth.exr -o {O}/r.yaml", 2, "{G}/depth.exr", ""});
+  cases.push_back(
+      {"--camera-preset primesense --poses {G}/rig.yaml -o {O}/r.yaml", 2, "{G}/rig.yaml", ""});
+  cases.push_back(
+      {"--rig {G}/rig.yaml --export ros --camera nosuch -o {O}/c.yaml", 2, "nosuch", ""});
+  cases.push_back({"--rig {G}/rig.yaml --export open3d -o {O}/c.json", 2, "", "distortion"});
+  cases.push_back({"--rig {G}/rig.yaml -o {G}/rig.yaml", 2, "{G}/rig.yaml", "overwrite an input"});
+  AddOutputFailures(&cases, "--camera-preset primesense -o {OUT}", "r.yaml");
+  Check("hdr3d-rig", cases);
+}
+
+TEST(BadInputs, Import) {
+  std::vector<Case> cases;
+  cases.push_back({"-o {O}/cap", 2, "--colour", "give --tum"});
+  cases.push_back({"--tum {B}/missing -o {O}/cap", 2, "{B}/missing", "no such folder"});
+  cases.push_back({"--tum {G} -o {O}/cap", 2, "{G}/rgb.txt", ""});
+  cases.push_back({"--redwood {B}/missing -o {O}/cap", 2, "{B}/missing", "no such folder"});
+  cases.push_back({"--colour {G}/missing.png -o {O}/cap", 2, "{G}/missing.png", ""});
+  cases.push_back({"--depth {G}/small.depth.png --camera-preset nosuch -o {O}/cap", 2,
+                   "--camera-preset", "tum-fr2"});
+  cases.push_back({"--depth {G}/small.depth.png --camera-preset primesense --camera gt -o {O}/cap",
+                   2, "--camera", ""});
+  cases.push_back(
+      {"--depth {G}/small.depth.png --camera-preset primesense -o {G}", 2, "{G}", "not empty"});
+  Check("hdr3d-import", cases);
+}
+
 TEST(BadInputs, Backproject) {
   std::vector<Case> cases;
   const std::string base = "--rig {G}/rig.yaml --camera kinect0 ";

@@ -68,6 +68,12 @@ response = os.path.join(cap, "gt", "response.yaml")
 keep("hdr3d-info", os.path.join(cap, "rig.yaml"), model)
 keep("hdr3d-groups", "--capture", cap, "-o", w("groups.mk"))
 keep("hdr3d-groups", "--capture", cap, "--group-size", "1", "-o", w("groups.json"))
+keep("hdr3d-rig", "--camera-preset", "tum-fr2", "-o", w("tum-rig.yaml"))
+keep("hdr3d-import", "--depth", os.path.join(k0, "000000.depth.png"), os.path.join(k0, "000001.depth.png"),
+     "--colour", os.path.join(k0, "000000.colour.png"), os.path.join(k0, "000001.colour.png"),
+     "--exposures", "1,0.25", "--camera-preset", "primesense", "-o", w("imported"))
+keep("hdr3d-rig", "--rig", os.path.join(cap, "rig.yaml"), "--export", "ros", "--camera", "kinect1",
+     "--sensor", "depth", "-o", w("kinect1-ir.yaml"))
 keep("hdr3d-convert-depth", os.path.join(k0, "000000.depth.png"), "--depth-model", model,
      "-o", w("d0.exr"))
 keep("hdr3d-merge-depth", os.path.join(k0, "000000.depth.png"), os.path.join(k0, "000001.depth.png"),

@@ -24,8 +24,8 @@ using test::RunTool;
 using Result = test::ToolResult;
 
 const std::vector<std::string> kTools = {
-    "hdr3d-convert-depth", "hdr3d-info",      "hdr3d-convert-cloud", "hdr3d-synth",
-    "hdr3d-score",         "hdr3d-colourmap", "hdr3d-groups"};
+    "hdr3d-convert-depth", "hdr3d-info",   "hdr3d-convert-cloud", "hdr3d-synth", "hdr3d-score",
+    "hdr3d-colourmap",     "hdr3d-groups", "hdr3d-rig",           "hdr3d-import"};
 
 TEST(Tools, HelpAndVersion) {
   test::ScratchDir dir;
@@ -366,7 +366,7 @@ TEST(PeerReaders, OpenCvAndOpen3dReadWhatWeWrite) {
     p.certainty = 1;
     cloud.points.push_back(p);
   }
-  AssignDisplayColours(&cloud);
+  AssignDisplayColours(&cloud, DisplayColours::kNormalised);
   std::vector<Normal> normals;
   std::vector<float> nxyz, light_r;
   std::vector<int> cams;

@@ -78,6 +78,22 @@ struct ColourStats {
   size_t occluded = 0;   // hidden from the colour camera by a nearer point of the same cloud
 };
 
+// The bilinear fraction between two pixel centres, with a point within 1e-3 pixel of a centre
+// snapped onto it: that pixel alone gives its light (so a registered camera's points take their
+// own pixel's light exactly, even where it is clipped and its neighbours' are certain).
+inline float SnapFraction(float f) {
+  constexpr float kSnap = 1e-3f;
+  return f < kSnap ? 0.0f : f > 1 - kSnap ? 1.0f : f;
+}
+
+// A projected coordinate within 1e-3 pixel outside [0, max] (the outermost pixel centres) moved
+// onto the border: a registered camera's edge pixels project back onto themselves, up to
+// rounding, and keep their light.
+inline float SnapToImage(float x, float max) {
+  constexpr float kSnap = 1e-3f;
+  return x < 0 && x > -kSnap ? 0.0f : x > max && x < max + kSnap ? max : x;
+}
+
 // Eq. 5 (one camera) and eq. 9 (another camera of the rig): projects every point into a colour
 // sensor (`colour`, with `colour_from_ref` its pose), tests it against a depth buffer of the
 // cloud's own points as that sensor sees them, and gives each visible point the light of

@@ -44,7 +44,23 @@ float SrgbByteToLinear(uint8_t value) {
   return static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
 }
 
-void AssignDisplayColours(PointCloud7* cloud) {
+DisplayColours ParseDisplayColours(const std::string& name, const std::string& option) {
+  if (name == "camera") return DisplayColours::kCamera;
+  if (name == "normalised") return DisplayColours::kNormalised;
+  throw InputError(option, "unknown display colours '" + name + "' (expected camera, normalised)");
+}
+
+void AssignDisplayColours(PointCloud7* cloud, DisplayColours mode) {
+  if (mode == DisplayColours::kCamera) {
+    // Also where the light is uncertain: a pixel clipped in every exposure keeps its bound
+    // (white), a code-0 pixel its 0 (black), as the camera recorded them.
+    for (Point7& p : cloud->points) {
+      p.red = SrgbByte(p.light_r);
+      p.green = SrgbByte(p.light_g);
+      p.blue = SrgbByte(p.light_b);
+    }
+    return;
+  }
   std::vector<float> luminance;
   luminance.reserve(cloud->points.size());
   for (const Point7& p : cloud->points) {

@@ -37,9 +37,23 @@ struct PointCloud7 {
 // AssignDisplayColours applies), in [0, 1].
 float SrgbByteToLinear(uint8_t value);
 
-// Fills red/green/blue of every point from its light by one deterministic global operator:
-// scale so that the 99th percentile of luminance maps to 1, clip, then the sRGB transfer curve.
-// Points with light_certainty == 0 get mid grey.
-void AssignDisplayColours(PointCloud7* cloud);
+// How red/green/blue are made from the light.
+enum class DisplayColours {
+  // The camera's colour: the sRGB encoding of the light q, clipped to [0, 1] (the colour an sRGB
+  // camera records at exposure k = 1; an 8-bit image decoded with the srgb response gives back
+  // its own RGB), also where the light is uncertain (a clipped pixel's bound: white; a code-0
+  // pixel: black). A point no colour camera saw has light 0: black.
+  kCamera,
+  // One deterministic global operator for looking at HDR light: scale so that the 99th
+  // percentile of luminance maps to 1, clip, then the sRGB transfer curve. Points with
+  // light_certainty == 0 get mid grey.
+  kNormalised,
+};
+
+// Parses "camera" / "normalised". Throws InputError naming `option` otherwise.
+DisplayColours ParseDisplayColours(const std::string& name, const std::string& option);
+
+// Fills red/green/blue of every point from its light.
+void AssignDisplayColours(PointCloud7* cloud, DisplayColours mode);
 
 }  // namespace hdr3d

@@ -49,6 +49,8 @@ ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
     for (const Point7& p : c.points) {
       float u = 0, v = 0, z = 0;
       const bool front = projector.Project(p.x, p.y, p.z, &u, &v, &z);
+      u = SnapToImage(u, float(w - 1));
+      v = SnapToImage(v, float(h - 1));
       const bool in = front && z > 0 && u >= 0 && v >= 0 && u <= w - 1 && v <= h - 1;
       if (keep) landing.push_back({in, u, v, z});
       if (!in) continue;
@@ -78,7 +80,7 @@ ColourStats RegisterColour(const RadianceImage& radiance, double exposure_k,
     ++stats.coloured;
     const int u0 = int(l.u), v0 = int(l.v);
     const int u1 = u0 + 1 < w ? u0 + 1 : u0, v1 = v0 + 1 < h ? v0 + 1 : v0;
-    const float fu = l.u - u0, fv = l.v - v0;
+    const float fu = SnapFraction(l.u - u0), fv = SnapFraction(l.v - v0);
     const float wt[4] = {(1 - fu) * (1 - fv), fu * (1 - fv), (1 - fu) * fv, fu * fv};
     const int tu[4] = {u0, u1, u0, u1}, tv[4] = {v0, v0, v1, v1};
     float cs[4];

@@ -67,7 +67,7 @@ struct ColourPass {
     // is the same pixel with weight 0.
     const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
     const int du = u0 + 1 < w ? 1 : 0, dv = v0 + 1 < h ? 1 : 0;
-    const float fu = u - u0, fv = v - v0;
+    const float fu = SnapFraction(u - u0), fv = SnapFraction(v - v0);
     const float w0 = (1 - fu) * (1 - fv), w1 = fu * (1 - fv), w2 = (1 - fu) * fv, w3 = fu * fv;
     const float* c_row0 = cert + v0 * cert_stride + u0;
     const float* c_row1 = c_row0 + dv * cert_stride;
@@ -240,7 +240,7 @@ class Registration {
       float* out_v = keep ? proj_[s].v.data() + start : nullptr;
       float* out_z = keep ? proj_[s].z.data() + start : nullptr;
       for (int k = 0; k < m; ++k) {
-        const float u = bu[k], v = bv[k], zc = bd[k];
+        const float u = SnapToImage(bu[k], u_max), v = SnapToImage(bv[k], v_max), zc = bd[k];
         // Bilinear interpolation needs the pixel centres around (u, v): keep [0, w-1] x
         // [0, h-1].
         const bool in = zc > 0 && u >= 0 && v >= 0 && u <= u_max && v <= v_max;

@@ -27,6 +27,13 @@ DepthModel DepthModel::MetricTum() {
   return m;
 }
 
+DepthModel DepthModel::Preset(const std::string& name, const std::string& option) {
+  if (name == "kinect") return KinectDisparity();
+  if (name == "mm") return MetricMillimetres();
+  if (name == "tum") return MetricTum();
+  throw InputError(option, "unknown depth preset '" + name + "' (expected kinect, mm, tum)");
+}
+
 float DepthModel::DistanceM(uint32_t raw) const {
   if (raw == invalid_code) return 0.0f;
   double r;

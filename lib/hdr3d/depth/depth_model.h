@@ -37,6 +37,9 @@ struct DepthModel {
   static DepthModel MetricMillimetres();
   // TUM RGB-D: 16-bit depth, 5000 codes per metre.
   static DepthModel MetricTum();
+  // The model called `name`: "kinect" (KinectDisparity), "mm" (MetricMillimetres), "tum"
+  // (MetricTum). Throws InputError naming `option` otherwise.
+  static DepthModel Preset(const std::string& name, const std::string& option);
 
   // Raw code -> Z in metres, or 0 when the code is invalid, behind the model's pole, or outside
   // [r_min_m, r_max_m].

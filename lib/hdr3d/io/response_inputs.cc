@@ -1,8 +1,10 @@
 #include "hdr3d/io/response_inputs.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
@@ -29,6 +31,59 @@ CaptureColourFrames ReadCaptureColourFrames(const std::string& capture_dir,
     throw InputError(folder.string(), "holds no frames with a colour image");
   }
   return frames;
+}
+
+ImageExposures ResolveImageExposures(const std::vector<std::string>& files,
+                                     const std::string& exposures_text,
+                                     const std::string& exposure_file) {
+  if (!exposure_file.empty() && !exposures_text.empty()) {
+    throw InputError("--exposures", "give --exposures or --exposure-file, not both");
+  }
+  ImageExposures out;
+  if (exposure_file.empty()) {
+    if (exposures_text.empty())
+      throw InputError("--exposures", "give --exposures or --exposure-file");
+    std::string lines = exposures_text;
+    std::replace(lines.begin(), lines.end(), ',', '\n');
+    out.files = files;
+    out.exposures = ParseExposureList(lines, "--exposures");
+  } else {
+    const std::vector<ExposureEntry> entries =
+        ParseExposureEntries(ReadFileBytes(exposure_file, 1 << 20), exposure_file);
+    if (entries.front().image.empty()) {
+      out.files = files;
+      for (const ExposureEntry& e : entries) out.exposures.push_back(e.exposure);
+    } else if (files.empty()) {
+      const fs::path dir = fs::path(exposure_file).parent_path();
+      for (const ExposureEntry& e : entries) {
+        out.files.push_back((dir / e.image).lexically_normal().string());
+        out.exposures.push_back(e.exposure);
+      }
+    } else {
+      for (const std::string& f : files) {
+        const std::string name = fs::path(f).filename().string();
+        const ExposureEntry* found = nullptr;
+        for (const ExposureEntry& e : entries) {
+          if (e.image == f || fs::path(e.image).filename().string() == name) {
+            if (found != nullptr) {
+              throw InputError(exposure_file, "lists '" + name + "' twice");
+            }
+            found = &e;
+          }
+        }
+        if (found == nullptr) throw InputError(exposure_file, "does not list the image " + f);
+        out.files.push_back(f);
+        out.exposures.push_back(found->exposure);
+      }
+    }
+  }
+  if (out.files.empty()) throw InputError("images", "no images given");
+  if (out.files.size() != out.exposures.size()) {
+    throw InputError(exposure_file.empty() ? "--exposures" : exposure_file,
+                     std::to_string(out.exposures.size()) + " exposures for " +
+                         std::to_string(out.files.size()) + " images");
+  }
+  return out;
 }
 
 void ReadWyckoffImages(const std::vector<std::string>& files, WyckoffSet* set) {

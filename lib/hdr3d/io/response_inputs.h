@@ -23,6 +23,20 @@ struct CaptureColourFrames {
 CaptureColourFrames ReadCaptureColourFrames(const std::string& capture_dir,
                                             const std::string& camera);
 
+// The images of a Wyckoff set with their exposures, from a tool's arguments: `files` (expanded
+// image paths, may be empty), `exposures_text` (--exposures: comma-separated values) and
+// `exposure_file` (--exposure-file, any layout ParseExposureEntries reads). Give one of the two.
+// A list that names its images gives the exposure of each of `files` by file name (any order;
+// every file must be listed), or, when `files` is empty, the images themselves (relative to
+// the list's folder, in the list's order). Throws InputError naming the option or file.
+struct ImageExposures {
+  std::vector<std::string> files;
+  std::vector<double> exposures;
+};
+ImageExposures ResolveImageExposures(const std::vector<std::string>& files,
+                                     const std::string& exposures_text,
+                                     const std::string& exposure_file);
+
 // Reads `files` into set->images. Throws InputError naming a file whose size or type differs
 // from the first's.
 void ReadWyckoffImages(const std::vector<std::string>& files, WyckoffSet* set);

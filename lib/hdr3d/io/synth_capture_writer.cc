@@ -79,7 +79,7 @@ void SynthCaptureWriter::CameraTruth(int camera, const synth::CameraTruth& truth
 
 void SynthCaptureWriter::TruePoints(const PointCloud7& points) {
   PointCloud7 coloured = points;
-  AssignDisplayColours(&coloured);
+  AssignDisplayColours(&coloured, DisplayColours::kNormalised);
   WritePly(gt_ + "/points.ply", coloured);
 }
 

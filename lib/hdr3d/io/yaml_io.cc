@@ -188,6 +188,17 @@ Response ReadResponseYaml(const std::string& path) {
   return ReadYamlFile<Response>(path, ParseResponseYaml);
 }
 
+bool IsResponsePreset(const std::string& name) {
+  return name == "srgb" || name == "rec709" || name == "linear";
+}
+
+Response ReadResponse(const std::string& file_or_preset) {
+  if (file_or_preset == "srgb") return Response::Srgb(8, 3);
+  if (file_or_preset == "rec709") return Response::Rec709(8, 3);
+  if (file_or_preset == "linear") return Response::Linear(8, 3);
+  return ReadResponseYaml(file_or_preset);
+}
+
 void WriteResponseYaml(const std::string& path, const Response& response) {
   WriteFileAtomically(path, FormatResponseYaml(response));
 }

@@ -21,6 +21,47 @@ Response Response::Linear(int bits, int channels) {
   return r;
 }
 
+namespace {
+
+// A response from a decoding curve v in [0, 1] -> linear light in [0, 1].
+template <typename Decode>
+Response FromTransferCurve(int bits, int channels, const std::string& method, Decode decode) {
+  Response r;
+  r.bits = bits;
+  r.method = method;
+  const int levels = 1 << bits;
+  std::vector<float> inverse(levels), certainty(levels, 0.0f);
+  for (int p = 0; p < levels; ++p) {
+    inverse[p] = static_cast<float>(decode(static_cast<double>(p) / (levels - 1)));
+  }
+  double peak = 0;
+  std::vector<double> slope(levels, 0.0);
+  for (int p = 1; p + 1 < levels; ++p) {
+    // dp/d(ln q) = q / (dq/dp), dq/dp by central differences.
+    const double dq = (inverse[p + 1] - inverse[p - 1]) / 2.0;
+    slope[p] = dq > 0 ? inverse[p] / dq : 0;
+    peak = std::max(peak, slope[p]);
+  }
+  for (int p = 1; p + 1 < levels; ++p) certainty[p] = static_cast<float>(slope[p] / peak);
+  r.inverse.assign(channels, inverse);
+  r.certainty.assign(channels, certainty);
+  return r;
+}
+
+}  // namespace
+
+Response Response::Srgb(int bits, int channels) {
+  return FromTransferCurve(
+      bits, channels, "preset srgb (IEC 61966-2-1 transfer curve)",
+      [](double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); });
+}
+
+Response Response::Rec709(int bits, int channels) {
+  return FromTransferCurve(bits, channels, "preset rec709 (ITU-R BT.709 OETF)", [](double v) {
+    return v < 0.081 ? v / 4.5 : std::pow((v + 0.099) / 1.099, 1 / 0.45);
+  });
+}
+
 ResponseNoise Response::EffectiveNoise() const {
   if (noise.known()) return noise;
   double top = 0;

@@ -55,6 +55,12 @@ struct Response {
   // f^-1 of a linear camera with `channels` channels: f^-1(p) = p / (levels - 1), certainty 1
   // except 0 at code 0 and at the top code (clipped: the response's derivative vanishes there).
   static Response Linear(int bits, int channels);
+  // A camera whose output is a standard transfer curve of the light (an ordinary 8-bit JPEG or
+  // PNG): f^-1 decodes the curve, sRGB (IEC 61966-2-1) or Rec. 709 (ITU-R BT.709's OETF),
+  // f^-1 = 1 at the top code; certainty the slope of the response in the log domain,
+  // dp/d(ln q), normalised to peak 1 and 0 at the first and last code (as FinishResponse).
+  static Response Srgb(int bits, int channels);
+  static Response Rec709(int bits, int channels);
 
   // The noise model a merge uses: `noise` when known, else a nominal consumer sensor (a full
   // well of 5000 electrons at the top code's value, 5 electrons of read noise).

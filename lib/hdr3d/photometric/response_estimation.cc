@@ -302,39 +302,97 @@ cv::Mat DrawResponse(const Response& response) {
   return picture;
 }
 
-std::vector<double> ParseExposureList(const std::string& text, const std::string& source) {
-  std::vector<double> out;
+namespace {
+
+// A decimal number or a fraction "1/32"; NAN when the token is neither.
+double ParseNumberOrFraction(const std::string& token) {
+  const size_t slash = token.find('/');
+  char* end = nullptr;
+  if (slash == std::string::npos) {
+    const double value = std::strtod(token.c_str(), &end);
+    return end == token.c_str() + token.size() && !token.empty() ? value : NAN;
+  }
+  const std::string a = token.substr(0, slash), b = token.substr(slash + 1);
+  char* ea = nullptr;
+  char* eb = nullptr;
+  const double num = std::strtod(a.c_str(), &ea), den = std::strtod(b.c_str(), &eb);
+  return (!a.empty() && !b.empty() && ea == a.c_str() + a.size() && eb == b.c_str() + b.size() &&
+          den != 0)
+             ? num / den
+             : NAN;
+}
+
+}  // namespace
+
+std::vector<ExposureEntry> ParseExposureEntries(const std::string& text,
+                                                const std::string& source) {
+  std::vector<ExposureEntry> out;
   std::istringstream in(text);
   std::string line;
   int number = 0;
+  double first_f_number = 0;
+  auto fail = [&](const std::string& what) {
+    throw InputError(source, "line " + std::to_string(number) + ": " + what);
+  };
   while (std::getline(in, line)) {
     ++number;
     const size_t hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
     std::istringstream words(line);
-    std::string token;
-    if (!(words >> token)) continue;
-    double value = 0;
-    const size_t slash = token.find('/');
-    char* end = nullptr;
-    if (slash == std::string::npos) {
-      value = std::strtod(token.c_str(), &end);
-      if (end != token.c_str() + token.size()) value = NAN;
+    std::vector<std::string> tokens;
+    for (std::string token; words >> token;) tokens.push_back(token);
+    if (tokens.empty()) continue;
+    ExposureEntry entry;
+    size_t value_at = 0;
+    if (tokens.size() == 1) {
+      value_at = 0;
+    } else if (tokens.size() == 2 || tokens.size() == 6) {
+      entry.image = tokens[0];
+      value_at = 1;
     } else {
-      const std::string a = token.substr(0, slash), b = token.substr(slash + 1);
-      char* ea = nullptr;
-      char* eb = nullptr;
-      const double num = std::strtod(a.c_str(), &ea), den = std::strtod(b.c_str(), &eb);
-      value =
-          (ea == a.c_str() + a.size() && eb == b.c_str() + b.size() && den != 0) ? num / den : NAN;
+      fail(
+          "expected EXPOSURE, IMAGE EXPOSURE or Debevec's IMAGE exposure 1/shutter f/stop "
+          "gain(db) ND_filters; found " +
+          std::to_string(tokens.size()) + " fields");
     }
-    if (!std::isfinite(value) || !(value > 0)) {
-      throw InputError(
-          source, "line " + std::to_string(number) + ": '" + token + "' is not an exposure > 0");
+    const std::string& token = tokens[value_at];
+    double value = ParseNumberOrFraction(token);
+    if (!std::isfinite(value) || !(value > 0)) fail("'" + token + "' is not an exposure > 0");
+    if (tokens.size() == 6) {
+      const double f_number = ParseNumberOrFraction(tokens[3]);
+      const double gain_db = ParseNumberOrFraction(tokens[4]);
+      const double nd = ParseNumberOrFraction(tokens[5]);
+      if (!std::isfinite(f_number) || !(f_number > 0))
+        fail("f/stop '" + tokens[3] + "' is not > 0");
+      if (!std::isfinite(gain_db) || std::abs(gain_db) > 60) {
+        fail("gain '" + tokens[4] + "' is not a gain in dB (|gain| <= 60)");
+      }
+      if (nd != 0) {
+        fail("ND_filters '" + tokens[5] +
+             "': the layout does not say what a filter passes; give the exposures k instead");
+      }
+      if (first_f_number == 0) first_f_number = f_number;
+      value *=
+          (first_f_number / f_number) * (first_f_number / f_number) * std::pow(10.0, gain_db / 20);
     }
-    out.push_back(value);
+    if (!out.empty() && out.front().image.empty() != entry.image.empty()) {
+      fail("every line names its image or none does");
+    }
+    entry.exposure = value;
+    out.push_back(entry);
   }
   if (out.empty()) throw InputError(source, "lists no exposures");
+  return out;
+}
+
+std::vector<double> ParseExposureList(const std::string& text, const std::string& source) {
+  std::vector<double> out;
+  for (const ExposureEntry& e : ParseExposureEntries(text, source)) {
+    if (!e.image.empty()) {
+      throw InputError(source, "names images ('" + e.image + "'): give a value per line");
+    }
+    out.push_back(e.exposure);
+  }
   return out;
 }
 

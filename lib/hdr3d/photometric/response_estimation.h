@@ -167,4 +167,22 @@ cv::Mat DrawResponse(const Response& response);
 // fraction "1/32"; blank lines and '#' comments skipped. Throws InputError naming `source`.
 std::vector<double> ParseExposureList(const std::string& text, const std::string& source);
 
+// One line of an exposure list: the image it names (empty when the line gives only a value) and
+// its exposure k.
+struct ExposureEntry {
+  std::string image;
+  double exposure = 0;
+};
+
+// Reads an exposure list in any of the layouts people keep next to their images:
+//  - one exposure per line (as ParseExposureList);
+//  - "IMAGE EXPOSURE" per line (an image name, then its exposure time or k);
+//  - Debevec's HDRShop image_list.txt: "IMAGE exposure 1/shutter_speed f/stop gain(db)
+//    ND_filters", where k = exposure x (N1 / N)^2 x 10^(gain/20), N the line's f-number and
+//    N1 the first line's (so k is the time in seconds when the aperture and gain stay fixed).
+//    A non-zero ND_filters column is refused: the layout does not say what one filter passes.
+// Either every line names an image or none does. Blank lines and '#' comments are skipped.
+// Throws InputError naming `source` and the line.
+std::vector<ExposureEntry> ParseExposureEntries(const std::string& text, const std::string& source);
+
 }  // namespace hdr3d

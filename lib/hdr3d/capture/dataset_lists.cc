@@ -1,0 +1,95 @@
+#include "hdr3d/capture/dataset_lists.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "hdr3d/core/error.h"
+
+namespace hdr3d::capture {
+
+namespace {
+
+// The non-comment lines' fields, with their line numbers.
+std::vector<std::pair<int, std::vector<std::string>>> Fields(const std::string& text) {
+  std::vector<std::pair<int, std::vector<std::string>>> out;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    std::vector<std::string> f;
+    for (std::string w; words >> w;) f.push_back(w);
+    if (!f.empty()) out.push_back({n, f});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<StampedFile> ParseTumFileList(const std::string& text, const std::string& source) {
+  std::vector<StampedFile> out;
+  for (const auto& [n, f] : Fields(text)) {
+    char* end = nullptr;
+    const double t = std::strtod(f[0].c_str(), &end);
+    if (f.size() != 2 || end != f[0].c_str() + f[0].size() || !std::isfinite(t)) {
+      throw InputError(source, "line " + std::to_string(n) + ": expected 'timestamp filename'");
+    }
+    out.push_back({t, f[1]});
+  }
+  if (out.empty()) throw InputError(source, "lists no files");
+  return out;
+}
+
+std::vector<Association> AssociateByTimestamp(const std::vector<StampedFile>& a,
+                                              const std::vector<StampedFile>& b,
+                                              double max_difference_s) {
+  // Candidates by a two-pointer sweep over b sorted by time (both lists are short enough for
+  // the window to stay small: 30 Hz streams, a window of a few frames).
+  std::vector<size_t> order_b(b.size());
+  for (size_t i = 0; i < b.size(); ++i) order_b[i] = i;
+  std::stable_sort(order_b.begin(), order_b.end(),
+                   [&](size_t x, size_t y) { return b[x].timestamp_s < b[y].timestamp_s; });
+  std::vector<Association> candidates;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const double t = a[i].timestamp_s;
+    auto lo = std::lower_bound(order_b.begin(), order_b.end(), t - max_difference_s,
+                               [&](size_t j, double v) { return b[j].timestamp_s < v; });
+    for (auto it = lo; it != order_b.end() && b[*it].timestamp_s <= t + max_difference_s; ++it) {
+      candidates.push_back({i, *it, std::abs(b[*it].timestamp_s - t)});
+    }
+  }
+  std::stable_sort(
+      candidates.begin(), candidates.end(),
+      [](const Association& x, const Association& y) { return x.difference_s < y.difference_s; });
+  std::vector<bool> used_a(a.size()), used_b(b.size());
+  std::vector<Association> out;
+  for (const Association& c : candidates) {
+    if (used_a[c.a] || used_b[c.b]) continue;
+    used_a[c.a] = used_b[c.b] = true;
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end(), [&](const Association& x, const Association& y) {
+    return a[x.a].timestamp_s < a[y.a].timestamp_s ||
+           (a[x.a].timestamp_s == a[y.a].timestamp_s && x.a < y.a);
+  });
+  return out;
+}
+
+std::vector<FilePair> ParseRgbdMatch(const std::string& text, const std::string& source) {
+  std::vector<FilePair> out;
+  for (const auto& [n, f] : Fields(text)) {
+    if (f.size() != 2) {
+      throw InputError(source, "line " + std::to_string(n) + ": expected 'depth_file colour_file'");
+    }
+    out.push_back({f[0], f[1]});
+  }
+  if (out.empty()) throw InputError(source, "lists no frames");
+  return out;
+}
+
+}  // namespace hdr3d::capture

@@ -1,0 +1,409 @@
+#include "hdr3d/io/camera_formats.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "hdr3d/io/yaml_detail.h"
+#include "hdr3d/io/yaml_io.h"
+
+namespace hdr3d {
+
+using yaml_detail::NodeReader;
+
+namespace {
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+CameraModel Validated(const Intrinsics& k, const Distortion& d, const std::string& source) {
+  CameraModel model(k, d);
+  try {
+    model.Validate("");
+  } catch (const Error& e) {
+    throw InputError(source, e.field(), e.reason());
+  }
+  return model;
+}
+
+void FromMatrix(const cv::Mat1d& a, const std::string& source, const std::string& field,
+                Intrinsics* k) {
+  if (a(1, 0) != 0 || a(2, 0) != 0 || a(2, 1) != 0 || a(2, 2) != 1) {
+    throw InputError(source, field, "must have the form [fx skew cx; 0 fy cy; 0 0 1]");
+  }
+  k->fx = a(0, 0);
+  k->skew = a(0, 1);
+  k->cx = a(0, 2);
+  k->fy = a(1, 1);
+  k->cy = a(1, 2);
+}
+
+Distortion FromNumbers(const std::vector<double>& dm, const std::string& source,
+                       const std::string& field) {
+  const size_t n = dm.size();
+  if (n != 0 && n != 4 && n != 5 && n != 8) {
+    throw InputError(source, field,
+                     "expected 4 or 5 coefficients (k1 k2 p1 p2 [k3]), got " + std::to_string(n));
+  }
+  if (n == 8) {
+    for (size_t i = 5; i < 8; ++i) {
+      if (dm[i] != 0) {
+        throw InputError(source, field, "the rational model (k4..k6) is not supported");
+      }
+    }
+  }
+  Distortion d;
+  if (n >= 4) d = {dm[0], dm[1], dm[2], dm[3], n >= 5 ? dm[4] : 0.0};
+  return d;
+}
+
+// ROS's and Kalibr's YAML have no %YAML header, which OpenCV's reader needs.
+std::string WithYamlHeader(const std::string& text) {
+  return text.rfind("%YAML", 0) == 0 ? text : "%YAML:1.0\n---\n" + text;
+}
+
+bool IsXml(const std::string& text) {
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  return first != std::string::npos && text[first] == '<';
+}
+
+cv::FileStorage OpenYamlOrXml(const std::string& text, const std::string& source) {
+  if (!IsXml(text)) return yaml_detail::OpenForReading(WithYamlHeader(text), source);
+  try {
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    if (!fs.isOpened()) throw InputError(source, "is not a readable XML file");
+    return fs;
+  } catch (const cv::Exception& e) {
+    throw InputError(source, std::string("is not a readable XML file: ") + e.err);
+  }
+}
+
+CameraModel ParseOpen3d(const std::string& text, const std::string& source) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(source, std::string("is not JSON: ") + e.what());
+  }
+  auto number = [&](const nlohmann::json& v, const std::string& field) {
+    if (!v.is_number()) throw InputError(source, field, "must be a number");
+    const double x = v.get<double>();
+    if (!std::isfinite(x)) throw InputError(source, field, "must be finite");
+    return x;
+  };
+  if (!j.is_object() || !j.contains("intrinsic_matrix") || !j.contains("width") ||
+      !j.contains("height")) {
+    throw InputError(source,
+                     "is not an Open3D PinholeCameraIntrinsic JSON (width, height, "
+                     "intrinsic_matrix)");
+  }
+  const nlohmann::json& m = j["intrinsic_matrix"];
+  if (!m.is_array() || m.size() != 9) {
+    throw InputError(source, "intrinsic_matrix", "must be 9 numbers (column-major 3 x 3)");
+  }
+  cv::Mat1d a(3, 3);
+  for (int i = 0; i < 9; ++i) a(i % 3, i / 3) = number(m[i], "intrinsic_matrix");  // column-major
+  Intrinsics k;
+  FromMatrix(a, source, "intrinsic_matrix", &k);
+  const double w = number(j["width"], "width"), h = number(j["height"], "height");
+  if (w != std::floor(w) || h != std::floor(h) || w < 1 || h < 1 || w > 1e6 || h > 1e6) {
+    throw InputError(source, "width", "width and height must be whole numbers of pixels");
+  }
+  k.width = static_cast<int>(w);
+  k.height = static_cast<int>(h);
+  return Validated(k, {}, source);
+}
+
+// A matrix as ROS writes it ({rows, cols, data: [...]}, no dt), or as OpenCV does.
+cv::Mat1d RosOrOpenCvMatrix(const NodeReader& r, const cv::FileNode& root, const std::string& key,
+                            int rows, int cols) {
+  const cv::FileNode node = r.Child(root, key, "");
+  if (node.isMap() && node["dt"].empty()) {
+    const std::vector<double> data = r.Numbers(node, "data", key);
+    if (r.Int(node, "rows", key) != rows || r.Int(node, "cols", key) != cols ||
+        data.size() != static_cast<size_t>(rows * cols)) {
+      throw InputError(r.source(), key,
+                       "expected " + std::to_string(rows) + " x " + std::to_string(cols));
+    }
+    cv::Mat1d m(rows, cols);
+    for (int i = 0; i < rows * cols; ++i) m(i / cols, i % cols) = data[i];
+    return m;
+  }
+  return r.Matrix(root, key, "", rows, cols);
+}
+
+std::vector<double> RosOrOpenCvNumbers(const NodeReader& r, const cv::FileNode& root,
+                                       const std::string& key) {
+  const cv::FileNode node = r.Child(root, key, "");
+  if (node.isMap() && node["dt"].empty()) return r.Numbers(node, "data", key);
+  return r.Numbers(root, key, "");
+}
+
+CameraModel ParseRosOrOpenCv(const std::string& text, const std::string& source) {
+  cv::FileStorage fs = OpenYamlOrXml(text, source);
+  const NodeReader r(source);
+  const cv::FileNode root = fs.root();
+  Intrinsics k;
+  k.width = r.Int(root, "image_width", "");
+  k.height = r.Int(root, "image_height", "");
+  FromMatrix(RosOrOpenCvMatrix(r, root, "camera_matrix", 3, 3), source, "camera_matrix", &k);
+  if (!root["distortion_model"].empty()) {
+    const std::string model = r.String(root, "distortion_model", "");
+    if (model != "plumb_bob" && model != "rational_polynomial") {
+      throw InputError(source, "distortion_model",
+                       "'" + model + "' is not supported (plumb_bob: k1 k2 p1 p2 k3)");
+    }
+  }
+  std::vector<double> dm;
+  if (!root["distortion_coefficients"].empty()) {
+    dm = RosOrOpenCvNumbers(r, root, "distortion_coefficients");
+  }
+  return Validated(k, FromNumbers(dm, source, "distortion_coefficients"), source);
+}
+
+}  // namespace
+
+CameraFormat ParseCameraFormat(const std::string& name, const std::string& option) {
+  if (name == "open3d") return CameraFormat::kOpen3d;
+  if (name == "ros") return CameraFormat::kRos;
+  if (name == "opencv") return CameraFormat::kOpenCv;
+  throw InputError(option, "unknown camera format '" + name + "' (expected open3d, ros, opencv)");
+}
+
+std::string ToString(CameraFormat format) {
+  switch (format) {
+    case CameraFormat::kOpen3d:
+      return "open3d";
+    case CameraFormat::kRos:
+      return "ros";
+    case CameraFormat::kOpenCv:
+      return "opencv";
+  }
+  return "?";
+}
+
+CameraFormat SniffCameraFormat(const std::string& text, const std::string& source) {
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{') {
+    if (text.find("\"intrinsic_matrix\"") != std::string::npos) return CameraFormat::kOpen3d;
+    throw InputError(source, "is a JSON file without intrinsic_matrix (not Open3D's camera JSON)");
+  }
+  const std::string hdr3d = SniffYamlFormat(text);
+  if (!hdr3d.empty()) {
+    throw InputError(source, "is a hdr3d YAML file (format " + hdr3d + "), not a camera file");
+  }
+  if (text.find("camera_matrix") != std::string::npos) {
+    if (text.find("distortion_model") != std::string::npos ||
+        text.find("camera_name") != std::string::npos) {
+      return CameraFormat::kRos;
+    }
+    return CameraFormat::kOpenCv;
+  }
+  throw InputError(source,
+                   "is not a camera file hdr3d reads (Open3D JSON, ROS camera_info YAML, OpenCV "
+                   "calibration YAML/XML with camera_matrix)");
+}
+
+CameraModel ParseCameraModel(const std::string& text, const std::string& source,
+                             CameraFormat format) {
+  return format == CameraFormat::kOpen3d ? ParseOpen3d(text, source)
+                                         : ParseRosOrOpenCv(text, source);
+}
+
+std::string FormatCameraModel(const CameraModel& model, CameraFormat format,
+                              const std::string& name) {
+  const Intrinsics& k = model.intrinsics();
+  const Distortion& d = model.distortion();
+  model.Validate(name);
+  if (format == CameraFormat::kOpen3d) {
+    if (!d.IsZero() || k.skew != 0) {
+      throw InputError(name,
+                       "Open3D's pinhole camera has no distortion or skew: undistort the "
+                       "images first, or export to ros or opencv");
+    }
+    std::ostringstream o;
+    o << "{\n\t\"width\" : " << k.width << ",\n\t\"height\" : " << k.height
+      << ",\n\t\"intrinsic_matrix\" :\n\t[\n";
+    const double m[9] = {k.fx, 0, 0, k.skew, k.fy, 0, k.cx, k.cy, 1};  // column-major
+    for (int i = 0; i < 9; ++i) o << "\t\t" << Num(m[i]) << (i < 8 ? ",\n" : "\n");
+    o << "\t]\n}\n";
+    return o.str();
+  }
+  if (format == CameraFormat::kRos) {
+    std::ostringstream o;
+    auto list = [&](std::initializer_list<double> v) {
+      std::string s = "[";
+      for (double x : v) s += (s.size() > 1 ? ", " : "") + Num(x);
+      return s + "]";
+    };
+    o << "image_width: " << k.width << "\nimage_height: " << k.height
+      << "\ncamera_name: " << yaml_detail::SafeString(name, "camera_name")
+      << "\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: "
+      << list({k.fx, k.skew, k.cx, 0, k.fy, k.cy, 0, 0, 1})
+      << "\ndistortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: "
+      << list({d.k1, d.k2, d.p1, d.p2, d.k3})
+      << "\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: "
+      << list({1, 0, 0, 0, 1, 0, 0, 0, 1}) << "\nprojection_matrix:\n  rows: 3\n  cols: 4\n  data: "
+      << list({k.fx, k.skew, k.cx, 0, 0, k.fy, k.cy, 0, 0, 0, 1, 0}) << "\n";
+    return o.str();
+  }
+  cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  fs << "image_width" << k.width << "image_height" << k.height;
+  cv::Mat1d a = (cv::Mat1d(3, 3) << k.fx, k.skew, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  fs << "camera_matrix" << a;
+  cv::Mat1d dist = (cv::Mat1d(5, 1) << d.k1, d.k2, d.p1, d.p2, d.k3);
+  fs << "distortion_coefficients" << dist;
+  return yaml_detail::Release(fs);
+}
+
+// --- pose lists ------------------------------------------------------------------------------
+
+PoseListFormat ParsePoseListFormat(const std::string& name, const std::string& option) {
+  if (name == "tum") return PoseListFormat::kTum;
+  if (name == "redwood") return PoseListFormat::kRedwoodLog;
+  throw InputError(option, "unknown pose list format '" + name + "' (expected tum, redwood)");
+}
+
+namespace {
+
+std::vector<std::vector<std::string>> TokenLines(const std::string& text,
+                                                 std::vector<int>* numbers) {
+  std::vector<std::vector<std::string>> lines;
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream words(line);
+    std::vector<std::string> tokens;
+    for (std::string t; words >> t;) tokens.push_back(t);
+    if (tokens.empty()) continue;
+    lines.push_back(tokens);
+    numbers->push_back(n);
+  }
+  return lines;
+}
+
+double ToNumber(const std::string& token, const std::string& source, int line) {
+  char* end = nullptr;
+  const double v = std::strtod(token.c_str(), &end);
+  if (end != token.c_str() + token.size() || !std::isfinite(v)) {
+    throw InputError(source, "line " + std::to_string(line) + ": '" + token + "' is not a number");
+  }
+  return v;
+}
+
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m, const std::string& source, int line) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+  if (r.determinant() < 0 || (r - m).cwiseAbs().maxCoeff() > 1e-4) {
+    throw InputError(
+        source, "line " + std::to_string(line) + ": the rotation is not a rotation (within 1e-4)");
+  }
+  return r;
+}
+
+}  // namespace
+
+PoseListFormat SniffPoseListFormat(const std::string& text, const std::string& source) {
+  std::vector<int> numbers;
+  const auto lines = TokenLines(text, &numbers);
+  if (lines.empty()) throw InputError(source, "lists no poses");
+  if (lines[0].size() == 8) return PoseListFormat::kTum;
+  if (lines[0].size() == 3) return PoseListFormat::kRedwoodLog;
+  throw InputError(source, "line " + std::to_string(numbers[0]) +
+                               ": neither a TUM trajectory line (8 fields) nor a Redwood .log "
+                               "header (3 fields)");
+}
+
+std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::string& source,
+                                        PoseListFormat format) {
+  std::vector<int> numbers;
+  const auto lines = TokenLines(text, &numbers);
+  std::vector<LabelledPose> poses;
+  if (format == PoseListFormat::kTum) {
+    for (size_t i = 0; i < lines.size(); ++i) {
+      const auto& t = lines[i];
+      if (t.size() != 8) {
+        throw InputError(source, "line " + std::to_string(numbers[i]) +
+                                     ": expected 'timestamp tx ty tz qx qy qz qw'");
+      }
+      double v[8];
+      for (int j = 0; j < 8; ++j) v[j] = ToNumber(t[j], source, numbers[i]);
+      Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+      const double norm = q.norm();
+      if (!(std::abs(norm - 1) < 1e-3)) {
+        throw InputError(source, "line " + std::to_string(numbers[i]) +
+                                     ": the quaternion is not of unit length");
+      }
+      q.normalize();
+      LabelledPose p;
+      p.label = t[0];
+      p.world_from_camera.rotation = q.toRotationMatrix();
+      p.world_from_camera.translation = {v[1], v[2], v[3]};
+      poses.push_back(p);
+    }
+  } else {
+    if (lines.size() % 5 != 0) {
+      throw InputError(source, "a Redwood .log holds 5 lines per pose (a header, then 4 rows); " +
+                                   std::to_string(lines.size()) + " lines");
+    }
+    for (size_t i = 0; i < lines.size(); i += 5) {
+      if (lines[i].size() != 3) {
+        throw InputError(
+            source, "line " + std::to_string(numbers[i]) + ": expected the header 'id id id+1'");
+      }
+      Eigen::Matrix4d m;
+      for (int r = 0; r < 4; ++r) {
+        const auto& row = lines[i + 1 + r];
+        if (row.size() != 4) {
+          throw InputError(source, "line " + std::to_string(numbers[i + 1 + r]) +
+                                       ": expected 4 numbers of the 4 x 4 pose");
+        }
+        for (int c = 0; c < 4; ++c) m(r, c) = ToNumber(row[c], source, numbers[i + 1 + r]);
+      }
+      if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
+        throw InputError(source, "line " + std::to_string(numbers[i + 4]) +
+                                     ": the last row of a pose must be 0 0 0 1");
+      }
+      LabelledPose p;
+      p.label = lines[i][0];
+      p.world_from_camera.rotation =
+          NearestRotation(m.topLeftCorner<3, 3>(), source, numbers[i + 1]);
+      p.world_from_camera.translation = m.topRightCorner<3, 1>();
+      poses.push_back(p);
+    }
+  }
+  if (poses.empty()) throw InputError(source, "lists no poses");
+  return poses;
+}
+
+std::string FormatPoseList(const std::vector<LabelledPose>& poses, PoseListFormat format) {
+  std::ostringstream o;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const Pose& p = poses[i].world_from_camera;
+    if (format == PoseListFormat::kTum) {
+      const Eigen::Quaterniond q(p.rotation);
+      o << poses[i].label << ' ' << Num(p.translation.x()) << ' ' << Num(p.translation.y()) << ' '
+        << Num(p.translation.z()) << ' ' << Num(q.x()) << ' ' << Num(q.y()) << ' ' << Num(q.z())
+        << ' ' << Num(q.w()) << '\n';
+    } else {
+      o << i << ' ' << i << ' ' << i + 1 << '\n';
+      const Eigen::Matrix4d m = p.Matrix();
+      for (int r = 0; r < 4; ++r) {
+        o << Num(m(r, 0)) << ' ' << Num(m(r, 1)) << ' ' << Num(m(r, 2)) << ' ' << Num(m(r, 3))
+          << '\n';
+      }
+    }
+  }
+  return o.str();
+}
+
+}  // namespace hdr3d

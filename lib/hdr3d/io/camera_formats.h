@@ -1,0 +1,61 @@
+#pragma once
+// Camera models and poses in other tools' formats (docs/formats.md, "Other tools' camera
+// files"): import into hdr3d's types and export from them, so a rig can be built from the files
+// people already have and used by the tools they already use.
+//
+//  - open3d: Open3D's PinholeCameraIntrinsic JSON (width, height, intrinsic_matrix column-major;
+//    no distortion: exporting a distorted model is refused).
+//  - ros: ROS camera_info YAML (camera_calibration_parsers: image_width, image_height,
+//    camera_name, camera_matrix, distortion_model plumb_bob, distortion_coefficients,
+//    rectification_matrix, projection_matrix).
+//  - opencv: the calibration sample's YAML/XML (image_width, image_height, camera_matrix,
+//    distortion_coefficients as !!opencv-matrix), as cv::FileStorage reads and writes it.
+// Pose lists: the TUM RGB-D trajectory format ("timestamp tx ty tz qx qy qz qw", world from
+// camera) and the Redwood / Open3D .log format ("id id id+1" then the 4 x 4 world from camera).
+//
+// Parse* take the text (no file I/O) and throw InputError naming `source` and the field or line.
+
+#include <string>
+#include <vector>
+
+#include "hdr3d/camera/camera_model.h"
+#include "hdr3d/camera/pose.h"
+
+namespace hdr3d {
+
+enum class CameraFormat { kOpen3d, kRos, kOpenCv };
+
+// "open3d" / "ros" / "opencv"; throws InputError naming `option` otherwise.
+CameraFormat ParseCameraFormat(const std::string& name, const std::string& option);
+std::string ToString(CameraFormat format);
+// The format of a file's text: JSON with intrinsic_matrix -> open3d; a YAML with
+// distortion_model or camera_name -> ros; a YAML or XML with camera_matrix -> opencv. Throws
+// InputError naming `source` when it is none of them (a hdr3d YAML file is named as such).
+CameraFormat SniffCameraFormat(const std::string& text, const std::string& source);
+
+// One sensor's model from a file of `format`. Validated.
+CameraModel ParseCameraModel(const std::string& text, const std::string& source,
+                             CameraFormat format);
+// The file text of one sensor's model; `name` is ROS's camera_name. Throws InputError (source
+// `name`) when the format cannot hold the model (Open3D: distortion or skew).
+std::string FormatCameraModel(const CameraModel& model, CameraFormat format,
+                              const std::string& name);
+
+// One pose of a pose list: its label (TUM: the timestamp as written; Redwood: the frame id) and
+// world_from_camera.
+struct LabelledPose {
+  std::string label;
+  Pose world_from_camera;
+};
+enum class PoseListFormat { kTum, kRedwoodLog };
+// "tum" / "redwood"; throws InputError naming `option` otherwise.
+PoseListFormat ParsePoseListFormat(const std::string& name, const std::string& option);
+// A pose list's format from its text: lines of 8 numbers -> tum, of 3 then 4 x 4 -> redwood.
+PoseListFormat SniffPoseListFormat(const std::string& text, const std::string& source);
+// Rotations are re-orthonormalised when within 1e-4 of a rotation (quaternions are normalised;
+// printed matrices carry 6 digits), refused otherwise.
+std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::string& source,
+                                        PoseListFormat format);
+std::string FormatPoseList(const std::vector<LabelledPose>& poses, PoseListFormat format);
+
+}  // namespace hdr3d

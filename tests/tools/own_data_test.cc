@@ -1,0 +1,539 @@
+// Your own data in (issue 22): rigs without a calibration (hdr3d-rig: flags, presets, other tools'
+// camera files, pose lists), registered back-projection from four numbers, built-in responses,
+// exposure lists in the layouts people keep; and the README's worked examples on the real sets
+// in ../shared/data/dev, run with hdr3d commands only (no YAML written by the test).
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <unordered_set>
+
+#include "hdr3d/camera/rgbd_presets.h"
+#include "hdr3d/io/camera_formats.h"
+#include "hdr3d/io/exr_io.h"
+#include "hdr3d/io/frame_io.h"
+#include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/yaml_io.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+using test::RunTool;
+using Result = test::ToolResult;
+
+// Runs /usr/bin/python3 on `script`; returns its exit code (77: a module is missing).
+int Python(const test::ScratchDir& dir, const std::string& script, std::string* log) {
+  test::WriteText(dir / "check.py", script);
+  const std::string cmd = "/usr/bin/python3 " + dir / "check.py" + " > " + dir / "py.log" + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  *log = test::ReadText(dir / "py.log");
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(RigTool, ExportsToRosOpenCvAndOpen3dAndReadsThemBackBitIdentical) {
+  test::ScratchDir dir;
+  // A distorted camera with awkward decimals.
+  Result r = RunTool(dir,
+                     "hdr3d-rig --fx 517.30000000000001 --fy 516.5 --cx 318.6 --cy 255.3 "
+                     "--width 640 --height 480 --distortion 0.2624,-0.9531,-0.0054,0.0026,"
+                     "1.1633 --name tum -o " +
+                         dir / "rig.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const Rig rig = ReadRigYaml(dir / "rig.yaml");
+  ASSERT_EQ(rig.cameras.size(), 1u);
+  EXPECT_EQ(rig.cameras[0].colour.intrinsics().fx, 517.3);
+  EXPECT_EQ(rig.cameras[0].depth.distortion().k3, 1.1633);
+  for (const char* format : {"ros", "opencv"}) {
+    const std::string ext = std::string(format) == "ros" ? ".yaml" : ".yml";
+    const std::string file = dir / (std::string("cam_") + format + ext);
+    r = RunTool(dir, "hdr3d-rig --rig " + dir / "rig.yaml" + " --export " + format + " -o " + file);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = RunTool(dir, "hdr3d-rig --import " + file + " --name tum -o " + dir / "back.yaml");
+    ASSERT_EQ(r.exit_code, 0) << format << ": " << r.err;
+    EXPECT_EQ(test::ReadText(dir / "back.yaml"), test::ReadText(dir / "rig.yaml")) << format;
+  }
+  // Open3D has no distortion: exporting a distorted model is refused, one line, nothing written.
+  r = RunTool(dir, "hdr3d-rig --rig " + dir / "rig.yaml" + " --export open3d -o " + dir / "o.json");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("distortion"), std::string::npos) << r.err;
+  EXPECT_EQ(test::Lines(r.err), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "o.json"));
+  // An undistorted one round-trips through Open3D's JSON.
+  ASSERT_EQ(RunTool(dir, "hdr3d-rig --camera-preset primesense -o " + dir / "ps.yaml").exit_code,
+            0);
+  ASSERT_EQ(
+      RunTool(dir, "hdr3d-rig --rig " + dir / "ps.yaml" + " --export open3d -o " + dir / "ps.json")
+          .exit_code,
+      0);
+  ASSERT_EQ(
+      RunTool(dir, "hdr3d-rig --import " + dir / "ps.json" + " -o " + dir / "ps2.yaml").exit_code,
+      0);
+  EXPECT_EQ(test::ReadText(dir / "ps2.yaml"), test::ReadText(dir / "ps.yaml"));
+
+  // Their own readers: python3-opencv's FileStorage and python3-open3d.
+  std::string log;
+  const int cv_code = Python(
+      dir,
+      "import sys, cv2, numpy as np\n"
+      "fs = cv2.FileStorage('" +
+          dir / "cam_opencv.yml" +
+          "', cv2.FILE_STORAGE_READ)\n"
+          "k = fs.getNode('camera_matrix').mat(); d = fs.getNode('distortion_coefficients').mat()\n"
+          "ok = k[0, 0] == 517.3 and k[1, 2] == 255.3 and abs(d[4, 0] - 1.1633) == 0 and "
+          "fs.getNode('image_width').real() == 640\n"
+          "sys.exit(0 if ok else 1)\n",
+      &log);
+  EXPECT_EQ(cv_code, 0) << log;
+  const int o3d_code = Python(
+      dir,
+      "import sys\ntry:\n import open3d as o3d\nexcept ImportError:\n sys.exit(77)\n"
+      "c = o3d.io.read_pinhole_camera_intrinsic('" +
+          dir / "ps.json" +
+          "')\n"
+          "fx, fy = c.get_focal_length(); cx, cy = c.get_principal_point()\n"
+          "sys.exit(0 if (c.width, c.height, fx, fy, cx, cy) == (640, 480, 525, 525, 319.5, 239.5) "
+          "else 1)\n",
+      &log);
+  if (o3d_code != 77) {
+    EXPECT_EQ(o3d_code, 0) << log;
+  }
+}
+
+TEST(RigTool, PlacesOneCameraPerPoseOfATumTrajectoryOrARedwoodLog) {
+  test::ScratchDir dir;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Pose> world_from_camera;
+  std::string tum, log;
+  for (int i = 0; i < 4; ++i) {
+    Eigen::Quaterniond q(1, 0.2 * u(rng), 0.2 * u(rng), 0.2 * u(rng));
+    q.normalize();
+    Pose p;
+    p.rotation = q.toRotationMatrix();
+    p.translation = {u(rng), u(rng), 1 + u(rng)};
+    world_from_camera.push_back(p);
+    char line[256];
+    std::snprintf(line, sizeof line, "%.6f %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                  1305031102.1 + i / 30.0, p.translation.x(), p.translation.y(), p.translation.z(),
+                  q.x(), q.y(), q.z(), q.w());
+    tum += line;
+    log += std::to_string(i) + " " + std::to_string(i) + " " + std::to_string(i + 1) + "\n";
+    for (int row = 0; row < 4; ++row) {
+      const Eigen::Matrix4d m = p.Matrix();
+      std::snprintf(line, sizeof line, "%.17g %.17g %.17g %.17g\n", m(row, 0), m(row, 1), m(row, 2),
+                    m(row, 3));
+      log += line;
+    }
+  }
+  test::WriteText(dir / "traj.txt", "# timestamp tx ty tz qx qy qz qw\n" + tum);
+  test::WriteText(dir / "traj.log", log);
+  for (const char* list : {"traj.txt", "traj.log"}) {
+    const Result r = RunTool(dir, "hdr3d-rig --camera-preset tum-fr1 --poses " + dir / list +
+                                      " --name f -o " + dir / "rig.yaml");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Rig rig = ReadRigYaml(dir / "rig.yaml");
+    ASSERT_EQ(rig.cameras.size(), 4u) << list;
+    EXPECT_EQ(rig.cameras[2].name, "f00002");
+    const Pose ref_from_world = world_from_camera[0].Inverse();
+    for (int i = 0; i < 4; ++i) {
+      const Pose want = ref_from_world * world_from_camera[i];
+      EXPECT_LT((rig.cameras[i].ref_from_depth.Matrix() - want.Matrix()).cwiseAbs().maxCoeff(),
+                1e-9)
+          << list << " camera " << i;
+      EXPECT_EQ(rig.cameras[i].colour.intrinsics().fx, 517.3);
+    }
+    // And back out as a pose list, relative to the first camera.
+    ASSERT_EQ(
+        RunTool(dir, "hdr3d-rig --rig " + dir / "rig.yaml" + " --export tum -o " + dir / "out.txt")
+            .exit_code,
+        0);
+    const auto back =
+        ParsePoseList(test::ReadText(dir / "out.txt"), "out.txt", PoseListFormat::kTum);
+    ASSERT_EQ(back.size(), 4u);
+    EXPECT_LT((back[3].world_from_camera.Matrix() - rig.cameras[3].ref_from_depth.Matrix())
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-12);
+  }
+  // A broken list: one line naming the file and the line.
+  test::WriteText(dir / "bad.txt", "1 2 3 4 0 0 0 1\n1 2 3 4 5 6 x 8\n");
+  const Result r = RunTool(dir, "hdr3d-rig --fx 500 --width 64 --height 48 --poses " +
+                                    dir / "bad.txt" + " -o " + dir / "x.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.txt: line 2"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.yaml"));
+}
+
+// Issue 22's acceptance: a registered frame back-projected from four numbers equals eq. 4
+// evaluated directly, and each point's colour is the image's RGB (clipped pixels included).
+TEST(Backproject, ARegisteredFrameFromFourNumbersIsEq4WithTheImagesOwnRgb) {
+  test::ScratchDir dir;
+  cv::Mat1w mm(480, 640);
+  cv::Mat3b bgr(480, 640);
+  cv::RNG rng(22);
+  rng.fill(mm, cv::RNG::UNIFORM, 400, 6000);
+  rng.fill(bgr, cv::RNG::UNIFORM, 0, 256);
+  for (int v = 0; v < 480; v += 7) mm(v, (v * 13) % 640) = 0;  // holes
+  bgr(100, 100) = cv::Vec3b(255, 255, 255);                    // clipped in every channel
+  bgr(101, 100) = cv::Vec3b(0, 0, 0);
+  cv::imwrite(dir / "d.png", mm);
+  cv::imwrite(dir / "c.png", bgr);
+  const Result r =
+      RunTool(dir,
+              "hdr3d-backproject --fx 525 --fy 525 --cx 320 --cy 240 "
+              "--registered --preset mm --depth " +
+                  dir / "d.png" + " --colour " + dir / "c.png" + " -o " + dir / "c.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud7 cloud = ReadPly(dir / "c.ply");
+  size_t i = 0, checked = 0;
+  double worst_m = 0;
+  int worst_rgb = 0;
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      if (mm(v, u) == 0) continue;
+      ASSERT_LT(i, cloud.size());
+      const Point7& p = cloud.points[i++];
+      const double z = mm(v, u) / 1000.0;
+      worst_m = std::max({worst_m, std::abs(p.x - (u - 320) * z / 525),
+                          std::abs(p.y - (v - 240) * z / 525), std::abs(p.z - z)});
+      const cv::Vec3b c = bgr(v, u);
+      if (worst_rgb == 0 && (p.red != c[2] || p.green != c[1] || p.blue != c[0])) {
+        ADD_FAILURE() << "pixel (" << u << ", " << v << "): PLY " << int(p.red) << " "
+                      << int(p.green) << " " << int(p.blue) << ", image " << int(c[2]) << " "
+                      << int(c[1]) << " " << int(c[0]) << ", light " << p.light_r << " "
+                      << p.light_certainty;
+      }
+      worst_rgb = std::max(
+          {worst_rgb, std::abs(p.red - c[2]), std::abs(p.green - c[1]), std::abs(p.blue - c[0])});
+      ++checked;
+    }
+  }
+  EXPECT_EQ(i, cloud.size());
+  EXPECT_GT(checked, 300000u);
+  EXPECT_LE(worst_m, 1e-6);
+  EXPECT_EQ(worst_rgb, 0);
+  // Without --registered, colour from four numbers is refused (one line, no output).
+  const Result no = RunTool(dir, "hdr3d-backproject --fx 525 --preset mm --depth " + dir / "d.png" +
+                                     " --colour " + dir / "c.png" + " -o " + dir / "n.ply");
+  EXPECT_EQ(no.exit_code, 2);
+  EXPECT_NE(no.err.find("--registered"), std::string::npos) << no.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "n.ply"));
+}
+
+TEST(Responses, TheBuiltInCurvesDecodeTheirStandards) {
+  const Response s = Response::Srgb(8, 3), r = Response::Rec709(8, 3);
+  ASSERT_NO_THROW(s.Validate("srgb"));
+  ASSERT_NO_THROW(r.Validate("rec709"));
+  for (int p : {0, 5, 10, 11, 64, 128, 200, 255}) {
+    const double v = p / 255.0;
+    const double srgb = v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+    const double rec = v < 0.081 ? v / 4.5 : std::pow((v + 0.099) / 1.099, 1 / 0.45);
+    EXPECT_NEAR(s.inverse[1][p], srgb, 1e-7) << p;
+    EXPECT_NEAR(r.inverse[1][p], rec, 1e-7) << p;
+  }
+  // Re-encoding each code's light gives the code back: the curve is the standard's, not a fit.
+  for (int p = 0; p < 256; ++p) {
+    const double q = s.inverse[0][p];
+    const double e = q <= 0.0031308 ? 12.92 * q : 1.055 * std::pow(q, 1 / 2.4) - 0.055;
+    EXPECT_EQ(std::lround(e * 255), p);
+  }
+  EXPECT_EQ(s.certainty[0].front(), 0);
+  EXPECT_EQ(s.certainty[0].back(), 0);
+  EXPECT_GT(s.certainty[0][128], s.certainty[0][3]);  // a dark code says less about the light
+}
+
+TEST(ExposureLists, DebevecsImageListAndNamedListsGiveTheImagesAndTheirExposures) {
+  test::ScratchDir dir;
+  cv::RNG rng(3);
+  std::vector<std::string> names = {"a.png", "b.png", "c.png"};
+  for (const std::string& n : names) {
+    cv::Mat3b m(24, 32);
+    rng.fill(m, cv::RNG::UNIFORM, 20, 230);
+    cv::imwrite(dir / n, m);
+  }
+  test::WriteText(dir / "times.txt", "1\n1/4\n0.0625\n");
+  test::WriteText(dir / "named.txt", "c.png 1/16\na.png 1\nb.png 0.25\n");
+  test::WriteText(dir / "image_list.txt",
+                  "# Filename exposure 1/shutter_speed f/stop gain(db) ND_filters\n"
+                  "a.png 2 0.5 8 0 0\nb.png 1 1 16 6.0206 0\nc.png 0.125 8 8 0 0\n");
+  const std::string images = dir / "a.png" + " " + dir / "b.png" + " " + dir / "c.png";
+  ASSERT_EQ(RunTool(dir, "hdr3d-merge-image " + images + " --exposure-file " + dir / "times.txt" +
+                             " --response srgb -o " + dir / "ref.exr")
+                .exit_code,
+            0);
+  // Named in another order; and the images read from the list itself.
+  Result r = RunTool(dir, "hdr3d-merge-image " + images + " --exposure-file " + dir / "named.txt" +
+                              " --response srgb -o " + dir / "named.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(dir / "named.exr"), test::ReadText(dir / "ref.exr"));
+  r = RunTool(dir, "hdr3d-merge-image --exposure-file " + dir / "named.txt" +
+                       " --response srgb -o " + dir / "listed.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The list's order differs (c, a, b): the same merge, whose result does not depend on order
+  // beyond float rounding.
+  const RadianceImage ref = ReadRadianceExr(dir / "ref.exr"),
+                      listed = ReadRadianceExr(dir / "listed.exr");
+  EXPECT_LT(cv::norm(ref.light, listed.light, cv::NORM_INF),
+            1e-6 * cv::norm(ref.light, cv::NORM_INF));
+  // Debevec's layout: k = time x (N1/N)^2 x 10^(dB/20): 2 x 1, 1 x 1/4 x 2 (6.02 dB), 0.125.
+  // Relative to times.txt (1, 1/4, 1/16) every k is twice as large: the radiance halves.
+  r = RunTool(dir, "hdr3d-merge-image --exposure-file " + dir / "image_list.txt" +
+                       " --response srgb -o " + dir / "debevec.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const RadianceImage deb = ReadRadianceExr(dir / "debevec.exr");
+  EXPECT_LT(cv::norm(deb.light * 2, ref.light, cv::NORM_INF),
+            1e-4 * cv::norm(ref.light, cv::NORM_INF));
+  // Refused, one line each: ND filters of unknown strength, a list naming only some images.
+  test::WriteText(dir / "nd.txt", "a.png 2 0.5 8 0 1\n");
+  r = RunTool(dir, "hdr3d-merge-image --exposure-file " + dir / "nd.txt" + " --response srgb -o " +
+                       dir / "x.exr");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nd.txt: line 1: ND_filters"), std::string::npos) << r.err;
+  test::WriteText(dir / "two.txt", "a.png 1\nb.png 0.25\n");
+  r = RunTool(dir, "hdr3d-estimate-response " + images + " --exposure-file " + dir / "two.txt" +
+                       " -o " + dir / "x.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("does not list the image"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.yaml"));
+}
+
+// --- the README's worked examples on real data ------------------------------------------------
+
+// A TUM RGB-D pair: a cloud per frame from the fr2 preset, rendered into its own camera.
+TEST(OwnData, TumPairFromRawFilesToCloudsAndARender) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_tum_fr2_pair_slambook");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_tum_fr2_pair_slambook/";
+  Result r = RunTool(dir, "hdr3d-rig --camera-preset tum-fr2 -o " + dir / "rig.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-backproject --rig " + dir / "rig.yaml" + " --preset tum --depth " + d +
+                       "1_depth.png --colour " + d + "1.png -o " + dir / "1.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Without a rig file: the same cloud from the preset alone.
+  r = RunTool(dir, "hdr3d-backproject --camera-preset tum-fr2 --depth " + d +
+                       "1_depth.png --colour " + d + "1.png -o " + dir / "1b.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(dir / "1.ply"), test::ReadText(dir / "1b.ply"));
+  r = RunTool(dir, "hdr3d-render --cloud " + dir / "1.ply" + " --rig " + dir / "rig.yaml" +
+                       " --camera camera --out-depth " + dir / "r.exr" + " --png " + dir / "r.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The render into the frame's own camera keeps its coverage and its depth (1 mm).
+  const cv::Mat raw = cv::imread(d + "1_depth.png", cv::IMREAD_ANYDEPTH);
+  const DepthMap rendered = ReadDepthExr(dir / "r.exr");
+  int measured = 0, kept = 0, off = 0;
+  for (int v = 0; v < raw.rows; ++v) {
+    for (int u = 0; u < raw.cols; ++u) {
+      const double z = raw.at<uint16_t>(v, u) / 5000.0;
+      if (z == 0) continue;
+      ++measured;
+      const float zr = rendered.depth_m(v, u);
+      if (zr > 0) {
+        ++kept;
+        off += std::abs(zr - z) > 0.001 + 0.01 * z;
+      }
+    }
+  }
+  EXPECT_GT(kept, 0.99 * measured);
+  EXPECT_LT(off, 0.01 * measured);
+}
+
+// The share of a's voxels (side `side_m`) that hold a point of b too.
+double SharedVoxels(const PointCloud7& a, const PointCloud7& b, double side_m) {
+  auto key = [&](const Point7& p) {
+    const int64_t x = int64_t(std::floor(p.x / side_m)), y = int64_t(std::floor(p.y / side_m)),
+                  z = int64_t(std::floor(p.z / side_m));
+    return (x * 73856093) ^ (y * 19349663) ^ (z * 83492791);
+  };
+  std::unordered_set<int64_t> va, vb;
+  for (const Point7& p : a.points) va.insert(key(p));
+  for (const Point7& p : b.points) vb.insert(key(p));
+  size_t shared = 0;
+  for (int64_t k : va) shared += vb.count(k);
+  return va.empty() ? 0 : double(shared) / double(va.size());
+}
+
+// Redwood frames with their odometry.log: one rig from the preset and the poses, a cloud per
+// frame, merged in the world of frame 0, rendered.
+TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_open3d_testdata");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_open3d_testdata/redwood_synthetic/";
+  Result r = RunTool(dir, "hdr3d-rig --import " + d + "camera_primesense.json --poses " + d +
+                              "odometry.log --name frame -o " + dir / "rig.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string clouds;
+  size_t total = 0;
+  for (int i = 0; i < 5; ++i) {
+    const std::string n = "0000" + std::to_string(i);
+    const std::string ply = dir / (n + ".ply");
+    r = RunTool(dir, "hdr3d-backproject --rig " + dir / "rig.yaml" + " --camera frame" +
+                         n.substr(0, 5) + " --preset mm --depth " + d + "depth/" + n +
+                         ".png --colour " + d + "color/" + n + ".jpg -o " + ply);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    total += ReadPly(ply).size();
+    clouds += " " + ply;
+  }
+  r = RunTool(dir, "hdr3d-merge-cloud" + clouds + " --rig " + dir / "rig.yaml" +
+                       " --preset mm --report " + dir / "m.json" + " -o " + dir / "merged.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ReadPly(dir / "merged.ply").size(), total);  // fusion moves points, drops none
+  std::ifstream report(dir / "m.json");
+  const double matched = nlohmann::json::parse(report)["results"]["matched_fraction"];
+  // The same frames without their poses (each cloud in its own camera's frame): the views no
+  // longer line up, so far fewer points find a partner. The poses are applied, and the right
+  // way round.
+  std::string unposed;
+  ASSERT_EQ(
+      RunTool(dir, "hdr3d-rig --import " + d + "camera_primesense.json -o " + dir / "one.yaml")
+          .exit_code,
+      0);
+  for (int i = 0; i < 5; ++i) {
+    const std::string n = "0000" + std::to_string(i);
+    const std::string ply = dir / (n + "u.ply");
+    r = RunTool(dir, "hdr3d-backproject --rig " + dir / "one.yaml" + " --preset mm --depth " + d +
+                         "depth/" + n + ".png -o " + ply);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    unposed += " " + ply;
+  }
+  r = RunTool(dir, "hdr3d-merge-cloud" + unposed + " --preset mm --report " + dir / "u.json" +
+                       " -o " + dir / "unposed.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_GT(matched, 0.5);
+  // Frame 4's cloud through the rig lies on frame 0's surfaces: of frame 0's 2 cm voxels, the
+  // share that frame 4 fills too (PROVENANCE: 84% with the poses, 28% without).
+  const double posed = SharedVoxels(ReadPly(dir / "00000.ply"), ReadPly(dir / "00004.ply"), 0.02);
+  const double unposed_share =
+      SharedVoxels(ReadPly(dir / "00000u.ply"), ReadPly(dir / "00004u.ply"), 0.02);
+  EXPECT_GT(posed, 0.75);
+  EXPECT_LT(unposed_share, 0.4);
+  r = RunTool(dir, "hdr3d-render --cloud " + dir / "merged.ply" + " --rig " + dir / "rig.yaml" +
+                       " --camera frame00000 --png " + dir / "r.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "r.png"));
+}
+
+// The memorial Wyckoff set: Debevec's own image_list.txt gives the images and exposures.
+TEST(OwnData, MemorialWyckoffSetFromItsImageList) {
+  HDR3D_REQUIRE_DEV_DATA("hdr_debevec_memorial");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/hdr_debevec_memorial/";
+  Result r = RunTool(dir, "hdr3d-estimate-response --exposure-file " + d +
+                              "memorial.hdr_image_list.txt --mask-colour 0,0,255 -o " +
+                              dir / "response.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-merge-image --exposure-file " + d + "memorial.hdr_image_list.txt" +
+                       " --response " + dir / "response.yaml" + " -o " + dir / "memorial.exr" +
+                       " --tonemap " + dir / "memorial.png");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The same as naming the images and their times by hand.
+  std::string images;
+  for (int i = 61; i <= 76; ++i) images += " " + d + "memorial00" + std::to_string(i) + ".png";
+  r = RunTool(dir, "hdr3d-merge-image" + images + " --exposure-file " + d + "shutter_times.txt" +
+                       " --response " + dir / "response.yaml" + " -o " + dir / "byhand.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(dir / "memorial.exr"), test::ReadText(dir / "byhand.exr"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "memorial.png"));
+}
+
+}  // namespace
+}  // namespace hdr3d
+
+namespace hdr3d {
+namespace {
+
+// A TUM RGB-D sequence folder: rgb.txt and depth.txt at 30 Hz with offsets, a dropped colour
+// frame and a stray one; paired as TUM's associate.py pairs them.
+TEST(Import, ATumSequenceIsPairedByTimestampAndLinkedInPlace) {
+  test::ScratchDir dir;
+  const std::string seq = dir / "rgbd_dataset_freiburg3_test";
+  std::filesystem::create_directories(seq + "/rgb");
+  std::filesystem::create_directories(seq + "/depth");
+  std::string rgb = "# color images\n# timestamp filename\n", depth = "# depth maps\n";
+  const cv::Mat3b colour(48, 64, cv::Vec3b(40, 90, 160));
+  const cv::Mat1w mm(48, 64, uint16_t(5000 * 1.5));
+  for (int i = 0; i < 6; ++i) {
+    const double td = 100.0 + i / 30.0, tc = td + 0.004 * (i % 3) - 0.003;
+    char name[64];
+    std::snprintf(name, sizeof name, "%.6f.png", td);
+    cv::imwrite(seq + "/depth/" + name, mm);
+    depth += std::to_string(td).substr(0, 10) + " depth/" + name + "\n";
+    if (i == 3) continue;  // a dropped colour frame: depth 3 is left unpaired
+    std::snprintf(name, sizeof name, "%.6f.png", tc);
+    cv::imwrite(seq + "/rgb/" + name, colour);
+    char line[128];
+    std::snprintf(line, sizeof line, "%.6f rgb/%s\n", tc, name);
+    rgb += line;
+  }
+  cv::imwrite(seq + "/rgb/stray.png", colour);
+  rgb += "200.000000 rgb/stray.png\n";
+  test::WriteText(seq + "/rgb.txt", rgb);
+  test::WriteText(seq + "/depth.txt", depth);
+  Result r = RunTool(
+      dir, "hdr3d-import --tum " + seq + " --report " + dir / "r.json" + " -o " + dir / "cap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  std::ifstream report(dir / "r.json");
+  const nlohmann::json j = nlohmann::json::parse(report);
+  EXPECT_EQ(j["results"]["frames"], 5);
+  EXPECT_EQ(j["results"]["unpaired_depth"], 1);
+  EXPECT_EQ(j["results"]["unpaired_colour"], 1);
+  // The folder name gives the fr3 preset and TUM's depth scale.
+  const Rig rig = ReadRigYaml(dir / "cap/rig.yaml");
+  EXPECT_EQ(rig.cameras[0].colour.intrinsics().fx, 535.4);
+  EXPECT_EQ(ReadDepthModelYaml(dir / "cap/depth-model.yaml").units_per_metre, 5000);
+  // Frame 3 is depth 4 (depth 3 had no colour): linked, not copied.
+  const FrameInfo f3 = ReadFrameYaml(dir / "cap/camera/000003.yaml");
+  EXPECT_NEAR(f3.timestamp_s, 4 / 30.0, 1e-5);
+  const std::filesystem::path link = dir / ("cap/camera/" + f3.depth_file);
+  ASSERT_TRUE(std::filesystem::is_symlink(link));
+  EXPECT_NE(std::filesystem::read_symlink(link).string().find("depth/100.133333.png"),
+            std::string::npos);
+  // Into an existing non-empty folder: refused, nothing touched.
+  r = RunTool(dir, "hdr3d-import --tum " + seq + " -o " + dir / "cap");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("not empty"), std::string::npos) << r.err;
+}
+
+// Redwood frames imported run through the pipeline (examples/Makefile) unchanged: a real capture
+// with no gt/, decoded with the srgb response.
+TEST(Import, RedwoodFramesRunThroughThePipeline) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_open3d_testdata");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_open3d_testdata/redwood_synthetic";
+  Result r = RunTool(dir, "hdr3d-import --redwood " + d + " -o " + dir / "cap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Rig rig = ReadRigYaml(dir / "cap/rig.yaml");
+  EXPECT_EQ(rig.cameras[0].depth.intrinsics().fx, 525);  // from its camera_primesense.json
+  const std::string make = "make -s -f " + std::string(HDR3D_SOURCE_DIR) +
+                           "/examples/Makefile TOOLS=" + std::string(HDR3D_TOOLS_DIR) +
+                           " CAPTURE=" + dir / "cap" + " OUT=" + dir / "out" +
+                           " RESPONSE=srgb G=1 > " + dir / "make.log" + " 2>&1";
+  ASSERT_EQ(std::system(make.c_str()), 0) << test::ReadText(dir / "make.log");
+  // Every frame became a cloud of all its valid depth pixels, and a view.
+  for (int i = 0; i < 5; ++i) {
+    const std::string g = dir / ("out/g00000" + std::to_string(i));
+    EXPECT_TRUE(std::filesystem::exists(g + "/view.png")) << g;
+    const cv::Mat raw =
+        cv::imread(d + "/depth/0000" + std::to_string(i) + ".png", cv::IMREAD_ANYDEPTH);
+    int valid = 0;
+    for (int v = 0; v < raw.rows; ++v) {
+      for (int u = 0; u < raw.cols; ++u) {
+        const int c = raw.at<uint16_t>(v, u);
+        valid += c >= 300 && c <= 10000;  // the mm preset's range, 0.3-10 m
+      }
+    }
+    EXPECT_EQ(ReadPly(g + "/merged.ply").size(), static_cast<size_t>(valid)) << g;
+  }
+}
+
+}  // namespace
+}  // namespace hdr3d

@@ -1,0 +1,308 @@
+// hdr3d-import: RGB-D data recorded elsewhere -> the capture layout (docs/capture-layout.md),
+// so that every hdr3d stage and the pipeline (examples/Makefile) read it: a TUM RGB-D sequence
+// folder (rgb.txt / depth.txt associated by timestamp), a Redwood / Open3D folder (color/,
+// depth/, rgbd.match, a camera JSON), or lists of colour and depth images (paired in order) with
+// their exposures. Images are linked in place (symbolic links), or copied with --copy.
+
+#include <algorithm>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/tool.h"
+#include "hdr3d/camera/rgbd_presets.h"
+#include "hdr3d/capture/dataset_lists.h"
+#include "hdr3d/capture/nominal_rig.h"
+#include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
+#include "hdr3d/io/capture_layout.h"
+#include "hdr3d/io/response_inputs.h"
+#include "hdr3d/io/yaml_io.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using namespace hdr3d;
+
+struct ImportFrame {
+  std::string colour, depth;  // source paths ("" = none)
+  double timestamp_s = 0;
+  double exposure_k = 1;
+};
+
+std::string Lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s;
+}
+
+// The TUM preset a sequence folder's name implies (rgbd_dataset_freiburg2_desk -> tum-fr2).
+std::string TumPresetOfFolder(const fs::path& dir) {
+  const std::string name = Lower(fs::absolute(dir).lexically_normal().filename().string());
+  for (const char* k : {"1", "2", "3"}) {
+    if (name.find(std::string("freiburg") + k) != std::string::npos)
+      return std::string("tum-fr") + k;
+  }
+  return "";
+}
+
+}  // namespace
+
+static int ToolMain(int argc, char** argv) {
+  tool::Tool t("hdr3d-import",
+               "Import RGB-D frames recorded elsewhere into the capture layout "
+               "(docs/capture-layout.md): a TUM RGB-D sequence folder (rgb.txt and depth.txt, "
+               "associated by timestamp as TUM's associate.py does), a Redwood/Open3D folder "
+               "(color/ and depth/, paired by rgbd.match or by order; its camera JSON gives the "
+               "rig), or --colour and --depth images paired in order, with exposures "
+               "(--exposures, --exposure-file) for a Wyckoff set. Writes OUT/rig.yaml, "
+               "OUT/depth-model.yaml and OUT/<camera>/NNNNNN.yaml; the images are linked in "
+               "place, or copied with --copy.");
+  std::string tum_dir, redwood_dir, rig_path, camera_preset,
+      camera = "camera", depth_preset, model_path, out, exposures_text, exposure_file;
+  std::vector<std::string> colour_args, depth_args;
+  double max_difference_s = 0.02;
+  bool copy = false;
+  cli::App& app = t.app();
+  auto* tum_opt =
+      app.add_option("--tum", tum_dir, "A TUM RGB-D sequence folder (rgb.txt, depth.txt)");
+  auto* redwood_opt =
+      app.add_option("--redwood", redwood_dir,
+                     "A Redwood / Open3D RGB-D folder (color/, depth/, optional rgbd.match and "
+                     "camera JSON)")
+          ->excludes(tum_opt);
+  app.add_option("--colour", colour_args,
+                 "Colour images (globs, folders, @list), frame i the i-th; with --depth, paired "
+                 "in order")
+      ->excludes(tum_opt)
+      ->excludes(redwood_opt);
+  app.add_option("--depth", depth_args, "Raw depth images (16-bit PNG), paired in order")
+      ->excludes(tum_opt)
+      ->excludes(redwood_opt);
+  app.add_option("--exposures", exposures_text,
+                 "With --colour: comma-separated exposures k (or times in s), one per image");
+  app.add_option("--exposure-file", exposure_file,
+                 "With --colour: an exposure list (docs/formats.md: values, IMAGE VALUE, or "
+                 "Debevec's image_list.txt, which may name the images instead of --colour)");
+  app.add_option("--max-difference-s", max_difference_s,
+                 "--tum: colour and depth frames further apart than this are not paired, seconds")
+      ->capture_default_str()
+      ->check(cli::PositiveNumber);
+  auto* rig_opt = app.add_option(
+      "--rig", rig_path, "The rig the frames were taken with (its first camera, or --camera)");
+  app.add_option("--camera-preset", camera_preset,
+                 "Instead of --rig: a registered camera's published model: " + RgbdPresetNames() +
+                     ". Default: --tum's from its folder name (freiburg1/2/3), --redwood's "
+                     "camera JSON, else a nominal model of the image size (with a warning)")
+      ->excludes(rig_opt);
+  app.add_option("--camera", camera, "The camera's name (its folder); with --rig, a rig camera")
+      ->capture_default_str();
+  auto* model_opt = app.add_option("--depth-model", model_path,
+                                   "The depth images' model YAML (copied to OUT/depth-model.yaml)");
+  app.add_option("--preset", depth_preset,
+                 "Built-in depth model instead of --depth-model: kinect, mm (1000 codes/m), tum "
+                 "(5000 codes/m). Default: tum for --tum and TUM presets, else mm")
+      ->check(cli::IsMember({"kinect", "mm", "tum"}))
+      ->excludes(model_opt);
+  app.add_flag("--copy", copy, "Copy the images instead of linking them");
+  app.add_option("-o,--out", out, "Output capture folder (created; must not exist or be empty)")
+      ->required();
+  return t.Run(argc, argv, [&] {
+    std::vector<ImportFrame> frames;
+    std::vector<std::string> inputs;
+    std::string rig_source;  // what the rig was made from, for the report
+    CameraModel from_dataset;
+    bool have_dataset_model = false;
+    if (!tum_dir.empty()) {
+      const fs::path dir(tum_dir);
+      std::error_code ec;
+      if (!fs::is_directory(dir, ec)) throw InputError(tum_dir, "no such folder");
+      const std::string rgb_txt = (dir / "rgb.txt").string(),
+                        depth_txt = (dir / "depth.txt").string();
+      inputs = {rgb_txt, depth_txt};
+      const auto rgb = capture::ParseTumFileList(ReadFileBytes(rgb_txt, size_t{64} << 20), rgb_txt);
+      const auto depth =
+          capture::ParseTumFileList(ReadFileBytes(depth_txt, size_t{64} << 20), depth_txt);
+      const auto pairs = capture::AssociateByTimestamp(depth, rgb, max_difference_s);
+      if (pairs.empty()) {
+        throw InputError(tum_dir, "no depth frame has a colour frame within --max-difference-s " +
+                                      std::to_string(max_difference_s) + " s");
+      }
+      for (const auto& p : pairs) {
+        frames.push_back({(dir / rgb[p.b].file).string(), (dir / depth[p.a].file).string(),
+                          depth[p.a].timestamp_s - depth[pairs.front().a].timestamp_s, 1});
+      }
+      if (camera_preset.empty() && rig_path.empty()) camera_preset = TumPresetOfFolder(dir);
+      if (depth_preset.empty() && model_path.empty()) depth_preset = "tum";
+      t.report()["results"]["unpaired_depth"] = depth.size() - pairs.size();
+      t.report()["results"]["unpaired_colour"] = rgb.size() - pairs.size();
+    } else if (!redwood_dir.empty()) {
+      const fs::path dir(redwood_dir);
+      const fs::path match = dir / "rgbd.match";
+      std::error_code ec;
+      if (!fs::is_directory(dir, ec)) throw InputError(redwood_dir, "no such folder");
+      if (fs::exists(match, ec)) {
+        inputs.push_back(match.string());
+        for (const auto& p : capture::ParseRgbdMatch(
+                 ReadFileBytes(match.string(), size_t{64} << 20), match.string())) {
+          frames.push_back({(dir / p.colour).string(), (dir / p.depth).string(), 0, 1});
+        }
+      } else {
+        const auto colour = tool::ExpandInputs({(dir / "color").string()}, {".jpg", ".png"});
+        const auto depth = tool::ExpandInputs({(dir / "depth").string()}, {".png"});
+        if (colour.size() != depth.size()) {
+          throw InputError(redwood_dir, std::to_string(colour.size()) + " colour and " +
+                                            std::to_string(depth.size()) +
+                                            " depth images, and no rgbd.match to pair them");
+        }
+        for (size_t i = 0; i < colour.size(); ++i) frames.push_back({colour[i], depth[i], 0, 1});
+      }
+      // The folder's camera JSON (Open3D's PinholeCameraIntrinsic), if one.
+      for (const auto& e : fs::directory_iterator(dir)) {
+        if (e.path().extension() != ".json" || !rig_path.empty() || !camera_preset.empty()) {
+          continue;
+        }
+        const std::string text = ReadFileBytes(e.path().string(), size_t{1} << 20);
+        if (text.find("\"intrinsic_matrix\"") == std::string::npos) continue;
+        from_dataset = ParseCameraModel(text, e.path().string(), CameraFormat::kOpen3d);
+        have_dataset_model = true;
+        rig_source = e.path().string();
+        inputs.push_back(rig_source);
+        break;
+      }
+    } else {
+      std::vector<std::string> colour =
+          colour_args.empty()
+              ? std::vector<std::string>{}
+              : tool::ExpandInputs(colour_args, {".png", ".jpg", ".jpeg", ".ppm", ".tif", ".tiff"});
+      const std::vector<std::string> depth =
+          depth_args.empty() ? std::vector<std::string>{}
+                             : tool::ExpandInputs(depth_args, {".png", ".pgm", ".tif", ".tiff"});
+      std::vector<double> exposures;
+      if (!exposures_text.empty() || !exposure_file.empty()) {
+        const ImageExposures listed = ResolveImageExposures(colour, exposures_text, exposure_file);
+        colour = listed.files;
+        exposures = listed.exposures;
+        if (!exposure_file.empty()) inputs.push_back(exposure_file);
+      }
+      if (colour.empty() && depth.empty()) {
+        throw InputError("--colour", "give --tum, --redwood, or --colour and/or --depth images");
+      }
+      if (!colour.empty() && !depth.empty() && colour.size() != depth.size()) {
+        throw InputError("--depth", std::to_string(colour.size()) + " colour and " +
+                                        std::to_string(depth.size()) +
+                                        " depth images: pairs are taken in order");
+      }
+      const size_t n = std::max(colour.size(), depth.size());
+      for (size_t i = 0; i < n; ++i) {
+        frames.push_back({i < colour.size() ? colour[i] : "", i < depth.size() ? depth[i] : "", 0,
+                          exposures.empty() ? 1.0 : exposures[i]});
+      }
+    }
+    for (const ImportFrame& f : frames) {
+      if (!f.colour.empty()) inputs.push_back(f.colour);
+      if (!f.depth.empty()) inputs.push_back(f.depth);
+    }
+    if (!rig_path.empty()) inputs.push_back(rig_path);
+    if (!model_path.empty()) inputs.push_back(model_path);
+    std::error_code ec;
+    if (fs::exists(out, ec) && !fs::is_empty(out, ec)) {
+      throw InputError(out, "exists and is not empty: import into a new folder");
+    }
+    for (const std::string& in : inputs) {
+      if (!fs::exists(in, ec)) throw InputError(in, "no such file");
+    }
+    t.DeclareIO(inputs, {}, {out});
+
+    // The rig: given, a preset, the data set's own camera, or nominal from the image size.
+    Rig rig;
+    if (!rig_path.empty()) {
+      rig = ReadRigYaml(rig_path);
+      if (rig.Find(camera) < 0) {
+        if (camera != "camera")
+          throw InputError(rig_path, "has no camera '" + camera + "' (--camera)");
+        camera = rig.cameras.front().name;
+      }
+      rig_source = rig_path;
+    } else {
+      CheckCameraFolderName(camera, "--camera");
+      CameraModel model = from_dataset;
+      if (!camera_preset.empty()) {
+        const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
+        model = CameraModel(p.intrinsics, p.distortion);
+        rig_source = "preset " + camera_preset;
+        if (depth_preset.empty() && model_path.empty()) depth_preset = p.depth_preset;
+      } else if (!have_dataset_model) {
+        const std::string& first =
+            !frames.front().colour.empty() ? frames.front().colour : frames.front().depth;
+        const cv::Mat image = cv::imread(first, cv::IMREAD_UNCHANGED);
+        if (image.empty()) throw InputError(first, "is not an image OpenCV reads");
+        model = capture::NominalCameraModel(image.cols, image.rows, 0, 0);
+        rig_source = "nominal (Kinect field of view at the image size)";
+        t.Warn("no --rig or --camera-preset: a nominal, uncalibrated camera of " +
+               std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+               " (Kinect field of view) is written to the rig");
+      }
+      rig = RegisteredRig(camera, model);
+    }
+    const DepthModel depth_model =
+        !model_path.empty()
+            ? ReadDepthModelYaml(model_path)
+            : DepthModel::Preset(depth_preset.empty() ? "mm" : depth_preset, "--preset");
+    // The colour bit depth of the first colour image.
+    int colour_bits = 8;
+    for (const ImportFrame& f : frames) {
+      if (f.colour.empty()) continue;
+      const cv::Mat image = cv::imread(f.colour, cv::IMREAD_UNCHANGED);
+      if (image.empty()) throw InputError(f.colour, "is not an image OpenCV reads");
+      colour_bits = image.depth() == CV_16U ? 16 : 8;
+      break;
+    }
+
+    const fs::path root(out), cam_dir = root / camera;
+    fs::create_directories(cam_dir);
+    std::vector<fs::path> made;  // links and copies, removed when the import fails
+    try {
+      tool::Progress progress(t, "importing", frames.size());
+      for (size_t i = 0; i < frames.size(); ++i) {
+        FrameInfo info;
+        info.camera = camera;
+        info.index = static_cast<int>(i);
+        info.timestamp_s = frames[i].timestamp_s;
+        info.colour_exposure_k = frames[i].exposure_k;
+        info.colour_bits = colour_bits;
+        auto place = [&](const std::string& src, const std::string& suffix) {
+          const std::string name = FrameStem(static_cast<int64_t>(i)) + suffix +
+                                   Lower(fs::path(src).extension().string());
+          const fs::path target = cam_dir / name;
+          if (copy) {
+            fs::copy_file(src, target, fs::copy_options::overwrite_existing);
+          } else {
+            fs::create_symlink(fs::absolute(src).lexically_normal(), target);
+          }
+          made.push_back(target);
+          return name;
+        };
+        if (!frames[i].colour.empty()) info.colour_file = place(frames[i].colour, ".colour");
+        if (!frames[i].depth.empty()) info.depth_file = place(frames[i].depth, ".depth");
+        WriteFrameYaml((cam_dir / (FrameStem(static_cast<int64_t>(i)) + kFrameYamlSuffix)).string(),
+                       info);
+        progress.Step(i + 1);
+      }
+      WriteRigYaml((root / "rig.yaml").string(), rig);
+      WriteDepthModelYaml((root / "depth-model.yaml").string(), depth_model);
+    } catch (...) {
+      for (const fs::path& p : made) fs::remove(p, ec);
+      throw;
+    }
+    t.report()["parameters"] = {{"camera", camera},
+                                {"rig", rig_source},
+                                {"depth_model", depth_model.Describe()},
+                                {"copy", copy}};
+    t.report()["results"]["frames"] = frames.size();
+    t.Info(std::to_string(frames.size()) + " frame(s) of camera '" + camera + "' -> " +
+           QuoteName(out));
+  });
+}
+
+int main(int argc, char** argv) { return hdr3d::tool::Main(argc, argv, ToolMain); }
