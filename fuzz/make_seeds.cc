@@ -222,11 +222,12 @@ void YamlSeeds(const fs::path& source) {
   Put("exposure_list", "debevec.txt",
       "# Filename exposure 1/shutter_speed f/stop gain(db) ND_filters\n"
       "m61.png 32 0.03125 8 0 0\nm62.png 16 0.0625 11 6 0\n");
-  CameraModel cam(Intrinsics{525, 525, 0, 319.5, 239.5, 640, 480}, {0.1, -0.2, 0.001, 0.002, 0.05});
-  Put("camera_file", "ros.yaml", FormatCameraModel(cam, CameraFormat::kRos, "cam"));
-  Put("camera_file", "opencv.yml", FormatCameraModel(cam, CameraFormat::kOpenCv, "cam"));
+  CameraModel model(Intrinsics{525, 525, 0, 319.5, 239.5, 640, 480},
+                    {0.1, -0.2, 0.001, 0.002, 0.05});
+  Put("camera_file", "ros.yaml", FormatCameraModel(model, CameraFormat::kRos, "cam"));
+  Put("camera_file", "opencv.yml", FormatCameraModel(model, CameraFormat::kOpenCv, "cam"));
   Put("camera_file", "open3d.json",
-      FormatCameraModel(CameraModel(cam.intrinsics(), {}), CameraFormat::kOpen3d, "cam"));
+      FormatCameraModel(CameraModel(model.intrinsics(), {}), CameraFormat::kOpen3d, "cam"));
   Put("camera_file", "tum.txt",
       "1305031102.175304 1.3 0.6 1.6 0.65 0.65 -0.29 -0.22\n1305031102.21 1.31 0.61 1.6 0.65 "
       "0.65 -0.29 -0.22\n");
