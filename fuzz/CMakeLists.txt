@@ -30,7 +30,8 @@ set(HDR3D_FUZZ_LIB_SOURCES
     # The numeric target's merges, renderer and tonemaps (parsers_numeric.cc).
     camera/fast_projector.cc cloud/merge_pipeline.cc cloud/merge_cloud.cc
     cloud/merge_cloud_kernels.cc cloud/fuse_clouds.cc cloud/morton_kdtree.cc
-    cloud/multiview_registration.cc cloud/icp.cc render/render.cc render/render_kernels.cc
+    cloud/multiview_registration.cc cloud/icp.cc cloud/cloud_ops.cc render/render.cc
+    render/render_kernels.cc
     render/fill_holes.cc photometric/tonemap.cc depth/merge_depth.cc)
 list(TRANSFORM HDR3D_FUZZ_LIB_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/lib/hdr3d/)
 add_library(hdr3d_fuzz_lib STATIC ${HDR3D_FUZZ_LIB_SOURCES})

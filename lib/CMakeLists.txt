@@ -27,6 +27,7 @@ add_library(hdr3d STATIC
   hdr3d/depth/merge_depth.cc
   hdr3d/depth/depth_filter.cc
   hdr3d/cloud/point_cloud7.cc
+  hdr3d/cloud/cloud_ops.cc
   hdr3d/cloud/backproject.cc
   hdr3d/cloud/register_colour.cc
   hdr3d/cloud/merge_cloud.cc

@@ -1,9 +1,14 @@
-// hdr3d-convert-cloud: PLY or PCD point cloud -> hdr3d PLY (binary or ASCII).
+// hdr3d-convert-cloud: PLY or PCD point clouds -> one hdr3d PLY (binary or ASCII), optionally
+// moved by poses, concatenated, cropped and voxel-downsampled, every hdr3d field kept.
 
+#include <Eigen/Geometry>
 #include <filesystem>
 
 #include "common/tool.h"
+#include "hdr3d/cloud/cloud_ops.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/pcd_io.h"
 #include "hdr3d/io/ply_io.h"
 #include "hdr3d/io/yaml_io.h"
@@ -12,14 +17,37 @@ static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
   tool::Tool t("hdr3d-convert-cloud",
                "Convert a point cloud (hdr3d or foreign PLY, PCL PCD) into a hdr3d PLY: x y z in "
-               "metres, light, exposure, certainty, camera id and an 8-bit display colour.");
-  std::string in, out, rig_path;
+               "metres, light, exposure, certainty, camera id and an 8-bit display colour. "
+               "Several inputs are concatenated, each first moved by its --pose or --poses "
+               "entry; then --crop-m and --voxel-m apply to the whole.");
+  std::vector<std::string> ins;
+  std::string out, rig_path, pose_text, poses_path, pose_format = "auto", crop_text;
+  double voxel_m = 0;
   bool ascii = false, recolour = false;
   std::string display_colour;
   int normals = 0;
   double normal_radius_m = 0;
   cli::App& app = t.app();
-  app.add_option("input", in, "Input cloud (.ply or .pcd)")->required();
+  app.add_option("inputs", ins, "Input clouds (.ply or .pcd), concatenated in order")->required();
+  auto* pose_opt = app.add_option(
+      "--pose", pose_text,
+      "Move every input by this pose, target from cloud: tx,ty,tz,qx,qy,qz,qw (metres; a unit "
+      "quaternion, scalar last, as in a TUM trajectory)");
+  app.add_option("--poses", poses_path,
+                 "Move input i by pose i of this list (TUM trajectory or Redwood/Open3D .log, "
+                 "world from camera): one pose per input")
+      ->excludes(pose_opt);
+  app.add_option("--pose-format", pose_format, "The --poses list's format: auto, tum, redwood")
+      ->check(cli::IsMember({"auto", "tum", "redwood"}))
+      ->capture_default_str();
+  app.add_option("--crop-m", crop_text,
+                 "Keep the points inside this box, metres, after the poses: "
+                 "xmin,ymin,zmin,xmax,ymax,zmax");
+  app.add_option("--voxel-m", voxel_m,
+                 "Voxel downsample, side in metres (0 = none): one point per voxel, the "
+                 "certainty-weighted mean of its points (docs/tools.md)")
+      ->capture_default_str()
+      ->check(cli::NonNegativeNumber);
   app.add_option("-o,--out", out, "Output PLY")->required();
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
   app.add_flag("--recolour", recolour,
@@ -43,22 +71,83 @@ static int ToolMain(int argc, char** argv) {
                  "With --normals: normals face each point's camera (its depth sensor in this rig, "
                  "by the points' camera id); without it they face the origin (camera 0)");
   return t.Run(argc, argv, [&] {
-    std::vector<std::string> inputs = {in};
+    std::vector<std::string> inputs = ins;
     if (!rig_path.empty()) inputs.push_back(rig_path);
+    if (!poses_path.empty()) inputs.push_back(poses_path);
     t.DeclareIO(inputs, {out});
     if (normals == 1 || normals == 2) throw InputError("--normals", "need 0 or at least 3");
     if (normals == 0 && (normal_radius_m > 0 || !rig_path.empty())) {
       throw InputError("--normal-radius-m/--rig", "need --normals");
     }
-    const std::string ext = tool::Extension(in);
-    PointCloud7 cloud;
-    if (ext == ".pcd") {
-      cloud = ReadPcd(in);
-    } else if (ext == ".ply") {
-      cloud = ReadPly(in);
-    } else {
-      throw InputError(in, "unknown point cloud type (expected .ply or .pcd)");
+    std::vector<Pose> poses;
+    if (!pose_text.empty()) {
+      double v[7];
+      char tail = 0;
+      if (std::sscanf(pose_text.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf%c", &v[0], &v[1], &v[2],
+                      &v[3], &v[4], &v[5], &v[6], &tail) != 7) {
+        throw InputError("--pose", "expected tx,ty,tz,qx,qy,qz,qw");
+      }
+      Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
+      if (!std::isfinite(q.norm()) || std::abs(q.norm() - 1) > 1e-3 ||
+          !std::isfinite(v[0] + v[1] + v[2])) {
+        throw InputError("--pose", "the quaternion is not of unit length, or a value not finite");
+      }
+      Pose p;
+      p.rotation = q.normalized().toRotationMatrix();
+      p.translation = {v[0], v[1], v[2]};
+      poses.assign(ins.size(), p);
     }
+    if (!poses_path.empty()) {
+      const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
+      const PoseListFormat format = pose_format == "auto"
+                                        ? SniffPoseListFormat(text, poses_path)
+                                        : ParsePoseListFormat(pose_format, "--pose-format");
+      for (const LabelledPose& p : ParsePoseList(text, poses_path, format)) {
+        poses.push_back(p.world_from_camera);
+      }
+      if (poses.size() != ins.size()) {
+        throw InputError(poses_path, "lists " + std::to_string(poses.size()) + " poses for " +
+                                         std::to_string(ins.size()) + " input cloud(s)");
+      }
+    }
+    Eigen::Vector3d crop_min, crop_max;
+    if (!crop_text.empty()) {
+      double v[6];
+      char tail = 0;
+      if (std::sscanf(crop_text.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &v[3],
+                      &v[4], &v[5], &tail) != 6 ||
+          !(v[0] <= v[3] && v[1] <= v[4] && v[2] <= v[5])) {
+        throw InputError("--crop-m", "expected xmin,ymin,zmin,xmax,ymax,zmax with min <= max");
+      }
+      crop_min = {v[0], v[1], v[2]};
+      crop_max = {v[3], v[4], v[5]};
+    }
+    PointCloud7 cloud;
+    std::vector<size_t> sizes;
+    for (size_t i = 0; i < ins.size(); ++i) {
+      const std::string& in = ins[i];
+      const std::string ext = tool::Extension(in);
+      PointCloud7 c;
+      if (ext == ".pcd") {
+        c = ReadPcd(in);
+      } else if (ext == ".ply") {
+        c = ReadPly(in);
+      } else {
+        throw InputError(in, "unknown point cloud type (expected .ply or .pcd)");
+      }
+      if (!poses.empty()) TransformCloud(poses[i], &c);
+      sizes.push_back(c.size());
+      if (ins.size() == 1) {
+        cloud = std::move(c);
+      } else {
+        cloud.points.insert(cloud.points.end(), c.points.begin(), c.points.end());
+      }
+    }
+    if (!crop_text.empty()) CropCloud(crop_min, crop_max, &cloud);
+    const size_t before_voxels = cloud.size();
+    if (voxel_m > 0) cloud = VoxelDownsample(cloud, voxel_m);
+    t.report()["results"]["input_points"] = sizes;
+    t.report()["results"]["after_crop"] = before_voxels;
     if (recolour && display_colour == "camera") {
       throw InputError("--recolour", "means --display-colour normalised; give one of them");
     }
@@ -77,7 +166,7 @@ static int ToolMain(int argc, char** argv) {
           options.viewpoints.push_back(c.ref_from_depth.translation);
         for (const Point7& p : cloud.points) {
           if (p.camera_id >= rig.cameras.size()) {
-            throw InputError(in, "camera",
+            throw InputError(ins.front(), "camera",
                              "a point of camera " + std::to_string(p.camera_id) + ", but the rig " +
                                  rig_path + " has " + std::to_string(rig.cameras.size()) +
                                  " cameras");

@@ -480,6 +480,11 @@ TEST(BadInputs, ConvertCloud) {
   cases.push_back({"{G}/cloud.ply -o {G}/./cloud.ply", 2, "{G}/./cloud.ply", "overwrite an input"});
   AddOutputFailures(&cases, "{G}/cloud.ply -o {OUT}", "out.ply");
   AddOutputFailures(&cases, "{G}/cloud.pcd -o {OUT}", "out.ply");
+  cases.push_back({"{G}/cloud.ply --pose 1,2,3 -o {O}/out.ply", 2, "--pose", "tx,ty,tz"});
+  cases.push_back({"{G}/cloud.ply --pose 0,0,0,0,0,0,2 -o {O}/out.ply", 2, "--pose", "unit"});
+  cases.push_back({"{G}/cloud.ply --crop-m 1,1,1,0,0,0 -o {O}/out.ply", 2, "--crop-m", "min"});
+  cases.push_back({"{G}/cloud.ply --voxel-m -1 -o {O}/out.ply", 2, "--voxel-m", ""});
+  cases.push_back({"{G}/cloud.ply --poses {G}/rig.yaml -o {O}/out.ply", 2, "{G}/rig.yaml", ""});
   Check("hdr3d-convert-cloud", cases);
 }
 

@@ -408,6 +408,26 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
                        " -o " + dir / "unposed.ply");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_GT(matched, 0.5);
+  // The unposed clouds moved by the same poses with hdr3d-convert-cloud lie in Redwood's world:
+  // frame 0's world pose times the rig's clouds (which lie in frame 0's camera frame).
+  r = RunTool(dir, "hdr3d-convert-cloud" + unposed + " --poses " + d + "odometry.log -o " +
+                       dir / "world.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud7 world = ReadPly(dir / "world.ply");
+  ASSERT_EQ(world.size(), total);
+  Pose world_from_0;
+  world_from_0.translation = {2, 2, -0.3};  // odometry.log's first pose: identity rotation
+  size_t at = 0;
+  double worst = 0;
+  for (int i = 0; i < 5; ++i) {
+    for (const Point7& p : ReadPly(dir / ("0000" + std::to_string(i) + ".ply")).points) {
+      const Eigen::Vector3d want = world_from_0 * Eigen::Vector3d(p.x, p.y, p.z);
+      const Point7& q = world.points[at++];
+      worst = std::max(worst, (want - Eigen::Vector3d(q.x, q.y, q.z)).cwiseAbs().maxCoeff());
+      ASSERT_EQ(q.certainty, p.certainty);  // (the unposed clouds have no colour)
+    }
+  }
+  EXPECT_LT(worst, 2e-6);
   // Frame 4's cloud through the rig lies on frame 0's surfaces: of frame 0's 2 cm voxels, the
   // share that frame 4 fills too (PROVENANCE: 84% with the poses, 28% without).
   const double posed = SharedVoxels(ReadPly(dir / "00000.ply"), ReadPly(dir / "00004.ply"), 0.02);
@@ -419,6 +439,55 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
                        " --camera frame00000 --png " + dir / "r.png");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "r.png"));
+}
+
+// hdr3d-convert-cloud's transforms keep every hdr3d field; the voxel merge is certainty-weighted.
+TEST(ConvertCloud, MovesConcatenatesCropsAndVoxelsKeepingEveryField) {
+  test::ScratchDir dir;
+  PointCloud7 a, b;
+  auto point = [](float x, float y, float z, float c, float lc, float light, uint16_t cam) {
+    Point7 p;
+    p.x = x, p.y = y, p.z = z, p.certainty = c, p.light_certainty = lc;
+    p.light_r = p.light_g = p.light_b = light;
+    p.exposure_k = 0.5f;
+    p.camera_id = cam;
+    return p;
+  };
+  // Two points in one 10 cm voxel (certainties 1 and 3), one far away.
+  a.points = {point(0.01f, 0.02f, 1.01f, 1, 2, 0.2f, 0), point(0.05f, 0.06f, 1.05f, 3, 0, 0.9f, 1)};
+  b.points = {point(0.5f, 0.5f, 2.5f, 2, 1, 0.4f, 2)};
+  WritePly(dir / "a.ply", a);
+  WritePly(dir / "b.ply", b);
+  Result r = RunTool(dir, "hdr3d-convert-cloud " + dir / "a.ply" + " " + dir / "b.ply" +
+                              " --voxel-m 0.1 -o " + dir / "v.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud7 v = ReadPly(dir / "v.ply");
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_NEAR(v.points[0].x, (0.01 * 1 + 0.05 * 3) / 4, 1e-7);
+  EXPECT_NEAR(v.points[0].z, (1.01 * 1 + 1.05 * 3) / 4, 1e-6);
+  EXPECT_EQ(v.points[0].certainty, 4);
+  EXPECT_FLOAT_EQ(v.points[0].light_r, 0.2f);  // only the first point's light is certain
+  EXPECT_EQ(v.points[0].light_certainty, 2);
+  EXPECT_EQ(v.points[0].camera_id, 1);  // the more certain point's camera
+  EXPECT_FLOAT_EQ(v.points[1].z, 2.5f);
+  // A pose (90 degrees about z, then 1 m along x) and a crop that keeps only b's point.
+  r = RunTool(dir, "hdr3d-convert-cloud " + dir / "a.ply" + " " + dir / "b.ply" +
+                       " --pose 1,0,0,0,0,0.70710678118654757,0.70710678118654757 --crop-m "
+                       "0,0,2,1,1,3 -o " +
+                       dir / "m.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud7 m = ReadPly(dir / "m.ply");
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_NEAR(m.points[0].x, 1 - 0.5, 1e-6);
+  EXPECT_NEAR(m.points[0].y, 0.5, 1e-6);
+  EXPECT_EQ(m.points[0].camera_id, 2);
+  EXPECT_EQ(m.points[0].exposure_k, 0.5f);
+  // One pose per input, or refused.
+  test::WriteText(dir / "one.txt", "0 0 0 0 0 0 0 1\n");
+  r = RunTool(dir, "hdr3d-convert-cloud " + dir / "a.ply" + " " + dir / "b.ply" + " --poses " +
+                       dir / "one.txt" + " -o " + dir / "x.ply");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("1 poses for 2 input cloud(s)"), std::string::npos) << r.err;
 }
 
 // The memorial Wyckoff set: Debevec's own image_list.txt gives the images and exposures.

@@ -114,15 +114,6 @@ Pose TwistToPose(const Eigen::Matrix<double, 6, 1>& xi) {
 
 }  // namespace
 
-void TransformCloud(const Pose& t, PointCloud7* cloud) {
-  for (Point7& p : cloud->points) {
-    const Eigen::Vector3d x = t * Eigen::Vector3d(p.x, p.y, p.z);
-    p.x = static_cast<float>(x.x());
-    p.y = static_cast<float>(x.y());
-    p.z = static_cast<float>(x.z());
-  }
-}
-
 IcpResult RefineColouredIcp(const PointCloud7& target, const PointCloud7& source,
                             const IcpOptions& o) {
   if (!(std::isfinite(o.max_distance_m) && o.max_distance_m > 0)) {

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 
 #include "hdr3d/camera/pose.h"
+#include "hdr3d/cloud/cloud_ops.h"
 #include "hdr3d/cloud/point_cloud7.h"
 #include "hdr3d/depth/depth_model.h"
 
@@ -56,7 +57,6 @@ struct IcpResult {
 IcpResult RefineColouredIcp(const PointCloud7& target, const PointCloud7& source,
                             const IcpOptions& options = {});
 
-// X <- T * X for every point's position.
-void TransformCloud(const Pose& t, PointCloud7* cloud);
+// TransformCloud (X <- T * X for every point's position): hdr3d/cloud/cloud_ops.h.
 
 }  // namespace hdr3d
