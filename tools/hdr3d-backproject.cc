@@ -111,12 +111,7 @@ static int ToolMain(int argc, char** argv) {
                  "of --camera");
   auto* model_opt = app.add_option("--depth-model", model_path,
                                    "Depth model YAML (hdr3d-depth-model) for raw depth images");
-  app.add_option("--preset", depth_preset,
-                 "Built-in depth model for raw depth images instead of --depth-model, as "
-                 "hdr3d-convert-depth's: kinect, mm (1000 codes/m), tum (5000 codes/m). Default: "
-                 "the --camera-preset's (mm or tum)")
-      ->check(cli::IsMember({"kinect", "mm", "tum"}))
-      ->excludes(model_opt);
+  tool::AddDepthPresetOption(app, depth_preset, model_opt, "the --camera-preset's (mm or tum)");
   app.add_option("--format", format_name, "Raw depth: png16, kinect-pgm-le, kinect-pgm, sun-rgbd")
       ->capture_default_str();
   app.add_option(
@@ -159,11 +154,7 @@ static int ToolMain(int argc, char** argv) {
                  "colour sensor has more pixels per angle than the depth sensor")
       ->capture_default_str()
       ->check(cli::Range(1, 8));
-  app.add_option("--display-colour", display_colour,
-                 "The PLY's red green blue: camera (sRGB of the light, clipped: an 8-bit sRGB "
-                 "image's own RGB) or normalised (99th-percentile luminance -> white, then sRGB)")
-      ->check(cli::IsMember({"camera", "normalised"}))
-      ->capture_default_str();
+  tool::AddDisplayColourOption(app, display_colour, "The PLY's red green blue", "camera");
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
   app.add_option("-o,--out", out, "Output PLY (hdr3d 7-D points, docs/formats.md)")->required();
 

@@ -53,10 +53,8 @@ static int ToolMain(int argc, char** argv) {
   app.add_flag("--recolour", recolour,
                "Recompute the display colour from the light as --display-colour normalised "
                "(99th-percentile luminance -> white, sRGB curve)");
-  app.add_option("--display-colour", display_colour,
-                 "Recompute the display colour from the light: camera (sRGB of the light, "
-                 "clipped) or normalised; default: keep the input's")
-      ->check(cli::IsMember({"camera", "normalised"}));
+  tool::AddDisplayColourOption(app, display_colour, "Recompute the display colour from the light",
+                               "keep the input's");
   app.add_option("--normals", normals,
                  "Also write normals nx ny nz (for shading in MeshLab, CloudCompare, Open3D): the "
                  "plane through each point's N nearest neighbours, turned to face the point's "

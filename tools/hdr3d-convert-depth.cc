@@ -36,14 +36,7 @@ static int ToolMain(int argc, char** argv) {
   auto* model_opt = app.add_option("--depth-model", model_path,
                                    "Depth model YAML (hdr3d-depth-model) turning codes into metres "
                                    "and certainty");
-  app.add_option("--preset", preset,
-                 "Built-in depth model instead of --depth-model: kinect (paper eq. 6, "
-                 "alpha=-0.0030711016 1/(m code), beta=3.3309495161 1/m, 0.3-5.3 m, certainty "
-                 "eq. 7), mm (1000 codes/m, 0.3-10 m, inverse-variance certainty, sigma 1.5 mm at "
-                 "1 m), tum (as mm but 5000 codes/m). Default: kinect for the kinect formats, mm "
-                 "otherwise")
-      ->check(cli::IsMember({"kinect", "mm", "tum"}))
-      ->excludes(model_opt);
+  tool::AddDepthPresetOption(app, preset, model_opt, "kinect for the kinect formats, mm otherwise");
   auto* out_opt = app.add_option(
       "-o,--out", out,
       "Output (only with exactly one input): .exr a depth EXR, .png/.tif/.tiff 16-bit "

@@ -99,11 +99,8 @@ static int ToolMain(int argc, char** argv) {
       ->capture_default_str();
   auto* model_opt = app.add_option("--depth-model", model_path,
                                    "The depth images' model YAML (copied to OUT/depth-model.yaml)");
-  app.add_option("--preset", depth_preset,
-                 "Built-in depth model instead of --depth-model: kinect, mm (1000 codes/m), tum "
-                 "(5000 codes/m). Default: tum for --tum and TUM presets, else mm")
-      ->check(cli::IsMember({"kinect", "mm", "tum"}))
-      ->excludes(model_opt);
+  tool::AddDepthPresetOption(app, depth_preset, model_opt,
+                             "tum for --tum and the TUM camera presets, else mm");
   app.add_flag("--copy", copy, "Copy the images instead of linking them");
   app.add_option("-o,--out", out, "Output capture folder (created; must not exist or be empty)")
       ->required();

@@ -84,11 +84,7 @@ static int ToolMain(int argc, char** argv) {
   auto* model_opt = app.add_option("--depth-model", model_path,
                                    "Depth model YAML that produced the clouds' certainties "
                                    "(default: the paper's Kinect model, certainty eq. 7)");
-  app.add_option("--preset", depth_preset,
-                 "Built-in depth model instead of --depth-model, as hdr3d-convert-depth's: "
-                 "kinect (the default), mm (1000 codes/m), tum (5000 codes/m)")
-      ->check(cli::IsMember({"kinect", "mm", "tum"}))
-      ->excludes(model_opt);
+  tool::AddDepthPresetOption(app, depth_preset, model_opt, "kinect");
   app.add_option("--disparity-sigma-codes", o.disparity_sigma_codes,
                  "Disparity noise incl. quantisation, codes RMS: e(Z) = this / certainty (paper "
                  "certainty); inverse-variance certainties give e = 1/sqrt(c)")
@@ -147,11 +143,7 @@ static int ToolMain(int argc, char** argv) {
                  "ICP: weight of the geometric term (1 - it: the light term; 1 = point-to-plane "
                  "ICP), in (0, 1]")
       ->capture_default_str();
-  app.add_option("--display-colour", display_colour,
-                 "The merged PLY's red green blue: camera (sRGB of the light, clipped) or "
-                 "normalised (99th-percentile luminance -> white, then sRGB)")
-      ->check(cli::IsMember({"camera", "normalised"}))
-      ->capture_default_str();
+  tool::AddDisplayColourOption(app, display_colour, "The merged PLY's red green blue", "camera");
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
 
   return t.Run(argc, argv, [&] {

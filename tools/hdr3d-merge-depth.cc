@@ -51,11 +51,7 @@ static int ToolMain(int argc, char** argv) {
       app.add_option("--depth-model", model_path,
                      "Depth model YAML of the sensor (hdr3d-depth-model): decodes raw inputs and "
                      "gives each estimate's noise for the surface guard (or --preset)");
-  app.add_option("--preset", depth_preset,
-                 "Built-in depth model instead of --depth-model, as hdr3d-convert-depth's: "
-                 "kinect, mm (1000 codes/m), tum (5000 codes/m)")
-      ->check(cli::IsMember({"kinect", "mm", "tum"}))
-      ->excludes(model_opt);
+  tool::AddDepthPresetOption(app, depth_preset, model_opt, "none: give one of them");
   app.add_option("--format", format_name, "Raw inputs: png16, kinect-pgm-le, kinect-pgm, sun-rgbd")
       ->capture_default_str();
   app.add_option("--rule", rule,

@@ -339,6 +339,28 @@ void AddExrCompressionOption(cli::App& app, std::string& value) {
       ->capture_default_str();
 }
 
+void AddDepthPresetOption(cli::App& app, std::string& value, cli::Option* depth_model_option,
+                          const std::string& default_text) {
+  app.add_option("--preset", value,
+                 "Built-in depth model instead of --depth-model: kinect (paper eq. 6, "
+                 "alpha=-0.0030711016 1/(m code), beta=3.3309495161 1/m, 0.3-5.3 m, certainty "
+                 "eq. 7), mm (1000 codes/m, 0.3-10 m, inverse-variance certainty, sigma 1.5 mm at "
+                 "1 m), tum (as mm but 5000 codes/m). Default: " +
+                     default_text)
+      ->check(cli::IsMember({"kinect", "mm", "tum"}))
+      ->excludes(depth_model_option);
+}
+
+void AddDisplayColourOption(cli::App& app, std::string& value, const std::string& what,
+                            const std::string& default_text) {
+  app.add_option("--display-colour", value,
+                 what +
+                     ": camera (sRGB of the light, clipped: an 8-bit sRGB image's own RGB) or "
+                     "normalised (99th-percentile luminance -> white, then sRGB). Default: " +
+                     default_text)
+      ->check(cli::IsMember({"camera", "normalised"}));
+}
+
 std::vector<std::string> SplitJobLine(const std::string& line, const std::string& source) {
   enum class In { kSpace, kWord, kSingle, kDouble } in = In::kSpace;
   std::vector<std::string> words;

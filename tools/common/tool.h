@@ -138,6 +138,17 @@ std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
 // (hdr3d::ParseExrCompression reads it).
 void AddExrCompressionOption(cli::App& app, std::string& value);
 
+// --preset kinect|mm|tum of the tools that take a depth model: a built-in model
+// (hdr3d::DepthModel::Preset reads it) instead of `depth_model_option`, which it excludes.
+// `default_text` ends the help: what the tool uses without either.
+void AddDepthPresetOption(cli::App& app, std::string& value, cli::Option* depth_model_option,
+                          const std::string& default_text);
+
+// --display-colour camera|normalised of the tools that write a cloud's display colours
+// (hdr3d::ParseDisplayColours reads it); `default_text` ends the help.
+void AddDisplayColourOption(cli::App& app, std::string& value, const std::string& what,
+                            const std::string& default_text);
+
 // The extension of `path` with its dot, lower-cased ("A.EXR" -> ".exr"; "" when it has none).
 std::string Extension(const std::string& path);
 

@@ -6,34 +6,13 @@
 #include <sstream>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/core/text_fields.h"
 
 namespace hdr3d::capture {
 
-namespace {
-
-// The non-comment lines' fields, with their line numbers.
-std::vector<std::pair<int, std::vector<std::string>>> Fields(const std::string& text) {
-  std::vector<std::pair<int, std::vector<std::string>>> out;
-  std::istringstream in(text);
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream words(line);
-    std::vector<std::string> f;
-    for (std::string w; words >> w;) f.push_back(w);
-    if (!f.empty()) out.push_back({n, f});
-  }
-  return out;
-}
-
-}  // namespace
-
 std::vector<StampedFile> ParseTumFileList(const std::string& text, const std::string& source) {
   std::vector<StampedFile> out;
-  for (const auto& [n, f] : Fields(text)) {
+  for (const auto& [n, f] : SplitFieldLines(text)) {
     char* end = nullptr;
     const double t = std::strtod(f[0].c_str(), &end);
     if (f.size() != 2 || end != f[0].c_str() + f[0].size() || !std::isfinite(t)) {
@@ -82,7 +61,7 @@ std::vector<Association> AssociateByTimestamp(const std::vector<StampedFile>& a,
 
 std::vector<FilePair> ParseRgbdMatch(const std::string& text, const std::string& source) {
   std::vector<FilePair> out;
-  for (const auto& [n, f] : Fields(text)) {
+  for (const auto& [n, f] : SplitFieldLines(text)) {
     if (f.size() != 2) {
       throw InputError(source, "line " + std::to_string(n) + ": expected 'depth_file colour_file'");
     }

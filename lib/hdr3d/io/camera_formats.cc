@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "hdr3d/core/text_fields.h"
 #include "hdr3d/io/yaml_detail.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -271,26 +272,6 @@ PoseListFormat ParsePoseListFormat(const std::string& name, const std::string& o
 
 namespace {
 
-std::vector<std::vector<std::string>> TokenLines(const std::string& text,
-                                                 std::vector<int>* numbers) {
-  std::vector<std::vector<std::string>> lines;
-  std::istringstream in(text);
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream words(line);
-    std::vector<std::string> tokens;
-    for (std::string t; words >> t;) tokens.push_back(t);
-    if (tokens.empty()) continue;
-    lines.push_back(tokens);
-    numbers->push_back(n);
-  }
-  return lines;
-}
-
 double ToNumber(const std::string& token, const std::string& source, int line) {
   char* end = nullptr;
   const double v = std::strtod(token.c_str(), &end);
@@ -313,34 +294,32 @@ Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m, const std::string& sou
 }  // namespace
 
 PoseListFormat SniffPoseListFormat(const std::string& text, const std::string& source) {
-  std::vector<int> numbers;
-  const auto lines = TokenLines(text, &numbers);
+  const std::vector<FieldLine> lines = SplitFieldLines(text);
   if (lines.empty()) throw InputError(source, "lists no poses");
-  if (lines[0].size() == 8) return PoseListFormat::kTum;
-  if (lines[0].size() == 3) return PoseListFormat::kRedwoodLog;
-  throw InputError(source, "line " + std::to_string(numbers[0]) +
+  if (lines[0].fields.size() == 8) return PoseListFormat::kTum;
+  if (lines[0].fields.size() == 3) return PoseListFormat::kRedwoodLog;
+  throw InputError(source, "line " + std::to_string(lines[0].number) +
                                ": neither a TUM trajectory line (8 fields) nor a Redwood .log "
                                "header (3 fields)");
 }
 
 std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::string& source,
                                         PoseListFormat format) {
-  std::vector<int> numbers;
-  const auto lines = TokenLines(text, &numbers);
+  const std::vector<FieldLine> lines = SplitFieldLines(text);
   std::vector<LabelledPose> poses;
   if (format == PoseListFormat::kTum) {
     for (size_t i = 0; i < lines.size(); ++i) {
-      const auto& t = lines[i];
+      const auto& t = lines[i].fields;
       if (t.size() != 8) {
-        throw InputError(source, "line " + std::to_string(numbers[i]) +
+        throw InputError(source, "line " + std::to_string(lines[i].number) +
                                      ": expected 'timestamp tx ty tz qx qy qz qw'");
       }
       double v[8];
-      for (int j = 0; j < 8; ++j) v[j] = ToNumber(t[j], source, numbers[i]);
+      for (int j = 0; j < 8; ++j) v[j] = ToNumber(t[j], source, lines[i].number);
       Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
       const double norm = q.norm();
       if (!(std::abs(norm - 1) < 1e-3)) {
-        throw InputError(source, "line " + std::to_string(numbers[i]) +
+        throw InputError(source, "line " + std::to_string(lines[i].number) +
                                      ": the quaternion is not of unit length");
       }
       q.normalize();
@@ -356,27 +335,27 @@ std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::stri
                                    std::to_string(lines.size()) + " lines");
     }
     for (size_t i = 0; i < lines.size(); i += 5) {
-      if (lines[i].size() != 3) {
-        throw InputError(
-            source, "line " + std::to_string(numbers[i]) + ": expected the header 'id id id+1'");
+      if (lines[i].fields.size() != 3) {
+        throw InputError(source, "line " + std::to_string(lines[i].number) +
+                                     ": expected the header 'id id id+1'");
       }
       Eigen::Matrix4d m;
       for (int r = 0; r < 4; ++r) {
-        const auto& row = lines[i + 1 + r];
+        const auto& row = lines[i + 1 + r].fields;
         if (row.size() != 4) {
-          throw InputError(source, "line " + std::to_string(numbers[i + 1 + r]) +
+          throw InputError(source, "line " + std::to_string(lines[i + 1 + r].number) +
                                        ": expected 4 numbers of the 4 x 4 pose");
         }
-        for (int c = 0; c < 4; ++c) m(r, c) = ToNumber(row[c], source, numbers[i + 1 + r]);
+        for (int c = 0; c < 4; ++c) m(r, c) = ToNumber(row[c], source, lines[i + 1 + r].number);
       }
       if ((m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-9) {
-        throw InputError(source, "line " + std::to_string(numbers[i + 4]) +
+        throw InputError(source, "line " + std::to_string(lines[i + 4].number) +
                                      ": the last row of a pose must be 0 0 0 1");
       }
       LabelledPose p;
-      p.label = lines[i][0];
+      p.label = lines[i].fields[0];
       p.world_from_camera.rotation =
-          NearestRotation(m.topLeftCorner<3, 3>(), source, numbers[i + 1]);
+          NearestRotation(m.topLeftCorner<3, 3>(), source, lines[i + 1].number);
       p.world_from_camera.translation = m.topRightCorner<3, 1>();
       poses.push_back(p);
     }

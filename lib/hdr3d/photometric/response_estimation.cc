@@ -6,6 +6,7 @@
 #include <set>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/core/text_fields.h"
 
 namespace hdr3d {
 namespace {
@@ -327,21 +328,14 @@ double ParseNumberOrFraction(const std::string& token) {
 std::vector<ExposureEntry> ParseExposureEntries(const std::string& text,
                                                 const std::string& source) {
   std::vector<ExposureEntry> out;
-  std::istringstream in(text);
-  std::string line;
   int number = 0;
   double first_f_number = 0;
   auto fail = [&](const std::string& what) {
     throw InputError(source, "line " + std::to_string(number) + ": " + what);
   };
-  while (std::getline(in, line)) {
-    ++number;
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream words(line);
-    std::vector<std::string> tokens;
-    for (std::string token; words >> token;) tokens.push_back(token);
-    if (tokens.empty()) continue;
+  for (const FieldLine& line : SplitFieldLines(text)) {
+    number = line.number;
+    const std::vector<std::string>& tokens = line.fields;
     ExposureEntry entry;
     size_t value_at = 0;
     if (tokens.size() == 1) {
