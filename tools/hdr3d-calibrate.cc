@@ -41,9 +41,10 @@ int main(int argc, char** argv) {
   cli::App& app = t.app();
   auto* capture_opt =
       app.add_option("--capture", capture,
-                     "Capture folder (docs/capture-layout.md): rig.yaml (camera names and image "
-                     "sizes only; its calibration values are not used) and per camera "
-                     "NNNNNN.yaml frames naming a colour and an IR image");
+                     "Capture folder (docs/capture-layout.md): per camera NNNNNN.yaml frames "
+                     "naming a colour and an IR image, and optionally rig.yaml (camera names and "
+                     "image sizes only; its calibration values are not used; without it the "
+                     "camera folders with frames, sorted by name, and their images' sizes)");
   auto* images_opt = app.add_option("--images", image_args,
                                     "Images of one sensor: files, folders, glob patterns (quote "
                                     "them) or @list.txt; sorted")

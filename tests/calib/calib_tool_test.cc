@@ -198,6 +198,15 @@ TEST(CalibrateTool, CaptureFolder) {
   EXPECT_NEAR(rig.cameras[0].depth.intrinsics().fy, 608, 1.0);
   EXPECT_LT(rig.cameras[0].colour_from_depth.translation.norm(), 1e-4);
 
+  // Without rig.yaml: the camera folders name the cameras and the images give the sizes; the
+  // same calibration.
+  std::filesystem::rename(capture + "/rig.yaml", dir / "moved-rig.yaml");
+  r = test::RunTool(
+      dir, "hdr3d-calibrate --capture " + capture + " --square-m 0.03 -o " + (dir / "rig2.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(dir / "rig2.yaml"), test::ReadText(dir / "rig.yaml"));
+  std::filesystem::rename(dir / "moved-rig.yaml", capture + "/rig.yaml");
+
   // One corrupt IR image: skipped with a warning.
   test::WriteText(capture + "/cam/000002.ir.png", "garbage");
   r = test::RunTool(dir, args);

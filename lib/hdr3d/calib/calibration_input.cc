@@ -112,8 +112,38 @@ std::vector<SkippedImage> DetectBoards(const Checkerboard& board, const DetectOp
 CalibrationInput ReadCalibrationCapture(const std::string& dir) {
   CalibrationInput in;
   const std::string rig_path = (fs::path(dir) / "rig.yaml").string();
-  in.rig = ReadRigYaml(rig_path);
-  in.files.push_back(rig_path);
+  std::error_code ec;
+  const bool sizes_from_rig = fs::exists(rig_path, ec);
+  if (sizes_from_rig) {
+    in.rig = ReadRigYaml(rig_path);
+    in.files.push_back(rig_path);
+  } else {
+    // No rig.yaml: the cameras are the capture's camera folders that hold frames, by name; the
+    // sensors' sizes come from their first images.
+    if (!fs::is_directory(dir, ec)) throw InputError(dir, "no such capture folder");
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      if (!e.is_directory(ec)) continue;
+      try {
+        CheckCameraFolderName(name, dir);
+      } catch (const InputError&) {
+        continue;
+      }
+      if (!ScanCameraFrames(e.path().string()).empty()) names.push_back(name);
+    }
+    std::sort(names.begin(), names.end());
+    if (names.empty()) {
+      throw InputError(dir, "has no rig.yaml and no camera folder with frames");
+    }
+    Rig names_only;  // only the names are used (Calibrate names the cameras after them)
+    for (const std::string& n : names) {
+      RigCamera c;
+      c.name = n;
+      names_only.cameras.push_back(c);
+    }
+    in.rig = names_only;
+  }
   const Rig& rig = *in.rig;
   std::vector<std::string> names;
   for (const RigCamera& cam : rig.cameras) names.push_back(cam.name);
@@ -124,12 +154,12 @@ CalibrationInput ReadCalibrationCapture(const std::string& dir) {
     const RigCamera& cam = rig.cameras[c];
     SensorImages depth, colour;
     depth.name = cam.name + "/depth";
-    depth.width = cam.depth.width();
-    depth.height = cam.depth.height();
+    depth.width = sizes_from_rig ? cam.depth.width() : 0;
+    depth.height = sizes_from_rig ? cam.depth.height() : 0;
     depth.images = std::move(views.ir[c]);
     colour.name = cam.name + "/colour";
-    colour.width = cam.colour.width();
-    colour.height = cam.colour.height();
+    colour.width = sizes_from_rig ? cam.colour.width() : 0;
+    colour.height = sizes_from_rig ? cam.colour.height() : 0;
     colour.images = std::move(views.colour[c]);
     for (size_t v = 0; v < views.indices.size(); ++v) {
       if (!depth.images[v].empty()) in.files.push_back(depth.images[v]);
