@@ -301,7 +301,7 @@ static int ToolMain(int argc, char** argv) {
                                        std::to_string(cam.depth.height()));
     }
     Response response;
-    if (need_response) response = ReadResponse(response_path);
+    if (need_response && !IsResponsePreset(response_path)) response = ReadResponse(response_path);
     PointCloud7 occluders;
     for (const std::string& o : occluder_paths) {
       const PointCloud7 c = ReadPly(o);
@@ -328,8 +328,14 @@ static int ToolMain(int argc, char** argv) {
       const RigCamera& c = rig.cameras[rig.Find(s.camera)];
       if (s.kind == "frame" || s.kind == "image") {
         const cv::Mat image = ReadColourImage(s.image);
+        // A built-in response takes each image's bit depth and channels.
+        const Response preset =
+            IsResponsePreset(response_path)
+                ? ReadResponse(response_path, image.depth() == CV_16U ? 16 : 8, image.channels())
+                : Response{};
         try {
-          radiance[i] = MergeRadiance({image}, {s.k}, response);
+          radiance[i] =
+              MergeRadiance({image}, {s.k}, IsResponsePreset(response_path) ? preset : response);
         } catch (const InputError& e) {
           // An exposure out of the merge's range: the frame's.
           if (e.source() != "exposures") throw;
@@ -363,6 +369,7 @@ static int ToolMain(int argc, char** argv) {
                         a.height == b.height && da.AsArray() == db.AsArray() &&
                         c.colour_from_depth.Matrix() == Eigen::Matrix4d::Identity();
     }
+    const double occlusion_rel_given = colour_options.occlusion_rel;
     if (all_registered) colour_options.occlusion_rel = std::numeric_limits<double>::infinity();
     t.Stage("backproject_colour", depth_path);
     PointCloud7 cloud;
@@ -390,7 +397,8 @@ static int ToolMain(int argc, char** argv) {
                                 {"display_colour", display_colour},
                                 {"z_min_m", z_min},
                                 {"z_max_m", z_max},
-                                {"occlusion_rel", colour_options.occlusion_rel},
+                                {"occlusion_rel", occlusion_rel_given},
+                                {"registered_own_colour", all_registered},
                                 {"occlusion_m", colour_options.occlusion_m},
                                 {"splat_px", colour_options.splat_px}};
     t.report()["results"] = {{"points", cloud.size()},

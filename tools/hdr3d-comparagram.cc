@@ -130,7 +130,8 @@ static int ToolMain(int argc, char** argv) {
       }
       c = ComputeComparagram(a, b, mask, o);
       if (!response_path.empty()) {
-        const Response response = ReadResponse(response_path);
+        const Response response =
+            ReadResponse(response_path, a.depth() == CV_16U ? 16 : 8, a.channels());
         const RatioEstimate r = EstimateExposureRatio(a, b, mask, response);
         results["exposure_ratio"] = r.ratio;
         results["exposure_ratio_log_spread"] = r.spread;

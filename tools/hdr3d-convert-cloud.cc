@@ -108,6 +108,11 @@ static int ToolMain(int argc, char** argv) {
                                          std::to_string(ins.size()) + " input cloud(s)");
       }
     }
+    if (normals > 0 && (!pose_text.empty() || !poses_path.empty())) {
+      throw InputError("--normals",
+                       "faces the points' cameras in the input frame: write the "
+                       "moved cloud first, then add normals to it");
+    }
     Eigen::Vector3d crop_min, crop_max;
     if (!crop_text.empty()) {
       double v[6];

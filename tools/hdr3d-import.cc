@@ -38,7 +38,9 @@ std::string Lower(std::string s) {
 
 // The TUM preset a sequence folder's name implies (rgbd_dataset_freiburg2_desk -> tum-fr2).
 std::string TumPresetOfFolder(const fs::path& dir) {
-  const std::string name = Lower(fs::absolute(dir).lexically_normal().filename().string());
+  fs::path normal = fs::absolute(dir).lexically_normal();
+  if (normal.filename().empty()) normal = normal.parent_path();  // "seq/" or "."
+  const std::string name = Lower(normal.filename().string());
   for (const char* k : {"1", "2", "3"}) {
     if (name.find(std::string("freiburg") + k) != std::string::npos)
       return std::string("tum-fr") + k;
@@ -80,10 +82,14 @@ static int ToolMain(int argc, char** argv) {
       ->excludes(tum_opt)
       ->excludes(redwood_opt);
   app.add_option("--exposures", exposures_text,
-                 "With --colour: comma-separated exposures k (or times in s), one per image");
+                 "With --colour: comma-separated exposures k (or times in s), one per image")
+      ->excludes(tum_opt)
+      ->excludes(redwood_opt);
   app.add_option("--exposure-file", exposure_file,
                  "With --colour: an exposure list (docs/formats.md: values, IMAGE VALUE, or "
-                 "Debevec's image_list.txt, which may name the images instead of --colour)");
+                 "Debevec's image_list.txt, which may name the images instead of --colour)")
+      ->excludes(tum_opt)
+      ->excludes(redwood_opt);
   app.add_option("--max-difference-s", max_difference_s,
                  "--tum: colour and depth frames further apart than this are not paired, seconds")
       ->capture_default_str()
@@ -154,16 +160,23 @@ static int ToolMain(int argc, char** argv) {
         }
         for (size_t i = 0; i < colour.size(); ++i) frames.push_back({colour[i], depth[i], 0, 1});
       }
-      // The folder's camera JSON (Open3D's PinholeCameraIntrinsic), if one.
-      for (const auto& e : fs::directory_iterator(dir)) {
-        if (e.path().extension() != ".json" || !rig_path.empty() || !camera_preset.empty()) {
-          continue;
+      // The folder's camera JSON (Open3D's PinholeCameraIntrinsic), if one: the first by name.
+      std::vector<fs::path> jsons;
+      for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        std::error_code size_ec;
+        if (it->path().extension() == ".json" && it->is_regular_file(size_ec) &&
+            it->file_size(size_ec) < (size_t{1} << 20)) {
+          jsons.push_back(it->path());
         }
-        const std::string text = ReadFileBytes(e.path().string(), size_t{1} << 20);
+      }
+      std::sort(jsons.begin(), jsons.end());
+      for (const fs::path& json : jsons) {
+        if (!rig_path.empty() || !camera_preset.empty()) break;
+        const std::string text = ReadFileBytes(json.string(), size_t{1} << 20);
         if (text.find("\"intrinsic_matrix\"") == std::string::npos) continue;
-        from_dataset = ParseCameraModel(text, e.path().string(), CameraFormat::kOpen3d);
+        from_dataset = ParseCameraModel(text, json.string(), CameraFormat::kOpen3d);
         have_dataset_model = true;
-        rig_source = e.path().string();
+        rig_source = json.string();
         inputs.push_back(rig_source);
         break;
       }
@@ -209,7 +222,7 @@ static int ToolMain(int argc, char** argv) {
     for (const std::string& in : inputs) {
       if (!fs::exists(in, ec)) throw InputError(in, "no such file");
     }
-    t.DeclareIO(inputs, {}, {out});
+    CheckCameraFolderName(camera, "--camera");
 
     // The rig: given, a preset, the data set's own camera, or nominal from the image size.
     Rig rig;
@@ -219,10 +232,10 @@ static int ToolMain(int argc, char** argv) {
         if (camera != "camera")
           throw InputError(rig_path, "has no camera '" + camera + "' (--camera)");
         camera = rig.cameras.front().name;
+        CheckCameraFolderName(camera, rig_path, "cameras[0].name");
       }
       rig_source = rig_path;
     } else {
-      CheckCameraFolderName(camera, "--camera");
       CameraModel model = from_dataset;
       if (!camera_preset.empty()) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
@@ -257,7 +270,8 @@ static int ToolMain(int argc, char** argv) {
     }
 
     const fs::path root(out), cam_dir = root / camera;
-    fs::create_directories(cam_dir);
+    // Both folders are the tool's: a failing run removes them (once the links are gone).
+    t.DeclareIO(inputs, {}, {out, cam_dir.string()});
     std::vector<fs::path> made;  // links and copies, removed when the import fails
     try {
       tool::Progress progress(t, "importing", frames.size());
@@ -272,12 +286,12 @@ static int ToolMain(int argc, char** argv) {
           const std::string name = FrameStem(static_cast<int64_t>(i)) + suffix +
                                    Lower(fs::path(src).extension().string());
           const fs::path target = cam_dir / name;
+          made.push_back(target);  // before it exists: a half-copied file is removed too
           if (copy) {
             fs::copy_file(src, target, fs::copy_options::overwrite_existing);
           } else {
             fs::create_symlink(fs::absolute(src).lexically_normal(), target);
           }
-          made.push_back(target);
           return name;
         };
         if (!frames[i].colour.empty()) info.colour_file = place(frames[i].colour, ".colour");

@@ -136,7 +136,6 @@ static int ToolMain(int argc, char** argv) {
     if (!tonemap_path.empty()) outputs.push_back(tonemap_path);
     t.DeclareIO(inputs, outputs);
     if (!tonemap_path.empty()) CheckImageOutputName(tonemap_path);
-    const Response response = ReadResponse(response_path);
     std::vector<cv::Mat> mats;
     for (const std::string& f : files) {
       mats.push_back(ReadColourImage(f));
@@ -144,6 +143,9 @@ static int ToolMain(int argc, char** argv) {
         throw InputError(f, "differs in size or type from " + files.front());
       }
     }
+    // A built-in response takes the images' bit depth and channels.
+    const Response response = ReadResponse(response_path, mats.front().depth() == CV_16U ? 16 : 8,
+                                           mats.front().channels());
     const auto seconds = [](std::chrono::steady_clock::time_point since) {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
     };

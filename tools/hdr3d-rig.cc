@@ -31,9 +31,10 @@ static int ToolMain(int argc, char** argv) {
                "camera (its depth images aligned to the colour image, one model for both "
                "sensors) from --fx --fy --cx --cy, a --camera-preset, or another tool's camera "
                "file (--import: Open3D camera JSON, ROS camera_info YAML, OpenCV calibration "
-               "YAML/XML); with --poses, one such camera per pose of a TUM trajectory or a "
+               "YAML/XML, COLMAP cameras.txt); with --poses, one such camera per pose of a TUM "
+               "trajectory or a "
                "Redwood/Open3D .log (camera 0 the reference). Or export: a rig's sensor to "
-               "open3d, ros or opencv, its cameras' poses to tum or redwood (--export).");
+               "open3d, ros, opencv or colmap, its cameras' poses to tum or redwood (--export).");
   std::string out, rig_path, import_path, import_format = "auto", camera_preset, name = "camera";
   std::string distortion_text, poses_path, pose_format = "auto", export_format, camera,
                                            sensor_name = "colour";
@@ -48,11 +49,12 @@ static int ToolMain(int argc, char** argv) {
       app.add_option("--import", import_path,
                      "A camera file of another tool: Open3D PinholeCameraIntrinsic JSON, ROS "
                      "camera_info YAML, OpenCV calibration YAML/XML (camera_matrix, "
-                     "distortion_coefficients, image_width, image_height)")
+                     "distortion_coefficients, image_width, image_height), COLMAP cameras.txt "
+                     "(its first camera)")
           ->excludes(rig_opt);
   app.add_option("--import-format", import_format,
-                 "The --import file's format: auto (from its content), open3d, ros, opencv")
-      ->check(cli::IsMember({"auto", "open3d", "ros", "opencv"}))
+                 "The --import file's format: auto (from its content), open3d, ros, opencv, colmap")
+      ->check(cli::IsMember({"auto", "open3d", "ros", "opencv", "colmap"}))
       ->capture_default_str();
   auto* preset_opt =
       app.add_option("--camera-preset", camera_preset,
@@ -88,16 +90,30 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--pose-format", pose_format, "The --poses list's format: auto, tum, redwood")
       ->check(cli::IsMember({"auto", "tum", "redwood"}))
       ->capture_default_str();
-  app.add_option("--export", export_format,
-                 "Write this format instead of a hdr3d rig: open3d, ros, opencv (one sensor: "
-                 "--camera, --sensor), tum, redwood (every camera's pose, ref from depth)")
-      ->check(cli::IsMember({"open3d", "ros", "opencv", "tum", "redwood"}));
+  app.add_option(
+         "--export", export_format,
+         "Write this format instead of a hdr3d rig: open3d, ros, opencv, colmap (one sensor: "
+         "--camera, --sensor), tum, redwood (every camera's pose, ref from depth)")
+      ->check(cli::IsMember({"open3d", "ros", "opencv", "colmap", "tum", "redwood"}));
   app.add_option("--camera", camera,
-                 "With --export open3d/ros/opencv: the camera (default: the first)");
-  app.add_option("--sensor", sensor_name, "With --export open3d/ros/opencv: colour or depth")
+                 "With --export open3d/ros/opencv/colmap: the camera (default: the first)");
+  app.add_option("--sensor", sensor_name, "With --export open3d/ros/opencv/colmap: colour or depth")
       ->check(cli::IsMember({"colour", "depth"}))
       ->capture_default_str();
   return t.Run(argc, argv, [&] {
+    const bool camera_export = export_format == "open3d" || export_format == "ros" ||
+                               export_format == "opencv" || export_format == "colmap";
+    if (!camera_export && (!camera.empty() || app.count("--sensor") > 0)) {
+      throw InputError("--camera",
+                       "--camera and --sensor choose what --export open3d, ros, "
+                       "opencv or colmap writes");
+    }
+    if (import_path.empty() && app.count("--import-format") > 0) {
+      throw InputError("--import-format", "needs --import");
+    }
+    if (poses_path.empty() && app.count("--pose-format") > 0) {
+      throw InputError("--pose-format", "needs --poses");
+    }
     if (fx == 0 &&
         (fy > 0 || cx >= 0 || cy >= 0 || width > 0 || height > 0 || !distortion_text.empty())) {
       throw InputError("--fx", "--fy, --cx, --cy, --width, --height and --distortion need --fx");

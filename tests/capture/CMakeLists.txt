@@ -30,7 +30,8 @@ if(TARGET hdr3d_openni2)
   # compiles its own copy of the library code it uses, with hidden symbols.
   set(HDR3D_DRIVER_LIB_SOURCES
       core/error.cc camera/camera_model.cc camera/rig.cc depth/depth_model.cc depth/depth_map.cc
-      photometric/response.cc cloud/point_cloud7.cc io/atomic_file.cc io/yaml_io.cc
+      photometric/response.cc photometric/response_table.cc cloud/point_cloud7.cc
+      io/atomic_file.cc io/yaml_io.cc
       io/yaml_detail.cc
       io/scene_io.cc synth/colour_curve.cc synth/scene.cc synth/simulate.cc)
   list(TRANSFORM HDR3D_DRIVER_LIB_SOURCES PREPEND ${PROJECT_SOURCE_DIR}/lib/hdr3d/)

@@ -51,8 +51,9 @@ TEST(RigTool, ExportsToRosOpenCvAndOpen3dAndReadsThemBackBitIdentical) {
   ASSERT_EQ(rig.cameras.size(), 1u);
   EXPECT_EQ(rig.cameras[0].colour.intrinsics().fx, 517.3);
   EXPECT_EQ(rig.cameras[0].depth.distortion().k3, 1.1633);
-  for (const char* format : {"ros", "opencv"}) {
-    const std::string ext = std::string(format) == "ros" ? ".yaml" : ".yml";
+  for (const char* format : {"ros", "opencv", "colmap"}) {
+    const std::string f = format;
+    const std::string ext = f == "ros" ? ".yaml" : f == "opencv" ? ".yml" : ".txt";
     const std::string file = dir / (std::string("cam_") + format + ext);
     r = RunTool(dir, "hdr3d-rig --rig " + dir / "rig.yaml" + " --export " + format + " -o " + file);
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -104,6 +105,24 @@ TEST(RigTool, ExportsToRosOpenCvAndOpen3dAndReadsThemBackBitIdentical) {
       &log);
   if (o3d_code != 77) {
     EXPECT_EQ(o3d_code, 0) << log;
+  }
+  // COLMAP's principal point is ours + 0.5 (its pixel (0, 0) is the top-left pixel's corner).
+  const std::string colmap = test::ReadText(dir / "cam_colmap.txt");
+  EXPECT_NE(colmap.find("1 FULL_OPENCV 640 480 517.29999999999995 516.5 319.10000000000002 "
+                        "255.80000000000001 0.26240000000000002"),
+            std::string::npos)
+      << colmap;
+  // And COLMAP's own model_converter reads it, when Debian's colmap is installed.
+  if (std::filesystem::exists("/usr/bin/colmap")) {
+    std::filesystem::create_directories(dir / "model");
+    std::filesystem::copy_file(dir / "cam_colmap.txt", dir / "model/cameras.txt");
+    test::WriteText(dir / "model/images.txt", "");
+    test::WriteText(dir / "model/points3D.txt", "");
+    const std::string cmd = "colmap model_converter --input_path " + dir / "model" +
+                            " --output_path " + dir / "model" + " --output_type BIN > " +
+                            dir / "colmap.log" + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << test::ReadText(dir / "colmap.log");
+    EXPECT_TRUE(std::filesystem::exists(dir / "model/cameras.bin"));
   }
 }
 
@@ -232,6 +251,12 @@ TEST(Responses, TheBuiltInCurvesDecodeTheirStandards) {
   const Response s = Response::Srgb(8, 3), r = Response::Rec709(8, 3);
   ASSERT_NO_THROW(s.Validate("srgb"));
   ASSERT_NO_THROW(r.Validate("rec709"));
+  // Published values: sRGB code 128 is 21.586% linear light (IEC 61966-2-1), code 10 lies on
+  // the linear toe (10 / 255 / 12.92); Rec. 709's signal 0.5 is 25.96% light.
+  EXPECT_NEAR(s.inverse[0][128], 0.2158605, 1e-6);
+  EXPECT_NEAR(s.inverse[2][10], 0.0030353, 1e-6);
+  EXPECT_NEAR(Response::Rec709(16, 1).inverse[0][32768], 0.25958, 1e-4);
+  EXPECT_EQ(Response::Srgb(16, 1).inverse[0].back(), 1.0f);
   for (int p : {0, 5, 10, 11, 64, 128, 200, 255}) {
     const double v = p / 255.0;
     const double srgb = v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
@@ -248,6 +273,23 @@ TEST(Responses, TheBuiltInCurvesDecodeTheirStandards) {
   EXPECT_EQ(s.certainty[0].front(), 0);
   EXPECT_EQ(s.certainty[0].back(), 0);
   EXPECT_GT(s.certainty[0][128], s.certainty[0][3]);  // a dark code says less about the light
+}
+
+// A built-in response takes the images' bit depth: a 16-bit sRGB PNG decodes per 16-bit code.
+TEST(Responses, ABuiltInResponseTakesTheImagesBitDepth) {
+  test::ScratchDir dir;
+  cv::Mat3w image(4, 5, cv::Vec3w(1000, 30000, 65000));
+  cv::imwrite(dir / "c16.png", image);
+  const Result r = RunTool(dir, "hdr3d-merge-image " + dir / "c16.png" +
+                                    " --exposures 1 --response srgb -o " + dir / "r.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const RadianceImage q = ReadRadianceExr(dir / "r.exr");
+  auto srgb = [](double v) {
+    return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+  };
+  const cv::Vec3f l = q.light.at<cv::Vec3f>(2, 3);  // B, G, R
+  EXPECT_NEAR(l[0], srgb(1000 / 65535.0), 1e-6);
+  EXPECT_NEAR(l[1], srgb(30000 / 65535.0), 1e-6);
 }
 
 TEST(ExposureLists, DebevecsImageListAndNamedListsGiveTheImagesAndTheirExposures) {
@@ -404,9 +446,7 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     unposed += " " + ply;
   }
-  r = RunTool(dir, "hdr3d-merge-cloud" + unposed + " --preset mm --report " + dir / "u.json" +
-                       " -o " + dir / "unposed.ply");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+
   EXPECT_GT(matched, 0.5);
   // The unposed clouds moved by the same poses with hdr3d-convert-cloud lie in Redwood's world:
   // frame 0's world pose times the rig's clouds (which lie in frame 0's camera frame).

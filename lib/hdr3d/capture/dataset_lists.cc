@@ -39,7 +39,8 @@ std::vector<Association> AssociateByTimestamp(const std::vector<StampedFile>& a,
     auto lo = std::lower_bound(order_b.begin(), order_b.end(), t - max_difference_s,
                                [&](size_t j, double v) { return b[j].timestamp_s < v; });
     for (auto it = lo; it != order_b.end() && b[*it].timestamp_s <= t + max_difference_s; ++it) {
-      candidates.push_back({i, *it, std::abs(b[*it].timestamp_s - t)});
+      const double difference = std::abs(b[*it].timestamp_s - t);
+      if (difference < max_difference_s) candidates.push_back({i, *it, difference});
     }
   }
   std::stable_sort(

@@ -16,7 +16,7 @@ struct StampedFile {
 // Throws InputError naming `source` and the line.
 std::vector<StampedFile> ParseTumFileList(const std::string& text, const std::string& source);
 
-// TUM's associate.py: every (a, b) pair with |t_a - t_b| <= max_difference_s, taken greedily in
+// TUM's associate.py: every (a, b) pair with |t_a - t_b| < max_difference_s, taken greedily in
 // order of increasing difference, each entry used once; the result sorted by a's timestamp.
 // Returns indices into `a` and `b`.
 struct Association {

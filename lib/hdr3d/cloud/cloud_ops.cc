@@ -39,16 +39,29 @@ PointCloud7 VoxelDownsample(const PointCloud7& cloud, double side_m) {
     uint16_t camera = 0;
     uint8_t red = 0, green = 0, blue = 0;
   };
-  std::unordered_map<uint64_t, size_t> index;
+  struct Key {
+    int64_t x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      return size_t(k.x * 73856093) ^ size_t(k.y * 19349663) ^ size_t(k.z * 83492791);
+    }
+  };
+  std::unordered_map<Key, size_t, KeyHash> index;
   std::vector<Acc> acc;
   index.reserve(cloud.size());
-  auto cell = [&](float v) { return static_cast<int64_t>(std::floor(double(v) / side_m)); };
+  // Voxel indices must fit int64 (a tiny side and a far point would overflow): bounded.
+  auto cell = [&](float v, const char* axis) {
+    const double c = std::floor(double(v) / side_m);
+    if (!(std::abs(c) < 4.0e18)) {
+      throw InputError("voxel side", std::string("too small for the cloud's ") + axis +
+                                         " coordinates (more than 4e18 voxels from 0)");
+    }
+    return static_cast<int64_t>(c);
+  };
   for (const Point7& p : cloud.points) {
-    const int64_t ix = cell(p.x), iy = cell(p.y), iz = cell(p.z);
-    // 21 bits per axis (a range of 2^21 voxels, e.g. +-10 km at 1 cm) is far beyond any cloud;
-    // wider coordinates wrap, and so only merge voxels 2^21 apart, never lose points.
-    const uint64_t key = (uint64_t(ix) & 0x1FFFFF) | ((uint64_t(iy) & 0x1FFFFF) << 21) |
-                         ((uint64_t(iz) & 0x1FFFFF) << 42);
+    const Key key{cell(p.x, "x"), cell(p.y, "y"), cell(p.z, "z")};
     auto [it, fresh] = index.try_emplace(key, acc.size());
     if (fresh) acc.emplace_back();
     Acc& a = acc[it->second];

@@ -145,6 +145,80 @@ std::vector<double> RosOrOpenCvNumbers(const NodeReader& r, const cv::FileNode& 
   return r.Numbers(root, key, "");
 }
 
+// COLMAP's camera models hdr3d's pinhole + Brown model holds, with their parameter counts.
+struct ColmapModel {
+  const char* name;
+  size_t params;
+};
+constexpr ColmapModel kColmapModels[] = {{"SIMPLE_PINHOLE", 3}, {"PINHOLE", 4},
+                                         {"SIMPLE_RADIAL", 4},  {"RADIAL", 5},
+                                         {"OPENCV", 8},         {"FULL_OPENCV", 12}};
+
+const ColmapModel* FindColmapModel(const std::string& name) {
+  for (const ColmapModel& m : kColmapModels) {
+    if (name == m.name) return &m;
+  }
+  return nullptr;
+}
+
+// The first camera of a COLMAP cameras.txt. COLMAP's pixel (0, 0) is the top-left pixel's
+// corner, OpenCV's (and hdr3d's) its centre: c = c_colmap - 0.5.
+CameraModel ParseColmap(const std::string& text, const std::string& source) {
+  const std::vector<FieldLine> lines = SplitFieldLines(text);
+  if (lines.empty()) throw InputError(source, "lists no camera");
+  const FieldLine& l = lines.front();
+  auto fail = [&](const std::string& what) {
+    throw InputError(source, "line " + std::to_string(l.number) + ": " + what);
+  };
+  if (l.fields.size() < 4) fail("expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS...");
+  const ColmapModel* model = FindColmapModel(l.fields[1]);
+  if (model == nullptr) {
+    fail("camera model '" + l.fields[1] +
+         "' is not one hdr3d holds (SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, "
+         "FULL_OPENCV with k4..k6 = 0)");
+  }
+  if (l.fields.size() != 4 + model->params) {
+    fail(std::string(model->name) + " takes " + std::to_string(model->params) + " parameters");
+  }
+  std::vector<double> v;
+  for (size_t i = 2; i < l.fields.size(); ++i) {
+    char* end = nullptr;
+    const double x = std::strtod(l.fields[i].c_str(), &end);
+    if (end != l.fields[i].c_str() + l.fields[i].size() || !std::isfinite(x)) {
+      fail("'" + l.fields[i] + "' is not a number");
+    }
+    v.push_back(x);
+  }
+  if (v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) || v[0] < 1 || v[1] < 1 || v[0] > 1e6 ||
+      v[1] > 1e6) {
+    fail("WIDTH and HEIGHT must be whole numbers of pixels");
+  }
+  Intrinsics k;
+  k.width = static_cast<int>(v[0]);
+  k.height = static_cast<int>(v[1]);
+  const double* p = v.data() + 2;
+  Distortion d;
+  const std::string name = model->name;
+  if (name == "SIMPLE_PINHOLE" || name == "SIMPLE_RADIAL" || name == "RADIAL") {
+    k.fx = k.fy = p[0];
+    k.cx = p[1] - 0.5;
+    k.cy = p[2] - 0.5;
+    if (name != "SIMPLE_PINHOLE") d.k1 = p[3];
+    if (name == "RADIAL") d.k2 = p[4];
+  } else {
+    k.fx = p[0];
+    k.fy = p[1];
+    k.cx = p[2] - 0.5;
+    k.cy = p[3] - 0.5;
+    if (name != "PINHOLE") d = {p[4], p[5], p[6], p[7], 0};
+    if (name == "FULL_OPENCV") {
+      d.k3 = p[8];
+      if (p[9] != 0 || p[10] != 0 || p[11] != 0) fail("the rational terms k4..k6 must be 0");
+    }
+  }
+  return Validated(k, d, source);
+}
+
 CameraModel ParseRosOrOpenCv(const std::string& text, const std::string& source) {
   cv::FileStorage fs = OpenYamlOrXml(text, source);
   const NodeReader r(source);
@@ -173,7 +247,9 @@ CameraFormat ParseCameraFormat(const std::string& name, const std::string& optio
   if (name == "open3d") return CameraFormat::kOpen3d;
   if (name == "ros") return CameraFormat::kRos;
   if (name == "opencv") return CameraFormat::kOpenCv;
-  throw InputError(option, "unknown camera format '" + name + "' (expected open3d, ros, opencv)");
+  if (name == "colmap") return CameraFormat::kColmap;
+  throw InputError(option,
+                   "unknown camera format '" + name + "' (expected open3d, ros, opencv, colmap)");
 }
 
 std::string ToString(CameraFormat format) {
@@ -184,6 +260,8 @@ std::string ToString(CameraFormat format) {
       return "ros";
     case CameraFormat::kOpenCv:
       return "opencv";
+    case CameraFormat::kColmap:
+      return "colmap";
   }
   return "?";
 }
@@ -193,6 +271,11 @@ CameraFormat SniffCameraFormat(const std::string& text, const std::string& sourc
   if (first != std::string::npos && text[first] == '{') {
     if (text.find("\"intrinsic_matrix\"") != std::string::npos) return CameraFormat::kOpen3d;
     throw InputError(source, "is a JSON file without intrinsic_matrix (not Open3D's camera JSON)");
+  }
+  const std::vector<FieldLine> lines = SplitFieldLines(text);
+  if (!lines.empty() && lines.front().fields.size() >= 4 &&
+      FindColmapModel(lines.front().fields[1]) != nullptr) {
+    return CameraFormat::kColmap;
   }
   const std::string hdr3d = SniffYamlFormat(text);
   if (!hdr3d.empty()) {
@@ -212,8 +295,9 @@ CameraFormat SniffCameraFormat(const std::string& text, const std::string& sourc
 
 CameraModel ParseCameraModel(const std::string& text, const std::string& source,
                              CameraFormat format) {
-  return format == CameraFormat::kOpen3d ? ParseOpen3d(text, source)
-                                         : ParseRosOrOpenCv(text, source);
+  if (format == CameraFormat::kOpen3d) return ParseOpen3d(text, source);
+  if (format == CameraFormat::kColmap) return ParseColmap(text, source);
+  return ParseRosOrOpenCv(text, source);
 }
 
 std::string FormatCameraModel(const CameraModel& model, CameraFormat format,
@@ -234,6 +318,26 @@ std::string FormatCameraModel(const CameraModel& model, CameraFormat format,
     for (int i = 0; i < 9; ++i) o << "\t\t" << Num(m[i]) << (i < 8 ? ",\n" : "\n");
     o << "\t]\n}\n";
     return o.str();
+  }
+  if (format == CameraFormat::kColmap) {
+    if (k.skew != 0) throw InputError(name, "COLMAP's camera models have no skew");
+    std::string s =
+        "# Camera list with one line of data per camera:\n"
+        "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n# Number of cameras: 1\n1 ";
+    const double cx = k.cx + 0.5, cy = k.cy + 0.5;  // COLMAP: (0, 0) the top-left pixel's corner
+    std::vector<double> params = {k.fx, k.fy, cx, cy};
+    if (d.IsZero()) {
+      s += "PINHOLE";
+    } else if (d.k3 == 0) {
+      s += "OPENCV";
+      params.insert(params.end(), {d.k1, d.k2, d.p1, d.p2});
+    } else {
+      s += "FULL_OPENCV";
+      params.insert(params.end(), {d.k1, d.k2, d.p1, d.p2, d.k3, 0, 0, 0});
+    }
+    s += " " + std::to_string(k.width) + " " + std::to_string(k.height);
+    for (double x : params) s += " " + Num(x);
+    return s + "\n";
   }
   if (format == CameraFormat::kRos) {
     std::ostringstream o;

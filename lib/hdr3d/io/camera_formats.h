@@ -10,6 +10,9 @@
 //    rectification_matrix, projection_matrix).
 //  - opencv: the calibration sample's YAML/XML (image_width, image_height, camera_matrix,
 //    distortion_coefficients as !!opencv-matrix), as cv::FileStorage reads and writes it.
+//  - colmap: COLMAP's cameras.txt (the first camera; SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL,
+//    RADIAL, OPENCV, FULL_OPENCV with k4..k6 = 0). COLMAP's pixel (0, 0) is the top-left
+//    pixel's corner: its principal point is hdr3d's plus 0.5.
 // Pose lists: the TUM RGB-D trajectory format ("timestamp tx ty tz qx qy qz qw", world from
 // camera) and the Redwood / Open3D .log format ("id id id+1" then the 4 x 4 world from camera).
 //
@@ -23,9 +26,9 @@
 
 namespace hdr3d {
 
-enum class CameraFormat { kOpen3d, kRos, kOpenCv };
+enum class CameraFormat { kOpen3d, kRos, kOpenCv, kColmap };
 
-// "open3d" / "ros" / "opencv"; throws InputError naming `option` otherwise.
+// "open3d" / "ros" / "opencv" / "colmap"; throws InputError naming `option` otherwise.
 CameraFormat ParseCameraFormat(const std::string& name, const std::string& option);
 std::string ToString(CameraFormat format);
 // The format of a file's text: JSON with intrinsic_matrix -> open3d; a YAML with

@@ -193,9 +193,13 @@ bool IsResponsePreset(const std::string& name) {
 }
 
 Response ReadResponse(const std::string& file_or_preset) {
-  if (file_or_preset == "srgb") return Response::Srgb(8, 3);
-  if (file_or_preset == "rec709") return Response::Rec709(8, 3);
-  if (file_or_preset == "linear") return Response::Linear(8, 3);
+  return ReadResponse(file_or_preset, 8, 3);
+}
+
+Response ReadResponse(const std::string& file_or_preset, int bits, int channels) {
+  if (file_or_preset == "srgb") return Response::Srgb(bits, channels);
+  if (file_or_preset == "rec709") return Response::Rec709(bits, channels);
+  if (file_or_preset == "linear") return Response::Linear(bits, channels);
   return ReadResponseYaml(file_or_preset);
 }
 

@@ -22,11 +22,14 @@ void WriteRigYaml(const std::string& path, const Rig& rig);
 std::string FormatRigYaml(const Rig& rig);
 
 Response ReadResponseYaml(const std::string& path);
-// What a tool's --response names: a built-in response ("srgb", "rec709": 8-bit RGB through the
-// standard curve, Response::Srgb / Rec709; "linear": Response::Linear(8, 3)), or else a
-// response YAML file (ReadResponseYaml; write ./srgb for a file of that name).
+// What a tool's --response names: a built-in response ("srgb", "rec709": RGB through the
+// standard curve, Response::Srgb / Rec709; "linear": Response::Linear), 8-bit unless the images
+// say otherwise, or else a response YAML file (ReadResponseYaml; write ./srgb for a file of
+// that name).
 bool IsResponsePreset(const std::string& name);
 Response ReadResponse(const std::string& file_or_preset);
+// A built-in response for images of `bits` (8 or 16) and `channels` (1 or 3); the file otherwise.
+Response ReadResponse(const std::string& file_or_preset, int bits, int channels);
 Response ParseResponseYaml(const std::string& text, const std::string& source);
 void WriteResponseYaml(const std::string& path, const Response& response);
 std::string FormatResponseYaml(const Response& response);

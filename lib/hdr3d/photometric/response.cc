@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "hdr3d/core/error.h"
+#include "hdr3d/photometric/response_estimation.h"
 
 namespace hdr3d {
 
@@ -30,19 +31,13 @@ Response FromTransferCurve(int bits, int channels, const std::string& method, De
   r.bits = bits;
   r.method = method;
   const int levels = 1 << bits;
-  std::vector<float> inverse(levels), certainty(levels, 0.0f);
+  std::vector<float> inverse(levels);
+  std::vector<double> table(levels);
   for (int p = 0; p < levels; ++p) {
-    inverse[p] = static_cast<float>(decode(static_cast<double>(p) / (levels - 1)));
+    table[p] = decode(static_cast<double>(p) / (levels - 1));
+    inverse[p] = static_cast<float>(table[p]);
   }
-  double peak = 0;
-  std::vector<double> slope(levels, 0.0);
-  for (int p = 1; p + 1 < levels; ++p) {
-    // dp/d(ln q) = q / (dq/dp), dq/dp by central differences.
-    const double dq = (inverse[p + 1] - inverse[p - 1]) / 2.0;
-    slope[p] = dq > 0 ? inverse[p] / dq : 0;
-    peak = std::max(peak, slope[p]);
-  }
-  for (int p = 1; p + 1 < levels; ++p) certainty[p] = static_cast<float>(slope[p] / peak);
+  const std::vector<float> certainty = LogSlopeCertainty(table);
   r.inverse.assign(channels, inverse);
   r.certainty.assign(channels, certainty);
   return r;

@@ -57,8 +57,8 @@ struct Response {
   static Response Linear(int bits, int channels);
   // A camera whose output is a standard transfer curve of the light (an ordinary 8-bit JPEG or
   // PNG): f^-1 decodes the curve, sRGB (IEC 61966-2-1) or Rec. 709 (ITU-R BT.709's OETF),
-  // f^-1 = 1 at the top code; certainty the slope of the response in the log domain,
-  // dp/d(ln q), normalised to peak 1 and 0 at the first and last code (as FinishResponse).
+  // f^-1 = 1 at the top code; certainty LogSlopeCertainty's (the response's slope in the log
+  // domain, dp/d(ln q), the rule FinishResponse applies to estimated responses).
   static Response Srgb(int bits, int channels);
   static Response Rec709(int bits, int channels);
 
