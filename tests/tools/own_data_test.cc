@@ -530,6 +530,60 @@ TEST(ConvertCloud, MovesConcatenatesCropsAndVoxelsKeepingEveryField) {
   EXPECT_NE(r.err.find("1 poses for 2 input cloud(s)"), std::string::npos) << r.err;
 }
 
+// Open3D's single frames of NYU Depth v2 (raw disparity), SUN RGB-D (bit-rotated mm) and TUM
+// (x5000), each from raw files to a coloured cloud and a render with the PrimeSense preset
+// Open3D itself uses for them; NYU decodes as Open3D decodes it.
+TEST(OwnData, NyuSunAndTumFramesFromRawFilesToACloudAndARender) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_open3d_testdata");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_open3d_testdata/other_formats/";
+  ASSERT_EQ(RunTool(dir, "hdr3d-rig --camera-preset primesense -o " + dir / "rig.yaml").exit_code,
+            0);
+  struct Set {
+    const char *name, *depth, *colour, *format, *preset;
+  };
+  for (const Set& s : {Set{"nyu", "NYU_depth.pgm", "NYU_color.ppm", "kinect-pgm-le", "nyu"},
+                       Set{"sun", "SUN_depth.png", "SUN_color.jpg", "sun-rgbd", "mm"},
+                       Set{"tum", "TUM_depth.png", "TUM_color.png", "png16", "tum"}}) {
+    const std::string ply = dir / (std::string(s.name) + ".ply");
+    Result r = RunTool(dir, "hdr3d-backproject --rig " + dir / "rig.yaml" + " --format " +
+                                s.format + " --preset " + s.preset + " --depth " + d + s.depth +
+                                " --colour " + d + s.colour + " -o " + ply);
+    ASSERT_EQ(r.exit_code, 0) << s.name << ": " << r.err;
+    const PointCloud7 cloud = ReadPly(ply);
+    EXPECT_GT(cloud.size(), 100000u) << s.name;
+    size_t coloured = 0;
+    for (const Point7& p : cloud.points) coloured += p.light_certainty > 0;
+    EXPECT_GT(coloured, cloud.size() * 9 / 10) << s.name;
+    r = RunTool(dir, "hdr3d-render --cloud " + ply + " --rig " + dir / "rig.yaml" +
+                         " --camera camera --png " + dir / (std::string(s.name) + ".png"));
+    ASSERT_EQ(r.exit_code, 0) << s.name << ": " << r.err;
+  }
+  // NYU: r = 351.3 / (1092.5 - d) for the raw little-endian codes, as Open3D's
+  // create_from_nyu_format (to float rounding; its 7 m cut aside, the preset keeps 0.3-10 m).
+  const std::string raw_text = test::ReadText(d + "NYU_depth.pgm");
+  ASSERT_EQ(RunTool(dir, "hdr3d-convert-depth --format kinect-pgm-le --preset nyu " + d +
+                             "NYU_depth.pgm -o " + dir / "nyu.exr")
+                .exit_code,
+            0);
+  const DepthMap z = ReadDepthExr(dir / "nyu.exr");
+  const size_t header = raw_text.size() - size_t(z.width()) * z.height() * 2;
+  int checked = 0;
+  double worst = 0;
+  for (int v = 0; v < z.height(); ++v) {
+    for (int u = 0; u < z.width(); ++u) {
+      const size_t at = header + 2 * (size_t(v) * z.width() + u);
+      const int code = uint8_t(raw_text[at]) | (uint8_t(raw_text[at + 1]) << 8);
+      const double want = code == 2047 ? 0 : 351.3 / (1092.5 - code);
+      if (want < 0.3 || want > 10) continue;
+      worst = std::max(worst, std::abs(z.depth_m(v, u) - want));
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 200000);
+  EXPECT_LT(worst, 1e-5);
+}
+
 // The memorial Wyckoff set: Debevec's own image_list.txt gives the images and exposures.
 TEST(OwnData, MemorialWyckoffSetFromItsImageList) {
   HDR3D_REQUIRE_DEV_DATA("hdr_debevec_memorial");

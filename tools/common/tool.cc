@@ -345,9 +345,10 @@ void AddDepthPresetOption(cli::App& app, std::string& value, cli::Option* depth_
                  "Built-in depth model instead of --depth-model: kinect (paper eq. 6, "
                  "alpha=-0.0030711016 1/(m code), beta=3.3309495161 1/m, 0.3-5.3 m, certainty "
                  "eq. 7), mm (1000 codes/m, 0.3-10 m, inverse-variance certainty, sigma 1.5 mm at "
-                 "1 m), tum (as mm but 5000 codes/m). Default: " +
+                 "1 m), tum (as mm but 5000 codes/m), nyu (NYU Depth v2's raw disparity: "
+                 "r = 351.3 / (1092.5 - d), 0.3-10 m). Default: " +
                      default_text)
-      ->check(cli::IsMember({"kinect", "mm", "tum"}))
+      ->check(cli::IsMember({"kinect", "mm", "tum", "nyu"}))
       ->excludes(depth_model_option);
 }
 

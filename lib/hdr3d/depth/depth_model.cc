@@ -27,11 +27,21 @@ DepthModel DepthModel::MetricTum() {
   return m;
 }
 
+DepthModel DepthModel::NyuDisparity() {
+  DepthModel m;  // disparity, certainty eq. 7, invalid 2047
+  m.alpha = -1.0 / 351.3;
+  m.beta = 1092.5 / 351.3;
+  m.r_min_m = 0.3;
+  m.r_max_m = 10.0;
+  return m;
+}
+
 DepthModel DepthModel::Preset(const std::string& name, const std::string& option) {
   if (name == "kinect") return KinectDisparity();
   if (name == "mm") return MetricMillimetres();
   if (name == "tum") return MetricTum();
-  throw InputError(option, "unknown depth preset '" + name + "' (expected kinect, mm, tum)");
+  if (name == "nyu") return NyuDisparity();
+  throw InputError(option, "unknown depth preset '" + name + "' (expected kinect, mm, tum, nyu)");
 }
 
 float DepthModel::DistanceM(uint32_t raw) const {

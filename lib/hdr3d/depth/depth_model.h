@@ -37,8 +37,12 @@ struct DepthModel {
   static DepthModel MetricMillimetres();
   // TUM RGB-D: 16-bit depth, 5000 codes per metre.
   static DepthModel MetricTum();
+  // NYU Depth v2's raw Kinect disparity as its toolbox (depth_rel2depth_abs) and Open3D decode
+  // it: r = 351.3 / (1092.5 - d), i.e. alpha = -1/351.3, beta = 1092.5/351.3; 2047 = no depth;
+  // 0.3-10 m (the toolbox's maxDepth); certainty eq. 7.
+  static DepthModel NyuDisparity();
   // The model called `name`: "kinect" (KinectDisparity), "mm" (MetricMillimetres), "tum"
-  // (MetricTum). Throws InputError naming `option` otherwise.
+  // (MetricTum), "nyu" (NyuDisparity). Throws InputError naming `option` otherwise.
   static DepthModel Preset(const std::string& name, const std::string& option);
 
   // Raw code -> Z in metres, or 0 when the code is invalid, behind the model's pole, or outside
