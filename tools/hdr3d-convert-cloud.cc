@@ -1,7 +1,7 @@
 // hdr3d-convert-cloud: PLY or PCD point clouds -> one hdr3d PLY (binary or ASCII), optionally
 // moved by poses, concatenated, cropped and voxel-downsampled, every hdr3d field kept.
 
-#include <Eigen/Geometry>
+#include <algorithm>
 #include <filesystem>
 
 #include "common/tool.h"
@@ -79,21 +79,14 @@ static int ToolMain(int argc, char** argv) {
     }
     std::vector<Pose> poses;
     if (!pose_text.empty()) {
-      double v[7];
-      char tail = 0;
-      if (std::sscanf(pose_text.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf%c", &v[0], &v[1], &v[2],
-                      &v[3], &v[4], &v[5], &v[6], &tail) != 7) {
+      // One TUM trajectory line without its timestamp: ParsePoseList's checks and conversion.
+      if (std::count(pose_text.begin(), pose_text.end(), ',') != 6) {
         throw InputError("--pose", "expected tx,ty,tz,qx,qy,qz,qw");
       }
-      Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
-      if (!std::isfinite(q.norm()) || std::abs(q.norm() - 1) > 1e-3 ||
-          !std::isfinite(v[0] + v[1] + v[2])) {
-        throw InputError("--pose", "the quaternion is not of unit length, or a value not finite");
-      }
-      Pose p;
-      p.rotation = q.normalized().toRotationMatrix();
-      p.translation = {v[0], v[1], v[2]};
-      poses.assign(ins.size(), p);
+      std::string line = "0 " + pose_text;
+      std::replace(line.begin(), line.end(), ',', ' ');
+      poses.assign(ins.size(),
+                   ParsePoseList(line, "--pose", PoseListFormat::kTum).front().world_from_camera);
     }
     if (!poses_path.empty()) {
       const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);

@@ -159,10 +159,7 @@ int main(int argc, char** argv) {
         throw InputError("--exposures", "give --exposures, --exposure-file or --capture");
       }
       const ImageExposures listed = ResolveImageExposures(
-          images.empty()
-              ? std::vector<std::string>{}
-              : tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"}),
-          exposures_text, exposure_file);
+          tool::ExpandInputs(images, tool::kColourImageExtensions), exposures_text, exposure_file);
       files = listed.files;
       set.exposures = listed.exposures;
     }

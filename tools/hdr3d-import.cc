@@ -182,12 +182,9 @@ static int ToolMain(int argc, char** argv) {
       }
     } else {
       std::vector<std::string> colour =
-          colour_args.empty()
-              ? std::vector<std::string>{}
-              : tool::ExpandInputs(colour_args, {".png", ".jpg", ".jpeg", ".ppm", ".tif", ".tiff"});
+          tool::ExpandInputs(colour_args, tool::kColourImageExtensions);
       const std::vector<std::string> depth =
-          depth_args.empty() ? std::vector<std::string>{}
-                             : tool::ExpandInputs(depth_args, {".png", ".pgm", ".tif", ".tiff"});
+          tool::ExpandInputs(depth_args, {".png", ".pgm", ".tif", ".tiff"});
       std::vector<double> exposures;
       if (!exposures_text.empty() || !exposure_file.empty()) {
         const ImageExposures listed = ResolveImageExposures(colour, exposures_text, exposure_file);
@@ -283,8 +280,8 @@ static int ToolMain(int argc, char** argv) {
         info.colour_exposure_k = frames[i].exposure_k;
         info.colour_bits = colour_bits;
         auto place = [&](const std::string& src, const std::string& suffix) {
-          const std::string name = FrameStem(static_cast<int64_t>(i)) + suffix +
-                                   Lower(fs::path(src).extension().string());
+          const std::string name =
+              FrameStem(static_cast<int64_t>(i)) + suffix + tool::Extension(src);
           const fs::path target = cam_dir / name;
           made.push_back(target);  // before it exists: a half-copied file is removed too
           if (copy) {

@@ -114,10 +114,7 @@ static int ToolMain(int argc, char** argv) {
       }
     } else {
       const ImageExposures listed = ResolveImageExposures(
-          images.empty()
-              ? std::vector<std::string>{}
-              : tool::ExpandInputs(images, {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".ppm"}),
-          exposures_text, exposure_file);
+          tool::ExpandInputs(images, tool::kColourImageExtensions), exposures_text, exposure_file);
       files = listed.files;
       exposures = listed.exposures;
     }

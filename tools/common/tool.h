@@ -134,6 +134,10 @@ class Progress {
 std::vector<std::string> ExpandInputs(const std::vector<std::string>& args,
                                       const std::vector<std::string>& extensions);
 
+// The colour images the tools read from folders and globs (ExpandInputs' `extensions`).
+inline const std::vector<std::string> kColourImageExtensions = {".png", ".jpg",  ".jpeg",
+                                                                ".tif", ".tiff", ".ppm"};
+
 // --exr-compression zip|none (default zip) of the tools that write EXRs, into `value`
 // (hdr3d::ParseExrCompression reads it).
 void AddExrCompressionOption(cli::App& app, std::string& value);
