@@ -27,6 +27,7 @@ set(HDR3D_FUZZ_LIB_SOURCES
     capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
     capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
     io/image_io.cc io/depth_image_format.cc io/scene_io.cc io/frame_io.cc io/camera_formats.cc
+    io/rosbag.cc capture/ros_messages.cc
     # The numeric target's merges, renderer and tonemaps (parsers_numeric.cc).
     camera/fast_projector.cc cloud/merge_pipeline.cc cloud/merge_cloud.cc
     cloud/merge_cloud_kernels.cc cloud/fuse_clouds.cc cloud/morton_kdtree.cc
@@ -42,12 +43,12 @@ target_compile_options(hdr3d_fuzz_lib PUBLIC ${HDR3D_FUZZ_FLAGS})
 target_compile_definitions(hdr3d_fuzz_lib PRIVATE HDR3D_NO_CLONES)
 target_link_libraries(hdr3d_fuzz_lib PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
                       opencv_imgcodecs opencv_photo OpenEXR::OpenEXR Ceres::ceres
-                      nlohmann_json::nlohmann_json)
+                      nlohmann_json::nlohmann_json bz2 lz4)
 
 set(HDR3D_FUZZ_TARGETS
     ply rig_yaml response_yaml depth_model_yaml virtual_camera_yaml frame_yaml scene_yaml
     boards_yaml recording_yaml oni_log_yaml exposure_list depth_exr radiance_exr depth_image
-    colour_image numeric camera_file)
+    colour_image numeric camera_file ros_bag)
 
 # What each target does with an input (shared with the ctest regression test).
 add_library(hdr3d_fuzz_parsers STATIC parsers.cc parsers_numeric.cc)

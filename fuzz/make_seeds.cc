@@ -16,6 +16,7 @@
 
 #include "hdr3d/capture/oni_frame_log.h"
 #include "hdr3d/capture/recording_index.h"
+#include "hdr3d/capture/ros_messages.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/camera_formats.h"
@@ -344,6 +345,68 @@ void ImageSeeds(const fs::path& dev) {
 
 }  // namespace
 
+// ROS bag 2.0 records, assembled by hand (the format of io/rosbag.h): a bag header, one
+// uncompressed chunk holding an Image and a CameraInfo connection and a message of each, and the
+// connections again, as the index section repeats them.
+std::string BagField(const std::string& name, const std::string& value) {
+  const std::string f = name + "=" + value;
+  const uint32_t n = static_cast<uint32_t>(f.size());
+  return std::string(reinterpret_cast<const char*>(&n), 4) + f;
+}
+std::string U32Bytes(uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); }
+std::string BagRecord(const std::string& header, const std::string& data) {
+  return U32Bytes(static_cast<uint32_t>(header.size())) + header +
+         U32Bytes(static_cast<uint32_t>(data.size())) + data;
+}
+std::string BagString(const std::string& s) {
+  return U32Bytes(static_cast<uint32_t>(s.size())) + s;
+}
+
+void BagSeeds() {
+  const std::string time = U32Bytes(100) + U32Bytes(5);
+  const std::string header = U32Bytes(0) + time + BagString("cam");  // std_msgs/Header
+  auto connection = [](uint32_t id, const std::string& topic, const std::string& type,
+                       const std::string& md5) {
+    return BagRecord(BagField("op", "\x07") + BagField("conn", U32Bytes(id)) +
+                         BagField("topic", topic),
+                     BagField("topic", topic) + BagField("type", type) +
+                         BagField("md5sum", md5) + BagField("message_definition", ""));
+  };
+  std::string pixels;
+  for (int i = 0; i < 2 * 3 * 3; ++i) pixels += static_cast<char>(i * 13);
+  const std::string image = header + U32Bytes(2) + U32Bytes(3) + BagString("rgb8") +
+                            std::string(1, '\0') + U32Bytes(9) + BagString(pixels);
+  std::string info = header + U32Bytes(2) + U32Bytes(3) + BagString("plumb_bob") + U32Bytes(5);
+  const double d[5] = {0.1, -0.2, 0, 0, 0};
+  const double k[9] = {3, 0, 1.5, 0, 3, 1, 0, 0, 1};
+  const double r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  const double p[12] = {3, 0, 1.5, 0, 0, 3, 1, 0, 0, 0, 1, 0};
+  info += std::string(reinterpret_cast<const char*>(d), sizeof d) +
+          std::string(reinterpret_cast<const char*>(k), sizeof k) +
+          std::string(reinterpret_cast<const char*>(r), sizeof r) +
+          std::string(reinterpret_cast<const char*>(p), sizeof p) + U32Bytes(0) + U32Bytes(0) +
+          U32Bytes(0) + U32Bytes(0) + U32Bytes(0) + U32Bytes(0) + std::string(1, '\0');
+  const std::string conns =
+      connection(0, "/camera/rgb/image_raw", ros::kImageType, ros::kImageMd5) +
+      connection(1, "/camera/rgb/camera_info", ros::kCameraInfoType, ros::kCameraInfoMd5);
+  const std::string chunk =
+      conns +
+      BagRecord(BagField("op", "\x02") + BagField("conn", U32Bytes(0)) + BagField("time", time),
+                image) +
+      BagRecord(BagField("op", "\x02") + BagField("conn", U32Bytes(1)) + BagField("time", time),
+                info);
+  const std::string bag_header =
+      BagRecord(BagField("op", "\x03") + BagField("index_pos", std::string(8, '\0')) +
+                    BagField("conn_count", U32Bytes(2)) + BagField("chunk_count", U32Bytes(1)),
+                std::string(64, ' '));
+  Put("ros_bag", "image_info.bag",
+      "#ROSBAG V2.0\n" + bag_header +
+          BagRecord(BagField("op", "\x05") + BagField("compression", "none") +
+                        BagField("size", U32Bytes(static_cast<uint32_t>(chunk.size()))),
+                    chunk) +
+          conns);
+}
+
 int main(int argc, char** argv) {
   if (argc < 3) {
     std::cerr << "usage: hdr3d_fuzz_seeds OUT_DIR SOURCE_DIR [DEV_DATA_DIR]\n";
@@ -357,6 +420,7 @@ int main(int argc, char** argv) {
     YamlSeeds(argv[2]);
     ExrSeeds();
     ImageSeeds(argc > 3 ? argv[3] : "");
+    BagSeeds();
   } catch (const std::exception& e) {
     std::cerr << "hdr3d_fuzz_seeds: " << e.what() << "\n";
     return 1;

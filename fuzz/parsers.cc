@@ -7,11 +7,13 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <opencv2/core.hpp>
 #include <stdexcept>
 
 #include "hdr3d/capture/oni_frame_log.h"
 #include "hdr3d/capture/recording_index.h"
+#include "hdr3d/capture/ros_messages.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/camera_formats.h"
@@ -19,6 +21,7 @@
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/rosbag.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
 #include "hdr3d/photometric/response_estimation.h"
@@ -134,6 +137,41 @@ void ParseExposures(const std::string& bytes) {
 
 // Other tools' camera files and pose lists: whatever is accepted is a valid model (or rigid
 // poses), and a model written back in the same format reads back bit-identical.
+// A ROS bag: its records, chunks (bz2, lz4) and every message of the types hdr3d decodes,
+// strictly and then leniently (a truncated bag read up to its last complete record).
+void ParseRosBag(const std::string& bytes) {
+  for (const bool strict : {true, false}) {
+    try {
+      std::istringstream in(bytes);
+      rosbag::ReadOptions options;
+      options.strict = strict;
+      options.max_record_bytes = uint64_t{64} << 20;
+      rosbag::ReadBag(in, kSource, options,
+                      [](const std::vector<rosbag::Connection>& connections,
+                         const rosbag::Message& m) {
+                        std::string type;
+                        for (const auto& c : connections) {
+                          if (c.id == m.connection) type = c.type;
+                        }
+                        try {
+                          if (type == ros::kImageType) {
+                            (void)ros::ImageToMat(ros::DecodeImage(*m.data, kSource), kSource);
+                          } else if (type == ros::kCameraInfoType) {
+                            (void)ros::CameraModelOf(ros::DecodeCameraInfo(*m.data, kSource),
+                                                     kSource);
+                          } else if (type == ros::kCompressedImageType) {
+                            (void)ros::DecodeCompressedImage(*m.data, kSource);
+                          } else {
+                            (void)ros::DecodeKeyValue(*m.data, kSource);
+                          }
+                        } catch (const InputError&) {
+                        }
+                      });
+    } catch (const InputError&) {
+    }
+  }
+}
+
 void ParseCameraFile(const std::string& bytes) {
   try {
     const CameraFormat format = SniffCameraFormat(bytes, kSource);
@@ -298,6 +336,9 @@ const std::vector<Target>& Targets() {
       {"camera_file", ParseCameraFile,
        "SniffCameraFormat, ParseCameraModel, FormatCameraModel (Open3D, ROS, OpenCV); "
        "ParsePoseList (TUM, Redwood)"},
+      {"ros_bag", ParseRosBag,
+       "rosbag::ReadBag (bag 2.0, none/bz2/lz4 chunks); ros::Decode* and ImageToMat, "
+       "CameraModelOf"},
       {"depth_exr", ParseDepthExrInput, "SniffExrKind, ParseDepthExr, WriteDepthExr, ReadDepthExr"},
       {"radiance_exr", ParseRadianceExrInput,
        "SniffExrKind, ParseRadianceExr, WriteRadianceExr, ReadRadianceExr"},

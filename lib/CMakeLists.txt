@@ -57,6 +57,7 @@ add_library(hdr3d STATIC
   hdr3d/io/depth_image_format.cc
   hdr3d/io/response_inputs.cc
   hdr3d/io/camera_formats.cc
+  hdr3d/io/rosbag.cc
   hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc
   hdr3d/synth/scene.cc
@@ -77,6 +78,8 @@ add_library(hdr3d STATIC
   hdr3d/capture/oni_frame_log.cc
   hdr3d/capture/exposure_groups.cc
   hdr3d/capture/dataset_lists.cc
+  hdr3d/capture/ros_messages.cc
+  hdr3d/capture/bag_import.cc
   hdr3d/capture/recording_index.cc
   hdr3d/capture/recording_writer.cc
   hdr3d/capture/recording_session.cc
@@ -107,6 +110,9 @@ target_link_libraries(hdr3d PRIVATE nlohmann_json::nlohmann_json)  # io/camera_f
 # out of the public headers).
 target_link_libraries(hdr3d PRIVATE opencv_calib3d Ceres::ceres)
 target_link_libraries(hdr3d PRIVATE opencv_photo)  # tonemap.cc: OpenCV tonemap operators
+# io/rosbag.cc: a ROS bag's bz2 and lz4 chunks.
+# Plain library names, so that the installed static library's users need no extra targets.
+target_link_libraries(hdr3d PRIVATE bz2 lz4)
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

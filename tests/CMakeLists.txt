@@ -58,6 +58,9 @@ if(HDR3D_WITH_PCL)
   add_dependencies(own_data_test hdr3d-rig hdr3d-import hdr3d-groups hdr3d-merge-depth
                    hdr3d-backproject hdr3d-merge-cloud hdr3d-render
                    hdr3d-merge-image hdr3d-estimate-response)
+  hdr3d_add_test(bag_import_test SOURCES tools/bag_import_test.cc
+                 LIBS opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json)
+  add_dependencies(bag_import_test hdr3d-import hdr3d-backproject)
   # Every tool: Vocabulary.* walks each one's --help.
   get_property(HDR3D_TOOLS GLOBAL PROPERTY HDR3D_TOOLS)
   add_dependencies(tools_test ${HDR3D_TOOLS})

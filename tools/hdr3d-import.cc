@@ -14,8 +14,10 @@
 #include "hdr3d/capture/nominal_rig.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
+#include "hdr3d/capture/bag_import.h"
 #include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/capture_layout.h"
+#include "hdr3d/io/image_io.h"
 #include "hdr3d/io/response_inputs.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -26,7 +28,7 @@ namespace {
 using namespace hdr3d;
 
 struct ImportFrame {
-  std::string colour, depth;  // source paths ("" = none)
+  std::string colour, depth;  // source paths ("" = none); --bag: the names written
   double timestamp_s = 0;
   double exposure_k = 1;
 };
@@ -57,10 +59,14 @@ static int ToolMain(int argc, char** argv) {
                "associated by timestamp as TUM's associate.py does), a Redwood/Open3D folder "
                "(color/ and depth/, paired by rgbd.match or by order; its camera JSON gives the "
                "rig), or --colour and --depth images paired in order, with exposures "
-               "(--exposures, --exposure-file) for a Wyckoff set. Writes OUT/rig.yaml, "
+               "(--exposures, --exposure-file) for a Wyckoff set, or a ROS 1 bag (--bag: "
+               "sensor_msgs/Image or CompressedImage topics with their CameraInfo, and "
+               "RealSense's per-frame exposure metadata). Writes OUT/rig.yaml, "
                "OUT/depth-model.yaml and OUT/<camera>/NNNNNN.yaml; the images are linked in "
-               "place, or copied with --copy.");
-  std::string tum_dir, redwood_dir, rig_path, camera_preset,
+               "place, or copied with --copy (a bag's are written as PNG, or as the JPEG/PNG "
+               "bytes a CompressedImage holds).");
+  BagImportOptions bag_options;
+  std::string bag_path, tum_dir, redwood_dir, rig_path, camera_preset,
       camera = "camera", depth_preset, model_path, out, exposures_text, exposure_file;
   std::vector<std::string> colour_args, depth_args;
   double max_difference_s = 0.02;
@@ -73,14 +79,49 @@ static int ToolMain(int argc, char** argv) {
                      "A Redwood / Open3D RGB-D folder (color/, depth/, optional rgbd.match and "
                      "camera JSON)")
           ->excludes(tum_opt);
+  auto* bag_opt = app.add_option("--bag", bag_path,
+                                 "A ROS 1 bag (format 2.0; uncompressed, bz2 or lz4 chunks)")
+                      ->excludes(tum_opt)
+                      ->excludes(redwood_opt);
+  app.add_option("--colour-topic", bag_options.colour_topic,
+                 "--bag: the colour Image or CompressedImage topic (default: the one colour "
+                 "topic, or the one named color/colour/rgb)")
+      ->needs(bag_opt);
+  app.add_option("--depth-topic", bag_options.depth_topic,
+                 "--bag: the depth Image topic, 16UC1/mono16 codes or 32FC1 metres (default: "
+                 "the one such topic, or the one named depth)")
+      ->needs(bag_opt);
+  app.add_option("--info-topic", bag_options.info_topic,
+                 "--bag: the CameraInfo topic that gives the rig (default: the one nearest the "
+                 "colour topic by name, e.g. /camera/rgb/camera_info)")
+      ->needs(bag_opt);
+  app.add_option("--exposure-topic", bag_options.exposure_topic,
+                 "--bag: the diagnostic_msgs/KeyValue metadata topic (default: the one nearest "
+                 "the colour topic, e.g. RealSense's .../Color_0/image/metadata)")
+      ->needs(bag_opt);
+  app.add_option("--exposure-key", bag_options.exposure_key,
+                 "--bag: the metadata key of each frame's exposure time")
+      ->capture_default_str()
+      ->needs(bag_opt);
+  app.add_option("--exposure-unit-s", bag_options.exposure_unit_s,
+                 "--bag: the metadata exposure's unit, seconds (RealSense: microseconds)")
+      ->capture_default_str()
+      ->check(cli::PositiveNumber)
+      ->needs(bag_opt);
+  app.add_flag("--no-colour", bag_options.no_colour, "--bag: import depth images only")
+      ->needs(bag_opt);
+  app.add_flag("--no-depth", bag_options.no_depth, "--bag: import colour images only")
+      ->needs(bag_opt);
   app.add_option("--colour", colour_args,
                  "Colour images (globs, folders, @list), frame i the i-th; with --depth, paired "
                  "in order")
       ->excludes(tum_opt)
-      ->excludes(redwood_opt);
+      ->excludes(redwood_opt)
+      ->excludes(bag_opt);
   app.add_option("--depth", depth_args, "Raw depth images (16-bit PNG), paired in order")
       ->excludes(tum_opt)
-      ->excludes(redwood_opt);
+      ->excludes(redwood_opt)
+      ->excludes(bag_opt);
   app.add_option("--exposures", exposures_text,
                  "With --colour: comma-separated exposures k (or times in s), one per image")
       ->excludes(tum_opt)
@@ -91,7 +132,8 @@ static int ToolMain(int argc, char** argv) {
       ->excludes(tum_opt)
       ->excludes(redwood_opt);
   app.add_option("--max-difference-s", max_difference_s,
-                 "--tum: colour and depth frames further apart than this are not paired, seconds")
+                 "--tum, --bag: colour and depth frames further apart than this are not paired, "
+                 "seconds")
       ->capture_default_str()
       ->check(cli::PositiveNumber);
   auto* rig_opt = app.add_option(
@@ -99,14 +141,15 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--camera-preset", camera_preset,
                  "Instead of --rig: a registered camera's published model: " + RgbdPresetNames() +
                      ". Default: --tum's from its folder name (freiburg1/2/3), --redwood's "
-                     "camera JSON, else a nominal model of the image size (with a warning)")
+                     "camera JSON, --bag's CameraInfo, else a nominal model of the image size (with a warning)")
       ->excludes(rig_opt);
   app.add_option("--camera", camera, "The camera's name (its folder); with --rig, a rig camera")
       ->capture_default_str();
   auto* model_opt = app.add_option("--depth-model", model_path,
                                    "The depth images' model YAML (copied to OUT/depth-model.yaml)");
   tool::AddDepthPresetOption(app, depth_preset, model_opt,
-                             "tum for --tum and the TUM camera presets, else mm");
+                             "tum for --tum and the TUM camera presets; --bag: RealSense's "
+                             "'Depth Units' option where recorded; else mm");
   app.add_flag("--copy", copy, "Copy the images instead of linking them");
   app.add_option("-o,--out", out, "Output capture folder (created; must not exist or be empty)")
       ->required();
@@ -116,7 +159,55 @@ static int ToolMain(int argc, char** argv) {
     std::string rig_source;  // what the rig was made from, for the report
     CameraModel from_dataset;
     bool have_dataset_model = false;
-    if (!tum_dir.empty()) {
+    BagPlan bag_plan;
+    bool depth_from_bag = false;  // the bag's depth units make the depth model
+    if (!bag_path.empty()) {
+      CheckRegularInputFile(bag_path);
+      inputs = {bag_path};
+      bag_options.max_difference_s = max_difference_s;
+      bag_plan = PlanBagImport(bag_path, bag_options);
+      const uint64_t t0 = bag_plan.frames.front().stamp_ns;
+      for (size_t i = 0; i < bag_plan.frames.size(); ++i) {
+        const BagFramePlan& f = bag_plan.frames[i];
+        frames.push_back({"", "", static_cast<double>(f.stamp_ns - t0) * 1e-9,
+                          f.exposure_s > 0 ? f.exposure_s : 1.0});
+      }
+      if (bag_plan.colour_info && bag_plan.depth_info && rig_path.empty() &&
+          camera_preset.empty()) {
+        const CameraModel c = ros::CameraModelOf(*bag_plan.colour_info, bag_path + ":colour"),
+                          d = ros::CameraModelOf(*bag_plan.depth_info, bag_path + ":depth");
+        const Intrinsics &a = c.intrinsics(), &b = d.intrinsics();
+        if (a.fx != b.fx || a.fy != b.fy || a.cx != b.cx || a.cy != b.cy ||
+            a.width != b.width || a.height != b.height) {
+          throw InputError(bag_path,
+                           "the colour and depth topics have different camera_info: they are "
+                           "not registered, and one camera_info cannot make the rig (record "
+                           "depth aligned to colour, or give --rig)");
+        }
+      }
+      if (bag_plan.colour_info || bag_plan.depth_info) {
+        from_dataset = ros::CameraModelOf(
+            bag_plan.colour_info ? *bag_plan.colour_info : *bag_plan.depth_info,
+            bag_path + ":" + bag_plan.info_topic);
+        have_dataset_model = true;
+        rig_source = bag_path + ":" + bag_plan.info_topic;
+      }
+      depth_from_bag = depth_preset.empty() && model_path.empty() && bag_plan.depth_units_m > 0;
+      auto& r = t.report()["results"];
+      r["colour_topic"] = bag_plan.colour_topic;
+      r["depth_topic"] = bag_plan.depth_topic;
+      r["info_topic"] = bag_plan.info_topic;
+      r["exposure_topic"] = bag_plan.exposure_topic;
+      r["depth_units_topic"] = bag_plan.depth_units_topic;
+      r["unpaired_depth"] = bag_plan.unpaired_depth;
+      r["unpaired_colour"] = bag_plan.unpaired_colour;
+      r["colour_without_exposure"] = bag_plan.colour_without_exposure;
+      if (!bag_plan.exposure_topic.empty() && bag_plan.colour_without_exposure > 0) {
+        t.Warn(std::to_string(bag_plan.colour_without_exposure) + " colour frame(s) have no '" +
+               bag_options.exposure_key + "' in " + bag_plan.exposure_topic +
+               ": their exposure is written as 1");
+      }
+    } else if (!tum_dir.empty()) {
       const fs::path dir(tum_dir);
       std::error_code ec;
       if (!fs::is_directory(dir, ec)) throw InputError(tum_dir, "no such folder");
@@ -238,7 +329,9 @@ static int ToolMain(int argc, char** argv) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
         model = CameraModel(p.intrinsics, p.distortion);
         rig_source = "preset " + camera_preset;
-        if (depth_preset.empty() && model_path.empty()) depth_preset = p.depth_preset;
+        if (depth_preset.empty() && model_path.empty() && !depth_from_bag) {
+          depth_preset = p.depth_preset;
+        }
       } else if (!have_dataset_model) {
         const std::string& first =
             !frames.front().colour.empty() ? frames.front().colour : frames.front().depth;
@@ -252,13 +345,23 @@ static int ToolMain(int argc, char** argv) {
       }
       rig = RegisteredRig(camera, model);
     }
-    const DepthModel depth_model =
-        !model_path.empty()
-            ? ReadDepthModelYaml(model_path)
-            : DepthModel::Preset(depth_preset.empty() ? "mm" : depth_preset, "--preset");
+    DepthModel depth_model;
+    if (!model_path.empty()) {
+      depth_model = ReadDepthModelYaml(model_path);
+    } else if (depth_from_bag) {
+      // RealSense's depth units (metres per code; 0.001 is stored as a float).
+      depth_model = DepthModel::MetricMillimetres();
+      const double per_metre = 1.0 / bag_plan.depth_units_m;
+      const double rounded = std::round(per_metre);
+      depth_model.units_per_metre =
+          std::abs(per_metre - rounded) <= 1e-4 * rounded ? rounded : per_metre;
+    } else {
+      depth_model = DepthModel::Preset(depth_preset.empty() ? "mm" : depth_preset, "--preset");
+    }
     // The colour bit depth of the first colour image.
     int colour_bits = 8;
     for (const ImportFrame& f : frames) {
+      if (!bag_path.empty()) break;  // a bag's images are known in the second pass
       if (f.colour.empty()) continue;
       const cv::Mat image = cv::imread(f.colour, cv::IMREAD_UNCHANGED);
       if (image.empty()) throw InputError(f.colour, "is not an image OpenCV reads");
@@ -272,6 +375,28 @@ static int ToolMain(int argc, char** argv) {
     std::vector<fs::path> made;  // links and copies, removed when the import fails
     try {
       tool::Progress progress(t, "importing", frames.size());
+      if (!bag_path.empty()) {
+        size_t written = 0;
+        ReadBagImages(bag_path, bag_plan, [&](const BagImage& image) {
+          const std::string name = FrameStem(static_cast<int64_t>(image.frame)) +
+                                   (image.depth ? ".depth" : ".colour") +
+                                   (image.encoded.empty() ? ".png" : image.extension);
+          const fs::path target = cam_dir / name;
+          made.push_back(target);
+          if (image.encoded.empty()) {
+            WriteImage(target.string(), image.image);
+            if (!image.depth) colour_bits = image.image.depth() == CV_16U ? 16 : 8;
+          } else {
+            WriteFileAtomically(target.string(), image.encoded);
+            if (!image.depth && image.extension == ".png") {
+              const cv::Mat decoded = DecodeColourImage(image.encoded, target.string());
+              colour_bits = decoded.depth() == CV_16U ? 16 : 8;
+            }
+          }
+          (image.depth ? frames[image.frame].depth : frames[image.frame].colour) = name;
+          progress.Step(++written / 2);
+        });
+      }
       for (size_t i = 0; i < frames.size(); ++i) {
         FrameInfo info;
         info.camera = camera;
@@ -291,11 +416,17 @@ static int ToolMain(int argc, char** argv) {
           }
           return name;
         };
-        if (!frames[i].colour.empty()) info.colour_file = place(frames[i].colour, ".colour");
-        if (!frames[i].depth.empty()) info.depth_file = place(frames[i].depth, ".depth");
+        if (!bag_path.empty()) {
+          info.exposure_time_s = bag_plan.frames[i].exposure_s;
+          info.colour_file = frames[i].colour;
+          info.depth_file = frames[i].depth;
+        } else {
+          if (!frames[i].colour.empty()) info.colour_file = place(frames[i].colour, ".colour");
+          if (!frames[i].depth.empty()) info.depth_file = place(frames[i].depth, ".depth");
+        }
         WriteFrameYaml((cam_dir / (FrameStem(static_cast<int64_t>(i)) + kFrameYamlSuffix)).string(),
                        info);
-        progress.Step(i + 1);
+        if (bag_path.empty()) progress.Step(i + 1);
       }
       WriteRigYaml((root / "rig.yaml").string(), rig);
       WriteDepthModelYaml((root / "depth-model.yaml").string(), depth_model);

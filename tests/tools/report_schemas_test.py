@@ -72,6 +72,10 @@ keep("hdr3d-rig", "--camera-preset", "tum-fr2", "-o", w("tum-rig.yaml"))
 keep("hdr3d-import", "--depth", os.path.join(k0, "000000.depth.png"), os.path.join(k0, "000001.depth.png"),
      "--colour", os.path.join(k0, "000000.colour.png"), os.path.join(k0, "000001.colour.png"),
      "--exposures", "1,0.25", "--camera-preset", "primesense", "-o", w("imported"))
+# A ROS bag written by ROS's own writer (tests/tools/write_test_bag.py; skipped without it).
+if subprocess.run(["/usr/bin/python3", os.path.join(src, "tests", "tools", "write_test_bag.py"),
+                   "realsense", w("bag")], capture_output=True).returncode == 0:
+    keep("hdr3d-import", "--bag", os.path.join(w("bag"), "test.bag"), "-o", w("bag-imported"))
 keep("hdr3d-rig", "--rig", os.path.join(cap, "rig.yaml"), "--export", "ros", "--camera", "kinect1",
      "--sensor", "depth", "-o", w("kinect1-ir.yaml"))
 keep("hdr3d-convert-depth", os.path.join(k0, "000000.depth.png"), "--depth-model", model,

@@ -293,6 +293,16 @@ CameraFormat SniffCameraFormat(const std::string& text, const std::string& sourc
                    "calibration YAML/XML with camera_matrix)");
 }
 
+CameraModel CameraModelFromMatrix(int width, int height, const double* k_row_major,
+                                  const std::vector<double>& distortion,
+                                  const std::string& source) {
+  Intrinsics k;
+  k.width = width;
+  k.height = height;
+  FromMatrix(cv::Mat1d(3, 3, const_cast<double*>(k_row_major)), source, "K", &k);
+  return Validated(k, FromNumbers(distortion, source, "D"), source);
+}
+
 CameraModel ParseCameraModel(const std::string& text, const std::string& source,
                              CameraFormat format) {
   if (format == CameraFormat::kOpen3d) return ParseOpen3d(text, source);

@@ -44,6 +44,12 @@ CameraModel ParseCameraModel(const std::string& text, const std::string& source,
 std::string FormatCameraModel(const CameraModel& model, CameraFormat format,
                               const std::string& name);
 
+// A model from a row-major 3 x 3 matrix [fx skew cx; 0 fy cy; 0 0 1] and 0, 4, 5 or 8 distortion
+// coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6 = 0]]), as ROS and OpenCV hold them. Validated; throws
+// InputError naming `source`.
+CameraModel CameraModelFromMatrix(int width, int height, const double* k_row_major,
+                                  const std::vector<double>& distortion, const std::string& source);
+
 // One pose of a pose list: its label (TUM: the timestamp as written; Redwood: the frame id) and
 // world_from_camera.
 struct LabelledPose {
