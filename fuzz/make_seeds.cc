@@ -23,6 +23,7 @@
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/rig_formats.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -232,6 +233,13 @@ void YamlSeeds(const fs::path& source) {
   Put("camera_file", "tum.txt",
       "1305031102.175304 1.3 0.6 1.6 0.65 0.65 -0.29 -0.22\n1305031102.21 1.31 0.61 1.6 0.65 "
       "0.65 -0.29 -0.22\n");
+  SensorPair pair{CameraModel(Intrinsics{521, 522, 0, 325, 248, 640, 480}, {0.2, -0.6, 0, 0, 0}),
+                  model, Pose::Identity()};
+  pair.colour_from_depth.translation = Eigen::Vector3d(-0.025, 0.0001, 0.002);
+  Put("camera_file", "opencv-stereo.yml",
+      FormatSensorPair(pair, PairFormat::kOpenCvStereo, true, "cam"));
+  pair.depth = CameraModel(model.intrinsics(), {0.1, -0.2, 0.001, 0.002, 0});
+  Put("camera_file", "kalibr.yaml", FormatSensorPair(pair, PairFormat::kKalibr, true, "cam"));
   Put("camera_file", "redwood.log", "0 0 1\n1 0 0 2\n0 1 0 2\n0 0 1 -0.3\n0 0 0 1\n");
 }
 
@@ -367,10 +375,10 @@ void BagSeeds() {
   const std::string header = U32Bytes(0) + time + BagString("cam");  // std_msgs/Header
   auto connection = [](uint32_t id, const std::string& topic, const std::string& type,
                        const std::string& md5) {
-    return BagRecord(BagField("op", "\x07") + BagField("conn", U32Bytes(id)) +
-                         BagField("topic", topic),
-                     BagField("topic", topic) + BagField("type", type) +
-                         BagField("md5sum", md5) + BagField("message_definition", ""));
+    return BagRecord(
+        BagField("op", "\x07") + BagField("conn", U32Bytes(id)) + BagField("topic", topic),
+        BagField("topic", topic) + BagField("type", type) + BagField("md5sum", md5) +
+            BagField("message_definition", ""));
   };
   std::string pixels;
   for (int i = 0; i < 2 * 3 * 3; ++i) pixels += static_cast<char>(i * 13);

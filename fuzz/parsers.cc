@@ -7,8 +7,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <opencv2/core.hpp>
+#include <sstream>
 #include <stdexcept>
 
 #include "hdr3d/capture/oni_frame_log.h"
@@ -21,6 +21,7 @@
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
+#include "hdr3d/io/rig_formats.h"
 #include "hdr3d/io/rosbag.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
@@ -146,27 +147,26 @@ void ParseRosBag(const std::string& bytes) {
       rosbag::ReadOptions options;
       options.strict = strict;
       options.max_record_bytes = uint64_t{64} << 20;
-      rosbag::ReadBag(in, kSource, options,
-                      [](const std::vector<rosbag::Connection>& connections,
-                         const rosbag::Message& m) {
-                        std::string type;
-                        for (const auto& c : connections) {
-                          if (c.id == m.connection) type = c.type;
-                        }
-                        try {
-                          if (type == ros::kImageType) {
-                            (void)ros::ImageToMat(ros::DecodeImage(*m.data, kSource), kSource);
-                          } else if (type == ros::kCameraInfoType) {
-                            (void)ros::CameraModelOf(ros::DecodeCameraInfo(*m.data, kSource),
-                                                     kSource);
-                          } else if (type == ros::kCompressedImageType) {
-                            (void)ros::DecodeCompressedImage(*m.data, kSource);
-                          } else {
-                            (void)ros::DecodeKeyValue(*m.data, kSource);
-                          }
-                        } catch (const InputError&) {
-                        }
-                      });
+      rosbag::ReadBag(
+          in, kSource, options,
+          [](const std::vector<rosbag::Connection>& connections, const rosbag::Message& m) {
+            std::string type;
+            for (const auto& c : connections) {
+              if (c.id == m.connection) type = c.type;
+            }
+            try {
+              if (type == ros::kImageType) {
+                (void)ros::ImageToMat(ros::DecodeImage(*m.data, kSource), kSource);
+              } else if (type == ros::kCameraInfoType) {
+                (void)ros::CameraModelOf(ros::DecodeCameraInfo(*m.data, kSource), kSource);
+              } else if (type == ros::kCompressedImageType) {
+                (void)ros::DecodeCompressedImage(*m.data, kSource);
+              } else {
+                (void)ros::DecodeKeyValue(*m.data, kSource);
+              }
+            } catch (const InputError&) {
+            }
+          });
     } catch (const InputError&) {
     }
   }
@@ -191,6 +191,25 @@ void ParseCameraFile(const std::string& bytes) {
       Bug("a camera file written back reads back different");
     }
   } catch (const InputError&) {
+  }
+  // Sensor pairs (Kalibr camchain, OpenCV stereo): read, written back, read again equal.
+  for (PairFormat f : {PairFormat::kKalibr, PairFormat::kOpenCvStereo}) {
+    try {
+      const SensorPair pair = ParseSensorPair({{bytes, kSource}}, f, true, 640, 480);
+      std::string text;
+      try {
+        text = FormatSensorPair(pair, f, true, "fuzz");
+      } catch (const InputError&) {
+        continue;  // Kalibr cannot hold k3 or skew; OpenCV stereo one image size
+      }
+      const SensorPair back = ParseSensorPair({{text, kSource}}, f, true, 640, 480);
+      if (back.colour_from_depth.Matrix() != pair.colour_from_depth.Matrix() ||
+          back.colour.distortion().AsArray() != pair.colour.distortion().AsArray() ||
+          back.depth.intrinsics().fx != pair.depth.intrinsics().fx) {
+        Bug("a sensor pair written back reads back different");
+      }
+    } catch (const InputError&) {
+    }
   }
   for (PoseListFormat f : {PoseListFormat::kTum, PoseListFormat::kRedwoodLog}) {
     try {
@@ -335,6 +354,7 @@ const std::vector<Target>& Targets() {
        "ParseExposureList, ParseExposureEntries (shutter-time lists, Debevec's image_list.txt)"},
       {"camera_file", ParseCameraFile,
        "SniffCameraFormat, ParseCameraModel, FormatCameraModel (Open3D, ROS, OpenCV); "
+       "ParseSensorPair, FormatSensorPair (Kalibr, OpenCV stereo); "
        "ParsePoseList (TUM, Redwood)"},
       {"ros_bag", ParseRosBag,
        "rosbag::ReadBag (bag 2.0, none/bz2/lz4 chunks); ros::Decode* and ImageToMat, "

@@ -57,6 +57,7 @@ add_library(hdr3d STATIC
   hdr3d/io/depth_image_format.cc
   hdr3d/io/response_inputs.cc
   hdr3d/io/camera_formats.cc
+  hdr3d/io/rig_formats.cc
   hdr3d/io/rosbag.cc
   hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc
@@ -113,6 +114,8 @@ target_link_libraries(hdr3d PRIVATE opencv_photo)  # tonemap.cc: OpenCV tonemap 
 # io/rosbag.cc: a ROS bag's bz2 and lz4 chunks.
 # Plain library names, so that the installed static library's users need no extra targets.
 target_link_libraries(hdr3d PRIVATE bz2 lz4)
+# io/rig_formats.cc: Kalibr's camchain YAML (block sequences OpenCV's YAML reader refuses).
+target_link_libraries(hdr3d PRIVATE yaml-cpp)
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

@@ -10,11 +10,11 @@
 
 #include "common/tool.h"
 #include "hdr3d/camera/rgbd_presets.h"
+#include "hdr3d/capture/bag_import.h"
 #include "hdr3d/capture/dataset_lists.h"
 #include "hdr3d/capture/nominal_rig.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
-#include "hdr3d/capture/bag_import.h"
 #include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/image_io.h"
@@ -79,10 +79,10 @@ static int ToolMain(int argc, char** argv) {
                      "A Redwood / Open3D RGB-D folder (color/, depth/, optional rgbd.match and "
                      "camera JSON)")
           ->excludes(tum_opt);
-  auto* bag_opt = app.add_option("--bag", bag_path,
-                                 "A ROS 1 bag (format 2.0; uncompressed, bz2 or lz4 chunks)")
-                      ->excludes(tum_opt)
-                      ->excludes(redwood_opt);
+  auto* bag_opt =
+      app.add_option("--bag", bag_path, "A ROS 1 bag (format 2.0; uncompressed, bz2 or lz4 chunks)")
+          ->excludes(tum_opt)
+          ->excludes(redwood_opt);
   app.add_option("--colour-topic", bag_options.colour_topic,
                  "--bag: the colour Image or CompressedImage topic (default: the one colour "
                  "topic, or the one named color/colour/rgb)")
@@ -141,7 +141,8 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--camera-preset", camera_preset,
                  "Instead of --rig: a registered camera's published model: " + RgbdPresetNames() +
                      ". Default: --tum's from its folder name (freiburg1/2/3), --redwood's "
-                     "camera JSON, --bag's CameraInfo, else a nominal model of the image size (with a warning)")
+                     "camera JSON, --bag's CameraInfo, else a nominal model of the image size "
+                     "(with a warning)")
       ->excludes(rig_opt);
   app.add_option("--camera", camera, "The camera's name (its folder); with --rig, a rig camera")
       ->capture_default_str();
@@ -177,8 +178,8 @@ static int ToolMain(int argc, char** argv) {
         const CameraModel c = ros::CameraModelOf(*bag_plan.colour_info, bag_path + ":colour"),
                           d = ros::CameraModelOf(*bag_plan.depth_info, bag_path + ":depth");
         const Intrinsics &a = c.intrinsics(), &b = d.intrinsics();
-        if (a.fx != b.fx || a.fy != b.fy || a.cx != b.cx || a.cy != b.cy ||
-            a.width != b.width || a.height != b.height) {
+        if (a.fx != b.fx || a.fy != b.fy || a.cx != b.cx || a.cy != b.cy || a.width != b.width ||
+            a.height != b.height) {
           throw InputError(bag_path,
                            "the colour and depth topics have different camera_info: they are "
                            "not registered, and one camera_info cannot make the rig (record "
@@ -186,9 +187,9 @@ static int ToolMain(int argc, char** argv) {
         }
       }
       if (bag_plan.colour_info || bag_plan.depth_info) {
-        from_dataset = ros::CameraModelOf(
-            bag_plan.colour_info ? *bag_plan.colour_info : *bag_plan.depth_info,
-            bag_path + ":" + bag_plan.info_topic);
+        from_dataset =
+            ros::CameraModelOf(bag_plan.colour_info ? *bag_plan.colour_info : *bag_plan.depth_info,
+                               bag_path + ":" + bag_plan.info_topic);
         have_dataset_model = true;
         rig_source = bag_path + ":" + bag_plan.info_topic;
       }

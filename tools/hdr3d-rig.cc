@@ -10,6 +10,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/camera_formats.h"
+#include "hdr3d/io/rig_formats.h"
 #include "hdr3d/io/yaml_io.h"
 
 namespace {
@@ -31,11 +32,17 @@ static int ToolMain(int argc, char** argv) {
                "camera (its depth images aligned to the colour image, one model for both "
                "sensors) from --fx --fy --cx --cy, a --camera-preset, or another tool's camera "
                "file (--import: Open3D camera JSON, ROS camera_info YAML, OpenCV calibration "
-               "YAML/XML, COLMAP cameras.txt); with --poses, one such camera per pose of a TUM "
+               "YAML/XML, COLMAP cameras.txt), or a colour-depth pair with its extrinsic "
+               "(Kalibr camchain, OpenCV stereo calibration); with --poses, one such camera per "
+               "pose of a TUM "
                "trajectory or a "
                "Redwood/Open3D .log (camera 0 the reference). Or export: a rig's sensor to "
-               "open3d, ros, opencv or colmap, its cameras' poses to tum or redwood (--export).");
-  std::string out, rig_path, import_path, import_format = "auto", camera_preset, name = "camera";
+               "open3d, ros, opencv or colmap, a camera's sensor pair to kalibr or "
+               "opencv-stereo, its cameras' poses to tum or redwood (--export).");
+  std::string out, rig_path, import_format = "auto", camera_preset, name = "camera",
+                             first_sensor = "depth";
+  std::vector<std::string> import_paths;
+  double translation_unit_m = 1;
   std::string distortion_text, poses_path, pose_format = "auto", export_format, camera,
                                            sensor_name = "colour";
   double fx = 0, fy = 0, cx = -1, cy = -1;
@@ -46,15 +53,30 @@ static int ToolMain(int argc, char** argv) {
       ->required();
   auto* rig_opt = app.add_option("--rig", rig_path, "Start from this rig YAML (to --export it)");
   auto* import_opt =
-      app.add_option("--import", import_path,
+      app.add_option("--import", import_paths,
                      "A camera file of another tool: Open3D PinholeCameraIntrinsic JSON, ROS "
                      "camera_info YAML, OpenCV calibration YAML/XML (camera_matrix, "
                      "distortion_coefficients, image_width, image_height), COLMAP cameras.txt "
-                     "(its first camera)")
+                     "(its first camera); or a sensor pair: Kalibr camchain YAML, OpenCV stereo "
+                     "calibration (M1 D1 M2 D2 R T; intrinsics.yml and extrinsics.yml may be two "
+                     "files), or hdr3d-calibrate --images' sensor files (hdr3d-virtual-camera: "
+                     "one, or two making a pair)")
           ->excludes(rig_opt);
   app.add_option("--import-format", import_format,
-                 "The --import file's format: auto (from its content), open3d, ros, opencv, colmap")
-      ->check(cli::IsMember({"auto", "open3d", "ros", "opencv", "colmap"}))
+                 "The --import file's format: auto (from its content), open3d, ros, opencv, "
+                 "colmap, kalibr, opencv-stereo")
+      ->check(
+          cli::IsMember({"auto", "open3d", "ros", "opencv", "colmap", "kalibr", "opencv-stereo"}))
+      ->capture_default_str();
+  app.add_option("--first-sensor", first_sensor,
+                 "kalibr and opencv-stereo: the sensor of cam0 / camera 1 (depth: the file's "
+                 "extrinsic is colour from depth, as the rig holds it), depth or colour")
+      ->check(cli::IsMember({"depth", "colour"}))
+      ->capture_default_str();
+  app.add_option("--translation-unit-m", translation_unit_m,
+                 "opencv-stereo import: T's unit, metres (stereo_calib's T is in its square "
+                 "size's unit: 0.001 for millimetres)")
+      ->check(cli::PositiveNumber)
       ->capture_default_str();
   auto* preset_opt =
       app.add_option("--camera-preset", camera_preset,
@@ -73,8 +95,10 @@ static int ToolMain(int argc, char** argv) {
                  "Principal point x, pixels, (0, 0) the centre of the top-left pixel (default "
                  "(width - 1) / 2)");
   app.add_option("--cy", cy, "Principal point y, pixels (default (height - 1) / 2)");
-  app.add_option("--width", width, "With --fx: image width, pixels")->check(cli::Range(1, 1000000));
-  app.add_option("--height", height, "With --fx: image height, pixels")
+  app.add_option("--width", width,
+                 "With --fx, or an opencv-stereo --import without a size: image width, pixels")
+      ->check(cli::Range(1, 1000000));
+  app.add_option("--height", height, "With --fx or opencv-stereo: image height, pixels")
       ->check(cli::Range(1, 1000000));
   app.add_option("--distortion", distortion_text,
                  "With --fx: Brown distortion k1,k2,p1,p2,k3 (OpenCV's order; default none)");
@@ -93,47 +117,116 @@ static int ToolMain(int argc, char** argv) {
   app.add_option(
          "--export", export_format,
          "Write this format instead of a hdr3d rig: open3d, ros, opencv, colmap (one sensor: "
-         "--camera, --sensor), tum, redwood (every camera's pose, ref from depth)")
-      ->check(cli::IsMember({"open3d", "ros", "opencv", "colmap", "tum", "redwood"}));
+         "--camera, --sensor), kalibr, opencv-stereo (a camera's two sensors and extrinsic, "
+         "--first-sensor first), tum, redwood (every camera's pose, ref from depth)")
+      ->check(cli::IsMember(
+          {"open3d", "ros", "opencv", "colmap", "kalibr", "opencv-stereo", "tum", "redwood"}));
   app.add_option("--camera", camera,
-                 "With --export open3d/ros/opencv/colmap: the camera (default: the first)");
+                 "With --export open3d/ros/opencv/colmap/kalibr/opencv-stereo: the camera "
+                 "(default: the first)");
   app.add_option("--sensor", sensor_name, "With --export open3d/ros/opencv/colmap: colour or depth")
       ->check(cli::IsMember({"colour", "depth"}))
       ->capture_default_str();
   return t.Run(argc, argv, [&] {
-    const bool camera_export = export_format == "open3d" || export_format == "ros" ||
+    const bool sensor_export = export_format == "open3d" || export_format == "ros" ||
                                export_format == "opencv" || export_format == "colmap";
-    if (!camera_export && (!camera.empty() || app.count("--sensor") > 0)) {
-      throw InputError("--camera",
-                       "--camera and --sensor choose what --export open3d, ros, "
-                       "opencv or colmap writes");
+    const bool pair_export = export_format == "kalibr" || export_format == "opencv-stereo";
+    if (!sensor_export && app.count("--sensor") > 0) {
+      throw InputError("--sensor",
+                       "--sensor chooses what --export open3d, ros, opencv or "
+                       "colmap writes");
     }
-    if (import_path.empty() && app.count("--import-format") > 0) {
+    if (!sensor_export && !pair_export && !camera.empty()) {
+      throw InputError("--camera",
+                       "--camera chooses what --export open3d, ros, opencv, "
+                       "colmap, kalibr or opencv-stereo writes");
+    }
+    const bool depth_first = first_sensor == "depth";
+    if (import_paths.empty() && app.count("--import-format") > 0) {
       throw InputError("--import-format", "needs --import");
     }
+    // What the --import files are: one camera model, or a sensor pair.
+    if (import_paths.size() > 2) {
+      throw InputError("--import", "one camera file, or an OpenCV stereo calibration's two");
+    }
+    std::vector<TextFile> import_files;
+    for (const std::string& p : import_paths) {
+      CheckRegularInputFile(p);
+      import_files.push_back({ReadFileBytes(p, kMaxCameraFileBytes), p});
+    }
+    std::optional<PairFormat> pair_format;
+    // hdr3d-calibrate --images sensors (hdr3d-virtual-camera YAML): one, or a pair.
+    size_t sensor_files = 0;
+    for (const TextFile& f : import_files) {
+      sensor_files += SniffYamlFormat(f.text) == "hdr3d-virtual-camera" ? 1 : 0;
+    }
+    if (sensor_files > 0 && sensor_files != import_files.size()) {
+      throw InputError(import_paths.front(),
+                       "hdr3d-virtual-camera files combine only with each other");
+    }
+    if (sensor_files > 0 && import_format != "auto") {
+      throw InputError("--import-format", "hdr3d-virtual-camera files need none");
+    }
+    if (!import_files.empty() && sensor_files == 0) {
+      if (import_format == "kalibr" || import_format == "opencv-stereo") {
+        pair_format = ParsePairFormat(import_format, "--import-format");
+      } else if (import_format == "auto") {
+        pair_format = SniffPairFormat(import_files.front().text);
+      }
+      if (!pair_format && import_files.size() > 1) {
+        throw InputError(import_paths[1],
+                         "only an OpenCV stereo calibration or two hdr3d-calibrate sensors are "
+                         "two files");
+      }
+    }
+    if (!pair_format && sensor_files < 2 && !pair_export && app.count("--first-sensor") > 0) {
+      throw InputError("--first-sensor", "applies to kalibr and opencv-stereo files");
+    }
+    if (pair_format != PairFormat::kOpenCvStereo && app.count("--translation-unit-m") > 0) {
+      throw InputError("--translation-unit-m", "applies to an opencv-stereo --import");
+    }
+    const bool stereo_size = pair_format == PairFormat::kOpenCvStereo;
     if (poses_path.empty() && app.count("--pose-format") > 0) {
       throw InputError("--pose-format", "needs --poses");
     }
-    if (fx == 0 &&
-        (fy > 0 || cx >= 0 || cy >= 0 || width > 0 || height > 0 || !distortion_text.empty())) {
+    if (fx == 0 && (fy > 0 || cx >= 0 || cy >= 0 || (!stereo_size && (width > 0 || height > 0)) ||
+                    !distortion_text.empty())) {
       throw InputError("--fx", "--fy, --cx, --cy, --width, --height and --distortion need --fx");
     }
     std::vector<std::string> inputs;
-    for (const std::string* p : {&rig_path, &import_path, &poses_path}) {
+    for (const std::string* p : {&rig_path, &poses_path}) {
       if (!p->empty()) inputs.push_back(*p);
     }
+    inputs.insert(inputs.end(), import_paths.begin(), import_paths.end());
     t.DeclareIO(inputs, {out});
     Rig rig;
     if (!rig_path.empty()) {
       rig = ReadRigYaml(rig_path);
     } else {
       CameraModel model;
-      if (!import_path.empty()) {
-        const std::string text = ReadFileBytes(import_path, kMaxCameraFileBytes);
+      std::optional<SensorPair> pair;
+      if (sensor_files > 0) {
+        std::vector<VirtualCamera> sensors;
+        for (const TextFile& f : import_files) {
+          sensors.push_back(ParseVirtualCameraYaml(f.text, f.source));
+        }
+        pair = sensors.size() == 1
+                   ? SensorPair{sensors[0].model, sensors[0].model, Pose::Identity()}
+                   : SensorPairFromCameras(sensors[0], sensors[1], depth_first);
+        t.report()["parameters"]["import_format"] = "hdr3d-virtual-camera";
+      } else if (pair_format) {
+        pair = ParseSensorPair(import_files, *pair_format, depth_first, width, height);
+        if (*pair_format == PairFormat::kOpenCvStereo) {
+          pair->colour_from_depth.translation *= translation_unit_m;
+        }
+        t.report()["parameters"]["import_format"] = ToString(*pair_format);
+      } else if (!import_files.empty()) {
+        const std::string& text = import_files.front().text;
+        const std::string& path = import_files.front().source;
         const CameraFormat format = import_format == "auto"
-                                        ? SniffCameraFormat(text, import_path)
+                                        ? SniffCameraFormat(text, path)
                                         : ParseCameraFormat(import_format, "--import-format");
-        model = ParseCameraModel(text, import_path, format);
+        model = ParseCameraModel(text, path, format);
         t.report()["parameters"]["import_format"] = ToString(format);
       } else if (!camera_preset.empty()) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
@@ -158,8 +251,12 @@ static int ToolMain(int argc, char** argv) {
                          "give --fx (with --fy --cx --cy --width --height), "
                          "--camera-preset, --import or --rig");
       }
+      if (!pair) pair = SensorPair{model, model, Pose::Identity()};
       if (poses_path.empty()) {
-        rig = RegisteredRig(name, model);
+        rig = RegisteredRig(name, pair->colour);
+        rig.cameras[0].depth = pair->depth;
+        rig.cameras[0].colour_from_depth = pair->colour_from_depth;
+        rig.Validate(import_paths.empty() ? "--fx" : import_paths.front());
       } else {
         const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
         const PoseListFormat format = pose_format == "auto"
@@ -170,7 +267,9 @@ static int ToolMain(int argc, char** argv) {
         for (size_t i = 0; i < poses.size(); ++i) {
           RigCamera c;
           c.name = IndexedName(name, i);
-          c.colour = c.depth = model;
+          c.colour = pair->colour;
+          c.depth = pair->depth;
+          c.colour_from_depth = pair->colour_from_depth;
           c.ref_from_depth =
               i == 0 ? Pose::Identity() : ref_from_world * poses[i].world_from_camera;
           rig.cameras.push_back(c);
@@ -197,6 +296,12 @@ static int ToolMain(int argc, char** argv) {
     const int index = rig.Find(camera);
     if (index < 0) throw InputError("--camera", "the rig has no camera '" + camera + "'");
     const RigCamera& c = rig.cameras[index];
+    if (pair_export) {
+      WriteFileAtomically(
+          out, FormatSensorPair({c.colour, c.depth, c.colour_from_depth},
+                                ParsePairFormat(export_format, "--export"), depth_first, camera));
+      return;
+    }
     const CameraModel& model = sensor_name == "depth" ? c.depth : c.colour;
     WriteFileAtomically(out, FormatCameraModel(model, ParseCameraFormat(export_format, "--export"),
                                                camera + "_" + sensor_name));

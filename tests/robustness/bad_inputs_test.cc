@@ -714,8 +714,8 @@ TEST(BadInputs, Import) {
                    2, "--camera", ""});
   cases.push_back(
       {"--depth {G}/small.depth.png --camera-preset primesense -o {G}", 2, "{G}", "not empty"});
-  cases.push_back({"--bag {G}/small.depth.png -o {O}/cap", 2, "{G}/small.depth.png",
-                   "not a ROS 1 bag"});
+  cases.push_back(
+      {"--bag {G}/small.depth.png -o {O}/cap", 2, "{G}/small.depth.png", "not a ROS 1 bag"});
   cases.push_back({"--bag {B}/missing.bag -o {O}/cap", 2, "{B}/missing.bag", ""});
   cases.push_back({"--colour-topic /x --tum {G} -o {O}/cap", 2, "--colour-topic", "--bag"});
   Check("hdr3d-import", cases);

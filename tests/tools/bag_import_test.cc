@@ -106,8 +106,8 @@ void CheckImport(const test::ScratchDir& dir, const std::string& layout) {
       EXPECT_TRUE(SameImage(colour, colour_truth)) << i;
     }
     const cv::Mat depth_image = cv::imread(out + "/camera/" + f.depth_file, cv::IMREAD_UNCHANGED);
-    EXPECT_TRUE(SameImage(depth_image, cv::imread(truth_dir + truth_stem + ".depth.png",
-                                                  cv::IMREAD_UNCHANGED)))
+    EXPECT_TRUE(SameImage(depth_image,
+                          cv::imread(truth_dir + truth_stem + ".depth.png", cv::IMREAD_UNCHANGED)))
         << i;
   }
 }

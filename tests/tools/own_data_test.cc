@@ -126,6 +126,195 @@ TEST(RigTool, ExportsToRosOpenCvAndOpen3dAndReadsThemBackBitIdentical) {
   }
 }
 
+// A colour-depth pair with its extrinsic: Kalibr's camchain and OpenCV's stereo calibration files.
+TEST(RigTool, SensorPairsRoundTripThroughKalibrAndOpenCvStereo) {
+  test::ScratchDir dir;
+  // A camchain as Kalibr writes it (PyYAML block style: sequences at the key's indentation,
+  // which OpenCV's YAML reader refuses), cam0 the IR camera.
+  test::WriteText(dir / "camchain.yaml",
+                  "cam0:\n  cam_overlaps: [1]\n  camera_model: pinhole\n"
+                  "  distortion_coeffs: [-0.0913, 0.2875, 0.0012, -0.0007]\n"
+                  "  distortion_model: radtan\n  intrinsics: [583.12, 582.77, 318.41, 241.06]\n"
+                  "  resolution: [640, 480]\n  rostopic: /camera/ir/image\n"
+                  "cam1:\n  T_cn_cnm1:\n"
+                  "  - [0.9999641102492554, 0.0016858664850920913, -0.0083027746934094, "
+                  "-0.02512837211451543]\n"
+                  "  - [-0.0017140862891046986, 0.9999927750501775, -0.003392897823193638, "
+                  "0.00013042611416432545]\n"
+                  "  - [0.008296994733551397, 0.003407007725199942, 0.9999597752793619, "
+                  "-0.0019416361716286626]\n"
+                  "  - [0.0, 0.0, 0.0, 1.0]\n  cam_overlaps: [0]\n  camera_model: pinhole\n"
+                  "  distortion_coeffs: [0.2281, -0.6318, 0.0004, 0.0011]\n"
+                  "  distortion_model: radtan\n  intrinsics: [521.47, 521.9, 325.2, 248.3]\n"
+                  "  resolution: [640, 480]\n  rostopic: /camera/rgb/image_color\n");
+  Result r = RunTool(
+      dir, "hdr3d-rig --import " + dir / "camchain.yaml" + " --name kinect -o " + dir / "rig.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Rig rig = ReadRigYaml(dir / "rig.yaml");
+  ASSERT_EQ(rig.cameras.size(), 1u);
+  const RigCamera& c = rig.cameras[0];
+  EXPECT_EQ(c.depth.intrinsics().fx, 583.12);
+  EXPECT_EQ(c.colour.intrinsics().cy, 248.3);
+  EXPECT_EQ(c.colour.distortion().k2, -0.6318);
+  EXPECT_EQ(c.colour_from_depth.translation.x(), -0.02512837211451543);  // T is colour from IR
+  EXPECT_EQ(c.colour_from_depth.rotation(1, 2), -0.003392897823193638);
+  // --first-sensor colour: cam0 is colour, the extrinsic inverted.
+  r = RunTool(dir, "hdr3d-rig --import " + dir / "camchain.yaml" +
+                       " --first-sensor colour --name kinect -o " + dir / "swapped.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const RigCamera s = ReadRigYaml(dir / "swapped.yaml").cameras[0];
+  EXPECT_EQ(s.colour.intrinsics().fx, 583.12);
+  EXPECT_LT(
+      (s.colour_from_depth.Matrix() * c.colour_from_depth.Matrix() - Eigen::Matrix4d::Identity())
+          .cwiseAbs()
+          .maxCoeff(),
+      1e-14);
+
+  // Both formats read back bit-identical, both sensor orders.
+  for (const char* format : {"kalibr", "opencv-stereo"}) {
+    for (const char* first : {"depth", "colour"}) {
+      const std::string file = dir / (std::string(format) + "-" + first + ".yml");
+      r = RunTool(dir, "hdr3d-rig --rig " + dir / "rig.yaml" + " --export " + format +
+                           " --first-sensor " + first + " -o " + file);
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      r = RunTool(dir, "hdr3d-rig --import " + file + " --first-sensor " + first +
+                           " --name kinect -o " + dir / "back.yaml");
+      ASSERT_EQ(r.exit_code, 0) << format << ": " << r.err;
+      if (std::string(first) == "depth") {
+        EXPECT_EQ(test::ReadText(dir / "back.yaml"), test::ReadText(dir / "rig.yaml")) << format;
+      } else {  // two inversions: within rounding
+        const RigCamera b = ReadRigYaml(dir / "back.yaml").cameras[0];
+        EXPECT_LT(
+            (b.colour_from_depth.Matrix() - c.colour_from_depth.Matrix()).cwiseAbs().maxCoeff(),
+            1e-14)
+            << format;
+        EXPECT_EQ(b.colour.intrinsics().fx, c.colour.intrinsics().fx) << format;
+      }
+    }
+  }
+  // A distorted model with k3 (the example rig's) exports to OpenCV stereo bit-identically; to
+  // Kalibr (no k3) it is refused, in one line, writing nothing.
+  const std::string example = std::string(HDR3D_SOURCE_DIR) + "/examples/rig-two-kinects.yaml";
+  r = RunTool(dir, "hdr3d-rig --rig " + example + " --camera kinect1 --export opencv-stereo -o " +
+                       dir / "k1.yml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir,
+              "hdr3d-rig --import " + dir / "k1.yml" + " --name kinect1 -o " + dir / "k1.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  {
+    const RigCamera a = ReadRigYaml(example).cameras[1],
+                    b = ReadRigYaml(dir / "k1.yaml").cameras[0];
+    EXPECT_EQ(a.colour.distortion().AsArray(), b.colour.distortion().AsArray());
+    EXPECT_EQ(a.depth.intrinsics().fx, b.depth.intrinsics().fx);
+    EXPECT_EQ(a.colour_from_depth.Matrix(), b.colour_from_depth.Matrix());
+  }
+  r = RunTool(dir, "hdr3d-rig --rig " + example + " --camera kinect1 --export kalibr -o " +
+                       dir / "k1k.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("k3"), std::string::npos) << r.err;
+  EXPECT_EQ(test::Lines(r.err), 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "k1k.yaml"));
+
+  // stereo_calib's own two files (intrinsics.yml: M1 D1 M2 D2; extrinsics.yml: R T R1 R2 P1 P2
+  // Q), written by python3-opencv as the sample writes them: no image size, T in millimetres.
+  std::string log;
+  const int write_code =
+      Python(dir,
+             "import cv2, numpy as np\n"
+             "fs = cv2.FileStorage('" +
+                 dir / "intrinsics.yml" +
+                 "', cv2.FILE_STORAGE_WRITE)\n"
+                 "fs.write('M1', np.array([[583.12, 0, 318.41], [0, 582.77, 241.06], [0, 0, 1]]))\n"
+                 "fs.write('D1', np.array([[-0.0913, 0.2875, 0.0012, -0.0007, 0.0]]))\n"
+                 "fs.write('M2', np.array([[521.47, 0, 325.2], [0, 521.9, 248.3], [0, 0, 1]]))\n"
+                 "fs.write('D2', np.array([[0.2281, -0.6318, 0.0004, 0.0011, 0.0]]))\n"
+                 "fs.release()\n"
+                 "fs = cv2.FileStorage('" +
+                 dir / "extrinsics.yml" +
+                 "', cv2.FILE_STORAGE_WRITE)\n"
+                 "R = cv2.Rodrigues(np.array([0.0034, -0.0083, -0.0017]))[0]\n"
+                 "fs.write('R', R)\nfs.write('T', np.array([[-25.1], [0.13], [-1.94]]))\n"
+                 "for k in ('R1', 'R2'): fs.write(k, np.eye(3))\n"
+                 "for k in ('P1', 'P2'): fs.write(k, np.zeros((3, 4)))\n"
+                 "fs.write('Q', np.zeros((4, 4)))\nfs.release()\n"
+                 "np.save('" +
+                 dir / "R.npy" + "', R)\n",
+             &log);
+  ASSERT_EQ(write_code, 0) << log;
+  r = RunTool(dir, "hdr3d-rig --import " + dir / "intrinsics.yml" + " " + dir / "extrinsics.yml" +
+                       " -o " + dir / "stereo.yaml");
+  EXPECT_EQ(r.exit_code, 2);  // no size
+  EXPECT_NE(r.err.find("--width"), std::string::npos) << r.err;
+  r = RunTool(dir, "hdr3d-rig --import " + dir / "intrinsics.yml" + " " + dir / "extrinsics.yml" +
+                       " --width 640 --height 480 --translation-unit-m 0.001 -o " +
+                       dir / "stereo.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const RigCamera st = ReadRigYaml(dir / "stereo.yaml").cameras[0];
+  EXPECT_EQ(st.depth.intrinsics().fx, 583.12);
+  EXPECT_EQ(st.colour.distortion().k1, 0.2281);
+  EXPECT_NEAR(st.colour_from_depth.translation.x(), -0.0251, 1e-15);
+  EXPECT_NEAR(st.colour_from_depth.translation.z(), -0.00194, 1e-15);
+  EXPECT_NEAR(Eigen::AngleAxisd(st.colour_from_depth.rotation).angle(),
+              std::sqrt(0.0034 * 0.0034 + 0.0083 * 0.0083 + 0.0017 * 0.0017), 1e-12);
+
+  // Their own readers: PyYAML (Kalibr reads its camchain with it) and OpenCV's FileStorage.
+  const int read_code =
+      Python(dir,
+             "import sys, yaml, cv2, numpy as np\n"
+             "k = yaml.safe_load(open('" +
+                 dir / "kalibr-depth.yml" +
+                 "'))\n"
+                 "T = np.array(k['cam1']['T_cn_cnm1'])\n"
+                 "ok = k['cam0']['intrinsics'] == [583.12, 582.77, 318.41, 241.06] and "
+                 "k['cam1']['distortion_coeffs'] == [0.2281, -0.6318, 0.0004, 0.0011] and "
+                 "T[0, 3] == -0.02512837211451543 and T[1, 2] == -0.003392897823193638\n"
+                 "fs = cv2.FileStorage('" +
+                 dir / "opencv-stereo-depth.yml" +
+                 "', cv2.FILE_STORAGE_READ)\n"
+                 "ok = ok and fs.getNode('M1').mat()[0, 0] == 583.12 and "
+                 "fs.getNode('T').mat()[0, 0] == -0.02512837211451543 and "
+                 "fs.getNode('image_width').real() == 640\n"
+                 "sys.exit(0 if ok else 1)\n",
+             &log);
+  EXPECT_EQ(read_code, 0) << log;
+}
+
+// OpenCV's stereo chessboard pair: hdr3d-calibrate's two sensor files assemble into one camera
+// (no YAML written by hand), and OpenCV's own sample outputs import.
+TEST(RigTool, CalibratedSensorsAndOpenCvSampleFilesAssembleIntoARig) {
+  HDR3D_REQUIRE_DEV_DATA("opencv_stereo_chessboard");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/opencv_stereo_chessboard/";
+  Result r = RunTool(dir, "hdr3d-calibrate --images '" + d + "left*.jpg' --right-images '" + d +
+                              "right*.jpg' --board 9x6 --square-m 0.025 -o " + dir / "left.yaml" +
+                              " --out-right " + dir / "right.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-rig --import " + dir / "left.yaml" + " " + dir / "right.yaml" +
+                       " --name stereo -o " + dir / "rig.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const RigCamera c = ReadRigYaml(dir / "rig.yaml").cameras[0];
+  const VirtualCamera left = ReadVirtualCameraYaml(dir / "left.yaml"),
+                      right = ReadVirtualCameraYaml(dir / "right.yaml");
+  EXPECT_EQ(c.depth.intrinsics().fx, left.model.intrinsics().fx);  // the first file: depth
+  EXPECT_EQ(c.colour.intrinsics().fx, right.model.intrinsics().fx);
+  EXPECT_LT((c.colour_from_depth.Matrix() - right.ref_from_camera.Inverse().Matrix())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-15);
+  // The baseline PROVENANCE gives for this pair: 3.345 squares of 25 mm.
+  EXPECT_NEAR(c.colour_from_depth.translation.norm(), 0.0836, 0.001);
+  EXPECT_LT(c.colour_from_depth.translation.x(), 0);  // right from left: the left camera is at -x
+  // OpenCV's calibration sample output (one camera) imports with its published numbers.
+  r = RunTool(dir, "hdr3d-rig --import " + d + "left_intrinsics.yml -o " + dir / "l.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(ReadRigYaml(dir / "l.yaml").cameras[0].colour.intrinsics().fx, 535.9157, 1e-4);
+  // Its old stereo_calib intrinsics.yml has no R and T (its extrinsics.yml is not shipped).
+  r = RunTool(dir, "hdr3d-rig --import " + d + "intrinsics.yml --width 640 --height 480 -o " +
+                       dir / "s.yaml");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("'R': missing"), std::string::npos) << r.err;
+}
+
 TEST(RigTool, PlacesOneCameraPerPoseOfATumTrajectoryOrARedwoodLog) {
   test::ScratchDir dir;
   std::mt19937 rng(7);

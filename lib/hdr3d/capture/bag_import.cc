@@ -127,21 +127,19 @@ const TopicData& Given(const std::map<std::string, TopicData>& topics, const std
   std::vector<const TopicData*> all;
   for (const auto& [name, t] : topics) all.push_back(&t);
   if (it == topics.end()) {
-    throw InputError(path, "has no topic '" + topic + "' (" + option + "); its topics: " +
-                               ListTopics(all));
+    throw InputError(
+        path, "has no topic '" + topic + "' (" + option + "); its topics: " + ListTopics(all));
   }
   for (const char* type : types) {
     if (it->second.summary.type == type) return it->second;
   }
   std::string names;
   for (const char* type : types) names += std::string(names.empty() ? "" : " or ") + type;
-  throw InputError(path, "topic '" + topic + "' (" + option + ") holds " +
-                             it->second.summary.type + ", not " + names);
+  throw InputError(path, "topic '" + topic + "' (" + option + ") holds " + it->second.summary.type +
+                             ", not " + names);
 }
 
-bool IsDepthEncoding(const std::string& e) {
-  return e == "16UC1" || e == "mono16" || e == "32FC1";
-}
+bool IsDepthEncoding(const std::string& e) { return e == "16UC1" || e == "mono16" || e == "32FC1"; }
 
 std::ifstream OpenBag(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -194,8 +192,7 @@ BagPlan PlanBagImport(const std::string& path, const BagImportOptions& options) 
       t.float_value = v;
     }
   };
-  const std::vector<rosbag::Connection> connections =
-      rosbag::ReadBag(in, path, read, on_message);
+  const std::vector<rosbag::Connection> connections = rosbag::ReadBag(in, path, read, on_message);
   for (const auto& c : connections) {  // topics without messages still list
     TopicData& t = topics[c.topic];
     t.summary.topic = c.topic;
@@ -296,8 +293,8 @@ BagPlan PlanBagImport(const std::string& path, const BagImportOptions& options) 
   // Exposure metadata (colour only) and depth units.
   const TopicData* exposure = nullptr;
   if (!options.exposure_topic.empty()) {
-    exposure = &Given(topics, options.exposure_topic, {ros::kKeyValueType}, path,
-                      "--exposure-topic");
+    exposure =
+        &Given(topics, options.exposure_topic, {ros::kKeyValueType}, path, "--exposure-topic");
   } else if (colour) {
     exposure = Nearest(topics, ros::kKeyValueType, colour->summary.topic, path, "metadata",
                        "--exposure-topic");
@@ -335,8 +332,8 @@ BagPlan PlanBagImport(const std::string& path, const BagImportOptions& options) 
   };
   const auto colour_list = stamped(colour), depth_list = stamped(depth);
   if (colour && depth) {
-    for (const auto& a : capture::AssociateByTimestamp(depth_list, colour_list,
-                                                      options.max_difference_s)) {
+    for (const auto& a :
+         capture::AssociateByTimestamp(depth_list, colour_list, options.max_difference_s)) {
       BagFramePlan f;
       f.depth_message = static_cast<int64_t>(a.a);
       f.colour_message = static_cast<int64_t>(a.b);
@@ -353,10 +350,9 @@ BagPlan PlanBagImport(const std::string& path, const BagImportOptions& options) 
       f.stamp_ns = only->stamps[i].stamp_ns;
       plan.frames.push_back(f);
     }
-    std::stable_sort(plan.frames.begin(), plan.frames.end(),
-                     [](const BagFramePlan& a, const BagFramePlan& b) {
-                       return a.stamp_ns < b.stamp_ns;
-                     });
+    std::stable_sort(
+        plan.frames.begin(), plan.frames.end(),
+        [](const BagFramePlan& a, const BagFramePlan& b) { return a.stamp_ns < b.stamp_ns; });
   }
   if (plan.frames.empty()) {
     throw InputError(path, "no depth image has a colour image within --max-difference-s " +
@@ -407,62 +403,61 @@ void ReadBagImages(const std::string& path, const BagPlan& plan,
   read.wanted = [&](const rosbag::Connection& c) {
     return c.topic == plan.colour_topic || c.topic == plan.depth_topic;
   };
-  rosbag::ReadBag(in, path, read,
-                  [&](const std::vector<rosbag::Connection>& connections,
-                      const rosbag::Message& m) {
-                    const rosbag::Connection* c = nullptr;
-                    for (const auto& k : connections) {
-                      if (k.id == m.connection) c = &k;
-                    }
-                    const bool is_depth = c->topic == plan.depth_topic;
-                    const size_t index = is_depth ? depth_seen++ : colour_seen++;
-                    const std::vector<int64_t>& frames = is_depth ? depth_frame : colour_frame;
-                    if (index >= frames.size() || frames[index] < 0) return;
-                    const std::string where = path + ":" + c->topic;
-                    BagImage out;
-                    out.frame = static_cast<size_t>(frames[index]);
-                    out.depth = is_depth;
-                    if (c->type == ros::kCompressedImageType) {
-                      ros::CompressedImage image = ros::DecodeCompressedImage(*m.data, where);
-                      const std::string format = Lower(image.format);
-                      if (format.find("png") != std::string::npos) {
-                        out.extension = ".png";
-                      } else if (format.find("jpeg") != std::string::npos ||
-                                 format.find("jpg") != std::string::npos) {
-                        out.extension = ".jpg";
-                      } else {
-                        throw InputError(where, "format",
-                                         "'" + image.format + "' (hdr3d reads jpeg and png)");
-                      }
-                      out.encoded = std::move(image.data);
-                    } else {
-                      const ros::Image image = ros::DecodeImage(*m.data, where);
-                      cv::Mat mat = ros::ImageToMat(image, where);
-                      if (is_depth) {
-                        if (!IsDepthEncoding(image.encoding)) {
-                          throw InputError(where, "encoding",
-                                           "'" + image.encoding + "' is not a depth encoding");
-                        }
-                        if (mat.type() == CV_32FC1) {
-                          cv::Mat1w mm(mat.rows, mat.cols);
-                          for (int y = 0; y < mat.rows; ++y) {
-                            const float* src = mat.ptr<float>(y);
-                            uint16_t* dst = mm.ptr<uint16_t>(y);
-                            for (int x = 0; x < mat.cols; ++x) {
-                              const double v = std::round(double{src[x]} * 1000.0);
-                              dst[x] = v >= 1 && v <= 65535 ? static_cast<uint16_t>(v) : 0;
-                            }
-                          }
-                          mat = mm;
-                        }
-                      } else if (mat.channels() != 3) {
-                        throw InputError(where, "encoding",
-                                         "'" + image.encoding + "' is not a colour encoding");
-                      }
-                      out.image = mat;
-                    }
-                    on_image(out);
-                  });
+  rosbag::ReadBag(
+      in, path, read,
+      [&](const std::vector<rosbag::Connection>& connections, const rosbag::Message& m) {
+        const rosbag::Connection* c = nullptr;
+        for (const auto& k : connections) {
+          if (k.id == m.connection) c = &k;
+        }
+        const bool is_depth = c->topic == plan.depth_topic;
+        const size_t index = is_depth ? depth_seen++ : colour_seen++;
+        const std::vector<int64_t>& frames = is_depth ? depth_frame : colour_frame;
+        if (index >= frames.size() || frames[index] < 0) return;
+        const std::string where = path + ":" + c->topic;
+        BagImage out;
+        out.frame = static_cast<size_t>(frames[index]);
+        out.depth = is_depth;
+        if (c->type == ros::kCompressedImageType) {
+          ros::CompressedImage image = ros::DecodeCompressedImage(*m.data, where);
+          const std::string format = Lower(image.format);
+          if (format.find("png") != std::string::npos) {
+            out.extension = ".png";
+          } else if (format.find("jpeg") != std::string::npos ||
+                     format.find("jpg") != std::string::npos) {
+            out.extension = ".jpg";
+          } else {
+            throw InputError(where, "format", "'" + image.format + "' (hdr3d reads jpeg and png)");
+          }
+          out.encoded = std::move(image.data);
+        } else {
+          const ros::Image image = ros::DecodeImage(*m.data, where);
+          cv::Mat mat = ros::ImageToMat(image, where);
+          if (is_depth) {
+            if (!IsDepthEncoding(image.encoding)) {
+              throw InputError(where, "encoding",
+                               "'" + image.encoding + "' is not a depth encoding");
+            }
+            if (mat.type() == CV_32FC1) {
+              cv::Mat1w mm(mat.rows, mat.cols);
+              for (int y = 0; y < mat.rows; ++y) {
+                const float* src = mat.ptr<float>(y);
+                uint16_t* dst = mm.ptr<uint16_t>(y);
+                for (int x = 0; x < mat.cols; ++x) {
+                  const double v = std::round(double{src[x]} * 1000.0);
+                  dst[x] = v >= 1 && v <= 65535 ? static_cast<uint16_t>(v) : 0;
+                }
+              }
+              mat = mm;
+            }
+          } else if (mat.channels() != 3) {
+            throw InputError(where, "encoding",
+                             "'" + image.encoding + "' is not a colour encoding");
+          }
+          out.image = mat;
+        }
+        on_image(out);
+      });
 }
 
 }  // namespace hdr3d

@@ -20,11 +20,10 @@
 
 #include <cstdint>
 #include <functional>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/mat.hpp>
 
 #include "hdr3d/capture/ros_messages.h"
 
@@ -54,7 +53,7 @@ struct BagPlan {
   std::vector<BagTopicSummary> topics;
   std::string colour_topic, depth_topic, info_topic, exposure_topic, depth_units_topic;
   std::optional<ros::CameraInfo> colour_info, depth_info;
-  double depth_units_m = 0;  // metres per depth code from the bag; 0 = none (16-bit: take mm)
+  double depth_units_m = 0;     // metres per depth code from the bag; 0 = none (16-bit: take mm)
   bool depth_is_float = false;  // 32FC1 metres: written as 16-bit millimetres
   std::vector<BagFramePlan> frames;  // in stamp order
   size_t unpaired_colour = 0, unpaired_depth = 0, colour_without_exposure = 0;

@@ -128,8 +128,8 @@ namespace {
 
 struct EncodingInfo {
   const char* name;
-  int type;       // OpenCV type of the data as stored
-  int to_bgr;     // cv::cvtColor code to BGR, or -1 (already BGR or one channel)
+  int type;    // OpenCV type of the data as stored
+  int to_bgr;  // cv::cvtColor code to BGR, or -1 (already BGR or one channel)
   bool colour;
 };
 
@@ -174,7 +174,8 @@ cv::Mat ImageToMat(const Image& image, const std::string& source) {
   const EncodingInfo* e = FindEncoding(image.encoding);
   if (e == nullptr) {
     std::string names;
-    for (const EncodingInfo& k : kEncodings) names += std::string(names.empty() ? "" : ", ") + k.name;
+    for (const EncodingInfo& k : kEncodings)
+      names += std::string(names.empty() ? "" : ", ") + k.name;
     throw InputError(source, "encoding",
                      "'" + image.encoding + "' is not an encoding hdr3d reads (" + names + ")");
   }
@@ -217,8 +218,9 @@ CameraModel CameraModelOf(const CameraInfo& info, const std::string& source) {
   }
   if (!info.distortion_model.empty() && info.distortion_model != "plumb_bob" &&
       info.distortion_model != "rational_polynomial") {
-    throw InputError(source, "distortion_model",
-                     "'" + info.distortion_model + "' is not supported (plumb_bob: k1 k2 p1 p2 k3)");
+    throw InputError(
+        source, "distortion_model",
+        "'" + info.distortion_model + "' is not supported (plumb_bob: k1 k2 p1 p2 k3)");
   }
   return CameraModelFromMatrix(static_cast<int>(info.width), static_cast<int>(info.height),
                                info.k.data(), info.d, source);

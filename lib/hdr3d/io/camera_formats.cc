@@ -63,27 +63,6 @@ Distortion FromNumbers(const std::vector<double>& dm, const std::string& source,
   return d;
 }
 
-// ROS's and Kalibr's YAML have no %YAML header, which OpenCV's reader needs.
-std::string WithYamlHeader(const std::string& text) {
-  return text.rfind("%YAML", 0) == 0 ? text : "%YAML:1.0\n---\n" + text;
-}
-
-bool IsXml(const std::string& text) {
-  const size_t first = text.find_first_not_of(" \t\r\n");
-  return first != std::string::npos && text[first] == '<';
-}
-
-cv::FileStorage OpenYamlOrXml(const std::string& text, const std::string& source) {
-  if (!IsXml(text)) return yaml_detail::OpenForReading(WithYamlHeader(text), source);
-  try {
-    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    if (!fs.isOpened()) throw InputError(source, "is not a readable XML file");
-    return fs;
-  } catch (const cv::Exception& e) {
-    throw InputError(source, std::string("is not a readable XML file: ") + e.err);
-  }
-}
-
 CameraModel ParseOpen3d(const std::string& text, const std::string& source) {
   nlohmann::json j;
   try {
@@ -220,7 +199,7 @@ CameraModel ParseColmap(const std::string& text, const std::string& source) {
 }
 
 CameraModel ParseRosOrOpenCv(const std::string& text, const std::string& source) {
-  cv::FileStorage fs = OpenYamlOrXml(text, source);
+  cv::FileStorage fs = yaml_detail::OpenYamlOrXml(text, source);
   const NodeReader r(source);
   const cv::FileNode root = fs.root();
   Intrinsics k;

@@ -29,15 +29,19 @@ Fields ParseFields(const char* p, size_t n, const std::string& source, uint64_t 
   Fields fields;
   size_t i = 0;
   while (i < n) {
-    if (n - i < 4) throw InputError(source, "record at byte " + std::to_string(offset) + ": truncated header field");
+    if (n - i < 4)
+      throw InputError(source,
+                       "record at byte " + std::to_string(offset) + ": truncated header field");
     const uint32_t len = U32(p + i);
     i += 4;
     if (len > n - i)
-      throw InputError(source, "record at byte " + std::to_string(offset) + ": header field longer than its header");
+      throw InputError(source, "record at byte " + std::to_string(offset) +
+                                   ": header field longer than its header");
     const char* f = p + i;
     const void* eq = std::memchr(f, '=', len);
     if (eq == nullptr)
-      throw InputError(source, "record at byte " + std::to_string(offset) + ": header field without '='");
+      throw InputError(source,
+                       "record at byte " + std::to_string(offset) + ": header field without '='");
     const size_t name_len = static_cast<size_t>(static_cast<const char*>(eq) - f);
     fields[std::string(f, name_len)] = std::string(f + name_len + 1, len - name_len - 1);
     i += len;
@@ -49,8 +53,8 @@ const std::string& Field(const Fields& fields, const char* name, const std::stri
                          uint64_t offset) {
   auto it = fields.find(name);
   if (it == fields.end()) {
-    throw InputError(source, "record at byte " + std::to_string(offset) + ": no '" + name +
-                                 "' header field");
+    throw InputError(
+        source, "record at byte " + std::to_string(offset) + ": no '" + name + "' header field");
   }
   return it->second;
 }
@@ -141,7 +145,8 @@ bool NextRecord(RecordSource& src, const std::string& source, uint64_t max_bytes
   r->header = ParseFields(header.data(), header.size(), source, r->offset);
   const std::string& op = Field(r->header, "op", source, r->offset);
   if (op.size() != 1)
-    throw InputError(source, "record at byte " + std::to_string(r->offset) + ": 'op' is not 1 byte");
+    throw InputError(source,
+                     "record at byte " + std::to_string(r->offset) + ": 'op' is not 1 byte");
   r->op = static_cast<uint8_t>(op[0]);
   const uint32_t data_len = U32(len_bytes.data());
   if (data_len > max_bytes) {
@@ -188,29 +193,30 @@ std::string Decompress(const std::string& compression, const std::string& data, 
       }
       in_pos += in_n;
       out_pos += out_n;
-      if (rc == 0) break;                      // frame complete
-      if (in_n == 0 && out_n == 0) break;      // no progress: output full or input ends
+      if (rc == 0) break;                  // frame complete
+      if (in_n == 0 && out_n == 0) break;  // no progress: output full or input ends
     }
-    if (out_pos != size) throw InputError(source, where + ": lz4 data does not decompress to its size");
+    if (out_pos != size)
+      throw InputError(source, where + ": lz4 data does not decompress to its size");
     return out;
   }
-  throw InputError(source, where + ": compression '" + compression +
-                               "' (this reader knows none, bz2 and lz4)");
+  throw InputError(
+      source, where + ": compression '" + compression + "' (this reader knows none, bz2 and lz4)");
 }
 
 }  // namespace
 
-std::vector<Connection> ReadBag(std::istream& in, const std::string& source,
-                                const ReadOptions& options,
-                                const std::function<void(const std::vector<Connection>&,
-                                                         const Message&)>& on_message) {
+std::vector<Connection> ReadBag(
+    std::istream& in, const std::string& source, const ReadOptions& options,
+    const std::function<void(const std::vector<Connection>&, const Message&)>& on_message) {
   char magic[sizeof(kMagic) - 1];
   in.read(magic, sizeof(magic));
   if (in.gcount() != static_cast<std::streamsize>(sizeof(magic)) ||
       std::memcmp(magic, kMagic, sizeof(magic)) != 0) {
     if (in.gcount() >= 9 && std::memcmp(magic, "#ROSBAG V", 9) == 0) {
-      throw InputError(source, "a ROS bag of another version than 2.0 (re-record or 'rosbag "
-                               "fix' it)");
+      throw InputError(source,
+                       "a ROS bag of another version than 2.0 (re-record or 'rosbag "
+                       "fix' it)");
     }
     throw InputError(source, "not a ROS 1 bag (no '#ROSBAG V2.0' line)");
   }
@@ -241,7 +247,8 @@ std::vector<Connection> ReadBag(std::istream& in, const std::string& source,
     if (!wanted[it->second]) return;
     const std::string& time = Field(r.header, "time", source, r.offset);
     if (time.size() != 8)
-      throw InputError(source, "message at byte " + std::to_string(r.offset) + ": 'time' is not 8 bytes");
+      throw InputError(source,
+                       "message at byte " + std::to_string(r.offset) + ": 'time' is not 8 bytes");
     const uint32_t sec = U32(time.data()), nsec = U32(time.data() + 4);
     Message m;
     m.connection = id;
@@ -279,13 +286,15 @@ std::vector<Connection> ReadBag(std::istream& in, const std::string& source,
         bool inner_truncated = false;
         while (NextRecord(inner, source, options.max_record_bytes, &m, &inner_truncated)) {
           m.offset += r.offset;  // for messages: the chunk's offset plus the record's
-          if (m.op == kOpConnection) add_connection(m);
-          else if (m.op == kOpMessage) deliver(m);
+          if (m.op == kOpConnection)
+            add_connection(m);
+          else if (m.op == kOpMessage)
+            deliver(m);
           // Anything else inside a chunk is skipped (the format allows only these two).
         }
         if (inner_truncated) {
-          throw InputError(source, "chunk at byte " + std::to_string(r.offset) +
-                                       " ends inside a record");
+          throw InputError(source,
+                           "chunk at byte " + std::to_string(r.offset) + " ends inside a record");
         }
         break;
       }

@@ -45,9 +45,8 @@ struct ReadOptions {
 // Every connection of the bag (in the order they appear), delivered messages through `on_message`
 // with the connection list as known at that point (a connection record precedes its messages).
 // Returns all connections.
-std::vector<Connection> ReadBag(std::istream& in, const std::string& source,
-                                const ReadOptions& options,
-                                const std::function<void(const std::vector<Connection>&,
-                                                         const Message&)>& on_message);
+std::vector<Connection> ReadBag(
+    std::istream& in, const std::string& source, const ReadOptions& options,
+    const std::function<void(const std::vector<Connection>&, const Message&)>& on_message);
 
 }  // namespace hdr3d::rosbag

@@ -276,6 +276,29 @@ void CheckYamlShape(const std::string& text, const std::string& source) {
   }
 }
 
+namespace {
+
+bool IsXml(const std::string& text) {
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  return first != std::string::npos && text[first] == '<';
+}
+
+}  // namespace
+
+cv::FileStorage OpenYamlOrXml(const std::string& text, const std::string& source) {
+  if (!IsXml(text)) {
+    // ROS's and Kalibr's YAML have no %YAML header, which OpenCV's reader needs.
+    return OpenForReading(text.rfind("%YAML", 0) == 0 ? text : "%YAML:1.0\n---\n" + text, source);
+  }
+  try {
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    if (!fs.isOpened()) throw InputError(source, "is not a readable XML file");
+    return fs;
+  } catch (const cv::Exception& e) {
+    throw InputError(source, std::string("is not a readable XML file: ") + e.err);
+  }
+}
+
 cv::FileStorage OpenForReading(const std::string& text, const std::string& source) {
   CheckYamlShape(text, source);
   cv::FileStorage fs;

@@ -82,6 +82,10 @@ void CheckYamlShape(const std::string& text, const std::string& source);
 // CheckYamlShape, then OpenCV's reader over `text`; every failure an InputError naming `source`.
 cv::FileStorage OpenForReading(const std::string& text, const std::string& source);
 
+// A YAML file without a %YAML header (ROS, Kalibr; one is prepended) through OpenForReading, or an
+// XML file (the first non-blank byte '<') through OpenCV's XML reader.
+cv::FileStorage OpenYamlOrXml(const std::string& text, const std::string& source);
+
 // The root mapping, after checking its `format` (must be `expected_format`) and `version`.
 cv::FileNode CheckHeader(const cv::FileStorage& fs, const NodeReader& r,
                          const std::string& expected_format);
