@@ -1,8 +1,10 @@
 // hdr3d-convert-cloud: PLY or PCD point clouds -> one hdr3d PLY (binary or ASCII), optionally
 // moved by poses, concatenated, cropped and voxel-downsampled, every hdr3d field kept.
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <filesystem>
+#include <optional>
 
 #include "common/tool.h"
 #include "hdr3d/cloud/cloud_ops.h"
@@ -24,7 +26,7 @@ static int ToolMain(int argc, char** argv) {
   std::string out, rig_path, pose_text, poses_path, pose_format = "auto", crop_text;
   double voxel_m = 0;
   bool ascii = false, recolour = false;
-  std::string display_colour;
+  std::string display_colour, depth_model_path, depth_preset;
   int normals = 0;
   double normal_radius_m = 0;
   cli::App& app = t.app();
@@ -68,9 +70,15 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--rig", rig_path,
                  "With --normals: normals face each point's camera (its depth sensor in this rig, "
                  "by the points' camera id); without it they face the origin (camera 0)");
+  auto* model_opt = app.add_option(
+      "--depth-model", depth_model_path,
+      "PCD inputs without a certainty field: each point's certainty is this depth model's at its "
+      "z (the cloud in the depth sensor's frame, as a grabber's organised cloud)");
+  tool::AddDepthPresetOption(app, depth_preset, model_opt, "certainty 1");
   return t.Run(argc, argv, [&] {
     std::vector<std::string> inputs = ins;
     if (!rig_path.empty()) inputs.push_back(rig_path);
+    if (!depth_model_path.empty()) inputs.push_back(depth_model_path);
     if (!poses_path.empty()) inputs.push_back(poses_path);
     t.DeclareIO(inputs, {out});
     if (normals == 1 || normals == 2) throw InputError("--normals", "need 0 or at least 3");
@@ -118,26 +126,77 @@ static int ToolMain(int argc, char** argv) {
       crop_min = {v[0], v[1], v[2]};
       crop_max = {v[3], v[4], v[5]};
     }
+    std::optional<DepthModel> depth_model;
+    if (!depth_model_path.empty()) depth_model = ReadDepthModelYaml(depth_model_path);
+    if (!depth_preset.empty()) depth_model = DepthModel::Preset(depth_preset, "--preset");
     PointCloud7 cloud;
     std::vector<size_t> sizes;
+    // A PCD's normals and other fields, kept when every input has the same ones and no
+    // --crop-m, --voxel-m or --normals changes the points.
+    std::vector<Normal> kept_normals;
+    std::vector<PlyExtraProperty> kept_extras;
+    bool keep_fields = crop_text.empty() && voxel_m == 0 && normals == 0;
+    std::vector<std::string> dropped;
     for (size_t i = 0; i < ins.size(); ++i) {
       const std::string& in = ins[i];
       const std::string ext = tool::Extension(in);
-      PointCloud7 c;
+      PcdCloud c;
       if (ext == ".pcd") {
-        c = ReadPcd(in);
+        c = ReadPcdFields(in, depth_model ? &*depth_model : nullptr);
       } else if (ext == ".ply") {
-        c = ReadPly(in);
+        if (depth_model) {
+          throw InputError(in,
+                           "--depth-model and --preset give PCD inputs their certainty; a "
+                           "PLY has its own");
+        }
+        c.cloud = ReadPly(in);
       } else {
         throw InputError(in, "unknown point cloud type (expected .ply or .pcd)");
       }
-      if (!poses.empty()) TransformCloud(poses[i], &c);
-      sizes.push_back(c.size());
-      if (ins.size() == 1) {
-        cloud = std::move(c);
-      } else {
-        cloud.points.insert(cloud.points.end(), c.points.begin(), c.points.end());
+      if (!poses.empty()) {
+        TransformCloud(poses[i], &c.cloud);
+        const Eigen::Matrix3f r = poses[i].rotation.cast<float>();
+        for (Normal& n : c.normals) {
+          const Eigen::Vector3f v = r * Eigen::Vector3f(n.x, n.y, n.z);
+          n = {v.x(), v.y(), v.z()};
+        }
       }
+      sizes.push_back(c.cloud.size());
+      // The same fields as the inputs before (names, and normals or none)?
+      bool same = i == 0 || (c.normals.empty() == kept_normals.empty() &&
+                             c.extras.size() == kept_extras.size());
+      for (size_t e = 0; i > 0 && same && e < c.extras.size(); ++e) {
+        same = c.extras[e].name == kept_extras[e].name;
+      }
+      if (!same && keep_fields) {
+        keep_fields = false;
+        dropped.push_back("the inputs' fields differ");
+      }
+      if (keep_fields) {
+        kept_normals.insert(kept_normals.end(), c.normals.begin(), c.normals.end());
+        if (i == 0) {
+          kept_extras = std::move(c.extras);
+        } else {
+          for (size_t e = 0; e < kept_extras.size(); ++e) {
+            kept_extras[e].values.insert(kept_extras[e].values.end(), c.extras[e].values.begin(),
+                                         c.extras[e].values.end());
+          }
+        }
+      } else if (!c.normals.empty() || !c.extras.empty()) {
+        dropped.push_back(in);
+      }
+      if (ins.size() == 1) {
+        cloud = std::move(c.cloud);
+      } else {
+        cloud.points.insert(cloud.points.end(), c.cloud.points.begin(), c.cloud.points.end());
+      }
+    }
+    if (!keep_fields && (!kept_normals.empty() || !kept_extras.empty() || !dropped.empty())) {
+      kept_normals.clear();
+      kept_extras.clear();
+      t.Warn(
+          "the PCD normals and extra fields are not written: they are kept only when every "
+          "input has the same ones and no --crop-m, --voxel-m or --normals is given");
     }
     if (!crop_text.empty()) CropCloud(crop_min, crop_max, &cloud);
     const size_t before_voxels = cloud.size();
@@ -174,8 +233,12 @@ static int ToolMain(int argc, char** argv) {
       for (const Normal& n : normal_list) unknown += n.x == 0 && n.y == 0 && n.z == 0;
       t.report()["results"]["normals_unknown"] = unknown;
     }
+    if (normals == 0 && !kept_normals.empty()) normal_list = std::move(kept_normals);
     WritePly(out, cloud, ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian,
-             normals > 0 ? &normal_list : nullptr);
+             normals > 0 || !normal_list.empty() ? &normal_list : nullptr,
+             kept_extras.empty() ? nullptr : &kept_extras);
+    t.report()["results"]["extra_fields"] = kept_extras.size();
+    t.report()["results"]["normals_kept"] = normals == 0 && !normal_list.empty();
     t.report()["results"]["points"] = cloud.size();
   });
 }

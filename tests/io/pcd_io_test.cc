@@ -56,6 +56,82 @@ TEST(Pcd, ReadsWhatPclWritesAsciiAndBinary) {
   }
 }
 
+// Every field PCL wrote: intensity as light, normals, curvature and a label as extra fields,
+// hdr3d's own fields read back as written, certainties from a depth model.
+TEST(Pcd, KeepsEveryFieldPclWrote) {
+  test::ScratchDir dir;
+  pcl::PointCloud<pcl::PointXYZINormal> c;
+  c.width = 5;
+  c.height = 1;
+  c.points.resize(5);
+  for (int i = 0; i < 5; ++i) {
+    auto& p = c.points[i];
+    p.x = 0.1f * i;
+    p.y = 0.2f;
+    p.z = 0.5f + 0.75f * i;
+    p.intensity = 0.125f * i;
+    p.normal_x = 0;
+    p.normal_y = i % 2 ? 1.0f : 0.0f;
+    p.normal_z = i % 2 ? 0.0f : -1.0f;
+    p.curvature = 0.01f * i;
+  }
+  c.points[3].normal_x = std::numeric_limits<float>::quiet_NaN();  // PCL: "not computed"
+  pcl::io::savePCDFileBinary(dir / "n.pcd", c);
+  const DepthModel mm = DepthModel::MetricMillimetres();
+  const PcdCloud r = ReadPcdFields(dir / "n.pcd", &mm);
+  ASSERT_EQ(r.cloud.size(), 5u);
+  ASSERT_EQ(r.normals.size(), 5u);
+  ASSERT_EQ(r.extras.size(), 1u);
+  EXPECT_EQ(r.extras[0].name, "curvature");
+  for (int i = 0; i < 5; ++i) {
+    const Point7& p = r.cloud.points[i];
+    EXPECT_EQ(p.light_r, 0.125f * i);
+    EXPECT_EQ(p.light_b, 0.125f * i);
+    EXPECT_EQ(p.light_certainty, 1.0f);
+    EXPECT_EQ(p.certainty, mm.Certainty(p.z)) << i;  // 0 beyond the model's range
+    EXPECT_EQ(r.extras[0].values[i], 0.01f * i);
+    if (i != 3) {
+      EXPECT_EQ(r.normals[i].y, c.points[i].normal_y);
+      EXPECT_EQ(r.normals[i].z, c.points[i].normal_z);
+    }
+  }
+  EXPECT_EQ(r.normals[3].x, 0.0f);  // unknown
+  EXPECT_EQ(r.normals[3].y, 0.0f);
+  EXPECT_GT(r.cloud.points[1].certainty, 0.0f);
+  EXPECT_EQ(r.cloud.points[4].certainty, mm.Certainty(3.5f));
+  // Without a model, certainty 1.
+  EXPECT_EQ(ReadPcdFields(dir / "n.pcd").cloud.points[4].certainty, 1.0f);
+
+  // A label (uint32) beside the colour is kept as an extra field.
+  pcl::PointCloud<pcl::PointXYZRGBL> l;
+  l.width = 2;
+  l.height = 1;
+  l.points.resize(2);
+  l.points[0].x = 1;
+  l.points[0].z = 2;
+  l.points[0].label = 7;
+  l.points[1].z = 3;
+  l.points[1].label = 65536;
+  pcl::io::savePCDFileASCII(dir / "l.pcd", l);
+  const PcdCloud lr = ReadPcdFields(dir / "l.pcd");
+  ASSERT_EQ(lr.extras.size(), 1u);
+  EXPECT_EQ(lr.extras[0].name, "label");
+  EXPECT_EQ(lr.extras[0].values[0], 7.0f);
+  EXPECT_EQ(lr.extras[0].values[1], 65536.0f);
+  EXPECT_TRUE(lr.normals.empty());
+
+  // The PLY carries them after hdr3d's properties, and hdr3d's reader skips them.
+  const std::string ply = FormatPly(r.cloud, PlyEncoding::kAscii, &r.normals, &r.extras);
+  EXPECT_NE(ply.find("property float nx\nproperty float ny\nproperty float nz\nproperty float "
+                     "curvature\nend_header"),
+            std::string::npos);
+  const PointCloud7 back =
+      ParsePly(FormatPly(r.cloud, PlyEncoding::kBinaryLittleEndian, &r.normals, &r.extras), "mem");
+  ASSERT_EQ(back.size(), 5u);
+  EXPECT_EQ(back.points[2].z, r.cloud.points[2].z);
+  EXPECT_EQ(back.points[2].certainty, r.cloud.points[2].certainty);
+}
+
 TEST(Pcd, BadFilesAreRefused) {
   test::ScratchDir dir;
   EXPECT_THROW(ReadPcd(dir / "missing.pcd"), InputError);

@@ -722,6 +722,50 @@ TEST(ConvertCloud, MovesConcatenatesCropsAndVoxelsKeepingEveryField) {
 // Open3D's single frames of NYU Depth v2 (raw disparity), SUN RGB-D (bit-rotated mm) and TUM
 // (x5000), each from raw files to a coloured cloud and a render with the PrimeSense preset
 // Open3D itself uses for them; NYU decodes as Open3D decodes it.
+// A PCD as PCL's normal estimation writes it (PointXYZINormal, ASCII): its normals and curvature
+// reach the PLY (normals turned with --pose), its certainties come from a depth preset.
+TEST(ConvertCloud, APcdKeepsItsNormalsAndFieldsAndTakesCertaintiesFromADepthModel) {
+  test::ScratchDir dir;
+  test::WriteText(dir / "n.pcd",
+                  "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+                  "FIELDS x y z intensity normal_x normal_y normal_z curvature\n"
+                  "SIZE 4 4 4 4 4 4 4 4\nTYPE F F F F F F F F\nCOUNT 1 1 1 1 1 1 1 1\n"
+                  "WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n"
+                  "0 0 1 0.5 0 0 -1 0.01\n0.1 0 1.5 0.25 nan nan nan nan\n"
+                  "0.2 0.1 2 0.75 0 1 0 0.03\n");
+  Result r = RunTool(
+      dir, "hdr3d-convert-cloud " + dir / "n.pcd" + " --preset mm --ascii -o " + dir / "n.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  const std::string ply = test::ReadText(dir / "n.ply");
+  EXPECT_NE(ply.find("property float nx\nproperty float ny\nproperty float nz\n"
+                     "property float curvature\nend_header\n"),
+            std::string::npos)
+      << ply;
+  const PointCloud7 cloud = ReadPly(dir / "n.ply");
+  ASSERT_EQ(cloud.size(), 3u);
+  const DepthModel mm = DepthModel::MetricMillimetres();
+  for (const Point7& p : cloud.points) EXPECT_EQ(p.certainty, mm.Certainty(p.z));
+  EXPECT_EQ(cloud.points[2].light_g, 0.75f);  // intensity as light
+  EXPECT_NE(ply.find("\n0.2 0.1 2 0.75 0.75 0.75 1 "), std::string::npos);
+  EXPECT_NE(ply.find(" 0 1 0 0.03\n"), std::string::npos);  // normal, curvature
+  EXPECT_NE(ply.find(" 0 0 0 nan\n"), std::string::npos);   // PCL's NaN normal: unknown
+  // A half turn about z moves the normal with the points.
+  r = RunTool(dir, "hdr3d-convert-cloud " + dir / "n.pcd" + " --pose 0,0,0,0,0,1,0 --ascii -o " +
+                       dir / "turned.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(test::ReadText(dir / "turned.ply").find("\n-0.2 -0.1 2 0.75 0.75 0.75 1 1 1 0 "),
+            std::string::npos);
+  EXPECT_NE(test::ReadText(dir / "turned.ply").find(" 0 -1 0 0.03\n"), std::string::npos);
+  // A voxel downsample cannot keep them: said, not silent.
+  r = RunTool(dir, "hdr3d-convert-cloud " + dir / "n.pcd" + " --voxel-m 0.01 -o " + dir / "v.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("not written"), std::string::npos) << r.err;
+  // A PLY has its own certainties.
+  r = RunTool(dir, "hdr3d-convert-cloud " + dir / "n.ply" + " --preset mm -o " + dir / "p.ply");
+  EXPECT_EQ(r.exit_code, 2);
+}
+
 TEST(OwnData, NyuSunAndTumFramesFromRawFilesToACloudAndARender) {
   HDR3D_REQUIRE_DEV_DATA("rgbd_open3d_testdata");
   test::ScratchDir dir;

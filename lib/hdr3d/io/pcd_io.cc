@@ -204,7 +204,61 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
 
 }  // namespace
 
-PointCloud7 ReadPcd(const std::string& path) {
+namespace {
+
+// Any PCL scalar type as double.
+double ReadAny(const uint8_t* p, uint8_t datatype) {
+  switch (datatype) {
+    case pcl::PCLPointField::INT8: {
+      int8_t v;
+      std::memcpy(&v, p, 1);
+      return v;
+    }
+    case pcl::PCLPointField::UINT8:
+      return *p;
+    case pcl::PCLPointField::INT16: {
+      int16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case pcl::PCLPointField::UINT16: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case pcl::PCLPointField::INT32: {
+      int32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case pcl::PCLPointField::UINT32: {
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    default:
+      return ReadScalar(p, datatype);
+  }
+}
+
+uint32_t TypeBytes(uint8_t datatype) {
+  switch (datatype) {
+    case pcl::PCLPointField::INT8:
+    case pcl::PCLPointField::UINT8:
+      return 1;
+    case pcl::PCLPointField::INT16:
+    case pcl::PCLPointField::UINT16:
+      return 2;
+    case pcl::PCLPointField::FLOAT64:
+      return 8;
+    default:
+      return 4;
+  }
+}
+
+}  // namespace
+
+PcdCloud ReadPcdFields(const std::string& path, const DepthModel* depth_model) {
   namespace fs = std::filesystem;
   std::error_code ec;
   CheckRegularInputFile(path);  // missing, a folder, a FIFO or a device: refused, never waited on
@@ -224,25 +278,62 @@ PointCloud7 ReadPcd(const std::string& path) {
   if (!fx || !fy || !fz) throw InputError(path, "x/y/z", "PCD lacks x, y or z");
   const pcl::PCLPointField* frgb = FindField(cloud, "rgb");
   if (!frgb) frgb = FindField(cloud, "rgba");
-  for (const pcl::PCLPointField* f : {fx, fy, fz, frgb}) {
-    if (f == nullptr) continue;
-    const bool is_float =
-        f->datatype == pcl::PCLPointField::FLOAT32 || f->datatype == pcl::PCLPointField::FLOAT64;
-    const uint32_t size = f->datatype == pcl::PCLPointField::FLOAT64 ? 8 : 4;
-    if (f != frgb && !is_float) throw InputError(path, f->name, "must be float or double");
-    if (f == frgb && f->datatype != pcl::PCLPointField::FLOAT32 &&
-        f->datatype != pcl::PCLPointField::UINT32 && f->datatype != pcl::PCLPointField::INT32) {
-      throw InputError(path, f->name, "must be a 4-byte packed colour");
+  for (const pcl::PCLPointField& f : cloud.fields) {
+    const uint64_t count = std::max<uint32_t>(f.count, 1);
+    if (static_cast<uint64_t>(f.offset) + TypeBytes(f.datatype) * count > cloud.point_step) {
+      throw InputError(path, f.name, "field lies outside the point record");
     }
-    if (static_cast<uint64_t>(f->offset) + size > cloud.point_step) {
-      throw InputError(path, f->name, "field lies outside the point record");
+  }
+  for (const pcl::PCLPointField* f : {fx, fy, fz}) {
+    if (f->datatype != pcl::PCLPointField::FLOAT32 && f->datatype != pcl::PCLPointField::FLOAT64) {
+      throw InputError(path, f->name, "must be float or double");
     }
+  }
+  if (frgb && frgb->datatype != pcl::PCLPointField::FLOAT32 &&
+      frgb->datatype != pcl::PCLPointField::UINT32 && frgb->datatype != pcl::PCLPointField::INT32) {
+    throw InputError(path, frgb->name, "must be a 4-byte packed colour");
   }
   const uint64_t n = static_cast<uint64_t>(cloud.width) * cloud.height;
   if (cloud.data.size() < n * cloud.point_step) throw InputError(path, "PCD data is truncated");
 
-  PointCloud7 out;
-  out.points.reserve(n);
+  // The fields hdr3d reads, and the rest.
+  const pcl::PCLPointField* fintensity = FindField(cloud, "intensity");
+  const char* const kOwn[] = {"light_r",   "light_g",         "light_b", "exposure",
+                              "certainty", "light_certainty", "camera"};
+  const pcl::PCLPointField* own[7];
+  for (int i = 0; i < 7; ++i) own[i] = FindField(cloud, kOwn[i]);
+  const pcl::PCLPointField* fnormal[3] = {
+      FindField(cloud, "normal_x"), FindField(cloud, "normal_y"), FindField(cloud, "normal_z")};
+  const bool have_normals = fnormal[0] && fnormal[1] && fnormal[2];
+  const bool light_fields = own[0] && own[1] && own[2];
+  if (fintensity && frgb) fintensity = nullptr;  // intensity is light only without colour
+  struct Extra {
+    const pcl::PCLPointField* field;
+    uint32_t element;
+  };
+  std::vector<Extra> extra_fields;
+  PcdCloud out;
+  for (const pcl::PCLPointField& f : cloud.fields) {
+    if (&f == fx || &f == fy || &f == fz || &f == frgb || &f == fintensity || f.name == "_" ||
+        f.name.empty()) {
+      continue;
+    }
+    bool known = have_normals && (&f == fnormal[0] || &f == fnormal[1] || &f == fnormal[2]);
+    for (int i = 0; i < 7; ++i) known = known || (&f == own[i] && (i >= 3 || light_fields));
+    if (known) continue;
+    const uint32_t count = std::max<uint32_t>(f.count, 1);
+    for (uint32_t e = 0; e < count; ++e) {
+      std::string name = count == 1 ? f.name : f.name + "_" + std::to_string(e);
+      for (char& c : name) {
+        if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '.' && c != '-')
+          c = '_';
+      }
+      extra_fields.push_back({&f, e});
+      out.extras.push_back({name, {}});
+    }
+  }
+
+  out.cloud.points.reserve(n);
   for (uint64_t i = 0; i < n; ++i) {
     const uint8_t* rec = cloud.data.data() + i * cloud.point_step;
     const double x = ReadScalar(rec + fx->offset, fx->datatype);
@@ -253,7 +344,7 @@ PointCloud7 ReadPcd(const std::string& path) {
     p.x = static_cast<float>(x);
     p.y = static_cast<float>(y);
     p.z = static_cast<float>(z);
-    p.certainty = 1;
+    p.certainty = depth_model != nullptr ? depth_model->Certainty(p.z) : 1.0f;
     if (frgb) {
       uint32_t packed;
       std::memcpy(&packed, rec + frgb->offset, 4);
@@ -264,11 +355,49 @@ PointCloud7 ReadPcd(const std::string& path) {
       p.light_g = SrgbByteToLinear(p.green);
       p.light_b = SrgbByteToLinear(p.blue);
       p.light_certainty = 1;
+    } else if (fintensity) {
+      const float v = static_cast<float>(ReadAny(rec + fintensity->offset, fintensity->datatype));
+      p.light_r = p.light_g = p.light_b = v;
+      p.light_certainty = 1;
     }
-    out.points.push_back(p);
+    auto value = [&](const pcl::PCLPointField* f) {
+      return static_cast<float>(ReadAny(rec + f->offset, f->datatype));
+    };
+    if (light_fields) {
+      p.light_r = value(own[0]);
+      p.light_g = value(own[1]);
+      p.light_b = value(own[2]);
+    }
+    if (own[3]) p.exposure_k = value(own[3]);
+    if (own[4]) p.certainty = value(own[4]);
+    if (own[5]) p.light_certainty = value(own[5]);
+    if (own[6]) {
+      const double c = ReadAny(rec + own[6]->offset, own[6]->datatype);
+      if (!(c >= 0 && c <= 65535) || c != std::floor(c)) {
+        throw InputError(path, "camera", "point " + std::to_string(i) + ": not a camera index");
+      }
+      p.camera_id = static_cast<uint16_t>(c);
+    }
+    out.cloud.points.push_back(p);
+    if (have_normals) {  // PCL's NaN normal ("not computed") is hdr3d's unknown 0 0 0
+      Normal nv{value(fnormal[0]), value(fnormal[1]), value(fnormal[2])};
+      if (!std::isfinite(nv.x) || !std::isfinite(nv.y) || !std::isfinite(nv.z)) nv = Normal{};
+      out.normals.push_back(nv);
+    }
+    for (size_t e = 0; e < extra_fields.size(); ++e) {
+      const pcl::PCLPointField* f = extra_fields[e].field;
+      const double v =
+          ReadAny(rec + f->offset + extra_fields[e].element * TypeBytes(f->datatype), f->datatype);
+      out.extras[e].values.push_back(static_cast<float>(v));
+    }
   }
-  out.Validate(path);
+  // A display colour from the light where the file has none.
+  if (!frgb && (light_fields || fintensity))
+    AssignDisplayColours(&out.cloud, DisplayColours::kCamera);
+  out.cloud.Validate(path);
   return out;
 }
+
+PointCloud7 ReadPcd(const std::string& path) { return ReadPcdFields(path).cloud; }
 
 }  // namespace hdr3d

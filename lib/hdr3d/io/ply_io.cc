@@ -33,11 +33,12 @@ constexpr size_t kOwnPropertyCount = sizeof(kOwnProperties) / sizeof(kOwnPropert
 constexpr size_t kCameraProperty = 9;
 constexpr const char* kNormalNames[] = {"nx", "ny", "nz"};
 // Bytes of one binary record as written (see FormatPly): 9 floats, camera, 3 uchar, normals.
-size_t RecordBytes(size_t camera_bytes, bool normals) {
-  return 9 * 4 + camera_bytes + 3 + (normals ? 12 : 0);
+size_t RecordBytes(size_t camera_bytes, bool normals, size_t extras) {
+  return 9 * 4 + camera_bytes + 3 + (normals ? 12 : 0) + 4 * extras;
 }
 
-std::string Header(size_t count, PlyEncoding encoding, const char* camera_type, bool normals) {
+std::string Header(size_t count, PlyEncoding encoding, const char* camera_type, bool normals,
+                   const std::vector<PlyExtraProperty>& extras) {
   std::ostringstream h;
   h << "ply\n"
     << "format " << (encoding == PlyEncoding::kAscii ? "ascii" : "binary_little_endian") << " 1.0\n"
@@ -52,6 +53,7 @@ std::string Header(size_t count, PlyEncoding encoding, const char* camera_type, 
   if (normals) {
     for (const char* n : kNormalNames) h << "property float " << n << "\n";
   }
+  for (const PlyExtraProperty& e : extras) h << "property float " << e.name << "\n";
   h << "end_header\n";
   return h.str();
 }
@@ -286,7 +288,21 @@ std::vector<std::string> Split(const std::string& line) {
 }  // namespace
 
 std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding,
-                      const std::vector<Normal>* normals) {
+                      const std::vector<Normal>* normals,
+                      const std::vector<PlyExtraProperty>* extras_in) {
+  static const std::vector<PlyExtraProperty> kNone;
+  const std::vector<PlyExtraProperty>& extras = extras_in != nullptr ? *extras_in : kNone;
+  for (const PlyExtraProperty& e : extras) {
+    if (e.values.size() != cloud.size()) {
+      throw RuntimeError("", "PLY: " + std::to_string(e.values.size()) + " values of '" + e.name +
+                                 "' for " + std::to_string(cloud.size()) + " points");
+    }
+    const bool name_ok =
+        !e.name.empty() && e.name.find_first_not_of(
+                               "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                               "0123456789_.-") == std::string::npos;
+    if (!name_ok) throw RuntimeError("", "PLY: property name '" + e.name + "'");
+  }
   static_assert(sizeof(float) == 4, "PLY float is 32-bit");
   const uint16_t probe = 1;
   unsigned char first_byte;
@@ -301,10 +317,11 @@ std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding,
   const bool camera_byte = max_camera <= 255;
   const bool with_normals = normals != nullptr;
 
-  std::string out = Header(cloud.size(), encoding, camera_byte ? "uchar" : "int", with_normals);
+  std::string out =
+      Header(cloud.size(), encoding, camera_byte ? "uchar" : "int", with_normals, extras);
   if (encoding == PlyEncoding::kBinaryLittleEndian) {
     const size_t header_size = out.size();
-    const size_t record = RecordBytes(camera_byte ? 1 : 4, with_normals);
+    const size_t record = RecordBytes(camera_byte ? 1 : 4, with_normals, extras.size());
     out.resize(header_size + cloud.size() * record);
     char* w = out.data() + header_size;
     for (size_t i = 0; i < cloud.size(); ++i) {
@@ -329,6 +346,7 @@ std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding,
         w = Put(w, n.y);
         w = Put(w, n.z);
       }
+      for (const PlyExtraProperty& e : extras) w = Put(w, e.values[i]);
     }
   } else {
     out.reserve(out.size() + cloud.size() * (with_normals ? 130 : 100));
@@ -348,6 +366,10 @@ std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding,
           AppendFloat(&out, v);
         }
       }
+      for (const PlyExtraProperty& e : extras) {
+        out += ' ';
+        AppendFloat(&out, e.values[i]);
+      }
       out += '\n';
     }
   }
@@ -355,9 +377,9 @@ std::string FormatPly(const PointCloud7& cloud, PlyEncoding encoding,
 }
 
 void WritePly(const std::string& path, const PointCloud7& cloud, PlyEncoding encoding,
-              const std::vector<Normal>* normals) {
+              const std::vector<Normal>* normals, const std::vector<PlyExtraProperty>* extras) {
   cloud.Validate(path);
-  WriteFileAtomically(path, FormatPly(cloud, encoding, normals));
+  WriteFileAtomically(path, FormatPly(cloud, encoding, normals, extras));
 }
 
 PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
@@ -498,7 +520,7 @@ PointCloud7 ParsePly(const std::string& bytes, const std::string& source) {
         format == Format::kBinaryLittle ? OwnLayoutCameraBytes(e, &own_normals) : 0;
     if (camera_bytes != 0) {
       // Fast path for the layouts FormatPly writes: fixed offsets, no per-value dispatch.
-      const size_t record = RecordBytes(camera_bytes, own_normals);
+      const size_t record = RecordBytes(camera_bytes, own_normals, 0);
       const char* r = body.Take(e.count * record, "vertex");
       for (uint64_t i = 0; i < e.count; ++i, r += record) {
         Point7& pt = cloud.points[i];
