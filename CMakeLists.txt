@@ -48,6 +48,7 @@ find_package(nanoflann REQUIRED)
 # io/rosbag.cc: a ROS bag's bz2 and lz4 chunks (libbz2-dev, liblz4-dev).
 find_path(HDR3D_BZLIB_H bzlib.h REQUIRED)
 find_path(HDR3D_LZ4FRAME_H lz4frame.h REQUIRED)
+find_path(HDR3D_EXIF_H libexif/exif-data.h REQUIRED)  # io/exif_exposure.cc (libexif-dev)
 find_package(yaml-cpp REQUIRED)  # io/rig_formats.cc: Kalibr camchains
 find_package(Ceres REQUIRED)  # calib/: joint rig bundle adjustment (Ceres::ceres, PRIVATE)
 if(HDR3D_WITH_PCL)

@@ -27,7 +27,7 @@ set(HDR3D_FUZZ_LIB_SOURCES
     capture/oni_frame_log.cc capture/capture_controller.cc capture/frame_pairing.cc
     capture/exposure_sequence.cc io/atomic_file.cc io/yaml_io.cc io/exr_io.cc io/ply_io.cc
     io/image_io.cc io/depth_image_format.cc io/scene_io.cc io/frame_io.cc io/camera_formats.cc
-    io/rosbag.cc capture/ros_messages.cc io/rig_formats.cc
+    io/rosbag.cc capture/ros_messages.cc io/rig_formats.cc io/exif_exposure.cc
     # The numeric target's merges, renderer and tonemaps (parsers_numeric.cc).
     camera/fast_projector.cc cloud/merge_pipeline.cc cloud/merge_cloud.cc
     cloud/merge_cloud_kernels.cc cloud/fuse_clouds.cc cloud/morton_kdtree.cc
@@ -43,7 +43,7 @@ target_compile_options(hdr3d_fuzz_lib PUBLIC ${HDR3D_FUZZ_FLAGS})
 target_compile_definitions(hdr3d_fuzz_lib PRIVATE HDR3D_NO_CLONES)
 target_link_libraries(hdr3d_fuzz_lib PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
                       opencv_imgcodecs opencv_photo OpenEXR::OpenEXR Ceres::ceres
-                      nlohmann_json::nlohmann_json bz2 lz4 yaml-cpp)
+                      nlohmann_json::nlohmann_json bz2 lz4 yaml-cpp exif)
 
 set(HDR3D_FUZZ_TARGETS
     ply rig_yaml response_yaml depth_model_yaml virtual_camera_yaml frame_yaml scene_yaml

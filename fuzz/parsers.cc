@@ -17,6 +17,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/io/camera_formats.h"
+#include "hdr3d/io/exif_exposure.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
@@ -332,6 +333,13 @@ void ParseColourImage(const std::string& bytes) {
     }
   } catch (const InputError&) {
   }
+  try {  // its EXIF exposure (a photo's metadata, --exposures exif)
+    const std::optional<ExifExposure> e = ParseExifExposure(bytes, kSource);
+    if (e && !(e->exposure_time_s > 0 && e->f_number >= 0 && e->iso >= 0)) {
+      Bug("an EXIF exposure that is not positive");
+    }
+  } catch (const InputError&) {
+  }
 }
 
 }  // namespace
@@ -364,7 +372,7 @@ const std::vector<Target>& Targets() {
        "SniffExrKind, ParseRadianceExr, WriteRadianceExr, ReadRadianceExr"},
       {"depth_image", ParseDepthImage,
        "DecodeRawDepthImage: png16 (mm, x5000), kinect-pgm-le, kinect-pgm, sun-rgbd"},
-      {"colour_image", ParseColourImage, "DecodeColourImage"},
+      {"colour_image", ParseColourImage, "DecodeColourImage, ParseExifExposure"},
       {"numeric", ParseNumericInput,
        "RunMergePipeline, RenderCloud, Tonemap, MergeDepth on extreme finite values"},
   };

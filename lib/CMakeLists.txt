@@ -58,6 +58,7 @@ add_library(hdr3d STATIC
   hdr3d/io/response_inputs.cc
   hdr3d/io/camera_formats.cc
   hdr3d/io/rig_formats.cc
+  hdr3d/io/exif_exposure.cc
   hdr3d/io/rosbag.cc
   hdr3d/io/synth_capture_writer.cc
   hdr3d/synth/colour_curve.cc
@@ -116,6 +117,8 @@ target_link_libraries(hdr3d PRIVATE opencv_photo)  # tonemap.cc: OpenCV tonemap 
 target_link_libraries(hdr3d PRIVATE bz2 lz4)
 # io/rig_formats.cc: Kalibr's camchain YAML (block sequences OpenCV's YAML reader refuses).
 target_link_libraries(hdr3d PRIVATE yaml-cpp)
+# io/exif_exposure.cc: photos' EXIF exposure time, aperture and ISO.
+target_link_libraries(hdr3d PRIVATE exif)
 
 # PCD support through PCL, split out so that only tools reading PCD link PCL (and its ~35 VTK
 # libraries, ~90 ms process start-up).

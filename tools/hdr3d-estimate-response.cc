@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
                  "colour: the rig camera whose frames are used (its folder in --capture)");
   app.add_option("--exposures", exposures_text,
                  "colour: comma-separated exposures k (or times in s), one per image, e.g. "
-                 "32,16,8 or 1/2,1/4");
+                 "32,16,8 or 1/2,1/4; or exif: each JPEG's EXIF time x ISO x aperture");
   app.add_option("--exposure-file", exposure_file,
                  "colour: exposures, one line per image: k or the time in s (decimal or fraction "
                  "1/32), or IMAGE VALUE (images matched by name, or read from the list's folder "

@@ -123,7 +123,8 @@ static int ToolMain(int argc, char** argv) {
       ->excludes(redwood_opt)
       ->excludes(bag_opt);
   app.add_option("--exposures", exposures_text,
-                 "With --colour: comma-separated exposures k (or times in s), one per image")
+                 "With --colour: comma-separated exposures k (or times in s), one per image; or "
+                 "exif: each JPEG's EXIF time x ISO x aperture")
       ->excludes(tum_opt)
       ->excludes(redwood_opt);
   app.add_option("--exposure-file", exposure_file,

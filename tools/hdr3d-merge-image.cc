@@ -43,7 +43,8 @@ static int ToolMain(int argc, char** argv) {
                  "folders, @list); their colour images and colour.exposure_k are used");
   app.alias("--frames", "--frame");
   app.add_option("--exposures", exposures_text,
-                 "Comma-separated exposures k (or times in s, fractions allowed), one per image");
+                 "Comma-separated exposures k (or times in s, fractions allowed), one per image; "
+                 "or exif: each JPEG's EXIF time x ISO x aperture");
   app.add_option("--exposure-file", exposure_file,
                  "Exposures, one line per image: k or the time in s (decimal or fraction 1/32), "
                  "or IMAGE VALUE (images matched by name, or read from the list's folder when "

@@ -481,6 +481,49 @@ TEST(Responses, ABuiltInResponseTakesTheImagesBitDepth) {
   EXPECT_NEAR(l[1], srgb(30000 / 65535.0), 1e-6);
 }
 
+// A camera's bracketed JPEGs: their EXIF (written by exiftool, the metadata tool photographers
+// use) gives the exposures: time x ISO x aperture, relative to the first.
+TEST(ExposureLists, ExifTimeIsoAndApertureOfJpegs) {
+  if (!std::filesystem::exists("/usr/bin/exiftool")) {
+    GTEST_SKIP() << "exiftool (libimage-exiftool-perl) is not installed: scripts/install-deps";
+  }
+  test::ScratchDir dir;
+  cv::RNG rng(5);
+  // (time, f-number, ISO) of each shot; k relative to the first: 1, 1/4 x 2 (ISO 200), 1/16 x 4
+  // (f/4 from f/8) -> 1, 0.5, 0.25.
+  const char* tags[3][3] = {{"1/8", "8", "100"}, {"1/32", "8", "200"}, {"1/128", "4", "100"}};
+  std::string images;
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat3b m(24, 32);
+    rng.fill(m, cv::RNG::UNIFORM, 20, 230);
+    const std::string f = dir / ("shot" + std::to_string(i) + ".jpg");
+    cv::imwrite(f, m);
+    const std::string cmd = std::string("exiftool -q -overwrite_original -ExposureTime=") +
+                            tags[i][0] + " -FNumber=" + tags[i][1] + " -ISO=" + tags[i][2] + " " +
+                            f + " > " + dir / "exif.log" + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << test::ReadText(dir / "exif.log");
+    images += " " + f;
+  }
+  Result r = RunTool(dir, "hdr3d-merge-image" + images + " --exposures exif --response srgb -o " +
+                              dir / "exif.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-merge-image" + images + " --exposures 0.125,0.0625,0.03125 " +
+                       "--response srgb -o " + dir / "given.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ReadText(dir / "exif.exr"), test::ReadText(dir / "given.exr"));
+  // The same for an import: each frame's exposure_k.
+  r = RunTool(dir, "hdr3d-import --colour" + images + " --exposures exif -o " + dir / "cap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_DOUBLE_EQ(ReadFrameYaml(dir / "cap/camera/000002.yaml").colour_exposure_k, 0.03125);
+  // A photo without EXIF is refused, naming it.
+  cv::imwrite(dir / "plain.jpg", cv::Mat3b(24, 32, cv::Vec3b(9, 9, 9)));
+  r = RunTool(dir, "hdr3d-merge-image" + images + " " + dir / "plain.jpg" +
+                       " --exposures exif --response srgb -o " + dir / "x.exr");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("plain.jpg: has no EXIF ExposureTime"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.exr"));
+}
+
 TEST(ExposureLists, DebevecsImageListAndNamedListsGiveTheImagesAndTheirExposures) {
   test::ScratchDir dir;
   cv::RNG rng(3);

@@ -6,6 +6,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/capture_layout.h"
+#include "hdr3d/io/exif_exposure.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
@@ -40,6 +41,18 @@ ImageExposures ResolveImageExposures(const std::vector<std::string>& files,
     throw InputError("--exposures", "give --exposures or --exposure-file, not both");
   }
   ImageExposures out;
+  if (exposures_text == "exif") {  // each image's EXIF: time x ISO x aperture
+    if (files.empty()) throw InputError("--exposures", "exif needs the images");
+    std::vector<ExifExposure> exif;
+    for (const std::string& f : files) {
+      const std::optional<ExifExposure> e = ParseExifExposure(ReadFileBytes(f), f);
+      if (!e) throw InputError(f, "has no EXIF ExposureTime (--exposures exif)");
+      exif.push_back(*e);
+    }
+    out.files = files;
+    out.exposures = RelativeExposures(exif, files);
+    return out;
+  }
   if (exposure_file.empty()) {
     if (exposures_text.empty())
       throw InputError("--exposures", "give --exposures or --exposure-file");

@@ -26,6 +26,8 @@ CaptureColourFrames ReadCaptureColourFrames(const std::string& capture_dir,
 // The images of a Wyckoff set with their exposures, from a tool's arguments: `files` (expanded
 // image paths, may be empty), `exposures_text` (--exposures: comma-separated values) and
 // `exposure_file` (--exposure-file, any layout ParseExposureEntries reads). Give one of the two.
+// `exposures_text` "exif": each of `files`' EXIF exposure (RelativeExposures), every file must
+// have one.
 // A list that names its images gives the exposure of each of `files` by file name (any order;
 // every file must be listed), or, when `files` is empty, the images themselves (relative to
 // the list's folder, in the list's order). Throws InputError naming the option or file.
