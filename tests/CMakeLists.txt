@@ -54,7 +54,7 @@ if(HDR3D_WITH_PCL)
                  LIBS nlohmann_json::nlohmann_json opencv_imgcodecs)
   add_dependencies(response_tools_test hdr3d-synth hdr3d-estimate-response hdr3d-comparagram
                    hdr3d-merge-depth hdr3d-merge-image hdr3d-tonemap)
-  hdr3d_add_test(own_data_test SOURCES tools/own_data_test.cc LIBS opencv_imgcodecs)
+  hdr3d_add_test(own_data_test SOURCES tools/own_data_test.cc LIBS opencv_imgcodecs opencv_imgproc)
   add_dependencies(own_data_test hdr3d-rig hdr3d-import hdr3d-groups hdr3d-merge-depth
                    hdr3d-backproject hdr3d-merge-cloud hdr3d-render
                    hdr3d-merge-image hdr3d-estimate-response)

@@ -166,10 +166,10 @@ static int ToolMain(int argc, char** argv) {
       throw InputError("--rig", "give --rig, --camera-preset, or --fx (with --fy --cx --cy)");
     }
     if (!camera_preset.empty()) {
-      registered = true;
-      if (depth_preset.empty() && model_path.empty()) {
-        depth_preset = FindRgbdPreset(camera_preset, "--camera-preset").depth_preset;
-      }
+      const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
+      registered = true;  // colour and depth related by the preset, aligned or not
+      if (depth_preset.empty() && model_path.empty()) depth_preset = p.depth_preset;
+      if (app.count("--format") == 0) format_name = p.depth_format;
     }
     // The rig of the flags needs the image size: the depth map's, read below.
     Rig rig;
@@ -265,17 +265,17 @@ static int ToolMain(int argc, char** argv) {
                                    model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
                                                       : ReadDepthModelYaml(model_path));
     if (rig_from_flags) {
-      // One registered camera of the depth map's size.
+      // One registered camera of the depth map's size, or the preset's camera.
       Intrinsics in;
       Distortion d;
       if (!camera_preset.empty()) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
-        if (p.intrinsics.width != depth.width() || p.intrinsics.height != depth.height()) {
+        const Intrinsics& di = p.registered ? p.intrinsics : p.depth_intrinsics;
+        if (di.width != depth.width() || di.height != depth.height()) {
           throw InputError(depth_path, "is " + std::to_string(depth.width()) + "x" +
                                            std::to_string(depth.height()) + " but the preset " +
-                                           camera_preset + " is " +
-                                           std::to_string(p.intrinsics.width) + "x" +
-                                           std::to_string(p.intrinsics.height));
+                                           camera_preset + " is " + std::to_string(di.width) + "x" +
+                                           std::to_string(di.height));
         }
         in = p.intrinsics;
         d = p.distortion;
@@ -290,7 +290,9 @@ static int ToolMain(int argc, char** argv) {
       }
       CameraModel model(in, d);
       model.Validate("--fx/--fy/--cx/--cy");
-      rig = RegisteredRig(camera, model);
+      rig = camera_preset.empty()
+                ? RegisteredRig(camera, model)
+                : PresetRig(camera, FindRgbdPreset(camera_preset, "--camera-preset"));
     }
     const RigCamera& cam = rig.cameras[cam_index];
     if (depth.width() != cam.depth.width() || depth.height() != cam.depth.height()) {

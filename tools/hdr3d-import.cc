@@ -31,6 +31,7 @@ struct ImportFrame {
   std::string colour, depth;  // source paths ("" = none); --bag: the names written
   double timestamp_s = 0;
   double exposure_k = 1;
+  std::string depth_format = "png16";
 };
 
 std::string Lower(std::string s) {
@@ -66,7 +67,7 @@ static int ToolMain(int argc, char** argv) {
                "place, or copied with --copy (a bag's are written as PNG, or as the JPEG/PNG "
                "bytes a CompressedImage holds).");
   BagImportOptions bag_options;
-  std::string bag_path, tum_dir, redwood_dir, rig_path, camera_preset,
+  std::string nyu_dir, bag_path, tum_dir, redwood_dir, rig_path, camera_preset,
       camera = "camera", depth_preset, model_path, out, exposures_text, exposure_file;
   std::vector<std::string> colour_args, depth_args;
   double max_difference_s = 0.02;
@@ -83,6 +84,13 @@ static int ToolMain(int argc, char** argv) {
       app.add_option("--bag", bag_path, "A ROS 1 bag (format 2.0; uncompressed, bz2 or lz4 chunks)")
           ->excludes(tum_opt)
           ->excludes(redwood_opt);
+  auto* nyu_opt =
+      app.add_option("--nyu", nyu_dir,
+                     "An NYU Depth v2 raw scene folder (d-*.pgm, r-*.ppm; paired as the "
+                     "toolbox's get_synched_frames; camera preset nyu)")
+          ->excludes(tum_opt)
+          ->excludes(redwood_opt)
+          ->excludes(bag_opt);
   app.add_option("--colour-topic", bag_options.colour_topic,
                  "--bag: the colour Image or CompressedImage topic (default: the one colour "
                  "topic, or the one named color/colour/rgb)")
@@ -117,11 +125,13 @@ static int ToolMain(int argc, char** argv) {
                  "in order")
       ->excludes(tum_opt)
       ->excludes(redwood_opt)
-      ->excludes(bag_opt);
+      ->excludes(bag_opt)
+      ->excludes(nyu_opt);
   app.add_option("--depth", depth_args, "Raw depth images (16-bit PNG), paired in order")
       ->excludes(tum_opt)
       ->excludes(redwood_opt)
-      ->excludes(bag_opt);
+      ->excludes(bag_opt)
+      ->excludes(nyu_opt);
   app.add_option("--exposures", exposures_text,
                  "With --colour: comma-separated exposures k (or times in s), one per image; or "
                  "exif: each JPEG's EXIF time x ISO x aperture")
@@ -209,6 +219,32 @@ static int ToolMain(int argc, char** argv) {
                bag_options.exposure_key + "' in " + bag_plan.exposure_topic +
                ": their exposure is written as 1");
       }
+    } else if (!nyu_dir.empty()) {
+      const fs::path dir(nyu_dir);
+      std::error_code ec;
+      if (!fs::is_directory(dir, ec)) throw InputError(nyu_dir, "no such folder");
+      std::vector<std::string> names;
+      for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        names.push_back(it->path().filename().string());
+      }
+      const auto synced = capture::SyncNyuFrames(names, nyu_dir);
+      if (synced.empty()) {
+        throw InputError(nyu_dir, "holds no d-*.pgm depth frame with an r-*.ppm colour frame");
+      }
+      std::vector<std::string> used;
+      for (const auto& f : synced) {
+        ImportFrame frame{(dir / f.colour).string(), (dir / f.depth).string(),
+                          f.depth_time_s - synced.front().depth_time_s, 1};
+        frame.depth_format = "kinect-pgm-le";
+        frames.push_back(frame);
+        used.push_back(f.colour);
+      }
+      if (camera_preset.empty() && rig_path.empty()) camera_preset = "nyu";
+      std::sort(used.begin(), used.end());
+      size_t colour_files = 0;
+      for (const std::string& n : names) colour_files += n.rfind("r-", 0) == 0 ? 1 : 0;
+      t.report()["results"]["unpaired_colour"] =
+          colour_files - static_cast<size_t>(std::unique(used.begin(), used.end()) - used.begin());
     } else if (!tum_dir.empty()) {
       const fs::path dir(tum_dir);
       std::error_code ec;
@@ -286,7 +322,8 @@ static int ToolMain(int argc, char** argv) {
         if (!exposure_file.empty()) inputs.push_back(exposure_file);
       }
       if (colour.empty() && depth.empty()) {
-        throw InputError("--colour", "give --tum, --redwood, or --colour and/or --depth images");
+        throw InputError("--colour",
+                         "give --tum, --redwood, --nyu, --bag, or --colour and/or --depth images");
       }
       if (!colour.empty() && !depth.empty() && colour.size() != depth.size()) {
         throw InputError("--depth", std::to_string(colour.size()) + " colour and " +
@@ -316,6 +353,7 @@ static int ToolMain(int argc, char** argv) {
 
     // The rig: given, a preset, the data set's own camera, or nominal from the image size.
     Rig rig;
+    const RgbdPreset* preset = nullptr;
     if (!rig_path.empty()) {
       rig = ReadRigYaml(rig_path);
       if (rig.Find(camera) < 0) {
@@ -330,6 +368,7 @@ static int ToolMain(int argc, char** argv) {
       if (!camera_preset.empty()) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
         model = CameraModel(p.intrinsics, p.distortion);
+        preset = &p;
         rig_source = "preset " + camera_preset;
         if (depth_preset.empty() && model_path.empty() && !depth_from_bag) {
           depth_preset = p.depth_preset;
@@ -345,7 +384,11 @@ static int ToolMain(int argc, char** argv) {
                std::to_string(image.cols) + "x" + std::to_string(image.rows) +
                " (Kinect field of view) is written to the rig");
       }
-      rig = RegisteredRig(camera, model);
+      rig = preset != nullptr ? PresetRig(camera, *preset) : RegisteredRig(camera, model);
+    }
+    // A preset's raw depth layout (NYU's little-endian PGM) for images linked as they are.
+    if (preset != nullptr && bag_path.empty()) {
+      for (ImportFrame& f : frames) f.depth_format = preset->depth_format;
     }
     DepthModel depth_model;
     if (!model_path.empty()) {
@@ -406,6 +449,7 @@ static int ToolMain(int argc, char** argv) {
         info.timestamp_s = frames[i].timestamp_s;
         info.colour_exposure_k = frames[i].exposure_k;
         info.colour_bits = colour_bits;
+        info.depth_format = frames[i].depth_format;
         auto place = [&](const std::string& src, const std::string& suffix) {
           const std::string name =
               FrameStem(static_cast<int64_t>(i)) + suffix + tool::Extension(src);

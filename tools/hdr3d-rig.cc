@@ -231,6 +231,8 @@ static int ToolMain(int argc, char** argv) {
       } else if (!camera_preset.empty()) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
         model = CameraModel(p.intrinsics, p.distortion);
+        const RigCamera c = PresetRig(name, p).cameras[0];
+        pair = SensorPair{c.colour, c.depth, c.colour_from_depth};
       } else if (fx > 0) {
         if (width == 0 || height == 0) {
           throw InputError("--width", "give --width and --height with --fx (pixels)");

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <unordered_set>
 
@@ -861,6 +862,116 @@ TEST(OwnData, NyuSunAndTumFramesFromRawFilesToACloudAndARender) {
 }
 
 // The memorial Wyckoff set: Debevec's own image_list.txt gives the images and exposures.
+// NYU Depth v2's raw frames: the nyu preset's two sensors and extrinsic (from the toolbox's
+// camera_params.m) put the depth map's edges on the colour image's edges, better than treating
+// the frame as registered or taking the toolbox's translation with its own sign; and a raw scene
+// folder imports paired as get_synched_frames.m pairs it.
+TEST(OwnData, NyuPresetAlignsDepthEdgesWithColourEdgesAndRawScenesImport) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_open3d_testdata");
+  test::ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_open3d_testdata/other_formats/";
+  ASSERT_EQ(RunTool(dir, "hdr3d-convert-depth --format kinect-pgm-le --preset nyu " + d +
+                             "NYU_depth.pgm -o " + dir / "nyu.exr")
+                .exit_code,
+            0);
+  ASSERT_EQ(RunTool(dir, "hdr3d-rig --camera-preset nyu -o " + dir / "rig.yaml").exit_code, 0);
+  const RigCamera nyu = ReadRigYaml(dir / "rig.yaml").cameras[0];
+  const DepthMap z = ReadDepthExr(dir / "nyu.exr");
+  cv::Mat grey, gx, gy, gradient;
+  cv::cvtColor(cv::imread(d + "NYU_color.ppm"), grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(grey, CV_64F);
+  cv::Sobel(grey, gx, CV_64F, 1, 0);
+  cv::Sobel(grey, gy, CV_64F, 0, 1);
+  cv::magnitude(gx, gy, gradient);
+  // Depth edges: pixels beside a jump of more than 10 cm.
+  std::vector<cv::Point> edges;
+  for (int v = 1; v + 1 < z.height(); ++v) {
+    for (int u = 1; u + 1 < z.width(); ++u) {
+      const float c = z.depth_m(v, u);
+      if (c <= 0) continue;
+      for (const cv::Point o :
+           {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+        const float n = z.depth_m(v + o.y, u + o.x);
+        if (n > 0 && std::abs(n - c) > 0.1f) {
+          edges.push_back({u, v});
+          break;
+        }
+      }
+    }
+  }
+  ASSERT_GT(edges.size(), 5000u);
+  // The mean colour gradient where the depth edges land in the colour image.
+  auto score = [&](const CameraModel& depth, const CameraModel& colour, const Pose& c_from_d) {
+    double sum = 0;
+    int n = 0;
+    for (const cv::Point& e : edges) {
+      Eigen::Vector3d ray;
+      Eigen::Vector2d px;
+      if (!depth.Unproject({e.x, e.y}, &ray)) continue;
+      const Eigen::Vector3d p =
+          c_from_d.rotation * (ray * z.depth_m(e.y, e.x)) + c_from_d.translation;
+      if (!colour.Project(p, &px) || !colour.InImage(px)) continue;
+      sum += gradient.at<double>(int(std::lround(px.y())), int(std::lround(px.x())));
+      ++n;
+    }
+    EXPECT_GT(n, int(edges.size() * 9 / 10));
+    return sum / n;
+  };
+  const double preset = score(nyu.depth, nyu.colour, nyu.colour_from_depth);
+  const double registered = score(nyu.colour, nyu.colour, Pose::Identity());
+  Pose flipped = nyu.colour_from_depth;
+  flipped.translation = -flipped.translation;  // the toolbox's T as written
+  const double toolbox_sign = score(nyu.depth, nyu.colour, flipped);
+  RecordProperty("preset", std::to_string(preset));
+  RecordProperty("registered", std::to_string(registered));
+  RecordProperty("toolbox_sign", std::to_string(toolbox_sign));
+  EXPECT_GT(preset, 1.3 * registered) << preset << " vs " << registered;
+  EXPECT_GT(preset, 1.1 * toolbox_sign) << preset << " vs " << toolbox_sign;
+  // No baseline along x does much better (measured: -3 cm 96.4, the preset's -2.5 cm 96.2).
+  double best = 0;
+  for (int cm = -6; cm <= 6; ++cm) {
+    Pose p = nyu.colour_from_depth;
+    p.translation.x() = cm / 100.0;
+    best = std::max(best, score(nyu.depth, nyu.colour, p));
+  }
+  RecordProperty("best_baseline_x", std::to_string(best));
+  EXPECT_GT(preset, 0.98 * best) << preset << " vs " << best;
+
+  // A raw scene folder (the frame linked under NYU's names): each depth frame takes the colour
+  // frame nearest in time, the accelerometer dump is ignored.
+  const std::string scene = dir / "bedroom_0001";
+  std::filesystem::create_directories(scene);
+  for (const char* t : {"1315403270.612296", "1315403270.645500", "1315403270.679100"}) {
+    std::filesystem::create_symlink(d + "NYU_depth.pgm", scene + "/d-" + t + "-3850931981.pgm");
+  }
+  for (const char* t : {"1315403270.600000", "1315403270.630000", "1315403270.700000"}) {
+    std::filesystem::create_symlink(d + "NYU_color.ppm", scene + "/r-" + t + "-3851931981.ppm");
+  }
+  test::WriteText(scene + "/a-1315403270.610000-3852931981.dump", "");
+  Result r = RunTool(dir, "hdr3d-import --nyu " + scene + " -o " + dir / "cap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const char* colour_of[3] = {"r-1315403270.600000", "r-1315403270.630000", "r-1315403270.700000"};
+  for (int i = 0; i < 3; ++i) {
+    const std::string stem = dir / ("cap/camera/00000" + std::to_string(i));
+    const FrameInfo f = ReadFrameYaml(stem + ".yaml");
+    EXPECT_EQ(f.depth_format, "kinect-pgm-le");
+    EXPECT_NE(std::filesystem::read_symlink(stem + ".colour.ppm").string().find(colour_of[i]),
+              std::string::npos)
+        << i;
+  }
+  EXPECT_EQ(ReadRigYaml(dir / "cap/rig.yaml").cameras[0].colour_from_depth.Matrix(),
+            nyu.colour_from_depth.Matrix());
+  r = RunTool(dir, "hdr3d-backproject --rig " + dir / "cap/rig.yaml" + " --depth-model " +
+                       dir / "cap/depth-model.yaml" + " --frame " + dir / "cap/camera/000000.yaml" +
+                       " --response srgb -o " + dir / "nyu.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointCloud7 cloud = ReadPly(dir / "nyu.ply");
+  size_t coloured = 0;
+  for (const Point7& p : cloud.points) coloured += p.light_certainty > 0;
+  EXPECT_GT(cloud.size(), 200000u);
+  EXPECT_GT(coloured, cloud.size() * 9 / 10);
+}
+
 TEST(OwnData, MemorialWyckoffSetFromItsImageList) {
   HDR3D_REQUIRE_DEV_DATA("hdr_debevec_memorial");
   test::ScratchDir dir;

@@ -1,5 +1,7 @@
 #include "hdr3d/camera/rgbd_presets.h"
 
+#include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -26,7 +28,54 @@ RgbdPreset Make(const std::string& name, const std::string& description, double 
   return p;
 }
 
+// NYU Depth v2's toolbox, camera_params.m (Silberman et al. 2012). Its extrinsic is written for
+// its own code: R = inv(M') with M = reshape(-v, 3, 3) and T = [t_x; t_z; t_y], applied as
+// R * p + T. That R is minus a rotation (det -1): the toolbox's points come out mirrored through
+// the origin, which its projection (x / z) does not see. The same projection is the rigid motion
+// inv(N) p - T, N the matrix whose rows are v1..v3, v4..v6, v7..v9: colour_from_depth. On the NYU
+// frame in ../shared/data/dev this is the extrinsic that puts depth edges on colour edges
+// (tests/tools/own_data_test.cc).
+RgbdPreset Nyu() {
+  RgbdPreset p = Make("nyu",
+                      "NYU Depth v2 raw Kinect frames (toolbox camera_params.m): colour and depth "
+                      "sensors with distortion and extrinsic, depth unregistered",
+                      5.1885790117450188e+02, 5.1946961112127485e+02, 3.2558244941119034e+02,
+                      2.5373616633400465e+02,
+                      {2.0796615318809061e-01, -5.8613825163911781e-01, 7.2231363135888329e-04,
+                       1.0479627195765181e-03, 4.9856986684705107e-01},
+                      "nyu");
+  p.depth_format = "kinect-pgm-le";
+  p.registered = false;
+  p.depth_intrinsics = p.intrinsics;
+  p.depth_intrinsics.fx = 5.8262448167737955e+02;
+  p.depth_intrinsics.fy = 5.8269103270988637e+02;
+  p.depth_intrinsics.cx = 3.1304475870804731e+02;
+  p.depth_intrinsics.cy = 2.3844389626620386e+02;
+  p.depth_distortion = {-9.9897236553084481e-02, 3.9065324602765344e-01, 1.9290592870229277e-03,
+                        -1.9422022475975055e-03, -5.1031725053400578e-01};
+  Eigen::Matrix3d n;
+  n << 9.9997798940829263e-01, 5.0518419386157446e-03, 4.3011152014118693e-03,
+      -5.0359919480810989e-03, 9.9998051861143999e-01, -3.6879781309514218e-03,
+      -4.3196624923060242e-03, 3.6662365748484798e-03, 9.9998394948385538e-01;
+  // inv(N), made exactly orthonormal (N is one to 2e-9).
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(n.inverse(),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
+  p.colour_from_depth.rotation = svd.matrixU() * svd.matrixV().transpose();
+  p.colour_from_depth.translation =
+      -Eigen::Vector3d(2.5031875059141302e-02, -2.9342312935846411e-04, 6.6238747008330102e-04);
+  return p;
+}
+
 }  // namespace
+
+Rig PresetRig(const std::string& name, const RgbdPreset& preset) {
+  Rig rig = RegisteredRig(name, CameraModel(preset.intrinsics, preset.distortion));
+  if (!preset.registered) {
+    rig.cameras[0].depth = CameraModel(preset.depth_intrinsics, preset.depth_distortion);
+    rig.cameras[0].colour_from_depth = preset.colour_from_depth;
+  }
+  return rig;
+}
 
 const std::vector<RgbdPreset>& RgbdPresets() {
   static const std::vector<RgbdPreset> presets = {
@@ -44,6 +93,7 @@ const std::vector<RgbdPreset>& RgbdPresets() {
            "TUM RGB-D benchmark, Freiburg 3 colour calibration (depth registered; images "
            "already undistorted)",
            535.4, 539.2, 320.1, 247.6, {}, "tum"),
+      Nyu(),
   };
   return presets;
 }

@@ -27,6 +27,18 @@ std::vector<Association> AssociateByTimestamp(const std::vector<StampedFile>& a,
                                               const std::vector<StampedFile>& b,
                                               double max_difference_s);
 
+// NYU Depth v2's raw scene folders: d-<t>-<n>.pgm (raw depth), r-<t>-<n>.ppm (colour) and
+// a-<t>-<n>.dump (accelerometer, ignored), t the capture time in seconds. Paired as the
+// toolbox's get_synched_frames.m pairs them: both lists in name order, each depth frame with
+// the colour frame nearest in time, found by a pointer that only moves forward (so a colour frame
+// may serve several depth frames). `names` are file names; others are ignored. Throws
+// InputError naming `source` for a d-/r- name without a time.
+struct NyuFrame {
+  std::string depth, colour;
+  double depth_time_s = 0, colour_time_s = 0;
+};
+std::vector<NyuFrame> SyncNyuFrames(std::vector<std::string> names, const std::string& source);
+
 // rgbd.match: per line a depth file then a colour file. Throws InputError naming `source`.
 struct FilePair {
   std::string depth, colour;

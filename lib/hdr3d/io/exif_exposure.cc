@@ -52,8 +52,7 @@ std::optional<double> TagValue(ExifData* data, ExifTag tag, const std::string& s
 
 }  // namespace
 
-std::optional<ExifExposure> ParseExifExposure(const std::string& bytes,
-                                              const std::string& source) {
+std::optional<ExifExposure> ParseExifExposure(const std::string& bytes, const std::string& source) {
   if (bytes.size() > (size_t{1} << 31)) return std::nullopt;
   std::unique_ptr<ExifData, decltype(&exif_data_unref)> data(
       exif_data_new_from_data(reinterpret_cast<const unsigned char*>(bytes.data()),
