@@ -28,7 +28,7 @@ hdr3d_add_test(photometric_test
                        photometric/cameras_test.cc photometric/plot_test.cc
                LIBS opencv_photo opencv_imgcodecs opencv_imgproc)
 hdr3d_add_test(cloud_test SOURCES cloud/cloud_test.cc cloud/morton_kdtree_test.cc cloud/fuse_test.cc
-               cloud/normals_test.cc
+               cloud/normals_test.cc cloud/voxel_test.cc
                LIBS opencv_calib3d)
 hdr3d_add_test(cloud_tools_test SOURCES tools/cloud_tools_test.cc LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cloud_tools_test hdr3d-synth hdr3d-backproject hdr3d-merge-cloud)
