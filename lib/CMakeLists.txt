@@ -67,6 +67,7 @@ add_library(hdr3d STATIC
   hdr3d/synth/boards.cc
   hdr3d/synth/rig_capture.cc
   hdr3d/eval/score.cc
+  hdr3d/eval/trajectory.cc
   hdr3d/calib/checkerboard.cc
   hdr3d/calib/intrinsics.cc
   hdr3d/calib/bundle_adjust.cc

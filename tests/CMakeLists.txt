@@ -32,11 +32,12 @@ hdr3d_add_test(cloud_test SOURCES cloud/cloud_test.cc cloud/morton_kdtree_test.c
                LIBS opencv_calib3d)
 hdr3d_add_test(cloud_tools_test SOURCES tools/cloud_tools_test.cc LIBS nlohmann_json::nlohmann_json)
 add_dependencies(cloud_tools_test hdr3d-synth hdr3d-backproject hdr3d-merge-cloud)
-hdr3d_add_test(eval_test SOURCES eval/score_test.cc LIBS nlohmann_json::nlohmann_json)
+hdr3d_add_test(eval_test SOURCES eval/score_test.cc eval/trajectory_test.cc
+               LIBS nlohmann_json::nlohmann_json)
 hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
                LIBS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 add_dependencies(calib_test hdr3d-calibrate)
-add_dependencies(eval_test hdr3d-score)
+add_dependencies(eval_test hdr3d-score hdr3d-synth)
 hdr3d_add_test(render_test SOURCES render/render_test.cc render/render_tool_test.cc
                LIBS opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(render_test hdr3d-render)

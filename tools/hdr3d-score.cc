@@ -2,6 +2,7 @@
 // against its ground truth and prints one line per metric; every number goes to --report.
 
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 
@@ -9,6 +10,9 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/eval/score.h"
+#include "hdr3d/eval/trajectory.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
@@ -92,14 +96,17 @@ static int ToolMain(int argc, char** argv) {
                "Score an estimate against its ground truth: depth EXR (coverage, errors in "
                "metres), radiance EXR (log error after one global scale), rig YAML (intrinsic "
                "errors in pixels, pose errors in degrees and metres), response YAML (relative "
-               "error of the inverse response up to scale) or PLY cloud (accuracy in metres, "
-               "completeness, precision). Prints one line per metric; --report has them all.");
+               "error of the inverse response up to scale), PLY cloud (accuracy in metres, "
+               "completeness, precision) or camera trajectory (TUM trajectory or Redwood .log: "
+               "ATE and RPE as the TUM RGB-D benchmark defines them). Prints one line per "
+               "metric; --report has them all.");
   std::string kind, estimate, truth;
   double threshold_m = 0.01, outlier_m = 0.05;
   cli::App& app = t.app();
-  app.add_option("--kind", kind, "What is scored: depth, radiance, rig, response or cloud")
+  app.add_option("--kind", kind,
+                 "What is scored: depth, radiance, rig, response, cloud or trajectory")
       ->required()
-      ->check(cli::IsMember({"depth", "radiance", "rig", "response", "cloud"}));
+      ->check(cli::IsMember({"depth", "radiance", "rig", "response", "cloud", "trajectory"}));
   app.add_option("--estimate", estimate, "The estimate (EXR, YAML or PLY, as --kind says)")
       ->required();
   app.add_option("--truth", truth, "The ground truth, of the same kind")->required();
@@ -110,6 +117,26 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--outlier-m", outlier_m,
                  "depth: |error| in metres above which a pixel is an outlier")
       ->capture_default_str();
+  TrajectoryScoreOptions trajectory;
+  std::string rpe_unit = "s";
+  app.add_option("--max-difference-s", trajectory.max_difference_s,
+                 "trajectory: estimated and true poses further apart in time are not matched, "
+                 "seconds (TUM's associate.py)")
+      ->capture_default_str()
+      ->check(cli::PositiveNumber);
+  app.add_option("--time-offset-s", trajectory.time_offset_s,
+                 "trajectory: added to the estimate's timestamps, seconds")
+      ->capture_default_str();
+  app.add_flag("--scale", trajectory.scale,
+               "trajectory: align with a similarity (a monocular estimate's unknown scale), not "
+               "a rigid motion");
+  app.add_option("--rpe-delta", trajectory.rpe_delta, "trajectory: the RPE's delta, in --rpe-unit")
+      ->capture_default_str()
+      ->check(cli::PositiveNumber);
+  app.add_option("--rpe-unit", rpe_unit,
+                 "trajectory: s (seconds, TUM's default), f (frames) or m (metres travelled)")
+      ->capture_default_str()
+      ->check(cli::IsMember({"s", "f", "m"}));
   std::string mask_path;
   app.add_option("--mask", mask_path,
                  "depth, radiance: score only the pixels where this 8-bit single-channel image "
@@ -130,6 +157,15 @@ static int ToolMain(int argc, char** argv) {
         throw InputError(mask_path, "a mask must be an 8-bit single-channel image");
       }
       mask = image;
+    }
+    const bool trajectory_options = app.count("--max-difference-s") + app.count("--time-offset-s") +
+                                        app.count("--scale") + app.count("--rpe-delta") +
+                                        app.count("--rpe-unit") >
+                                    0;
+    if (trajectory_options && kind != "trajectory") {
+      throw InputError("--rpe-delta",
+                       "--max-difference-s, --time-offset-s, --scale, --rpe-delta and --rpe-unit "
+                       "apply to --kind trajectory");
     }
     json& params = t.report()["parameters"];
     params["kind"] = kind;
@@ -220,6 +256,60 @@ static int ToolMain(int argc, char** argv) {
       summary.Add("rms_relative_error", s.rms_relative_error);
       summary.Add("max_relative_error", s.max_relative_error);
       summary.Add("rms_normalised_error", s.rms_normalised_error);
+    } else if (kind == "trajectory") {
+      trajectory.rpe_unit = rpe_unit == "s"   ? RpeUnit::kSeconds
+                            : rpe_unit == "f" ? RpeUnit::kFrames
+                                              : RpeUnit::kMetres;
+      auto read = [](const std::string& path) {
+        const std::string text = ReadFileBytes(path, size_t{256} << 20);
+        std::vector<StampedPose> poses;
+        for (const LabelledPose& p : ParsePoseList(text, path, SniffPoseListFormat(text, path))) {
+          char* end = nullptr;
+          const double time = std::strtod(p.label.c_str(), &end);
+          if (p.label.empty() || *end != '\0' || !std::isfinite(time)) {
+            throw InputError(path, "pose '" + p.label + "' has no time (a number)");
+          }
+          poses.push_back({time, p.world_from_camera});
+        }
+        return poses;
+      };
+      const std::vector<StampedPose> e = read(estimate), g = read(truth);
+      const TrajectoryScore s = Relabel(estimate, truth, mask_path, [&] {
+        try {
+          return ScoreTrajectory(e, g, trajectory);
+        } catch (const Error& err) {
+          if (err.source() == "options") throw err.WithSource("--rpe-delta");
+          throw;
+        }
+      });
+      params["max_difference_s"] = trajectory.max_difference_s;
+      params["time_offset_s"] = trajectory.time_offset_s;
+      params["scale"] = trajectory.scale;
+      params["rpe_delta"] = trajectory.rpe_delta;
+      params["rpe_unit"] = rpe_unit;
+      results = {{"estimate_poses", s.estimate_poses},
+                 {"truth_poses", s.truth_poses},
+                 {"matched", s.matched},
+                 {"alignment_scale", s.alignment_scale},
+                 {"ate_rmse_m", s.ate_rmse_m},
+                 {"ate_mean_m", s.ate_mean_m},
+                 {"ate_median_m", s.ate_median_m},
+                 {"ate_std_m", s.ate_std_m},
+                 {"ate_max_m", s.ate_max_m},
+                 {"rpe_pairs", s.rpe_pairs},
+                 {"rpe_translation_rmse_m", s.rpe_translation_rmse_m},
+                 {"rpe_translation_mean_m", s.rpe_translation_mean_m},
+                 {"rpe_rotation_rmse_deg", s.rpe_rotation_rmse_deg},
+                 {"rpe_rotation_mean_deg", s.rpe_rotation_mean_deg},
+                 {"rpe_mean_true_motion_m", s.rpe_mean_true_motion_m},
+                 {"rpe_rotation_deg_per_m", s.rpe_rotation_deg_per_m},
+                 {"truth_length_m", s.truth_length_m}};
+      summary.Add("matched", static_cast<double>(s.matched));
+      summary.Add("ate_rmse", s.ate_rmse_m, "m");
+      summary.Add("ate_max", s.ate_max_m, "m");
+      summary.Add("rpe_translation_rmse", s.rpe_translation_rmse_m, "m");
+      summary.Add("rpe_rotation_rmse", s.rpe_rotation_rmse_deg, "deg");
+      summary.Add("rpe_rotation_per_metre", s.rpe_rotation_deg_per_m, "deg/m");
     } else {
       params["threshold_m"] = threshold_m;
       const PointCloud7 e = ReadPly(estimate), g = ReadPly(truth);

@@ -8,6 +8,8 @@
 #include "common/tool.h"
 #include "hdr3d/capture/exposure_sequence.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/synth_capture_writer.h"
@@ -89,6 +91,25 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--ir", write_ir, "Also write the IR image of every frame");
   app.add_flag("--no-gt", no_gt, "Do not write OUT/gt/");
+  std::string motion = "none", trajectory_path;
+  double speed_mps = 0.5, turn_dps = 30;
+  auto* motion_opt =
+      app.add_option("--motion", motion,
+                     "sequence, nd-pair: none (the rig stands still), or handheld (it sways "
+                     "sideways at up to --speed-mps and turns at up to --turn-dps; "
+                     "docs/tools.md)")
+          ->check(cli::IsMember({"none", "handheld"}))
+          ->capture_default_str();
+  app.add_option("--speed-mps", speed_mps, "--motion handheld: peak speed, metres per second")
+      ->capture_default_str()
+      ->check(cli::NonNegativeNumber);
+  app.add_option("--turn-dps", turn_dps, "--motion handheld: peak angular rate, degrees per second")
+      ->capture_default_str()
+      ->check(cli::NonNegativeNumber);
+  app.add_option("--trajectory", trajectory_path,
+                 "sequence, nd-pair: move the rig along this pose list instead (TUM trajectory or "
+                 "Redwood .log, world from rig; pose i for frame i, relative to the first)")
+      ->excludes(motion_opt);
 
   return t.Run(argc, argv, [&] {
     const Rig rig = ReadRigYaml(rig_path);
@@ -135,6 +156,34 @@ int main(int argc, char** argv) {
 
     std::vector<std::string> inputs = {rig_path};
     if (!scene_path.empty()) inputs.push_back(scene_path);
+    if (!trajectory_path.empty()) inputs.push_back(trajectory_path);
+    const bool moves = motion != "none" || !trajectory_path.empty();
+    if (moves && mode != "sequence" && mode != "nd-pair") {
+      throw InputError(trajectory_path.empty() ? "--motion" : "--trajectory",
+                       "only --mode sequence or nd-pair moves");
+    }
+    if (motion != "handheld" && (app.count("--speed-mps") > 0 || app.count("--turn-dps") > 0)) {
+      throw InputError("--speed-mps", "--speed-mps and --turn-dps need --motion handheld");
+    }
+    const int n_frames = frames > 0          ? frames
+                         : mode == "nd-pair" ? 1
+                                             : 2 * static_cast<int>(exposures.size());
+    if (motion == "handheld") {
+      options.trajectory = synth::HandHeldTrajectory(n_frames, fps, speed_mps, turn_dps, seed);
+    } else if (!trajectory_path.empty()) {
+      const std::string text = ReadFileBytes(trajectory_path, size_t{256} << 20);
+      const std::vector<LabelledPose> poses =
+          ParsePoseList(text, trajectory_path, SniffPoseListFormat(text, trajectory_path));
+      if (poses.size() < static_cast<size_t>(n_frames)) {
+        throw InputError(trajectory_path, "lists " + std::to_string(poses.size()) + " poses for " +
+                                              std::to_string(n_frames) + " frames (--frames)");
+      }
+      const Pose first_inverse = poses.front().world_from_camera.Inverse();
+      for (int i = 0; i < n_frames; ++i) {
+        options.trajectory.push_back(first_inverse * poses[i].world_from_camera);
+      }
+    }
+
     t.DeclareIO(inputs, {}, {out});
     // The output folder must not hold an input (it would be overwritten), and camera names
     // become folder names: keep them inside OUT and away from gt/.
@@ -163,6 +212,11 @@ int main(int argc, char** argv) {
     const auto render_start = std::chrono::steady_clock::now();
     options.mode = synth::ParseRigCaptureMode(mode, "--mode");
     options.truth = !no_gt;
+    t.report()["parameters"]["motion"] = trajectory_path.empty() ? motion : "trajectory";
+    if (motion == "handheld") {
+      t.report()["parameters"]["speed_mps"] = speed_mps;
+      t.report()["parameters"]["turn_dps"] = turn_dps;
+    }
     std::unique_ptr<tool::Progress> progress;
     synth::SimulateRigCapture(scene, rig, options, &writer, [&](size_t done, size_t total) {
       if (!progress)

@@ -126,12 +126,12 @@ TEST(VoxelDownsample, CertaintyWeightingBeatsThePlainMeanAndNotMerging) {
       ASSERT_EQ(weighted.size(), plain.size());
       // Each input point replaced by its voxel's point: the voxels weighted by their point
       // counts (the plain run's certainty sums), the same cells in the same order in both runs.
-      const double e_weighted = Rms(weighted, scene, &plain),
-                   e_plain = Rms(plain, scene, &plain), e_none = Rms(cloud, scene);
-      EXPECT_LT(e_weighted, 0.85 * e_plain) << scene.name << ", " << noise.name << ": "
-                                           << e_weighted << " vs plain " << e_plain;
-      EXPECT_LT(e_weighted, 0.5 * e_none) << scene.name << ", " << noise.name << ": "
-                                          << e_weighted << " vs not merged " << e_none;
+      const double e_weighted = Rms(weighted, scene, &plain), e_plain = Rms(plain, scene, &plain),
+                   e_none = Rms(cloud, scene);
+      EXPECT_LT(e_weighted, 0.85 * e_plain)
+          << scene.name << ", " << noise.name << ": " << e_weighted << " vs plain " << e_plain;
+      EXPECT_LT(e_weighted, 0.5 * e_none)
+          << scene.name << ", " << noise.name << ": " << e_weighted << " vs not merged " << e_none;
       ::testing::Test::RecordProperty(std::string(scene.name) + " / " + noise.name,
                                       std::to_string(e_weighted * 1e3) + " mm vs plain " +
                                           std::to_string(e_plain * 1e3) + " mm, unmerged " +

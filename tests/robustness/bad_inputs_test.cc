@@ -495,6 +495,12 @@ TEST(BadInputs, Synth) {
   AddBad(&cases, kBadRigs, "--scene {BAD} --rig {G}/rig.yaml -o {O}/s");
   cases.push_back({"--scene {B}/scene-negative-radius.yaml --rig {G}/rig.yaml -o {O}/s", 2,
                    "{B}/scene-negative-radius.yaml", "radius"});
+  cases.push_back({scene + " --rig {G}/rig.yaml --mode wyckoff --motion handheld -o {O}/s", 2,
+                   "--motion", "sequence or nd-pair"});
+  cases.push_back({scene + " --rig {G}/rig.yaml --speed-mps 1 -o {O}/s", 2, "--speed-mps",
+                   "--motion handheld"});
+  cases.push_back({scene + " --rig {G}/rig.yaml --trajectory {B}/missing.txt -o {O}/s", 2,
+                   "{B}/missing.txt", ""});
   for (const char* k : {"0", "-1", "nan", "1,0"}) {
     cases.push_back(
         {scene + " --rig {G}/rig.yaml --exposures " + k + " -o {O}/s", 2, "--exposures", ""});
@@ -516,6 +522,10 @@ TEST(BadInputs, Score) {
   AddBad(&cases, kBadExrs, "--kind radiance --estimate {G}/radiance.exr --truth {BAD}");
   AddBad(&cases, kBadPlys, "--kind cloud --estimate {BAD} --truth {G}/cloud.ply");
   AddBad(&cases, kBadRigs, "--kind rig --estimate {BAD} --truth {G}/rig.yaml");
+  cases.push_back(
+      {"--kind trajectory --estimate {G}/rig.yaml --truth {G}/rig.yaml", 2, "{G}/rig.yaml", ""});
+  cases.push_back({"--kind trajectory --estimate {B}/missing.txt --truth {G}/rig.yaml", 2,
+                   "{B}/missing.txt", ""});
   cases.push_back({"--kind depth --estimate {G}/small.depth.exr --truth {G}/depth.exr", 2,
                    "{G}/small.depth.exr", "size"});
   cases.push_back(

@@ -499,5 +499,82 @@ TEST(RigCapture, FrameCountsOfTheModesAndCheckerboardViewsWithoutDepth) {
   EXPECT_THROW(synth::SimulateRigCapture(BulbRoom(), rig, o, &boards), InputError);
 }
 
+// A moving rig (issue 24): the hand-held path has the peak speed and angular rate asked for, and
+// each frame's truth is the scene seen from the frame's pose: frame i's true depth, moved by the
+// true poses into frame 0's camera, lands on frame 0's true depth.
+TEST(RigCapture, AHandHeldPathHasItsRatesAndEachFramesTruthIsSeenFromItsPose) {
+  const std::vector<Pose> path = synth::HandHeldTrajectory(300, 30, 0.5, 30, 7);
+  ASSERT_EQ(path.size(), 300u);
+  EXPECT_LT((path[0].Matrix() - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-12);
+  double peak_speed = 0, peak_rate = 0;
+  for (size_t i = 1; i < path.size(); ++i) {
+    const Pose d = path[i - 1].Inverse() * path[i];
+    peak_speed = std::max(peak_speed, (path[i].translation - path[i - 1].translation).norm() * 30);
+    peak_rate = std::max(peak_rate, Eigen::AngleAxisd(d.rotation).angle() * 30 * 180 / M_PI);
+  }
+  EXPECT_GT(peak_speed, 0.45);  // sideways 0.5 m/s, plus the 1 cm walking bob
+  EXPECT_LT(peak_speed, 0.55);
+  EXPECT_GT(peak_rate, 27);
+  EXPECT_LT(peak_rate, 33);
+  EXPECT_THROW(synth::HandHeldTrajectory(0, 30, 0.5, 30, 1), InputError);
+
+  const Rig rig = ReadRigYaml(kExamples + "/rig-two-kinects.yaml");
+  const synth::Scene scene = BulbRoom();
+  struct TruthSink : synth::RigCaptureSink {
+    std::vector<cv::Mat1f> depth;
+    std::vector<Pose> world_from_depth;
+    int frames = 0, static_truths = 0;
+    void Frame(const synth::CapturedFrame&, const synth::Frame&) override { ++frames; }
+    void CameraTruth(int, const synth::CameraTruth&) override { ++static_truths; }
+    void FrameTruth(int, int, const synth::CameraTruth& t) override { depth.push_back(t.depth_m); }
+    void Trajectory(int, const std::vector<Pose>& p) override { world_from_depth = p; }
+  } sink;
+  synth::RigCaptureOptions o;
+  o.exposures = {1, 0.25};
+  o.frames = 4;
+  o.supersampling = 1;
+  o.trajectory = synth::HandHeldTrajectory(4, 5, 0.5, 30, 3);  // 5 fps: 0.2 s apart
+  synth::SimulateRigCapture(scene, rig, o, &sink);
+  EXPECT_EQ(sink.frames, 4);
+  EXPECT_EQ(sink.static_truths, 0);
+  ASSERT_EQ(sink.depth.size(), 4u);
+  ASSERT_EQ(sink.world_from_depth.size(), 4u);
+  const CameraModel& model = rig.cameras[0].depth;
+  // The median |z0 - z| of frame i's true points moved into frame 0 by `zero_from_i`.
+  auto median_error = [&](int i, const Pose& zero_from_i) {
+    std::vector<double> errors;
+    for (int v = 0; v < model.height(); v += 4) {
+      for (int u = 0; u < model.width(); u += 4) {
+        const float z = sink.depth[i](v, u);
+        if (z <= 0) continue;
+        Eigen::Vector3d ray;
+        Eigen::Vector2d px;
+        if (!model.Unproject({double(u), double(v)}, &ray)) continue;
+        const Eigen::Vector3d p0 = zero_from_i * (double(z) * ray);
+        if (!model.Project(p0, &px) || !model.InImage(px)) continue;
+        const float z0 = sink.depth[0](int(std::lround(px.y())), int(std::lround(px.x())));
+        if (z0 > 0) errors.push_back(std::abs(z0 - p0.z()));
+      }
+    }
+    EXPECT_GT(errors.size(), 5000u) << i;
+    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+    return errors.empty() ? 1.0 : errors[errors.size() / 2];
+  };
+  for (int i = 1; i < 4; ++i) {
+    const Pose zero_from_i = sink.world_from_depth[0].Inverse() * sink.world_from_depth[i];
+    EXPECT_GT(zero_from_i.translation.norm(), 0.005) << "the rig moves";
+    const double right = median_error(i, zero_from_i);
+    const double wrong = median_error(i, zero_from_i.Inverse());  // the pose applied backwards
+    EXPECT_LT(right, 0.005) << "frame " << i;  // nearest-pixel lookup on slanted surfaces
+    EXPECT_GT(wrong, 4 * right) << "frame " << i;
+    ::testing::Test::RecordProperty(
+        "frame" + std::to_string(i),
+        std::to_string(right) + " m vs backwards " + std::to_string(wrong) + " m");
+  }
+  // A path shorter than the capture is refused.
+  o.trajectory.resize(2);
+  EXPECT_THROW(synth::SimulateRigCapture(scene, rig, o, &sink), InputError);
+}
+
 }  // namespace
 }  // namespace hdr3d

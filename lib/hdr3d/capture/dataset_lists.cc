@@ -8,6 +8,7 @@
 
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/text_fields.h"
+#include "hdr3d/core/time_association.h"
 
 namespace hdr3d::capture {
 
@@ -28,36 +29,13 @@ std::vector<StampedFile> ParseTumFileList(const std::string& text, const std::st
 std::vector<Association> AssociateByTimestamp(const std::vector<StampedFile>& a,
                                               const std::vector<StampedFile>& b,
                                               double max_difference_s) {
-  // Candidates by a two-pointer sweep over b sorted by time (both lists are short enough for
-  // the window to stay small: 30 Hz streams, a window of a few frames).
-  std::vector<size_t> order_b(b.size());
-  for (size_t i = 0; i < b.size(); ++i) order_b[i] = i;
-  std::stable_sort(order_b.begin(), order_b.end(),
-                   [&](size_t x, size_t y) { return b[x].timestamp_s < b[y].timestamp_s; });
-  std::vector<Association> candidates;
-  for (size_t i = 0; i < a.size(); ++i) {
-    const double t = a[i].timestamp_s;
-    auto lo = std::lower_bound(order_b.begin(), order_b.end(), t - max_difference_s,
-                               [&](size_t j, double v) { return b[j].timestamp_s < v; });
-    for (auto it = lo; it != order_b.end() && b[*it].timestamp_s <= t + max_difference_s; ++it) {
-      const double difference = std::abs(b[*it].timestamp_s - t);
-      if (difference < max_difference_s) candidates.push_back({i, *it, difference});
-    }
-  }
-  std::stable_sort(
-      candidates.begin(), candidates.end(),
-      [](const Association& x, const Association& y) { return x.difference_s < y.difference_s; });
-  std::vector<bool> used_a(a.size()), used_b(b.size());
+  std::vector<double> ta, tb;
+  for (const StampedFile& f : a) ta.push_back(f.timestamp_s);
+  for (const StampedFile& f : b) tb.push_back(f.timestamp_s);
   std::vector<Association> out;
-  for (const Association& c : candidates) {
-    if (used_a[c.a] || used_b[c.b]) continue;
-    used_a[c.a] = used_b[c.b] = true;
-    out.push_back(c);
+  for (const TimePair& p : AssociateTimes(ta, tb, max_difference_s)) {
+    out.push_back({p.a, p.b, p.difference_s});
   }
-  std::sort(out.begin(), out.end(), [&](const Association& x, const Association& y) {
-    return a[x.a].timestamp_s < a[y.a].timestamp_s ||
-           (a[x.a].timestamp_s == a[y.a].timestamp_s && x.a < y.a);
-  });
   return out;
 }
 

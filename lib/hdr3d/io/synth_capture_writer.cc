@@ -1,9 +1,12 @@
 #include "hdr3d/io/synth_capture_writer.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <opencv2/core.hpp>
 
 #include "hdr3d/depth/depth_map.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/capture_layout.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
@@ -62,8 +65,29 @@ void SynthCaptureWriter::Frame(const synth::CapturedFrame& c, const synth::Frame
   written_.push_back(w);
 }
 
+void SynthCaptureWriter::FrameTruth(int camera, int index, const synth::CameraTruth& truth) {
+  const fs::path dir = fs::path(gt_) / rig_.cameras.at(camera).name;
+  fs::create_directories(dir);
+  WriteTruth((dir / FrameStem(index)).string(), truth);
+}
+
+void SynthCaptureWriter::Trajectory(int camera, const std::vector<Pose>& world_from_depth) {
+  std::vector<LabelledPose> poses;
+  for (size_t i = 0; i < world_from_depth.size(); ++i) {
+    char t[32];
+    std::snprintf(t, sizeof t, "%.6f", static_cast<double>(i) / fps_);
+    poses.push_back({t, world_from_depth[i]});
+  }
+  WriteFileAtomically(gt_ + "/" + rig_.cameras.at(camera).name + ".trajectory.txt",
+                      "# hdr3d-synth: world from depth sensor, timestamp tx ty tz qx qy qz qw\n" +
+                          FormatPoseList(poses, PoseListFormat::kTum));
+}
+
 void SynthCaptureWriter::CameraTruth(int camera, const synth::CameraTruth& truth) {
-  const std::string stem = gt_ + "/" + rig_.cameras.at(camera).name;
+  WriteTruth(gt_ + "/" + rig_.cameras.at(camera).name, truth);
+}
+
+void SynthCaptureWriter::WriteTruth(const std::string& stem, const synth::CameraTruth& truth) {
   DepthMap depth;
   depth.depth_m = truth.depth_m.clone();
   cv::Mat valid = truth.depth_m > 0;

@@ -31,12 +31,18 @@ class SynthCaptureWriter : public synth::RigCaptureSink {
   void Frame(const synth::CapturedFrame& info, const synth::Frame& frame) override;
   // gt/CAMERA.depth.exr, .radiance.exr (certainty 1) and .measurable.png.
   void CameraTruth(int camera, const synth::CameraTruth& truth) override;
+  // A moving rig: gt/CAMERA/NNNNNN.depth.exr, .radiance.exr, .measurable.png per frame, and
+  // gt/CAMERA.trajectory.txt (TUM trajectory: frame time, world from depth sensor).
+  void FrameTruth(int camera, int index, const synth::CameraTruth& truth) override;
+  void Trajectory(int camera, const std::vector<Pose>& world_from_depth) override;
   void TruePoints(const PointCloud7& points) override;  // gt/points.ply, display colours
   void BoardPoses(const synth::Board& board, const std::vector<Pose>& ref_from_board) override;
 
   const std::vector<Written>& written() const { return written_; }
 
  private:
+  void WriteTruth(const std::string& stem, const synth::CameraTruth& truth);
+
   std::string out_, gt_;
   const Rig& rig_;
   const synth::Scene& scene_;

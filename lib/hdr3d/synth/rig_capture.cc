@@ -1,6 +1,8 @@
 #include "hdr3d/synth/rig_capture.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 
 #include "hdr3d/core/enum_names.h"
 #include "hdr3d/core/error.h"
@@ -81,6 +83,39 @@ void SimulateRigCapture(const Scene& scene, const Rig& rig, const RigCaptureOpti
   PointCloud7 points;
   report(0, n * cams.size());
   size_t done = 0;
+  if (!options.trajectory.empty()) {
+    if (options.mode != Mode::kSequence && options.mode != Mode::kNdPair) {
+      throw InputError("trajectory", "only a sequence or an ND pair moves");
+    }
+    if (options.trajectory.size() < static_cast<size_t>(n)) {
+      throw InputError("trajectory", std::to_string(options.trajectory.size()) + " pose(s) for " +
+                                         std::to_string(n) + " frames");
+    }
+    for (int c : cams) {
+      std::vector<Pose> world_from_depth;
+      for (int i = 0; i < n; ++i) {
+        Rig moved = rig;
+        for (RigCamera& m : moved.cameras)
+          m.ref_from_depth = options.trajectory[i] * m.ref_from_depth;
+        const CameraTruth truth = RenderTruth(scene, moved, rays, c, options.supersampling);
+        world_from_depth.push_back(moved.cameras[c].ref_from_depth);
+        if (options.truth) sink->FrameTruth(c, i, truth);
+        const double k = exposures[i % exposures.size()];
+        CapturedFrame info;
+        info.camera = c;
+        info.index = i;
+        info.nd_transmission = options.mode == Mode::kNdPair ? options.nd_transmission[c] : 1.0;
+        info.exposure.colour_k = k * info.nd_transmission;
+        info.exposure.ir_k = k * info.nd_transmission;
+        info.has_ir = options.ir;
+        sink->Frame(
+            info, SimulateCapture(scene.sensor, truth, info.exposure, MixSeed(options.seed, c, i)));
+        report(++done, n * cams.size());
+      }
+      if (options.truth) sink->Trajectory(c, world_from_depth);
+    }
+    return;
+  }
   for (int c : cams) {
     const CameraTruth truth = RenderTruth(scene, rig, rays, c, options.supersampling);
     if (options.truth) {
@@ -103,6 +138,38 @@ void SimulateRigCapture(const Scene& scene, const Rig& rig, const RigCaptureOpti
     }
   }
   if (options.truth) sink->TruePoints(points);
+}
+
+std::vector<Pose> HandHeldTrajectory(int frames, double fps, double speed_mps, double turn_dps,
+                                     uint64_t seed) {
+  if (frames < 1 || !(fps > 0) || !(speed_mps >= 0) || !(turn_dps >= 0) ||
+      !std::isfinite(speed_mps) || !std::isfinite(turn_dps)) {
+    throw InputError("trajectory", "needs frames >= 1, fps > 0, speed and turn rate >= 0");
+  }
+  constexpr double kPi = 3.14159265358979323846;
+  const double w_sway = 2 * kPi * 0.2, w_bob = 2 * kPi * 1.8, w_yaw = 2 * kPi * 0.3,
+               w_pitch = 2 * kPi * 0.45;
+  // Phases from the seed; each motion's peak rate is reached along the path.
+  auto phase = [&](uint64_t k) {
+    return 2 * kPi * static_cast<double>(MixSeed(seed, 0x7a, k) >> 11) / 9007199254740992.0;
+  };
+  const double p_sway = phase(1), p_bob = phase(2), p_yaw = phase(3), p_pitch = phase(4);
+  const double turn = turn_dps * kPi / 180;
+  auto at = [&](double t) {
+    Pose p;
+    p.translation =
+        Eigen::Vector3d(speed_mps / w_sway * (std::sin(w_sway * t + p_sway) - std::sin(p_sway)),
+                        0.01 * (std::sin(w_bob * t + p_bob) - std::sin(p_bob)), 0);
+    const double yaw = turn / w_yaw * (std::sin(w_yaw * t + p_yaw) - std::sin(p_yaw));
+    const double pitch = turn / 3 / w_pitch * (std::sin(w_pitch * t + p_pitch) - std::sin(p_pitch));
+    p.rotation = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    return p;
+  };
+  std::vector<Pose> poses;
+  for (int i = 0; i < frames; ++i) poses.push_back(at(i / fps));
+  return poses;
 }
 
 }  // namespace hdr3d::synth

@@ -39,7 +39,20 @@ struct RigCaptureOptions {
   uint64_t seed = 1;      // noise and board poses: the same seed gives identical frames
   bool truth = true;      // hand each camera's truth and the true points to the sink
   bool ir = false;        // static modes: frames carry their IR image too
+  // kSequence and kNdPair: the rig moves, frame i taken with every camera at
+  // trajectory[i] * ref_from_depth (trajectory[i]: world from rig, the scene in the world frame;
+  // HandHeldTrajectory, or a pose list). Empty: the rig stands still. One pose per frame.
+  std::vector<Pose> trajectory;
 };
+
+// A hand-held or head-worn path for `frames` frames at `fps`: the rig sways sideways (x) and
+// bobs (y, 1 cm at a walking pace of 1.8 Hz) with peak speed `speed_mps`, and turns about y
+// (yaw) with peak angular rate `turn_dps` and about x (pitch) at a third of it; smooth
+// (sinusoids of 0.2-0.45 Hz), frame 0 the identity, phases drawn from `seed`. Excursions stay
+// within 2 speed / (0.4 pi) metres and 2 turn / (0.6 pi) degrees of the start, so a scene built
+// for the static rig stays mostly in view.
+std::vector<Pose> HandHeldTrajectory(int frames, double fps, double speed_mps, double turn_dps,
+                                     uint64_t seed);
 
 // "sequence", "nd-pair", "wyckoff", "checkerboard"; InputError naming `source` otherwise.
 RigCaptureOptions::Mode ParseRigCaptureMode(const std::string& name, const std::string& source);
@@ -57,13 +70,19 @@ struct CapturedFrame {
 };
 
 // Receives a capture in order. Static modes: per camera, its truth (when options.truth), then
-// its frames; at the end the true points of every camera (when options.truth). kCheckerboard:
-// per view, the frame of every camera; at the end the board poses (when options.truth).
+// its frames; at the end the true points of every camera (when options.truth). A moving rig
+// (options.trajectory): per camera, per frame, the frame's truth then the frame; at the end
+// each camera's trajectory (when options.truth). kCheckerboard: per view, the frame of every
+// camera; at the end the board poses (when options.truth).
 class RigCaptureSink {
  public:
   virtual ~RigCaptureSink() = default;
   virtual void Frame(const CapturedFrame& info, const synth::Frame& frame) = 0;
   virtual void CameraTruth(int /*camera*/, const synth::CameraTruth& /*truth*/) {}
+  // A moving rig: frame `index`'s truth, its depth sensor at world_from_depth.
+  virtual void FrameTruth(int /*camera*/, int /*index*/, const synth::CameraTruth& /*truth*/) {}
+  // A moving rig: world from depth sensor of every frame of `camera`, in frame order.
+  virtual void Trajectory(int /*camera*/, const std::vector<Pose>& /*world_from_depth*/) {}
   virtual void TruePoints(const PointCloud7& /*points*/) {}
   virtual void BoardPoses(const Board& /*board*/, const std::vector<Pose>& /*ref_from_board*/) {}
 };
