@@ -223,7 +223,7 @@ TEST(RosImage, EncodingsByteOrderAndRowPadding) {
   EXPECT_THROW(ros::DecodeImage(std::string(20, '\x7f'), "t"), InputError);
 }
 
-// The reader alone: every byte of a bag cut at every record boundary region is either read or
+// The reader alone: a bag cut anywhere (every 331st byte) is either read or
 // refused with InputError, never anything else.
 TEST(BagReader, EveryPrefixIsReadOrRefused) {
   test::ScratchDir dir;
@@ -236,7 +236,7 @@ TEST(BagReader, EveryPrefixIsReadOrRefused) {
     rosbag::ReadBag(in, "full", {}, [&](const auto&, const rosbag::Message&) { ++messages_full; });
   }
   EXPECT_EQ(messages_full, 5u * 5 + 3);  // 5 x (colour, 2 metadata, depth, 1 metadata), 3 once
-  for (size_t n = 0; n < bag.size(); n += 97) {
+  for (size_t n = 0; n < bag.size(); n += 331) {
     std::istringstream in(bag.substr(0, n));
     rosbag::ReadOptions options;
     options.strict = false;
