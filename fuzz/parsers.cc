@@ -212,7 +212,8 @@ void ParseCameraFile(const std::string& bytes) {
     } catch (const InputError&) {
     }
   }
-  for (PoseListFormat f : {PoseListFormat::kTum, PoseListFormat::kRedwoodLog}) {
+  for (PoseListFormat f :
+       {PoseListFormat::kTum, PoseListFormat::kRedwoodLog, PoseListFormat::kColmap}) {
     try {
       for (const LabelledPose& p : ParsePoseList(bytes, kSource, f)) {
         if (!p.world_from_camera.HasValidRotation(1e-6)) Bug("a pose list gave a non-rotation");

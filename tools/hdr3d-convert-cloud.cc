@@ -39,8 +39,9 @@ static int ToolMain(int argc, char** argv) {
                  "Move input i by pose i of this list (TUM trajectory or Redwood/Open3D .log, "
                  "world from camera): one pose per input")
       ->excludes(pose_opt);
-  app.add_option("--pose-format", pose_format, "The --poses list's format: auto, tum, redwood")
-      ->check(cli::IsMember({"auto", "tum", "redwood"}))
+  app.add_option("--pose-format", pose_format,
+                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
+      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
       ->capture_default_str();
   app.add_option("--crop-m", crop_text,
                  "Keep the points inside this box, metres, after the poses: "

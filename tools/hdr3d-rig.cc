@@ -108,19 +108,22 @@ static int ToolMain(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--poses", poses_path,
                  "A pose list, world from camera: TUM trajectory (timestamp tx ty tz qx qy qz qw, "
-                 "metres) or Redwood/Open3D .log (id id id+1, then the 4 x 4 matrix); one camera "
-                 "per pose, poses relative to the first")
+                 "metres), Redwood/Open3D .log (id id id+1, then the 4 x 4 matrix) or COLMAP "
+                 "images.txt (camera from world); one camera per pose, poses relative to the "
+                 "first")
       ->excludes(rig_opt);
-  app.add_option("--pose-format", pose_format, "The --poses list's format: auto, tum, redwood")
-      ->check(cli::IsMember({"auto", "tum", "redwood"}))
+  app.add_option("--pose-format", pose_format,
+                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
+      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
       ->capture_default_str();
   app.add_option(
          "--export", export_format,
          "Write this format instead of a hdr3d rig: open3d, ros, opencv, colmap (one sensor: "
          "--camera, --sensor), kalibr, opencv-stereo (a camera's two sensors and extrinsic, "
-         "--first-sensor first), tum, redwood (every camera's pose, ref from depth)")
-      ->check(cli::IsMember(
-          {"open3d", "ros", "opencv", "colmap", "kalibr", "opencv-stereo", "tum", "redwood"}));
+         "--first-sensor first), tum, redwood, colmap-images (every camera's pose, ref from "
+         "depth; COLMAP's images.txt names each pose by its camera)")
+      ->check(cli::IsMember({"open3d", "ros", "opencv", "colmap", "kalibr", "opencv-stereo", "tum",
+                             "redwood", "colmap-images"}));
   app.add_option("--camera", camera,
                  "With --export open3d/ros/opencv/colmap/kalibr/opencv-stereo: the camera "
                  "(default: the first)");
@@ -285,13 +288,16 @@ static int ToolMain(int argc, char** argv) {
       WriteRigYaml(out, rig);
       return;
     }
-    if (export_format == "tum" || export_format == "redwood") {
+    if (export_format == "tum" || export_format == "redwood" || export_format == "colmap-images") {
+      const bool colmap = export_format == "colmap-images";
       std::vector<LabelledPose> poses;
       for (size_t i = 0; i < rig.cameras.size(); ++i) {
-        poses.push_back({std::to_string(i), rig.cameras[i].ref_from_depth});
+        poses.push_back(
+            {colmap ? rig.cameras[i].name : std::to_string(i), rig.cameras[i].ref_from_depth});
       }
-      WriteFileAtomically(out,
-                          FormatPoseList(poses, ParsePoseListFormat(export_format, "--export")));
+      WriteFileAtomically(
+          out, FormatPoseList(poses, colmap ? PoseListFormat::kColmap
+                                            : ParsePoseListFormat(export_format, "--export")));
       return;
     }
     if (camera.empty()) camera = rig.cameras.front().name;

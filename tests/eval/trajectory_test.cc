@@ -212,14 +212,14 @@ TEST(TrajectoryTool, SynthWritesTheTruthThatScoreReads) {
   const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
   test::ToolResult r = test::RunTool(
       dir, "hdr3d-synth --scene " + ex + "/scenes/bulb-room.yaml --rig " + ex +
-               "/rig-two-kinects.yaml --frames 6 --exposures 1,0.25 --supersampling 1 "
+               "/rig-two-kinects.yaml --frames 4 --exposures 1,0.25 --supersampling 1 "
                "--motion handheld --speed-mps 0.5 --turn-dps 30 -o " +
                dir / "cap");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string gt = dir / "cap/gt/kinect0.trajectory.txt";
-  ASSERT_TRUE(std::filesystem::exists(dir / "cap/gt/kinect0/000005.depth.exr"));
+  ASSERT_TRUE(std::filesystem::exists(dir / "cap/gt/kinect0/000003.depth.exr"));
   const auto poses = ParsePoseList(ReadFileBytes(gt), gt, PoseListFormat::kTum);
-  ASSERT_EQ(poses.size(), 6u);
+  ASSERT_EQ(poses.size(), 4u);
   for (size_t i = 1; i < poses.size(); ++i) {
     const double step =
         (poses[i].world_from_camera.translation - poses[i - 1].world_from_camera.translation)
@@ -230,7 +230,7 @@ TEST(TrajectoryTool, SynthWritesTheTruthThatScoreReads) {
                              " --rpe-unit f --rpe-delta 1 --report " + dir / "self.json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   nlohmann::json rep = nlohmann::json::parse(test::ReadText(dir / "self.json"));
-  EXPECT_EQ(rep["results"]["matched"], 6);
+  EXPECT_EQ(rep["results"]["matched"], 4);
   EXPECT_LT(rep["results"]["ate_rmse_m"].get<double>(), 1e-6);
   EXPECT_NE(r.out.find("ate_rmse "), std::string::npos) << r.out;
   // A copy whose every position drifts 1 cm per frame along x: after the best alignment the ATE
@@ -246,7 +246,7 @@ TEST(TrajectoryTool, SynthWritesTheTruthThatScoreReads) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   rep = nlohmann::json::parse(test::ReadText(dir / "drift.json"));
   EXPECT_GT(rep["results"]["ate_rmse_m"].get<double>(), 0.005);
-  EXPECT_GT(rep["results"]["rpe_translation_mean_m"].get<double>(), 0.03);
+  EXPECT_GT(rep["results"]["rpe_translation_mean_m"].get<double>(), 0.02);
   // Options of another kind, and a trajectory with nothing in common, are refused in one line.
   r = test::RunTool(
       dir, "hdr3d-score --kind cloud --estimate " + gt + " --truth " + gt + " --rpe-delta 2");

@@ -371,7 +371,43 @@ TEST(RigTool, PlacesOneCameraPerPoseOfATumTrajectoryOrARedwoodLog) {
                   .cwiseAbs()
                   .maxCoeff(),
               1e-12);
+    // COLMAP's images.txt: camera from world, inverted each way; read back as the same rig.
+    ASSERT_EQ(RunTool(dir, "hdr3d-rig --rig " + dir / "rig.yaml" + " --export colmap-images -o " +
+                               dir / "images.txt")
+                  .exit_code,
+              0);
+    const std::string images = test::ReadText(dir / "images.txt");
+    EXPECT_NE(images.find(" 1 f00002\n\n"), std::string::npos) << images;
+    ASSERT_EQ(RunTool(dir, "hdr3d-rig --camera-preset tum-fr1 --name f --poses " +
+                               dir / "images.txt" + " -o " + dir / "colmap-rig.yaml")
+                  .exit_code,
+              0);
+    const Rig colmap_rig = ReadRigYaml(dir / "colmap-rig.yaml");
+    ASSERT_EQ(colmap_rig.cameras.size(), 4u);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_LT(
+          (colmap_rig.cameras[i].ref_from_depth.Matrix() - rig.cameras[i].ref_from_depth.Matrix())
+              .cwiseAbs()
+              .maxCoeff(),
+          1e-12)
+          << i;
+    }
   }
+  // An images.txt as COLMAP writes it (points lines, one empty): the camera centre is -R^T t.
+  test::WriteText(dir / "colmap.txt",
+                  "# Image list with two lines of data per image:\n"
+                  "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
+                  "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+                  "1 0.70710678118654757 0 0.70710678118654757 0 1 2 3 1 a.jpg\n"
+                  "12.5 7.25 -1 100.5 90 4\n"
+                  "2 1 0 0 0 -1 0 0 1 b.jpg\n\n");
+  const auto colmap = ParsePoseList(test::ReadText(dir / "colmap.txt"), "colmap.txt",
+                                    SniffPoseListFormat(test::ReadText(dir / "colmap.txt"), "c"));
+  ASSERT_EQ(colmap.size(), 2u);
+  EXPECT_EQ(colmap[0].label, "a.jpg");
+  // 90 degrees about y: R = [0 0 1; 0 1 0; -1 0 0], C = -R^T (1, 2, 3) = (3, -2, -1).
+  EXPECT_LT((colmap[0].world_from_camera.translation - Eigen::Vector3d(3, -2, -1)).norm(), 1e-12);
+  EXPECT_LT((colmap[1].world_from_camera.translation - Eigen::Vector3d(1, 0, 0)).norm(), 1e-15);
   // A broken list: one line naming the file and the line.
   test::WriteText(dir / "bad.txt", "1 2 3 4 0 0 0 1\n1 2 3 4 5 6 x 8\n");
   const Result r = RunTool(dir, "hdr3d-rig --fx 500 --width 64 --height 48 --poses " +

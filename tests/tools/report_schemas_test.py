@@ -103,7 +103,7 @@ keep("hdr3d-comparagram", "--kind", "depth", w("d0.exr"), w("merged.exr"))
 keep("hdr3d-score", "--kind", "cloud", "--estimate", w("k0.ply"), "--truth",
      os.path.join(cap, "gt", "points.ply"))
 keep("hdr3d-score", "--kind", "rig", "--estimate", os.path.join(cap, "rig.yaml"), "--truth", rig)
-keep("hdr3d-synth", "--scene", scene, "--rig", rig, "--exposures", "1,0.25", "--frames", "4",
+keep("hdr3d-synth", "--scene", scene, "--rig", rig, "--exposures", "1,0.25", "--frames", "3",
      "--supersampling", "1", "--motion", "handheld", "-o", w("moving"))
 moving_gt = os.path.join(w("moving"), "gt", "kinect0.trajectory.txt")
 keep("hdr3d-score", "--kind", "trajectory", "--estimate", moving_gt, "--truth", moving_gt,

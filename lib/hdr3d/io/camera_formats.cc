@@ -360,7 +360,9 @@ std::string FormatCameraModel(const CameraModel& model, CameraFormat format,
 PoseListFormat ParsePoseListFormat(const std::string& name, const std::string& option) {
   if (name == "tum") return PoseListFormat::kTum;
   if (name == "redwood") return PoseListFormat::kRedwoodLog;
-  throw InputError(option, "unknown pose list format '" + name + "' (expected tum, redwood)");
+  if (name == "colmap") return PoseListFormat::kColmap;
+  throw InputError(option,
+                   "unknown pose list format '" + name + "' (expected tum, redwood, colmap)");
 }
 
 namespace {
@@ -391,16 +393,52 @@ PoseListFormat SniffPoseListFormat(const std::string& text, const std::string& s
   if (lines.empty()) throw InputError(source, "lists no poses");
   if (lines[0].fields.size() == 8) return PoseListFormat::kTum;
   if (lines[0].fields.size() == 3) return PoseListFormat::kRedwoodLog;
+  if (lines[0].fields.size() == 10) return PoseListFormat::kColmap;
   throw InputError(source, "line " + std::to_string(lines[0].number) +
-                               ": neither a TUM trajectory line (8 fields) nor a Redwood .log "
-                               "header (3 fields)");
+                               ": neither a TUM trajectory line (8 fields), a Redwood .log "
+                               "header (3 fields) nor a COLMAP images.txt line (10 fields)");
 }
 
 std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::string& source,
                                         PoseListFormat format) {
   const std::vector<FieldLine> lines = SplitFieldLines(text);
   std::vector<LabelledPose> poses;
-  if (format == PoseListFormat::kTum) {
+  if (format == PoseListFormat::kColmap) {
+    // Raw lines: a points line may be empty, so every other non-comment line is an image's.
+    std::istringstream in(text);
+    std::string line;
+    int number = 0;
+    bool image_line = true;
+    while (std::getline(in, line)) {
+      ++number;
+      if (!line.empty() && line[0] == '#') continue;
+      if (!image_line) {  // POINTS2D: (X, Y, POINT3D_ID) triples, not read
+        image_line = true;
+        continue;
+      }
+      std::istringstream words(line);
+      std::vector<std::string> t;
+      for (std::string w; words >> w;) t.push_back(w);
+      if (t.empty() && poses.empty()) continue;  // blank lines before the first image
+      if (t.size() != 10) {
+        throw InputError(source, "line " + std::to_string(number) +
+                                     ": expected 'IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME'");
+      }
+      double v[8];
+      for (int j = 0; j < 8; ++j) v[j] = ToNumber(t[j], source, number);
+      Eigen::Quaterniond q(v[1], v[2], v[3], v[4]);
+      if (!(std::abs(q.norm() - 1) < 1e-3)) {
+        throw InputError(
+            source, "line " + std::to_string(number) + ": the quaternion is not of unit length");
+      }
+      q.normalize();
+      Pose camera_from_world;
+      camera_from_world.rotation = q.toRotationMatrix();
+      camera_from_world.translation = {v[5], v[6], v[7]};
+      poses.push_back({t[9], camera_from_world.Inverse()});
+      image_line = false;
+    }
+  } else if (format == PoseListFormat::kTum) {
     for (size_t i = 0; i < lines.size(); ++i) {
       const auto& t = lines[i].fields;
       if (t.size() != 8) {
@@ -459,9 +497,22 @@ std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::stri
 
 std::string FormatPoseList(const std::vector<LabelledPose>& poses, PoseListFormat format) {
   std::ostringstream o;
+  if (format == PoseListFormat::kColmap) {
+    o << "# Image list with two lines of data per image:\n"
+         "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
+         "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+         "# Number of images: "
+      << poses.size() << ", mean observations per image: 0\n";
+  }
   for (size_t i = 0; i < poses.size(); ++i) {
     const Pose& p = poses[i].world_from_camera;
-    if (format == PoseListFormat::kTum) {
+    if (format == PoseListFormat::kColmap) {
+      const Pose c = p.Inverse();  // camera from world
+      const Eigen::Quaterniond q(c.rotation);
+      o << i + 1 << ' ' << Num(q.w()) << ' ' << Num(q.x()) << ' ' << Num(q.y()) << ' ' << Num(q.z())
+        << ' ' << Num(c.translation.x()) << ' ' << Num(c.translation.y()) << ' '
+        << Num(c.translation.z()) << " 1 " << poses[i].label << "\n\n";
+    } else if (format == PoseListFormat::kTum) {
       const Eigen::Quaterniond q(p.rotation);
       o << poses[i].label << ' ' << Num(p.translation.x()) << ' ' << Num(p.translation.y()) << ' '
         << Num(p.translation.z()) << ' ' << Num(q.x()) << ' ' << Num(q.y()) << ' ' << Num(q.z())

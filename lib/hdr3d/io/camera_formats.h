@@ -14,7 +14,9 @@
 //    RADIAL, OPENCV, FULL_OPENCV with k4..k6 = 0). COLMAP's pixel (0, 0) is the top-left
 //    pixel's corner: its principal point is hdr3d's plus 0.5.
 // Pose lists: the TUM RGB-D trajectory format ("timestamp tx ty tz qx qy qz qw", world from
-// camera) and the Redwood / Open3D .log format ("id id id+1" then the 4 x 4 world from camera).
+// camera), the Redwood / Open3D .log format ("id id id+1" then the 4 x 4 world from camera) and
+// COLMAP's images.txt (per image "IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME", camera from
+// world, then a line of 2-D points, possibly empty; the label is NAME).
 //
 // Parse* take the text (no file I/O) and throw InputError naming `source` and the field or line.
 
@@ -56,10 +58,11 @@ struct LabelledPose {
   std::string label;
   Pose world_from_camera;
 };
-enum class PoseListFormat { kTum, kRedwoodLog };
-// "tum" / "redwood"; throws InputError naming `option` otherwise.
+enum class PoseListFormat { kTum, kRedwoodLog, kColmap };
+// "tum" / "redwood" / "colmap"; throws InputError naming `option` otherwise.
 PoseListFormat ParsePoseListFormat(const std::string& name, const std::string& option);
-// A pose list's format from its text: lines of 8 numbers -> tum, of 3 then 4 x 4 -> redwood.
+// A pose list's format from its text: lines of 8 numbers -> tum, of 3 then 4 x 4 -> redwood,
+// of 10 fields (IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME) -> colmap.
 PoseListFormat SniffPoseListFormat(const std::string& text, const std::string& source);
 // Rotations are re-orthonormalised when within 1e-4 of a rotation (quaternions are normalised;
 // printed matrices carry 6 digits), refused otherwise.
