@@ -83,6 +83,20 @@ void SimulateRigCapture(const Scene& scene, const Rig& rig, const RigCaptureOpti
   PointCloud7 points;
   report(0, n * cams.size());
   size_t done = 0;
+  // Frame i of camera c from its truth: exposure i mod n (behind camera c's ND filter).
+  auto capture_frame = [&](int c, int i, const CameraTruth& truth) {
+    const double k = exposures[i % exposures.size()];
+    CapturedFrame info;
+    info.camera = c;
+    info.index = i;
+    info.nd_transmission = options.mode == Mode::kNdPair ? options.nd_transmission[c] : 1.0;
+    info.exposure.colour_k = k * info.nd_transmission;
+    info.exposure.ir_k = k * info.nd_transmission;
+    info.has_ir = options.ir;
+    sink->Frame(info,
+                SimulateCapture(scene.sensor, truth, info.exposure, MixSeed(options.seed, c, i)));
+    report(++done, n * cams.size());
+  };
   if (!options.trajectory.empty()) {
     if (options.mode != Mode::kSequence && options.mode != Mode::kNdPair) {
       throw InputError("trajectory", "only a sequence or an ND pair moves");
@@ -100,17 +114,7 @@ void SimulateRigCapture(const Scene& scene, const Rig& rig, const RigCaptureOpti
         const CameraTruth truth = RenderTruth(scene, moved, rays, c, options.supersampling);
         world_from_depth.push_back(moved.cameras[c].ref_from_depth);
         if (options.truth) sink->FrameTruth(c, i, truth);
-        const double k = exposures[i % exposures.size()];
-        CapturedFrame info;
-        info.camera = c;
-        info.index = i;
-        info.nd_transmission = options.mode == Mode::kNdPair ? options.nd_transmission[c] : 1.0;
-        info.exposure.colour_k = k * info.nd_transmission;
-        info.exposure.ir_k = k * info.nd_transmission;
-        info.has_ir = options.ir;
-        sink->Frame(
-            info, SimulateCapture(scene.sensor, truth, info.exposure, MixSeed(options.seed, c, i)));
-        report(++done, n * cams.size());
+        capture_frame(c, i, truth);
       }
       if (options.truth) sink->Trajectory(c, world_from_depth);
     }
@@ -123,19 +127,7 @@ void SimulateRigCapture(const Scene& scene, const Rig& rig, const RigCaptureOpti
       const PointCloud7 p = TruePoints(scene, rig, rays, c);
       points.points.insert(points.points.end(), p.points.begin(), p.points.end());
     }
-    for (int i = 0; i < n; ++i) {
-      const double k = exposures[i % exposures.size()];
-      CapturedFrame info;
-      info.camera = c;
-      info.index = i;
-      info.nd_transmission = options.mode == Mode::kNdPair ? options.nd_transmission[c] : 1.0;
-      info.exposure.colour_k = k * info.nd_transmission;
-      info.exposure.ir_k = k * info.nd_transmission;
-      info.has_ir = options.ir;
-      sink->Frame(info,
-                  SimulateCapture(scene.sensor, truth, info.exposure, MixSeed(options.seed, c, i)));
-      report(++done, n * cams.size());
-    }
+    for (int i = 0; i < n; ++i) capture_frame(c, i, truth);
   }
   if (options.truth) sink->TruePoints(points);
 }
