@@ -26,8 +26,37 @@ const pcl::PCLPointField* FindField(const pcl::PCLPointCloud2& cloud, const std:
   return nullptr;
 }
 
+// Any PCL scalar type as double (NaN for a type PCL does not define).
 double ReadScalar(const uint8_t* p, uint8_t datatype) {
   switch (datatype) {
+    case pcl::PCLPointField::INT8: {
+      int8_t v;
+      std::memcpy(&v, p, 1);
+      return v;
+    }
+    case pcl::PCLPointField::UINT8:
+      return *p;
+    case pcl::PCLPointField::INT16: {
+      int16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case pcl::PCLPointField::UINT16: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return v;
+    }
+    case pcl::PCLPointField::INT32: {
+      int32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case pcl::PCLPointField::UINT32: {
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+
     case pcl::PCLPointField::FLOAT32: {
       float v;
       std::memcpy(&v, p, 4);
@@ -206,41 +235,6 @@ void CheckPcdHeader(const std::string& path, uintmax_t file_size) {
 
 namespace {
 
-// Any PCL scalar type as double.
-double ReadAny(const uint8_t* p, uint8_t datatype) {
-  switch (datatype) {
-    case pcl::PCLPointField::INT8: {
-      int8_t v;
-      std::memcpy(&v, p, 1);
-      return v;
-    }
-    case pcl::PCLPointField::UINT8:
-      return *p;
-    case pcl::PCLPointField::INT16: {
-      int16_t v;
-      std::memcpy(&v, p, 2);
-      return v;
-    }
-    case pcl::PCLPointField::UINT16: {
-      uint16_t v;
-      std::memcpy(&v, p, 2);
-      return v;
-    }
-    case pcl::PCLPointField::INT32: {
-      int32_t v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-    case pcl::PCLPointField::UINT32: {
-      uint32_t v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-    default:
-      return ReadScalar(p, datatype);
-  }
-}
-
 uint32_t TypeBytes(uint8_t datatype) {
   switch (datatype) {
     case pcl::PCLPointField::INT8:
@@ -356,12 +350,13 @@ PcdCloud ReadPcdFields(const std::string& path, const DepthModel* depth_model) {
       p.light_b = SrgbByteToLinear(p.blue);
       p.light_certainty = 1;
     } else if (fintensity) {
-      const float v = static_cast<float>(ReadAny(rec + fintensity->offset, fintensity->datatype));
+      const float v =
+          static_cast<float>(ReadScalar(rec + fintensity->offset, fintensity->datatype));
       p.light_r = p.light_g = p.light_b = v;
       p.light_certainty = 1;
     }
     auto value = [&](const pcl::PCLPointField* f) {
-      return static_cast<float>(ReadAny(rec + f->offset, f->datatype));
+      return static_cast<float>(ReadScalar(rec + f->offset, f->datatype));
     };
     if (light_fields) {
       p.light_r = value(own[0]);
@@ -372,7 +367,7 @@ PcdCloud ReadPcdFields(const std::string& path, const DepthModel* depth_model) {
     if (own[4]) p.certainty = value(own[4]);
     if (own[5]) p.light_certainty = value(own[5]);
     if (own[6]) {
-      const double c = ReadAny(rec + own[6]->offset, own[6]->datatype);
+      const double c = ReadScalar(rec + own[6]->offset, own[6]->datatype);
       if (!(c >= 0 && c <= 65535) || c != std::floor(c)) {
         throw InputError(path, "camera", "point " + std::to_string(i) + ": not a camera index");
       }
@@ -386,8 +381,8 @@ PcdCloud ReadPcdFields(const std::string& path, const DepthModel* depth_model) {
     }
     for (size_t e = 0; e < extra_fields.size(); ++e) {
       const pcl::PCLPointField* f = extra_fields[e].field;
-      const double v =
-          ReadAny(rec + f->offset + extra_fields[e].element * TypeBytes(f->datatype), f->datatype);
+      const double v = ReadScalar(
+          rec + f->offset + extra_fields[e].element * TypeBytes(f->datatype), f->datatype);
       out.extras[e].values.push_back(static_cast<float>(v));
     }
   }
