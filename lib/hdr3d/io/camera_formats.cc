@@ -16,11 +16,8 @@ using yaml_detail::NodeReader;
 
 namespace {
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+// 17 significant digits: a double printed and read back is the same double.
+std::string Num(double v) { return yaml_detail::ExactNumber(v); }
 
 CameraModel Validated(const Intrinsics& k, const Distortion& d, const std::string& source) {
   CameraModel model(k, d);

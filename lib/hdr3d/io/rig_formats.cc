@@ -4,7 +4,6 @@
 
 #include <Eigen/SVD>
 #include <cmath>
-#include <cstdio>
 #include <sstream>
 
 #include "hdr3d/core/error.h"
@@ -14,11 +13,8 @@
 namespace hdr3d {
 namespace {
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+// 17 significant digits: a double printed and read back is the same double.
+std::string Num(double v) { return yaml_detail::ExactNumber(v); }
 
 // A rotation as given when it is one to 1e-9 (so a round trip keeps every bit), the nearest
 // rotation when within 1e-4 (printed with few digits), else refused.

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <new>
 #include <opencv2/core.hpp>
@@ -284,6 +285,12 @@ bool IsXml(const std::string& text) {
 }
 
 }  // namespace
+
+std::string ExactNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
 
 cv::FileStorage OpenYamlOrXml(const std::string& text, const std::string& source) {
   if (!IsXml(text)) {

@@ -82,6 +82,10 @@ void CheckYamlShape(const std::string& text, const std::string& source);
 // CheckYamlShape, then OpenCV's reader over `text`; every failure an InputError naming `source`.
 cv::FileStorage OpenForReading(const std::string& text, const std::string& source);
 
+// `v` with 17 significant digits ("%.17g"): read back, the same double. For the other tools' files
+// hdr3d writes as text (camera files, pose lists, Kalibr camchains).
+std::string ExactNumber(double v);
+
 // A YAML file without a %YAML header (ROS, Kalibr; one is prepended) through OpenForReading, or an
 // XML file (the first non-blank byte '<') through OpenCV's XML reader.
 cv::FileStorage OpenYamlOrXml(const std::string& text, const std::string& source);
