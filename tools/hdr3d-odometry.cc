@@ -193,20 +193,41 @@ static int ToolMain(int argc, char** argv) {
       if (odo.photometric) {
         inputs.push_back((fs::path(f).parent_path() / info.colour_file).string());
       }
-      if (infos.size() > 1 && !(info.timestamp_s > infos[infos.size() - 2].timestamp_s)) {
+      if (infos.size() > 1 && info.timestamp_s < infos[infos.size() - 2].timestamp_s) {
         throw InputError(f, "timestamp_s",
-                         "frames must be in time order (this one is not later than the one "
+                         "frames must be in time order (this one is earlier than the one "
                          "before)");
       }
     }
     if (!camera_preset.empty()) {
       rig = PresetRig(camera, FindRgbdPreset(camera_preset, "--camera-preset"));
     }
+    // Frames without times (all equal, e.g. imported Redwood frames) are labelled by their
+    // index, as a Redwood .log numbers its poses (hdr3d-score matches either by that label).
+    bool by_index = true;
+    for (const FrameInfo& info : infos) by_index &= info.timestamp_s == infos.front().timestamp_s;
     const int cam_index = rig.Find(camera);
     if (cam_index < 0) {
       throw InputError(rig_name, "has no camera '" + camera + "' (the frames' camera)");
     }
     const RigCamera& cam = rig.cameras[cam_index];
+    // Each level halves the images; the coarsest keeps 8 pixels a side. The default's coarsest
+    // levels are dropped for small images; levels given that do not fit are refused.
+    const int smallest =
+        std::min({cam.depth.width(), cam.depth.height(), cam.colour.width(), cam.colour.height()});
+    auto fits = [&](size_t levels) { return (smallest >> (levels - 1)) >= 8; };
+    if (app.count("--iterations") == 0) {
+      while (odo.iterations.size() > 1 && !fits(odo.iterations.size())) {
+        odo.iterations.erase(odo.iterations.begin());
+      }
+    }
+    if (!fits(odo.iterations.size())) {
+      throw InputError("--iterations", std::to_string(odo.iterations.size()) +
+                                           " pyramid levels need images of at least " +
+                                           std::to_string(8 << (odo.iterations.size() - 1)) +
+                                           " pixels a side; " + camera + "'s smallest is " +
+                                           std::to_string(smallest) + ": give fewer levels");
+    }
     t.DeclareIO(inputs, {out});
     const DepthModel model = model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
                                                 : ReadDepthModelYaml(model_path);
@@ -243,7 +264,8 @@ static int ToolMain(int argc, char** argv) {
         const std::string colour_file = (dir / info.colour_file).string();
         const cv::Mat image = ReadColourImage(colour_file);
         if (!response_read) {
-          response = ReadResponse(response_path, image.depth() == CV_16U ? 16 : 8, image.channels());
+          response =
+              ReadResponse(response_path, image.depth() == CV_16U ? 16 : 8, image.channels());
           response_read = true;
         }
         try {
@@ -252,10 +274,11 @@ static int ToolMain(int argc, char** argv) {
           if (e.source() != "exposures") throw InputError(colour_file, e.reason());
           throw InputError(files[i], "colour.exposure_k", e.reason());
         }
-        if (radiance.light.cols != cam.colour.width() || radiance.light.rows != cam.colour.height()) {
+        if (radiance.light.cols != cam.colour.width() ||
+            radiance.light.rows != cam.colour.height()) {
           throw InputError(colour_file, "is " + std::to_string(radiance.light.cols) + "x" +
-                                            std::to_string(radiance.light.rows) + " but " +
-                                            camera + "'s colour sensor in " + rig_name + " is " +
+                                            std::to_string(radiance.light.rows) + " but " + camera +
+                                            "'s colour sensor in " + rig_name + " is " +
                                             std::to_string(cam.colour.width()) + "x" +
                                             std::to_string(cam.colour.height()));
         }
@@ -269,7 +292,11 @@ static int ToolMain(int argc, char** argv) {
       align_s += std::chrono::duration<double>(end - mid).count();
       failed += !step.result.success;
       char stamp[64];
-      std::snprintf(stamp, sizeof stamp, "%.6f", info.timestamp_s);
+      if (by_index) {
+        std::snprintf(stamp, sizeof stamp, "%d", info.index);
+      } else {
+        std::snprintf(stamp, sizeof stamp, "%.6f", info.timestamp_s);
+      }
       poses.push_back({stamp, step.world_from_frame});
       const Eigen::Matrix<double, 6, 1> sig = Sigmas(step.result.information);
       const double rad = 180.0 / M_PI;
@@ -286,8 +313,7 @@ static int ToolMain(int argc, char** argv) {
            {"geometric_rmse_m", step.result.geometric_rmse_m},
            {"photometric_rmse", step.result.photometric_rmse},
            {"log_gain", step.result.log_gain},
-           {"sigma_rotation_deg",
-            i == 0 || sig(0) < 0 ? -1.0 : rad * sig.head<3>().norm()},
+           {"sigma_rotation_deg", i == 0 || sig(0) < 0 ? -1.0 : rad * sig.head<3>().norm()},
            {"sigma_translation_m", i == 0 || sig(3) < 0 ? -1.0 : sig.tail<3>().norm()}});
       progress.Step(i + 1);
     }
@@ -309,7 +335,10 @@ static int ToolMain(int argc, char** argv) {
                                 {"max_distance_m", odo.max_distance_m},
                                 {"light_sigma_floor", odo.light_sigma_floor},
                                 {"depth_sigma_at_1m_m", odo.depth_sigma_at_1m_m}};
-    t.report()["results"] = {{"frames", files.size()}, {"failed", failed}, {"poses", per_frame}};
+    t.report()["results"] = {{"frames", files.size()},
+                             {"failed", failed},
+                             {"times", by_index ? "frame-index" : "timestamp_s"},
+                             {"poses", per_frame}};
   });
 }
 

@@ -644,6 +644,26 @@ TEST(BadInputs, MergeImage) {
   Check("hdr3d-merge-image", cases);
 }
 
+TEST(BadInputs, Odometry) {
+  std::vector<Case> cases;
+  const std::string two = kK0 + "/000000.yaml " + kK0 + "/000001.yaml";
+  const std::string rig = " --rig " + kCap + "/rig.yaml",
+                    model = " --depth-model " + kCap + "/depth-model.yaml",
+                    response = " --response " + kCap + "/gt/response.yaml";
+  AddBad(&cases, kBadRigs, two + " --rig {BAD}" + model + response + " -o {O}/t.txt");
+  AddBad(&cases, kBadRigs, two + rig + " --depth-model {BAD}" + response + " -o {O}/t.txt");
+  AddBad(&cases, kBadRigs, two + rig + model + " --response {BAD} -o {O}/t.txt");
+  for (const char* f : {"zero", "negative", "nan"}) {
+    const std::string frame = "{B}/frames/" + std::string(f) + ".yaml";
+    cases.push_back({kK0 + "/000000.yaml " + frame + rig + model + response + " -o {O}/t.txt", 2,
+                     frame, "exposure_k"});
+  }
+  cases.push_back({two + rig + model + response + " -o " + kK0 + "/000000.yaml", 2,
+                   kK0 + "/000000.yaml", "overwrite an input"});
+  AddOutputFailures(&cases, two + rig + model + response + " -o {OUT}", "t.txt");
+  Check("hdr3d-odometry", cases);
+}
+
 TEST(BadInputs, Tonemap) {
   std::vector<Case> cases;
   AddBad(&cases, kBadExrs, "{BAD} -o {O}/t.png");

@@ -16,7 +16,8 @@ hdr3d_add_test(tool_robustness_test
 add_dependencies(tool_robustness_test hdr3d-convert-depth hdr3d-info hdr3d-convert-cloud
                  hdr3d-synth hdr3d-score hdr3d-estimate-response hdr3d-comparagram
                  hdr3d-calibrate hdr3d-merge-depth hdr3d-merge-image hdr3d-tonemap
-                 hdr3d-backproject hdr3d-merge-cloud hdr3d-render hdr3d-colourmap hdr3d-groups hdr3d-rig hdr3d-import)
+                 hdr3d-backproject hdr3d-merge-cloud hdr3d-render hdr3d-colourmap hdr3d-groups hdr3d-rig hdr3d-import
+                 hdr3d-odometry)
 
 # The output layer and input files (issue 27): special files written through, "-", mode and
 # owner kept, long names, every terminating signal, checks before work, failing runs change

@@ -24,8 +24,8 @@ using test::RunTool;
 using Result = test::ToolResult;
 
 const std::vector<std::string> kTools = {
-    "hdr3d-convert-depth", "hdr3d-info",   "hdr3d-convert-cloud", "hdr3d-synth", "hdr3d-score",
-    "hdr3d-colourmap",     "hdr3d-groups", "hdr3d-rig",           "hdr3d-import"};
+    "hdr3d-convert-depth", "hdr3d-info",   "hdr3d-convert-cloud", "hdr3d-synth",  "hdr3d-score",
+    "hdr3d-colourmap",     "hdr3d-groups", "hdr3d-rig",           "hdr3d-import", "hdr3d-odometry"};
 
 TEST(Tools, HelpAndVersion) {
   test::ScratchDir dir;

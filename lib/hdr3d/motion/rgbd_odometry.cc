@@ -384,7 +384,8 @@ System Accumulate(const OdometryFrame::Level& target, const std::vector<SourcePo
     bool hidden = false;
     {
       const float iz = 1.0f / y.z();
-      const int u = static_cast<int>(std::lround(pd.fx * y.x() * iz + pd.skew * y.y() * iz + pd.cx));
+      const int u =
+          static_cast<int>(std::lround(pd.fx * y.x() * iz + pd.skew * y.y() * iz + pd.cx));
       const int v = static_cast<int>(std::lround(pd.fy * y.y() * iz + pd.cy));
       if (u >= 0 && v >= 0 && u < target.depth_w && v < target.depth_h) {
         const size_t i = static_cast<size_t>(v) * target.depth_w + u;
@@ -548,8 +549,9 @@ OdometryResult Align(const OdometryFrame& target, const OdometryFrame& source, c
   const double prior = 1.0 / (options.gain_prior_sigma * options.gain_prior_sigma);
   for (int li = n_levels - 1; li >= 0; --li) {
     const auto& tl = target.levels()[li];
-    const std::vector<SourcePoint> points = SourcePoints(
-        source.levels()[li], source.colour_from_depth(), li == 0 ? options.finest_stride : 1, light);
+    const std::vector<SourcePoint> points =
+        SourcePoints(source.levels()[li], source.colour_from_depth(),
+                     li == 0 ? options.finest_stride : 1, light);
     const int steps = options.iterations[n_levels - 1 - li];
     for (int it = 0; it < steps; ++it) {
       const System s = Accumulate(tl, points, target.colour_from_depth(), T, b, o);
@@ -585,7 +587,8 @@ OdometryResult Align(const OdometryFrame& target, const OdometryFrame& source, c
     }
   }
   // Re-orthonormalise against float drift of many small updates.
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(T.rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(T.rotation,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   T.rotation = svd.matrixU() * svd.matrixV().transpose();
   // The final pose's statistics at the finest level.
   const std::vector<SourcePoint> points =
@@ -634,8 +637,7 @@ OdometryTracker::Step OdometryTracker::Track(OdometryFrame frame) {
   step.world_from_frame = world_from_keyframe_ * kf_from_frame;
   previous_motion_ = world_from_previous_.Inverse() * step.world_from_frame;
   world_from_previous_ = step.world_from_frame;
-  const double angle =
-      Eigen::AngleAxisd(kf_from_frame.rotation).angle() * 180.0 / M_PI;
+  const double angle = Eigen::AngleAxisd(kf_from_frame.rotation).angle() * 180.0 / M_PI;
   const bool new_keyframe = options_.keyframe_distance_m <= 0 ||
                             kf_from_frame.translation.norm() > options_.keyframe_distance_m ||
                             angle > options_.keyframe_angle_deg ||

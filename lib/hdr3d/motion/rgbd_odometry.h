@@ -37,7 +37,7 @@ struct OdometryOptions {
   double depth_sigma_floor_m = 0.001;
   // Photometric noise of ln q: the radiance certainty's (1 / (certainty q^2), q the luminance)
   // plus this floor in quadrature (response and interpolation error).
-  double light_sigma_floor = 0.02;
+  double light_sigma_floor = 0.1;
   // Residuals beyond this many sigmas are down-weighted (Huber).
   double huber_sigmas = 2;
   bool photometric = true, geometric = true;  // which terms take part (at least one)
@@ -91,9 +91,9 @@ struct OdometryResult {
   size_t geometric_pairs = 0, photometric_pairs = 0;
   // Geometric pairs / the valid depth pixels taking part of the frame that has fewer.
   double fitness = 0;
-  double geometric_rmse_m = 0;     // point-to-plane
-  double photometric_rmse = 0;     // ln q
-  double log_gain = 0;             // b: ln(target light / source light)
+  double geometric_rmse_m = 0;  // point-to-plane
+  double photometric_rmse = 0;  // ln q
+  double log_gain = 0;          // b: ln(target light / source light)
   // J^T W J of the last step (twist: rotation then translation, applied on the left of
   // target_from_source in the target's frame): the information of the estimate.
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();

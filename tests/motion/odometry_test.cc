@@ -1,0 +1,292 @@
+// hdr3d-odometry (issue 24): exposure-invariant RGB-D odometry against the truth of moving
+// hdr3d-synth sequences (two scenes with different responses, a registered pinhole camera and
+// the two-Kinect rig with distortion), against Open3D's compute_rgbd_odometry on the same frames
+// (tests/peers/rgbd_odometry_open3d.py), and on real frames (Redwood with its odometry.log; the
+// TUM fr2 pair against a feature-based reference and Open3D).
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
+#include "test_util.h"
+
+namespace hdr3d {
+namespace {
+
+namespace fs = std::filesystem;
+using test::RunTool;
+using test::ScratchDir;
+using Result = test::ToolResult;
+
+const std::string kExamples = std::string(HDR3D_SOURCE_DIR) + "/examples";
+const std::string kPeers = std::string(HDR3D_SOURCE_DIR) + "/tests/peers";
+
+// hdr3d-synth of a hand-held walk (0.5 m/s, 30 deg/s) through `scene` into dir/name.
+void Synth(const ScratchDir& dir, const std::string& name, const std::string& rig,
+           const std::string& scene, const std::string& exposures, int frames) {
+  const Result r =
+      RunTool(dir, "hdr3d-synth --scene " + kExamples + "/scenes/" + scene + ".yaml --rig " + rig +
+                       " --frames " + std::to_string(frames) + " --exposures " + exposures +
+                       " --motion handheld --speed-mps 0.5 --turn-dps 30 -o " + dir / name);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+}
+
+// A QVGA registered pinhole camera (colour = depth sensor, no distortion), as Open3D needs.
+std::string QvgaRig(const ScratchDir& dir) {
+  const Result r = RunTool(
+      dir, "hdr3d-rig --fx 262.5 --width 320 --height 240 --name kinect0 -o " + dir / "qvga.yaml");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return dir / "qvga.yaml";
+}
+
+nlohmann::json Score(const ScratchDir& dir, const std::string& estimate, const std::string& truth,
+                     const std::string& extra = "") {
+  const std::string report = estimate + ".score.json";
+  const Result r = RunTool(dir, "hdr3d-score --kind trajectory --estimate " + estimate +
+                                    " --truth " + truth + " " + extra + " --report " + report);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return nlohmann::json::parse(test::ReadText(report))["results"];
+}
+
+// hdr3d-odometry over a synthetic capture, through its true response; the ATE in metres.
+double Ours(const ScratchDir& dir, const std::string& cap, const std::string& extra,
+            const std::string& out) {
+  const Result r = RunTool(dir, "hdr3d-odometry --rig " + dir / cap + "/rig.yaml --depth-model " +
+                                    dir / cap + "/depth-model.yaml --response " + dir / cap +
+                                    "/gt/response.yaml '" + dir / cap + "/kinect0/*.yaml' " +
+                                    extra + " -o " + out + " --report " + out + ".json");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "");  // quiet on success
+  return Score(dir, out, dir / cap + "/gt/kinect0.trajectory.txt")["ate_rmse_m"].get<double>();
+}
+
+// Open3D's odometry on the same frames (depth exported as millimetre PNGs by
+// hdr3d-convert-depth); the ATE in metres, or a negative value when Open3D is not installed.
+double Open3d(const ScratchDir& dir, const std::string& cap, int frames, const std::string& intr) {
+  Result r = RunTool(dir, "hdr3d-convert-depth --depth-model " + dir / cap + "/depth-model.yaml '" +
+                              dir / cap + "/kinect0/*.depth.png' --out-dir " + dir / cap +
+                              "/mm --out-ext .png");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  std::string args;
+  for (int i = 0; i < frames; ++i) {
+    char stem[16];
+    std::snprintf(stem, sizeof stem, "%06d", i);
+    args += " " + dir / cap + "/kinect0/" + stem + ".colour.png " + dir / cap + "/mm/" + stem +
+            ".depth.png";
+  }
+  const std::string out = dir / (cap + ".open3d.txt");
+  const std::string cmd = "/usr/bin/python3 " + kPeers + "/rgbd_odometry_open3d.py " + intr +
+                          " 1000 " + out + args + " > " + dir / "o3d.log" + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 77) return -1;
+  EXPECT_TRUE(fs::exists(out)) << test::ReadText(dir / "o3d.log");
+  return Score(dir, out, dir / cap + "/gt/kinect0.trajectory.txt")["ate_rmse_m"].get<double>();
+}
+
+// The issue's case: one camera alternating k = 1 and 1/4 while it is carried through the bulb
+// room. Through the response the frames align (ATE of a few mm over 24 frames, 0.5 m walked at
+// most); Open3D, which compares codes, loses the track; and on a constant exposure ours is no
+// worse than Open3D.
+TEST(Odometry, AlternatingExposuresTrackWhereOpen3dLosesTheWay) {
+  ScratchDir dir;
+  const std::string rig = QvgaRig(dir);
+  constexpr int kFrames = 24;
+  Synth(dir, "alt", rig, "bulb-room", "1,0.25", kFrames);
+  Synth(dir, "const", rig, "bulb-room", "1", kFrames);
+  const std::string levels = "--iterations 10,10,8";  // QVGA: three levels
+  const double alt = Ours(dir, "alt", levels, dir / "alt.txt");
+  const double constant = Ours(dir, "const", levels, dir / "const.txt");
+  RecordProperty("ate_alternating_mm", std::to_string(1e3 * alt));
+  RecordProperty("ate_constant_mm", std::to_string(1e3 * constant));
+  EXPECT_LT(alt, 0.01);
+  EXPECT_LT(constant, 0.01);
+  // Each term alone does worse than both together on the alternating sequence: geometry alone
+  // slides where a short exposure sees only the near objects.
+  const double geometric = Ours(dir, "alt", levels + " --terms geometric", dir / "geo.txt");
+  RecordProperty("ate_alternating_geometric_mm", std::to_string(1e3 * geometric));
+  EXPECT_GT(geometric, alt);
+  // The report carries a line per frame, its keyframe, fitness and uncertainty.
+  const nlohmann::json rep = nlohmann::json::parse(test::ReadText(dir / "alt.txt.json"));
+  ASSERT_EQ(rep["results"]["poses"].size(), static_cast<size_t>(kFrames));
+  EXPECT_EQ(rep["results"]["failed"], 0);
+  for (size_t i = 1; i < kFrames; ++i) {
+    const auto& p = rep["results"]["poses"][i];
+    EXPECT_TRUE(p["success"].get<bool>()) << i;
+    EXPECT_GT(p["fitness"].get<double>(), 0.05) << i;
+    EXPECT_GT(p["sigma_translation_m"].get<double>(), 0) << i;
+    EXPECT_LT(p["sigma_translation_m"].get<double>(), 0.01) << i;
+    // The exposures are right, so the estimated gain between frames stays near 1.
+    EXPECT_LT(std::abs(p["log_gain"].get<double>()), 0.05) << i;
+  }
+  const double o3d_alt = Open3d(dir, "alt", kFrames, "262.5 262.5 159.5 119.5");
+  if (o3d_alt < 0) GTEST_SKIP() << "python3-open3d is not installed: no peer comparison";
+  const double o3d_const = Open3d(dir, "const", kFrames, "262.5 262.5 159.5 119.5");
+  RecordProperty("open3d_ate_alternating_mm", std::to_string(1e3 * o3d_alt));
+  RecordProperty("open3d_ate_constant_mm", std::to_string(1e3 * o3d_const));
+  EXPECT_LT(3 * alt, o3d_alt);     // Open3D: 10 cm and more
+  EXPECT_LE(constant, o3d_const);  // no worse with a constant exposure
+}
+
+// Another camera: the two-Kinect rig (colour and depth sensors apart, both distorted) and the
+// glare scene's sigmoid response with its clipped walls.
+TEST(Odometry, DistortedRigAndSigmoidResponse) {
+  ScratchDir dir;
+  constexpr int kFrames = 10;
+  Synth(dir, "glare", kExamples + "/rig-two-kinects.yaml", "glare", "1,0.25", kFrames);
+  const double hybrid = Ours(dir, "glare", "", dir / "h.txt");
+  const double photometric = Ours(dir, "glare", "--terms photometric", dir / "p.txt");
+  RecordProperty("ate_hybrid_mm", std::to_string(1e3 * hybrid));
+  RecordProperty("ate_photometric_mm", std::to_string(1e3 * photometric));
+  EXPECT_LT(hybrid, 0.005);
+  EXPECT_LT(photometric, 0.01);
+  // The frame-to-frame chain is also within bounds, and keyframes (the default) are no worse.
+  const double f2f = Ours(dir, "glare", "--frame-to-frame", dir / "f.txt");
+  RecordProperty("ate_frame_to_frame_mm", std::to_string(1e3 * f2f));
+  EXPECT_LT(f2f, 0.01);
+}
+
+// Real frames (Redwood's synthetic living room with sensor noise, 5 frames): the trajectory
+// against odometry.log, ATE within 2 cm (the issue's goal) and no worse than Open3D's.
+TEST(Odometry, RedwoodFramesAgainstOdometryLog) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_open3d_testdata");
+  ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_open3d_testdata/redwood_synthetic";
+  Result r = RunTool(dir, "hdr3d-import --redwood " + d + " -o " + dir / "cap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-odometry --rig " + dir / "cap/rig.yaml" +
+                       " --preset mm --response srgb '" + dir / "cap/camera/*.yaml' -o " +
+                       dir / "est.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The imported frames have no times: poses are labelled 0..4, as the .log's ids.
+  const nlohmann::json s = Score(dir, dir / "est.txt", d + "/odometry.log");
+  EXPECT_EQ(s["matched"], 5);
+  const double ate = s["ate_rmse_m"].get<double>();
+  RecordProperty("ate_mm", std::to_string(1e3 * ate));
+  EXPECT_LT(ate, 0.02);
+  EXPECT_LT(ate, 0.002);  // measured 0.7 mm
+  std::string args;
+  for (int i = 0; i < 5; ++i) {
+    args += " " + d + "/color/0000" + std::to_string(i) + ".jpg " + d + "/depth/0000" +
+            std::to_string(i) + ".png";
+  }
+  const std::string cmd = "/usr/bin/python3 " + kPeers +
+                          "/rgbd_odometry_open3d.py 525 525 319.5 239.5 1000 " + dir / "o3d.txt" +
+                          args + " --times 0,1,2,3,4 > " + dir / "o3d.log 2>&1";
+  const int status = std::system(cmd.c_str());
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 77) GTEST_SKIP() << "no python3-open3d";
+  const double o3d = Score(dir, dir / "o3d.txt", d + "/odometry.log")["ate_rmse_m"].get<double>();
+  RecordProperty("open3d_ate_mm", std::to_string(1e3 * o3d));
+  EXPECT_LE(ate, o3d);
+}
+
+// The rotation vector of a rotation, degrees.
+Eigen::Vector3d RotationVectorDeg(const Eigen::Matrix3d& r) {
+  const Eigen::AngleAxisd aa(r);
+  return aa.axis() * aa.angle() * 180.0 / M_PI;
+}
+
+// The TUM fr2 pair (real Kinect, no pose given): the relative pose agrees with an independent
+// feature-based estimate (ORB + PnP RANSAC through the first frame's depth, OpenCV) and is
+// compared with Open3D's odometry on the same frames and intrinsics.
+TEST(Odometry, TumPairAgreesWithFeatureReference) {
+  HDR3D_REQUIRE_DEV_DATA("rgbd_tum_fr2_pair_slambook");
+  ScratchDir dir;
+  const std::string d = test::DevDataDir() + "/rgbd_tum_fr2_pair_slambook/";
+  Result r = RunTool(dir, "hdr3d-import --colour " + d + "1.png " + d + "2.png --depth " + d +
+                              "1_depth.png " + d + "2_depth.png --camera-preset tum-fr2 -o " +
+                              dir / "cap");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The intrinsics slambook and the references use (pinhole; the images are not undistorted).
+  r = RunTool(dir,
+              "hdr3d-rig --fx 520.9 --fy 521.0 --cx 325.1 --cy 249.7 --width 640 "
+              "--height 480 --name camera -o " +
+                  dir / "pinhole.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-odometry --rig " + dir / "pinhole.yaml" + " --depth-model " +
+                       dir / "cap/depth-model.yaml" + " --response srgb '" +
+                       dir / "cap/camera/*.yaml' -o " + dir / "est.txt");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = ReadFileBytes(dir / "est.txt");
+  const auto poses = ParsePoseList(text, "est.txt", PoseListFormat::kTum);
+  ASSERT_EQ(poses.size(), 2u);
+  const Pose ours = poses[1].world_from_camera;
+  const std::string ref_cmd = "/usr/bin/python3 " + kPeers +
+                              "/feature_pose_opencv.py 520.9 521.0 325.1 249.7 5000 " + d +
+                              "1.png " + d + "1_depth.png " + d + "2.png > " + dir / "ref.txt";
+  const int status = std::system(ref_cmd.c_str());
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 77) GTEST_SKIP() << "no python3-opencv";
+  ASSERT_EQ(status, 0);
+  std::istringstream ref(test::ReadText(dir / "ref.txt"));
+  Eigen::Vector3d ref_t, ref_r;
+  int inliers = 0;
+  ref >> ref_t.x() >> ref_t.y() >> ref_t.z() >> ref_r.x() >> ref_r.y() >> ref_r.z() >> inliers;
+  ASSERT_GT(inliers, 300);
+  const Eigen::Vector3d our_r = RotationVectorDeg(ours.rotation);
+  const double rot_diff = (our_r - ref_r).norm(), t_diff = (ours.translation - ref_t).norm();
+  RecordProperty("feature_rotation_diff_deg", std::to_string(rot_diff));
+  RecordProperty("feature_translation_diff_mm", std::to_string(1e3 * t_diff));
+  EXPECT_LT(rot_diff, 0.5);  // measured 0.24 deg
+  EXPECT_LT(t_diff, 0.02);   // measured 1.4 cm (of a 15 cm move)
+  // Open3D on the same frames: reported (it differs from the feature reference by 0.45 deg).
+  const std::string o3d_cmd = "/usr/bin/python3 " + kPeers +
+                              "/rgbd_odometry_open3d.py 520.9 521.0 325.1 249.7 5000 " +
+                              dir / "o3d.txt " + d + "1.png " + d + "1_depth.png " + d + "2.png " +
+                              d + "2_depth.png --times 0,1 > " + dir / "o3d.log 2>&1";
+  const int o3d_status = std::system(o3d_cmd.c_str());
+  if (WIFEXITED(o3d_status) && WEXITSTATUS(o3d_status) == 77) GTEST_SKIP() << "no python3-open3d";
+  const auto o3d = ParsePoseList(ReadFileBytes(dir / "o3d.txt"), "o3d.txt", PoseListFormat::kTum);
+  ASSERT_EQ(o3d.size(), 2u);
+  const Pose& theirs = o3d[1].world_from_camera;
+  const double o3d_rot = (RotationVectorDeg(theirs.rotation) - ref_r).norm();
+  RecordProperty("open3d_feature_rotation_diff_deg", std::to_string(o3d_rot));
+  RecordProperty("open3d_rotation_diff_deg",
+                 std::to_string((RotationVectorDeg(theirs.rotation) - our_r).norm()));
+  RecordProperty("open3d_translation_diff_mm",
+                 std::to_string(1e3 * (theirs.translation - ours.translation).norm()));
+  EXPECT_LT(rot_diff, o3d_rot + 0.05);  // at least as close to the reference as Open3D
+}
+
+// Bad input: one line, exit 2, no output.
+TEST(Odometry, RefusesBadInputInOneLine) {
+  ScratchDir dir;
+  const std::string rig = QvgaRig(dir);
+  Synth(dir, "cap", rig, "bulb-room", "1,0.25", 2);
+  const std::string base = "hdr3d-odometry --rig " + dir / "cap/rig.yaml" + " --depth-model " +
+                           dir / "cap/depth-model.yaml" + " --response " +
+                           dir / "cap/gt/response.yaml" + " -o " + dir / "out.txt ";
+  struct Case {
+    std::string args, expect;
+  };
+  for (const Case& c : std::vector<Case>{
+           {dir / "cap/kinect0/000000.yaml", "at least two frames"},
+           {"--iterations 10,x " + dir / "cap/kinect0/*.yaml", "--iterations"},
+           {"--terms photometric --response '' " + dir / "cap/kinect0/000000.yaml " +
+                dir / "cap/kinect0/000001.yaml",
+            "--response"},
+           {"--camera other " + dir / "cap/kinect0/000000.yaml " + dir / "cap/kinect0/000001.yaml",
+            "other"},
+       }) {
+    const Result r = RunTool(dir, base + c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_EQ(test::Lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "out.txt")) << c.args;
+  }
+  // Frames out of time order.
+  const Result r =
+      RunTool(dir, base + dir / "cap/kinect0/000001.yaml " + dir / "cap/kinect0/000000.yaml");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("time order"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace hdr3d
