@@ -12,6 +12,19 @@ if(HDR3D_WITH_PCL)
   target_link_libraries(hdr3d_bench PRIVATE ${PCL_KDTREE_LIBRARIES})
 endif()
 
+# RGB-D odometry (issue 24) against Open3D's C++ ComputeRGBDOdometry in the same process, when
+# Open3D's C++ library (libopen3d-dev) is found (not in the sanitizer tree); alone otherwise.
+add_executable(hdr3d_odometry_bench odometry_bench.cc)
+target_compile_options(hdr3d_odometry_bench PRIVATE ${HDR3D_WARNINGS})
+target_compile_definitions(hdr3d_odometry_bench PRIVATE HDR3D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(hdr3d_odometry_bench PRIVATE hdr3d benchmark::benchmark_main)
+find_package(Open3D QUIET)
+find_package(OpenMP QUIET COMPONENTS CXX)
+if(Open3D_FOUND AND OpenMP_CXX_FOUND AND NOT HDR3D_SANITIZE)
+  target_compile_definitions(hdr3d_odometry_bench PRIVATE HDR3D_BENCH_OPEN3D)
+  target_link_libraries(hdr3d_odometry_bench PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+endif()
+
 # The in-process reference of bench/pipeline: the Makefile's chain over a capture in one process.
 add_executable(hdr3d_inprocess_chain inprocess_chain.cc)
 target_compile_options(hdr3d_inprocess_chain PRIVATE ${HDR3D_WARNINGS})

@@ -38,6 +38,7 @@ add_library(hdr3d STATIC
   hdr3d/cloud/morton_kdtree.cc
   hdr3d/cloud/icp.cc
   hdr3d/motion/rgbd_odometry.cc
+  hdr3d/motion/warp.cc
   hdr3d/cloud/normals.cc
   hdr3d/cloud/reference.cc
   hdr3d/render/render.cc

@@ -11,9 +11,12 @@
 #include "hdr3d/depth/depth_filter.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/merge_depth.h"
+#include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/yaml_io.h"
+#include "hdr3d/motion/warp.h"
 
 namespace {
 
@@ -97,6 +100,14 @@ static int ToolMain(int argc, char** argv) {
                  "With --group: output folder (created if missing), one <stem of the group's first "
                  "input>.exr "
                  "per group");
+  std::string poses_path, rig_path, camera;
+  app.add_option("--poses", poses_path,
+                 "A moving camera: warp each input into its group's first one before merging "
+                 "(forward, z-buffered): pose i of this TUM trajectory or Redwood .log (world "
+                 "from the depth sensor, metres; e.g. hdr3d-odometry's) is input i's; needs "
+                 "--rig");
+  app.add_option("--rig", rig_path, "With --poses: rig YAML holding the depth sensor");
+  app.add_option("--camera", camera, "With --poses: the rig camera (default: the first)");
   tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     const ExrCompression compression = ParseExrCompression(exr_compression, "--exr-compression");
@@ -128,6 +139,31 @@ static int ToolMain(int argc, char** argv) {
       throw InputError("--depth-model", "give --depth-model or --preset");
     }
     if (!model_path.empty()) declared.push_back(model_path);
+    if (poses_path.empty() != rig_path.empty()) {
+      throw InputError(poses_path.empty() ? "--rig" : "--poses",
+                       "--poses and --rig go together (warping needs the depth sensor)");
+    }
+    if (!camera.empty() && rig_path.empty())
+      throw InputError("--camera", "needs --poses and --rig");
+    std::vector<Pose> poses;
+    CameraModel sensor;
+    if (!poses_path.empty()) {
+      declared.push_back(poses_path);
+      declared.push_back(rig_path);
+      const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
+      for (const LabelledPose& p :
+           ParsePoseList(text, poses_path, SniffPoseListFormat(text, poses_path))) {
+        poses.push_back(p.world_from_camera);
+      }
+      if (poses.size() != inputs.size()) {
+        throw InputError(poses_path, "lists " + std::to_string(poses.size()) + " poses for " +
+                                         std::to_string(inputs.size()) + " inputs");
+      }
+      const Rig rig = ReadRigYaml(rig_path);
+      const int c = camera.empty() ? 0 : rig.Find(camera);
+      if (c < 0) throw InputError(rig_path, "has no camera '" + camera + "' (--camera)");
+      sensor = rig.cameras[c].depth;
+    }
     t.DeclareIO(declared, outputs,
                 out_dir.empty() ? std::vector<std::string>{} : std::vector<std::string>{out_dir});
     const DepthModel model = model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
@@ -169,11 +205,40 @@ static int ToolMain(int argc, char** argv) {
         }
         per_input.push_back({{"input", in}, {"valid_fraction", Fraction(maps.back().depth_m)}});
       }
+      WarpStats warp_total;
+      if (!poses.empty()) {
+        if (size != cv::Size(sensor.width(), sensor.height())) {
+          throw InputError(inputs[g * m], "is " + std::to_string(size.width) + "x" +
+                                              std::to_string(size.height) + " but the depth " +
+                                              "sensor in " + rig_path + " is " +
+                                              std::to_string(sensor.width()) + "x" +
+                                              std::to_string(sensor.height()));
+        }
+        // Into the group's first input: first_from_i = world_from_first^-1 * world_from_i.
+        const Pose first_from_world = poses[g * m].Inverse();
+        for (size_t i = 1; i < m; ++i) {
+          WarpStats st;
+          maps[i] = WarpDepth(maps[i], sensor, first_from_world * poses[g * m + i], model, &st);
+          warp_total.hidden += st.hidden;
+          warp_total.outside += st.outside;
+        }
+      }
       read_s += Seconds(start);
       t.Stage("merge", outputs[g]);
       start = std::chrono::steady_clock::now();
       DepthMap merged = MergeDepth(maps, model, options);
       merge_s += Seconds(start);
+      // The surface guard's rejections: estimates at a pixel that did not join its mean.
+      size_t rejected = 0;
+      if (options.rule == MergeDepthOptions::Rule::kCertaintyWeighted && !merged.count.empty()) {
+        for (int y = 0; y < size.height; ++y) {
+          for (int x = 0; x < size.width; ++x) {
+            int valid = 0;
+            for (const DepthMap& d : maps) valid += d.depth_m(y, x) > 0;
+            if (valid > merged.count(y, x)) rejected += valid - merged.count(y, x);
+          }
+        }
+      }
       const double joined_several = Fraction(merged.count >= 2);
       if (temporal > 0) {
         t.Stage("temporal", outputs[g]);
@@ -198,6 +263,13 @@ static int ToolMain(int argc, char** argv) {
                                {"valid_fraction", Fraction(merged.depth_m)},
                                {"joined_two_or_more_fraction", joined_several}};
       if (fill_radius > 0) result["filled_fraction"] = filled;
+      if (options.rule == MergeDepthOptions::Rule::kCertaintyWeighted) {
+        result["guard_rejected"] = rejected;
+      }
+      if (!poses.empty()) {
+        result["warp_hidden"] = warp_total.hidden;
+        result["warp_outside"] = warp_total.outside;
+      }
       per_output.push_back(result);
       progress.Step(g + 1);
     }
@@ -213,6 +285,7 @@ static int ToolMain(int argc, char** argv) {
                                 {"temporal", temporal},
                                 {"temporal_hold", temporal_hold},
                                 {"fill_holes", fill_radius},
+                                {"motion_compensated", !poses.empty()},
                                 {"depth_model", model.Describe()}};
     if (groups == 1) {
       nlohmann::json results = per_output[0];

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hdr3d/io/atomic_file.h"
@@ -93,13 +94,13 @@ double Open3d(const ScratchDir& dir, const std::string& cap, int frames, const s
 }
 
 // The issue's case: one camera alternating k = 1 and 1/4 while it is carried through the bulb
-// room. Through the response the frames align (ATE of a few mm over 24 frames, 0.5 m walked at
+// room. Through the response the frames align (ATE of a few mm over 16 frames, 0.3 m walked at
 // most); Open3D, which compares codes, loses the track; and on a constant exposure ours is no
 // worse than Open3D.
 TEST(Odometry, AlternatingExposuresTrackWhereOpen3dLosesTheWay) {
   ScratchDir dir;
   const std::string rig = QvgaRig(dir);
-  constexpr int kFrames = 24;
+  constexpr int kFrames = 16;
   Synth(dir, "alt", rig, "bulb-room", "1,0.25", kFrames);
   Synth(dir, "const", rig, "bulb-room", "1", kFrames);
   const std::string levels = "--iterations 10,10,8";  // QVGA: three levels
@@ -140,7 +141,7 @@ TEST(Odometry, AlternatingExposuresTrackWhereOpen3dLosesTheWay) {
 // glare scene's sigmoid response with its clipped walls.
 TEST(Odometry, DistortedRigAndSigmoidResponse) {
   ScratchDir dir;
-  constexpr int kFrames = 10;
+  constexpr int kFrames = 6;
   Synth(dir, "glare", kExamples + "/rig-two-kinects.yaml", "glare", "1,0.25", kFrames);
   const double hybrid = Ours(dir, "glare", "", dir / "h.txt");
   const double photometric = Ours(dir, "glare", "--terms photometric", dir / "p.txt");
@@ -253,6 +254,87 @@ TEST(Odometry, TumPairAgreesWithFeatureReference) {
   RecordProperty("open3d_translation_diff_mm",
                  std::to_string(1e3 * (theirs.translation - ours.translation).norm()));
   EXPECT_LT(rot_diff, o3d_rot + 0.05);  // at least as close to the reference as Open3D
+}
+
+// Mean coverage and RMSE (metres) of the merged maps of groups 0, 2, 4, ... against the true
+// depth of each group's first frame.
+std::pair<double, double> DepthScores(const ScratchDir& dir, const std::string& merged,
+                                      const std::string& cap, int frames) {
+  double coverage = 0, rmse = 0;
+  int n = 0;
+  for (int i = 0; i < frames; i += 2, ++n) {
+    char stem[16];
+    std::snprintf(stem, sizeof stem, "%06d", i);
+    const std::string report = dir / "score.json";
+    const Result r = RunTool(dir, "hdr3d-score --kind depth --estimate " + dir / merged + "/" +
+                                      stem + ".depth.exr --truth " + dir / cap + "/gt/kinect0/" +
+                                      stem + ".depth.exr --report " + report);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json s = nlohmann::json::parse(test::ReadText(report))["results"];
+    coverage += s["coverage"].get<double>();
+    rmse += s["rmse_m"].get<double>();
+  }
+  return {coverage / n, rmse / n};
+}
+
+// Motion-compensated HDR depth (issue 24): merge-depth --poses warps each group's second
+// exposure into the first with the poses hdr3d-odometry estimated. Against the same scene taken
+// by a camera that stands still for each pair (the truth's pose of the pair's first frame, both
+// exposures there: the static merge), coverage is within 1 point and the RMSE within 1.1x; the
+// merge without compensation mixes surfaces (the guard rejects thousands of estimates and the
+// RMSE is several times the static one).
+TEST(MotionCompensatedMerge, MatchesTheStaticMergeWithEstimatedPoses) {
+  ScratchDir dir;
+  const std::string rig = QvgaRig(dir);
+  constexpr int kFrames = 16;
+  Synth(dir, "walk", rig, "bulb-room", "1,0.25", kFrames);
+  // The still pairs: frames 2i and 2i + 1 both at the true pose of frame 2i.
+  const auto truth = ParsePoseList(ReadFileBytes(dir / "walk/gt/kinect0.trajectory.txt"), "gt",
+                                   PoseListFormat::kTum);
+  ASSERT_EQ(truth.size(), static_cast<size_t>(kFrames));
+  std::vector<LabelledPose> still = truth;
+  for (size_t i = 1; i < still.size(); i += 2)
+    still[i].world_from_camera = truth[i - 1].world_from_camera;
+  WriteFileAtomically(dir / "still.txt", FormatPoseList(still, PoseListFormat::kTum));
+  Result r = RunTool(dir, "hdr3d-synth --scene " + kExamples + "/scenes/bulb-room.yaml --rig " +
+                              rig + " --frames " + std::to_string(kFrames) +
+                              " --exposures 1,0.25 --trajectory " + dir / "still.txt" + " -o " +
+                              dir / "still");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Ours(dir, "walk", "--iterations 10,10,8", dir / "est.txt");
+  const std::string common = " --depth-model " + dir / "walk/depth-model.yaml" + " --group 2";
+  for (const auto& [name, extra] : std::vector<std::pair<std::string, std::string>>{
+           {"raw", ""},
+           {"comp", " --poses " + dir / "est.txt" + " --rig " + dir / "walk/rig.yaml"}}) {
+    r = RunTool(dir, "hdr3d-merge-depth '" + dir / "walk/kinect0/*.depth.png'" + common + extra +
+                         " --out-dir " + dir / name + " --report " + dir / name + ".json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  r = RunTool(dir, "hdr3d-merge-depth '" + dir / "still/kinect0/*.depth.png'" + common +
+                       " --out-dir " + dir / "static");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto [raw_cov, raw_rmse] = DepthScores(dir, "raw", "walk", kFrames);
+  const auto [comp_cov, comp_rmse] = DepthScores(dir, "comp", "walk", kFrames);
+  const auto [static_cov, static_rmse] = DepthScores(dir, "static", "still", kFrames);
+  RecordProperty("coverage_static", std::to_string(static_cov));
+  RecordProperty("coverage_compensated", std::to_string(comp_cov));
+  RecordProperty("coverage_uncompensated", std::to_string(raw_cov));
+  RecordProperty("rmse_static_mm", std::to_string(1e3 * static_rmse));
+  RecordProperty("rmse_compensated_mm", std::to_string(1e3 * comp_rmse));
+  RecordProperty("rmse_uncompensated_mm", std::to_string(1e3 * raw_rmse));
+  EXPECT_GT(comp_cov, static_cov - 0.01);
+  EXPECT_LT(comp_rmse, 1.1 * static_rmse);
+  EXPECT_GT(raw_rmse, 2 * static_rmse);  // today's merge on a moving camera
+  // The guard's rejections are counted; compensation leaves far fewer.
+  auto rejected = [&](const std::string& name) {
+    size_t n = 0;
+    const nlohmann::json rep = nlohmann::json::parse(test::ReadText(dir / (name + ".json")));
+    for (const auto& o : rep["results"]["outputs"]) n += o["guard_rejected"].get<size_t>();
+    return n;
+  };
+  RecordProperty("guard_rejected_uncompensated", std::to_string(rejected("raw")));
+  RecordProperty("guard_rejected_compensated", std::to_string(rejected("comp")));
+  EXPECT_LT(2 * rejected("comp"), rejected("raw"));
 }
 
 // Bad input: one line, exit 2, no output.

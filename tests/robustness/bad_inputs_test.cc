@@ -176,6 +176,9 @@ class Corpus {
         (g / "wy").string());
     const fs::path k0 = g / "cap/kinect0";
     fs::copy_file(g / "cap/gt/kinect0.depth.exr", g / "depth.exr");
+    // Pose lists for merge-depth --poses: one pose per input, and one too many.
+    std::ofstream(g / "poses.txt") << "0 0 0 0 0 0 0 1\n1 0.01 0 0 0 0 0 1\n";
+    std::ofstream(g / "poses-3.txt") << "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1\n";
     fs::copy_file(g / "cap/gt/kinect0.radiance.exr", g / "radiance.exr");
     fs::copy_file(g / "cap/gt/points.ply", g / "cloud.ply");
     test::WriteText((g / "cloud.pcd").string(),
@@ -616,6 +619,11 @@ TEST(BadInputs, MergeDepth) {
   cases.push_back({"{G}/depth.exr {G}/small.depth.exr" + model + " -o {O}/m.exr", 2,
                    "{G}/small.depth.exr", "size"});
   cases.push_back({a + " " + b + model + " -o " + b, 2, b, "overwrite an input"});
+  cases.push_back(
+      {a + " " + b + model + " --rig {G}/rig.yaml -o {O}/m.exr", 2, "--rig", "--poses"});
+  AddBad(&cases, kBadRigs, a + " " + b + model + " --poses {G}/poses.txt --rig {BAD} -o {O}/m.exr");
+  cases.push_back({a + " " + b + model + " --poses {G}/poses-3.txt --rig {G}/rig.yaml -o {O}/m.exr",
+                   2, "{G}/poses-3.txt", "3 poses for 2 inputs"});
   AddOutputFailures(&cases, a + " " + b + model + " -o {OUT}", "m.exr");
   Check("hdr3d-merge-depth", cases);
 }

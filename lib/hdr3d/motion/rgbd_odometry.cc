@@ -207,7 +207,11 @@ OdometryFrame::OdometryFrame(const RigCamera& camera, const DepthMap& depth,
       }
     }
   }
-  for (Level& l : levels_) Normals(&l);
+  for (Level& l : levels_) {
+    Normals(&l);
+    l.surface.resize(l.vertex.size());
+    for (size_t i = 0; i < l.vertex.size(); ++i) l.surface[i] << l.vertex[i], l.normal[i];
+  }
 
   if (radiance == nullptr) return;
   const int cw = camera.colour.width(), ch = camera.colour.height();
@@ -306,6 +310,10 @@ OdometryFrame::OdometryFrame(const RigCamera& camera, const DepthMap& depth,
                     cv::BORDER_REPLICATE);
     blurred.copyTo(ln);
     Gradients(&l);
+    l.packed.resize(l.light.size());
+    for (size_t i = 0; i < l.light.size(); ++i) {
+      l.packed[i] = Eigen::Vector4f(l.light[i], l.grad_x[i], l.grad_y[i], l.light_var[i]);
+    }
   }
 }
 
@@ -331,18 +339,46 @@ inline bool Bilinear(const std::vector<float>& img, int w, int h, float u, float
   return true;
 }
 
+// Four-channel bilinear sample (the packed light, gradients and variance); false when a corner
+// has no light.
+inline bool Bilinear4(const std::vector<Eigen::Vector4f>& img, int w, int h, float u, float v,
+                      Eigen::Vector4f* out) {
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h) return false;
+  const float fx = u - x0, fy = v - y0;
+  const size_t i = static_cast<size_t>(y0) * w + x0;
+  const Eigen::Vector4f r = (1 - fy) * ((1 - fx) * img[i] + fx * img[i + 1]) +
+                            fy * ((1 - fx) * img[i + w] + fx * img[i + w + 1]);
+  if (std::isnan(r.x()) || std::isnan(r.y()) || std::isnan(r.z())) return false;
+  *out = r;
+  return true;
+}
+
+// The normal equations: summed in float over blocks of residuals (fast), the blocks in double.
 struct System {
-  double h[7][7] = {};
+  double h[28] = {};  // upper triangle of the 7 x 7 J^T W J, row by row
   double g[7] = {};
   size_t geometric = 0, photometric = 0;
   double geometric_sq = 0, photometric_sq = 0;
+  float fh[28] = {}, fg[7] = {};
+  int pending = 0;
 
   void Add(const float* j, float r, float w) {
+    int k = 0;
     for (int a = 0; a < 7; ++a) {
-      const double wa = double(w) * j[a];
-      for (int b = a; b < 7; ++b) h[a][b] += wa * j[b];
-      g[a] += wa * r;
+      const float wa = w * j[a];
+      for (int b = a; b < 7; ++b) fh[k++] += wa * j[b];
+      fg[a] += wa * r;
     }
+    if (++pending == 256) Flush();
+  }
+  void Flush() {
+    for (int k = 0; k < 28; ++k) h[k] += fh[k], fh[k] = 0;
+    for (int a = 0; a < 7; ++a) g[a] += fg[a], fg[a] = 0;
+    pending = 0;
+  }
+  double H(int a, int b) const {  // a <= b
+    return h[a * 7 - a * (a - 1) / 2 + (b - a)];
   }
 };
 
@@ -388,9 +424,9 @@ System Accumulate(const OdometryFrame::Level& target, const std::vector<SourcePo
           static_cast<int>(std::lround(pd.fx * y.x() * iz + pd.skew * y.y() * iz + pd.cx));
       const int v = static_cast<int>(std::lround(pd.fy * y.y() * iz + pd.cy));
       if (u >= 0 && v >= 0 && u < target.depth_w && v < target.depth_h) {
-        const size_t i = static_cast<size_t>(v) * target.depth_w + u;
-        const Eigen::Vector3f& vt = target.vertex[i];
-        const Eigen::Vector3f& nt = target.normal[i];
+        const Eigen::Matrix<float, 6, 1>& sf =
+            target.surface[static_cast<size_t>(v) * target.depth_w + u];
+        const Eigen::Vector3f vt = sf.head<3>(), nt = sf.tail<3>();
         hidden = Valid(vt) && y.z() > vt.z() + max_distance;
         if (geometric && Valid(nt) && Valid(p.n)) {
           const Eigen::Vector3f d = y - vt;
@@ -421,14 +457,9 @@ System Accumulate(const OdometryFrame::Level& target, const std::vector<SourcePo
       const float iz = 1.0f / yc.z();
       const float u = pc.fx * yc.x() * iz + pc.skew * yc.y() * iz + pc.cx;
       const float v = pc.fy * yc.y() * iz + pc.cy;
-      float lt, gx, gy;
-      if (!Bilinear(target.light, target.colour_w, target.colour_h, u, v, &lt) ||
-          !Bilinear(target.grad_x, target.colour_w, target.colour_h, u, v, &gx) ||
-          !Bilinear(target.grad_y, target.colour_w, target.colour_h, u, v, &gy)) {
-        continue;
-      }
-      const int ui = static_cast<int>(u + 0.5f), vi = static_cast<int>(v + 0.5f);
-      const float vt = target.light_var[static_cast<size_t>(vi) * target.colour_w + ui];
+      Eigen::Vector4f t4;
+      if (!Bilinear4(target.packed, target.colour_w, target.colour_h, u, v, &t4)) continue;
+      const float lt = t4.x(), gx = t4.y(), gy = t4.z(), vt = t4.w();
       const float r = lt - p.light - b;
       const float var = p.light_var + vt + lfloor2;
       const float e = std::abs(r) / std::sqrt(var);
@@ -450,6 +481,7 @@ System Accumulate(const OdometryFrame::Level& target, const std::vector<SourcePo
       s.photometric_sq += double(r) * r;
     }
   }
+  s.Flush();
   return s;
 }
 
@@ -562,7 +594,7 @@ OdometryResult Align(const OdometryFrame& target, const OdometryFrame& source, c
       Eigen::Matrix<double, 7, 1> g;
       for (int a = 0; a < 7; ++a) {
         g(a) = s.g[a];
-        for (int c = a; c < 7; ++c) H(a, c) = H(c, a) = s.h[a][c];
+        for (int c = a; c < 7; ++c) H(a, c) = H(c, a) = s.H(a, c);
       }
       if (options.estimate_gain && o.photometric) {
         H(6, 6) += prior;
@@ -613,7 +645,7 @@ OdometryResult Align(const OdometryFrame& target, const OdometryFrame& source, c
   result.geometric_rmse_m = s.geometric ? std::sqrt(s.geometric_sq / double(s.geometric)) : 0;
   result.photometric_rmse = s.photometric ? std::sqrt(s.photometric_sq / double(s.photometric)) : 0;
   for (int a = 0; a < 6; ++a) {
-    for (int c = a; c < 6; ++c) result.information(a, c) = result.information(c, a) = s.h[a][c];
+    for (int c = a; c < 6; ++c) result.information(a, c) = result.information(c, a) = s.H(a, c);
   }
   return result;
 }

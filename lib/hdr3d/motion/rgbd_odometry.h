@@ -67,9 +67,13 @@ class OdometryFrame {
     int depth_w = 0, depth_h = 0, colour_w = 0, colour_h = 0;
     std::vector<Eigen::Vector3f> vertex;  // depth frame, metres; NaN x = none
     std::vector<Eigen::Vector3f> normal;  // unit; NaN x = none
-    std::vector<float> light;             // ln q; NaN = none (clipped, no colour)
-    std::vector<float> light_var;         // variance of ln q
-    std::vector<float> grad_x, grad_y;    // d ln q / d pixel; NaN = none
+    // Vertex and normal side by side per pixel (x y z nx ny nz), for one fetch.
+    std::vector<Eigen::Matrix<float, 6, 1>> surface;
+    std::vector<float> light;           // ln q; NaN = none (clipped, no colour)
+    std::vector<float> light_var;       // variance of ln q
+    std::vector<float> grad_x, grad_y;  // d ln q / d pixel; NaN = none
+    // The same four packed per pixel (ln q, d/dx, d/dy, variance), for one bilinear fetch.
+    std::vector<Eigen::Vector4f> packed;
   };
   const std::vector<Level>& levels() const { return levels_; }
   const Pose& colour_from_depth() const { return colour_from_depth_; }
