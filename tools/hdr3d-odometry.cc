@@ -120,7 +120,7 @@ static int ToolMain(int argc, char** argv) {
                  "count of levels; each halves the resolution)")
       ->capture_default_str();
   app.add_option("--stride", odo.finest_stride,
-                 "Every n-th source pixel in x and y at the finest level takes part")
+                 "Every n-th source pixel in x and y takes part at the two finest levels")
       ->capture_default_str()
       ->check(cli::Range(1, 16));
   app.add_option("--max-distance-m", odo.max_distance_m,

@@ -583,7 +583,7 @@ OdometryResult Align(const OdometryFrame& target, const OdometryFrame& source, c
     const auto& tl = target.levels()[li];
     const std::vector<SourcePoint> points =
         SourcePoints(source.levels()[li], source.colour_from_depth(),
-                     li == 0 ? options.finest_stride : 1, light);
+                     li <= 1 ? options.finest_stride : 1, light);
     const int steps = options.iterations[n_levels - 1 - li];
     for (int it = 0; it < steps; ++it) {
       const System s = Accumulate(tl, points, target.colour_from_depth(), T, b, o);

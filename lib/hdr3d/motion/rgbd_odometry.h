@@ -24,7 +24,8 @@ struct OdometryOptions {
   // Pyramid levels (each halves the resolution) and Gauss-Newton steps at each, coarsest first;
   // a level stops early when an update rotates by < 1e-5 rad and moves by < 1e-5 m.
   std::vector<int> iterations = {10, 10, 8, 6};
-  // Source pixels of the finest level taking part: every n-th in x and y (1 = all).
+  // Source pixels of the two finest levels taking part: every n-th in x and y (1 = all); the
+  // second level with every pixel cost 20-30% more time and gained nothing on five sequences.
   int finest_stride = 2;
   double min_depth_m = 0.1, max_depth_m = 10;  // depths outside are not used
   // Geometric pairs: a source point and its projective partner in the target must be this close
