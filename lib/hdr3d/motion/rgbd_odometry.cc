@@ -47,16 +47,6 @@ void CheckOptions(const OdometryOptions& o) {
   if (o.min_pairs < 6) throw InputError("odometry", "min_pairs", "must be at least 6");
 }
 
-Eigen::Matrix3d Pinhole(const Intrinsics& in) {
-  Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
-  k(0, 0) = in.fx;
-  k(1, 1) = in.fy;
-  k(0, 2) = in.cx;
-  k(1, 2) = in.cy;
-  k(0, 1) = in.skew;
-  return k;
-}
-
 // Intrinsics of an image downsampled by 2 x 2 blocks (pixel centres at integers).
 Eigen::Matrix3d HalfK(const Eigen::Matrix3d& k) {
   Eigen::Matrix3d h = k;
@@ -75,7 +65,7 @@ bool Valid(const Eigen::Vector3f& v) { return !std::isnan(v.x()); }
 void UndistortMaps(const CameraModel& model, cv::Mat* map_x, cv::Mat* map_y) {
   if (model.distortion().IsZero()) return;
   cv::Mat k;
-  cv::eigen2cv(Pinhole(model.intrinsics()), k);
+  cv::eigen2cv(model.intrinsics().Matrix(), k);
   const std::array<double, 5> d = model.distortion().AsArray();
   cv::Mat dist(1, 5, CV_64F, const_cast<double*>(d.data()));
   cv::initUndistortRectifyMap(k, dist, cv::Mat(), k, cv::Size(model.width(), model.height()),
@@ -146,7 +136,7 @@ OdometryFrame::OdometryFrame(const RigCamera& camera, const DepthMap& depth,
   // nearest pixel: the vertex itself stays exact).
   {
     Level& l = levels_[0];
-    l.depth_k = Pinhole(camera.depth.intrinsics());
+    l.depth_k = camera.depth.intrinsics().Matrix();
     l.depth_w = dw;
     l.depth_h = dh;
     const PixelRays rays(camera.depth);
@@ -282,7 +272,7 @@ OdometryFrame::OdometryFrame(const RigCamera& camera, const DepthMap& depth,
       }
     }
   }
-  Eigen::Matrix3d ck = Pinhole(camera.colour.intrinsics());
+  Eigen::Matrix3d ck = camera.colour.intrinsics().Matrix();
   for (int li = 0; li < n_levels; ++li) {
     Level& l = levels_[li];
     l.colour_k = ck;
