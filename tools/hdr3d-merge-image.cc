@@ -1,18 +1,23 @@
 // hdr3d-merge-image: differently exposed images of one colour sensor -> one HDR radiance EXR
 // (paper §IV-B), the noise-optimal (inverse-variance) mean of q_i = f^-1(p_i) / k_i.
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
 
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/depth/depth_model.h"
 #include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/frame_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/response_inputs.h"
 #include "hdr3d/io/yaml_io.h"
+#include "hdr3d/motion/warp.h"
 #include "hdr3d/photometric/merge_radiance.h"
 #include "hdr3d/photometric/response_estimation.h"
 #include "hdr3d/photometric/tonemap.h"
@@ -83,6 +88,29 @@ static int ToolMain(int argc, char** argv) {
   app.add_option("--saturation", saturation, "Tonemap (drago, mantiuk): colour saturation")
       ->capture_default_str()
       ->check(cli::Range(0.0, 10.0));
+  std::string poses_path, rig_path, camera, model_path, depth_preset;
+  app.add_option("--poses", poses_path,
+                 "A moving camera (with --frame): warp every frame's colour into the first "
+                 "frame's colour camera before merging, through the frames' depth, with "
+                 "occlusion. A TUM trajectory or Redwood .log (world from the depth sensor, "
+                 "metres; e.g. hdr3d-odometry's): a frame's pose is the one labelled with its "
+                 "timestamp_s (within 1 ms), or with its index when the frames have no times; "
+                 "needs --rig and a depth model");
+  app.add_option("--rig", rig_path, "With --poses: rig YAML holding the frames' camera");
+  double consistency = 3;
+  app.add_option("--consistency", consistency,
+                 "With --poses (noise weighting): a warped sample that differs from the first "
+                 "frame's own by more than this many standard deviations (of their difference, "
+                 "from the noise model) is dropped, as is one this far below the first frame's "
+                 "clip bound where it is clipped; 0 = keep every warped sample")
+      ->capture_default_str()
+      ->check(cli::Range(0.0, 100.0));
+  app.add_option("--camera", camera, "With --poses: the rig camera (default: the frames')");
+  auto* model_opt = app.add_option("--depth-model", model_path,
+                                   "With --poses: depth model YAML that decodes the frames' raw "
+                                   "depth images");
+  tool::AddDepthPresetOption(app, depth_preset, model_opt,
+                             "none (with --poses, give it or --depth-model)");
   tool::AddExrCompressionOption(app, exr_compression);
   return t.Run(argc, argv, [&] {
     TonemapOptions tonemap;
@@ -127,7 +155,33 @@ static int ToolMain(int argc, char** argv) {
       throw InputError("--exposures", std::to_string(exposures.size()) + " exposures for " +
                                           std::to_string(files.size()) + " images");
     }
+    const bool moving = !poses_path.empty();
+    if (moving && frames.empty()) throw InputError("--poses", "needs --frame (frames with depth)");
+    if (moving != !rig_path.empty()) {
+      throw InputError(moving ? "--rig" : "--poses",
+                       "--poses and --rig go together (warping needs the camera)");
+    }
+    if (!moving && (!camera.empty() || !model_path.empty() || !depth_preset.empty())) {
+      throw InputError(!camera.empty()       ? "--camera"
+                       : !model_path.empty() ? "--depth-model"
+                                             : "--preset",
+                       "needs --poses");
+    }
+    if (moving && model_path.empty() && depth_preset.empty()) {
+      throw InputError("--depth-model", "give --depth-model or --preset with --poses");
+    }
     std::vector<std::string> inputs = files;
+    std::vector<FrameInfo> infos;
+    if (moving) {
+      for (const std::string& f : frame_files) {
+        infos.push_back(ReadFrameYaml(f));
+        if (infos.back().depth_file.empty()) throw InputError(f, "frame has no depth image");
+        inputs.push_back((fs::path(f).parent_path() / infos.back().depth_file).string());
+      }
+      inputs.push_back(poses_path);
+      inputs.push_back(rig_path);
+      if (!model_path.empty()) inputs.push_back(model_path);
+    }
     if (!IsResponsePreset(response_path)) inputs.push_back(response_path);
     if (!exposure_file.empty()) inputs.push_back(exposure_file);
     std::vector<std::string> outputs = {out};
@@ -156,8 +210,99 @@ static int ToolMain(int argc, char** argv) {
                                                  : MergeRadianceOptions::Weighting::kNoiseOptimal;
     merge.clip_sigmas = clip_sigmas;
     RadianceImage radiance;
+    nlohmann::json warp_report = nlohmann::json::array();
+    CompensatedExposures moved;
+    size_t inconsistent = 0;
+    if (moving) {
+      t.Stage("warp");
+      const Rig rig = ReadRigYaml(rig_path);
+      if (camera.empty()) camera = infos.front().camera;
+      const int c = rig.Find(camera);
+      if (c < 0) {
+        throw InputError(rig_path,
+                         "has no camera '" + camera +
+                             (app.count("--camera") ? "' (--camera)" : "' (the frames')"));
+      }
+      const RigCamera& cam = rig.cameras[c];
+      const DepthModel model = model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
+                                                  : ReadDepthModelYaml(model_path);
+      const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
+      const std::vector<LabelledPose> trajectory =
+          ParsePoseList(text, poses_path, SniffPoseListFormat(text, poses_path));
+      bool by_index = true;
+      for (const FrameInfo& info : infos) by_index &= info.timestamp_s == infos.front().timestamp_s;
+      std::vector<ExposureFrame> exposure_frames;
+      for (size_t i = 0; i < infos.size(); ++i) {
+        const FrameInfo& info = infos[i];
+        // The frame's pose: labelled with its time (within 1 ms) or, without times, its index.
+        const LabelledPose* found = nullptr;
+        for (const LabelledPose& p : trajectory) {
+          char* end = nullptr;
+          const double label = std::strtod(p.label.c_str(), &end);
+          if (end == p.label.c_str() || *end != 0) continue;
+          const bool match =
+              by_index ? label == info.index : std::abs(label - info.timestamp_s) <= 1e-3;
+          if (match) {
+            if (found != nullptr) {
+              throw InputError(poses_path, "has two poses for " + frame_files[i]);
+            }
+            found = &p;
+          }
+        }
+        if (found == nullptr) {
+          char what[96];
+          if (by_index) {
+            std::snprintf(what, sizeof what, "index %d", info.index);
+          } else {
+            std::snprintf(what, sizeof what, "timestamp %.6f s", info.timestamp_s);
+          }
+          throw InputError(poses_path, std::string("has no pose labelled with the ") + what +
+                                           " of " + frame_files[i]);
+        }
+        const std::string depth_file =
+            (fs::path(frame_files[i]).parent_path() / info.depth_file).string();
+        ExposureFrame frame;
+        frame.image = mats[i];
+        frame.depth = DecodeDepth(
+            ReadRawDepthImage(depth_file, ParseDepthImageFormat(info.depth_format, "depth.format")),
+            model);
+        if (frame.depth.width() != cam.depth.width() ||
+            frame.depth.height() != cam.depth.height()) {
+          throw InputError(depth_file, "is " + std::to_string(frame.depth.width()) + "x" +
+                                           std::to_string(frame.depth.height()) + " but " + camera +
+                                           "'s depth sensor in " + rig_path + " is " +
+                                           std::to_string(cam.depth.width()) + "x" +
+                                           std::to_string(cam.depth.height()));
+        }
+        if (mats[i].cols != cam.colour.width() || mats[i].rows != cam.colour.height()) {
+          throw InputError(files[i], "is " + std::to_string(mats[i].cols) + "x" +
+                                         std::to_string(mats[i].rows) + " but " + camera +
+                                         "'s colour sensor in " + rig_path + " is " +
+                                         std::to_string(cam.colour.width()) + "x" +
+                                         std::to_string(cam.colour.height()));
+        }
+        frame.world_from_depth = found->world_from_camera;
+        exposure_frames.push_back(std::move(frame));
+      }
+      moved = WarpExposuresToFirst(exposure_frames, cam, model, response.levels());
+      for (size_t i = 0; i < moved.stats.size(); ++i) {
+        const ColourWarpStats& st = moved.stats[i];
+        warp_report.push_back({{"frame", frame_files[i]},
+                               {"warped", i == 0 ? mats[0].total() : st.warped},
+                               {"occluded", st.occluded},
+                               {"outside", st.outside},
+                               {"no_depth", st.no_depth}});
+      }
+      t.Stage("merge");
+    }
     try {
-      radiance = MergeRadiance(mats, exposures, response, merge);
+      if (moving) {
+        merge.reference_consistency_sigmas = consistency;
+        radiance = MergeRadianceMasked(moved.images, moved.present, exposures, response, merge,
+                                       &inconsistent);
+      } else {
+        radiance = MergeRadiance(mats, exposures, response, merge);
+      }
     } catch (const InputError& e) {
       // An exposure out of the merge's range: name where the exposures came from.
       if (e.source() != "exposures") throw;
@@ -189,6 +334,8 @@ static int ToolMain(int argc, char** argv) {
                                 {"weighting", weighting},
                                 {"clip_sigmas", clip_sigmas},
                                 {"noise_model", response.EffectiveNoise().source},
+                                {"motion_compensated", moving},
+                                {"consistency", moving ? consistency : 0.0},
                                 {"operator", op_name},
                                 {"key", key},
                                 {"gamma", gamma},
@@ -197,9 +344,16 @@ static int ToolMain(int argc, char** argv) {
         {"width", radiance.light.cols},
         {"height", radiance.light.rows},
         {"merge_method",
-         MergeRadianceUsesTable(mats, response) ? "comparametric-table" : "general"},
+         !moving && MergeRadianceUsesTable(mats, response) ? "comparametric-table" : "general"},
         {"no_certainty_fraction",
          double(cv::countNonZero(radiance.certainty == 0)) / radiance.certainty.total()}};
+    if (moving) {
+      t.report()["results"]["warp"] = warp_report;
+      t.report()["results"]["depth_from_other_frames"] = moved.depth_from_others;
+      t.report()["results"]["depth_filled"] = moved.depth_filled;
+      t.report()["results"]["depth_far"] = moved.depth_far;
+      t.report()["results"]["inconsistent_samples"] = inconsistent;
+    }
   });
 }
 

@@ -337,6 +337,98 @@ TEST(MotionCompensatedMerge, MatchesTheStaticMergeWithEstimatedPoses) {
   EXPECT_LT(2 * rejected("comp"), rejected("raw"));
 }
 
+// Motion-compensated HDR radiance (hdr3d-merge-image --poses, with the poses hdr3d-odometry
+// estimated) on three scenes, two cameras and two responses: the bulb room and the sunlit
+// window through a registered QVGA pinhole camera, the glare scene through the two-Kinect rig
+// (distorted colour camera apart from the depth sensor, sigmoid response). Each pair is merged
+// into its long exposure (k = 1, the bright parts clipped) and into its short one (k = 1/4, the
+// dark parts noisy). Against the truth of the frame merged into (log RMSE after one scale, over
+// the pixels with a certainty): fusing beats not fusing (the frame alone) and covers at least as
+// many pixels, the merge without compensation is far worse (it mixes surfaces), and the result
+// is near the static merge (both exposures from one pose: the best any merge can do).
+TEST(MotionCompensatedRadiance, BeatsTheFrameAloneAndTheUncompensatedMergeOnThreeScenes) {
+  ScratchDir dir;
+  const std::string qvga = QvgaRig(dir);
+  struct Case {
+    std::string scene, rig;
+  };
+  for (const Case& c : std::vector<Case>{{"bulb-room", qvga},
+                                         {"sunlit-window", qvga},
+                                         {"glare", kExamples + "/rig-two-kinects.yaml"}}) {
+    SCOPED_TRACE(c.scene);
+    const std::string walk = c.scene + "-walk", still = c.scene + "-still";
+    Synth(dir, walk, c.rig, c.scene, "1,0.25", 2);
+    // Both exposures from the pose of frame 0.
+    auto truth = ParsePoseList(ReadFileBytes(dir / walk + "/gt/kinect0.trajectory.txt"), "gt",
+                               PoseListFormat::kTum);
+    ASSERT_EQ(truth.size(), 2u);
+    truth[1].world_from_camera = truth[0].world_from_camera;
+    WriteFileAtomically(dir / still + ".txt", FormatPoseList(truth, PoseListFormat::kTum));
+    Result r = RunTool(dir, "hdr3d-synth --scene " + kExamples + "/scenes/" + c.scene +
+                                ".yaml --rig " + c.rig + " --frames 2 --exposures 1,0.25 " +
+                                "--trajectory " + dir / still + ".txt -o " + dir / still);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string est = dir / c.scene + ".est.txt";
+    r = RunTool(dir, "hdr3d-odometry --rig " + dir / walk + "/rig.yaml --depth-model " +
+                         dir / walk + "/depth-model.yaml --response " + dir / walk +
+                         "/gt/response.yaml '" + dir / walk + "/kinect0/*.yaml' -o " + est);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string response = " --response " + dir / walk + "/gt/response.yaml";
+    // log RMSE and pixels scored of `estimate` against frame `t`'s truth in capture `cap`.
+    auto score = [&](const std::string& estimate, const std::string& cap, const std::string& t) {
+      const Result s = RunTool(dir, "hdr3d-score --kind radiance --estimate " + estimate +
+                                        " --truth " + dir / cap + "/gt/kinect0/" + t +
+                                        ".radiance.exr --report " + estimate + ".json");
+      EXPECT_EQ(s.exit_code, 0) << s.err;
+      const nlohmann::json j = nlohmann::json::parse(test::ReadText(estimate + ".json"));
+      return std::make_pair(j["results"]["log_rmse"].get<double>(),
+                            j["results"]["pixels_used"].get<double>());
+    };
+    for (const auto& [target, other] : std::vector<std::pair<std::string, std::string>>{
+             {"000000", "000001"}, {"000001", "000000"}}) {
+      const std::string what = c.scene + " into " + target, out = dir / c.scene + "-" + target;
+      auto frames = [&](const std::string& cap, bool both) {
+        return " --frame " + dir / cap + "/kinect0/" + target + ".yaml" +
+               (both ? " " + dir / cap + "/kinect0/" + other + ".yaml" : "");
+      };
+      r = RunTool(dir, "hdr3d-merge-image" + frames(walk, true) + response + " --poses " + est +
+                           " --rig " + dir / walk + "/rig.yaml --depth-model " + dir / walk +
+                           "/depth-model.yaml -o " + out + ".comp.exr --report " + out +
+                           ".comp.report.json");
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      EXPECT_EQ(r.out, "");
+      r = RunTool(dir,
+                  "hdr3d-merge-image" + frames(walk, true) + response + " -o " + out + ".raw.exr");
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      r = RunTool(
+          dir, "hdr3d-merge-image" + frames(walk, false) + response + " -o " + out + ".single.exr");
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      r = RunTool(
+          dir, "hdr3d-merge-image" + frames(still, true) + response + " -o " + out + ".static.exr");
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      const auto [comp, comp_px] = score(out + ".comp.exr", walk, target);
+      const auto [raw, raw_px] = score(out + ".raw.exr", walk, target);
+      const auto [single, single_px] = score(out + ".single.exr", walk, target);
+      const auto [fixed, fixed_px] = score(out + ".static.exr", still, target);
+      RecordProperty(c.scene + "_" + target + "_log_rmse",
+                     "compensated " + std::to_string(comp) + " uncompensated " +
+                         std::to_string(raw) + " alone " + std::to_string(single) + " static " +
+                         std::to_string(fixed));
+      RecordProperty(c.scene + "_" + target + "_pixels", "compensated " + std::to_string(comp_px) +
+                                                             " alone " + std::to_string(single_px) +
+                                                             " static " + std::to_string(fixed_px));
+      EXPECT_LT(comp, 0.95 * single) << what;  // fusing beats not fusing
+      EXPECT_GE(comp_px, single_px) << what;   // and loses no pixel the frame had
+      EXPECT_LT(comp, 0.5 * raw) << what;      // the merge of mixed surfaces
+      EXPECT_GT(comp_px, 0.99 * fixed_px) << what;
+      EXPECT_LT(comp, (target == "000000" ? 1.1 : 1.4) * fixed) << what;
+      const nlohmann::json rep = nlohmann::json::parse(test::ReadText(out + ".comp.report.json"));
+      EXPECT_TRUE(rep["parameters"]["motion_compensated"].get<bool>());
+      EXPECT_GT(rep["results"]["warp"][1]["warped"].get<double>(), 0.9 * comp_px) << what;
+    }
+  }
+}
+
 // Bad input: one line, exit 2, no output.
 TEST(Odometry, RefusesBadInputInOneLine) {
   ScratchDir dir;

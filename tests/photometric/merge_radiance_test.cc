@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -220,6 +221,94 @@ TEST(MergeRadiance, ComparametricTableIsBitIdenticalToTheGeneralMerge) {
   too_high.at<uint16_t>(5, 5) = 1024;
   EXPECT_THROW(ComparametricMergeTable(1, 0.5, ten).Merge(too_high, b16), InputError);
   EXPECT_THROW(ComparametricMergeTable(1, 0.5, response).Merge(grey[0], grey[1]), InputError);
+}
+
+// The masked merge (motion compensation's): with every sample present it is the general merge
+// bit for bit; an absent sample takes no part (the merge of the others, bit for bit, clipped
+// fallback included); no sample at all gives 0; and the reference test drops exactly the samples
+// that contradict image 0's by more than its sigmas.
+TEST(MergeRadiance, MaskedMergeLeavesOutAbsentAndContradictingSamples) {
+  using Method = MergeRadianceOptions::Method;
+  const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
+  const Response response =
+      synth::TrueResponse(ReadSceneYaml(ex + "/scenes/bulb-room.yaml").sensor);
+  cv::Mat a(256, 256, CV_8UC3), b(256, 256, CV_8UC3);
+  for (int y = 0; y < 256; ++y) {
+    for (int x = 0; x < 256; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        a.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((y + 85 * c) % 256);
+        b.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((x + 31 * c) % 256);
+      }
+    }
+  }
+  const std::vector<double> k = {1.0, 0.25};
+  const RadianceImage both = MergeRadiance({a, b}, k, response, With(Method::kGeneral));
+  const cv::Mat1b all(a.size(), uint8_t{255}), none(a.size(), uint8_t{0});
+  ExpectSameBits(MergeRadianceMasked({a, b}, {cv::Mat1b(), cv::Mat1b()}, k, response), both,
+                 "empty masks");
+  ExpectSameBits(MergeRadianceMasked({a, b}, {all, all}, k, response), both, "all present");
+  // b absent everywhere: a alone (its exposure, its clipped bound); a absent: b alone.
+  ExpectSameBits(MergeRadianceMasked({a, b}, {all, none}, k, response),
+                 MergeRadiance({a}, {k[0]}, response, With(Method::kGeneral)), "b absent");
+  ExpectSameBits(MergeRadianceMasked({a, b}, {none, all}, k, response),
+                 MergeRadiance({b}, {k[1]}, response, With(Method::kGeneral)), "a absent");
+  // Absent on the left half only: the left is a's, the right both's.
+  cv::Mat1b half = all.clone();
+  half(cv::Rect(0, 0, 128, 256)).setTo(0);
+  const RadianceImage mixed = MergeRadianceMasked({a, b}, {all, half}, k, response);
+  const RadianceImage alone = MergeRadiance({a}, {k[0]}, response, With(Method::kGeneral));
+  const cv::Rect left(0, 0, 128, 256), right(128, 0, 128, 256);
+  ExpectSameBits(RadianceImage{mixed.light(left).clone(), mixed.certainty(left).clone()},
+                 RadianceImage{alone.light(left).clone(), alone.certainty(left).clone()}, "left");
+  ExpectSameBits(RadianceImage{mixed.light(right).clone(), mixed.certainty(right).clone()},
+                 RadianceImage{both.light(right).clone(), both.certainty(right).clone()}, "right");
+  const RadianceImage empty = MergeRadianceMasked({a, b}, {none, none}, k, response);
+  EXPECT_EQ(cv::countNonZero(empty.certainty), 0);
+  EXPECT_EQ(cv::norm(empty.light, cv::NORM_INF), 0.0);
+
+  // The reference test: b the same light as a (b's codes predicted from a's merge-free light,
+  // within a code), and on a 32 x 32 block a different surface (4x brighter). With the test, the
+  // block's samples of b are dropped (the block is a's alone) and almost none elsewhere.
+  cv::Mat grey_a(128, 128, CV_8UC1), grey_b(128, 128, CV_8UC1);
+  Response g = response;
+  g.inverse = {response.inverse[1]};
+  g.certainty = {response.certainty[1]};
+  const std::vector<float>& inv = g.inverse[0];
+  auto code_of = [&](double x) {
+    const auto it = std::lower_bound(inv.begin(), inv.end(), static_cast<float>(x));
+    return static_cast<uint8_t>(std::min<ptrdiff_t>(it - inv.begin(), 254));
+  };
+  for (int y = 0; y < 128; ++y) {
+    for (int x = 0; x < 128; ++x) {
+      const double q = 0.05 + 0.5 * (x + 128 * y) / (128.0 * 128.0);  // codes well inside
+      grey_a.at<uint8_t>(y, x) = code_of(q * 1.0);
+      const bool other = x >= 48 && x < 80 && y >= 48 && y < 80;
+      grey_b.at<uint8_t>(y, x) = code_of((other ? 4 * q : q) * 0.5);
+    }
+  }
+  MergeRadianceOptions test;
+  test.reference_consistency_sigmas = 3;
+  size_t dropped = 0;
+  const cv::Mat1b all_g(grey_a.size(), uint8_t{255});
+  const RadianceImage guarded =
+      MergeRadianceMasked({grey_a, grey_b}, {all_g, all_g}, {1.0, 0.5}, g, test, &dropped);
+  const RadianceImage a_only = MergeRadiance({grey_a}, {1.0}, g, With(Method::kGeneral));
+  const cv::Rect block(48, 48, 32, 32);
+  ExpectSameBits(RadianceImage{guarded.light(block).clone(), guarded.certainty(block).clone()},
+                 RadianceImage{a_only.light(block).clone(), a_only.certainty(block).clone()},
+                 "contradicting block");
+  EXPECT_GE(dropped, size_t{32 * 32});
+  EXPECT_LT(dropped, size_t{32 * 32 + 64}) << "samples of the same light were dropped";
+  // Without the test the block's merge is pulled towards the other surface.
+  const RadianceImage unguarded =
+      MergeRadianceMasked({grey_a, grey_b}, {all_g, all_g}, {1.0, 0.5}, g);
+  EXPECT_GT(cv::norm(unguarded.light(block), a_only.light(block), cv::NORM_INF), 0.05);
+  EXPECT_THROW(MergeRadianceMasked({a, b}, {all}, k, response), InputError);
+  EXPECT_THROW(MergeRadianceMasked({a, b}, {all, cv::Mat1b(3, 3, uint8_t{1})}, k, response),
+               InputError);
+  EXPECT_THROW(
+      MergeRadianceMasked({a, b}, {all, all}, k, response, With(Method::kComparametricTable)),
+      InputError);
 }
 
 TEST(MergeRadiance, MemorialAgreesWithDebevecsOwnRadianceMap) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <sstream>
 
@@ -142,12 +143,16 @@ struct CodeTables {
 
   // The light of one channel of one pixel whose sample codes are code(i), i < n; adds its
   // certainty to *certainty. The single definition of the merge (both methods call it).
-  template <typename CodeOf>
-  float Light(int c, const CodeOf& code, const std::vector<double>& exposures,
-              const Response& response, float* certainty) const {
+  // present(i) false: sample i takes no part (MergeRadianceMasked).
+  template <typename CodeOf, typename Present = bool (*)(size_t)>
+  float Light(
+      int c, const CodeOf& code, const std::vector<double>& exposures, const Response& response,
+      float* certainty, const Present& present = [](size_t) { return true; },
+      bool all_present = true) const {
     float sw = 0, swq = 0;
     if (weighting == Weighting::kNoiseOptimal) {
       for (size_t i = 0; i < n; ++i) {
+        if (!all_present && !present(i)) continue;
         const size_t t = i * channels + c;
         const int p = code(i);
         sw += w[t][p];
@@ -159,6 +164,7 @@ struct CodeTables {
         const float q0 = swq / sw;
         float sw2 = 0, swq2 = 0;
         for (size_t i = 0; i < n; ++i) {
+          if (!all_present && !present(i)) continue;
           const size_t t = i * channels + c;
           const int p = code(i);
           const float wi =
@@ -172,6 +178,7 @@ struct CodeTables {
     } else {
       float sc = 0;
       for (size_t i = 0; i < n; ++i) {
+        if (!all_present && !present(i)) continue;
         const size_t t = i * channels + c;
         const int p = code(i);
         sw += w[t][p];
@@ -182,14 +189,27 @@ struct CodeTables {
       if (sw > 0) return weighting == Weighting::kHat ? std::exp(swq / sw) : swq / sw;
     }
     // Clipped everywhere: a bound from the exposure nearest to unclipped.
-    const size_t i = code(darkest) >= levels / 2 ? darkest : brightest;
+    size_t i = code(darkest) >= levels / 2 ? darkest : brightest;
+    if (!all_present) {
+      // Of the samples present; none at all: no light, no certainty.
+      size_t dark = n, bright = n;
+      for (size_t j = 0; j < n; ++j) {
+        if (!present(j)) continue;
+        if (dark == n || exposures[j] < exposures[dark]) dark = j;
+        if (bright == n || exposures[j] > exposures[bright]) bright = j;
+      }
+      if (dark == n) return 0.0f;
+      i = code(dark) >= levels / 2 ? dark : bright;
+    }
     return static_cast<float>(response.inverse[response.ChannelForBgrIndex(c)][code(i)] /
                               exposures[i]);
   }
 };
 
 RadianceImage MergeGeneral(const std::vector<cv::Mat>& images, const std::vector<double>& exposures,
-                           const Response& response, const MergeRadianceOptions& options) {
+                           const Response& response, const MergeRadianceOptions& options,
+                           const std::vector<cv::Mat1b>* masks = nullptr,
+                           size_t* inconsistent = nullptr) {
   const cv::Mat& first = images[0];
   const int channels = first.channels();
   const CodeTables tables(exposures, response, channels, options);
@@ -199,7 +219,7 @@ RadianceImage MergeGeneral(const std::vector<cv::Mat>& images, const std::vector
   out.light.create(first.size(), channels == 3 ? CV_32FC3 : CV_32FC1);
   out.certainty.create(first.size());
   const bool wide = first.depth() == CV_16U;
-  if (n == 1 && size_t(levels) <= first.total()) {
+  if (n == 1 && size_t(levels) <= first.total() && masks == nullptr) {
     // One exposure: Light of every code once, then one lookup per sample (the same floats).
     std::vector<float> light(size_t(channels) * levels), cert(size_t(channels) * levels);
     for (int c = 0; c < channels; ++c) {
@@ -234,28 +254,63 @@ RadianceImage MergeGeneral(const std::vector<cv::Mat>& images, const std::vector
     }
     return out;
   }
-  std::vector<const uint8_t*> rows8(n);
+  const bool check = masks != nullptr && options.reference_consistency_sigmas > 0 &&
+                     options.weighting == MergeRadianceOptions::Weighting::kNoiseOptimal && n <= 64;
+  const float s2 = static_cast<float>(options.reference_consistency_sigmas *
+                                      options.reference_consistency_sigmas);
+  size_t dropped = 0;
+  std::vector<const uint8_t*> rows8(n), mask_rows(n, nullptr);
   std::vector<const uint16_t*> rows16(n);
   for (int y = 0; y < first.rows; ++y) {
     for (size_t i = 0; i < n; ++i) {
       rows8[i] = images[i].ptr<uint8_t>(y);
       rows16[i] = images[i].ptr<uint16_t>(y);
+      if (masks != nullptr && !(*masks)[i].empty()) mask_rows[i] = (*masks)[i][y];
     }
     float* q = out.light.ptr<float>(y);
     float* oc = out.certainty[y];
     for (int x = 0; x < first.cols; ++x) {
       float pixel_cert = 0;
+      bool all_present = true;
+      for (size_t i = 0; i < n; ++i) all_present &= mask_rows[i] == nullptr || mask_rows[i][x] != 0;
+      const auto present = [&](size_t i) {
+        return mask_rows[i] == nullptr || mask_rows[i][x] != 0;
+      };
       for (int c = 0; c < channels; ++c) {
         const int idx = x * channels + c;
         const auto code = [&](size_t i) -> int { return wide ? rows16[i][idx] : rows8[i][idx]; };
         for (size_t i = 0; i < n; ++i) {
           if (code(i) >= levels) throw InputError("images", "code exceeds the response's bits");
         }
-        q[idx] = tables.Light(c, code, exposures, response, &pixel_cert);
+        // The reference test (options.reference_consistency_sigmas): samples that contradict
+        // image 0's are dropped.
+        uint64_t drop = 0;
+        if (check && present(0)) {
+          const int p0 = code(0);
+          const float w0 = tables.w[c][p0], q0 = tables.q[c][p0];
+          const bool bright = w0 == 0 && p0 >= levels / 2;  // image 0 clipped: q0 a lower bound
+          for (size_t i = 1; i < n; ++i) {
+            if (!present(i)) continue;
+            const size_t t = i * channels + c;
+            const float wi = tables.w[t][code(i)];
+            if (wi == 0) continue;
+            const float d = tables.q[t][code(i)] - q0;
+            const bool bad =
+                w0 > 0 ? d * d > s2 * (1 / wi + 1 / w0) : bright && d * d * wi > s2 && d < 0;
+            if (bad) {
+              drop |= uint64_t{1} << i;
+              ++dropped;
+            }
+          }
+        }
+        const auto kept = [&](size_t i) { return present(i) && ((drop >> i) & 1) == 0; };
+        q[idx] =
+            tables.Light(c, code, exposures, response, &pixel_cert, kept, all_present && drop == 0);
       }
       oc[x] = pixel_cert / channels;
     }
   }
+  if (inconsistent != nullptr) *inconsistent = dropped;
   return out;
 }
 
@@ -280,6 +335,33 @@ RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
   }
   return ComparametricMergeTable(exposures[0], exposures[1], response, options)
       .Merge(images[0], images[1]);
+}
+
+RadianceImage MergeRadianceMasked(const std::vector<cv::Mat>& images,
+                                  const std::vector<cv::Mat1b>& present,
+                                  const std::vector<double>& exposures, const Response& response,
+                                  const MergeRadianceOptions& options, size_t* inconsistent) {
+  CheckInputs(images, exposures, response);
+  if (!(options.reference_consistency_sigmas >= 0) ||
+      !std::isfinite(options.reference_consistency_sigmas)) {
+    throw InputError("merge options", "reference_consistency_sigmas", "must be finite and >= 0");
+  }
+  if (images.size() > 64 && options.reference_consistency_sigmas > 0) {
+    throw InputError("images", "the reference test takes at most 64 images");
+  }
+  if (present.size() != images.size()) {
+    throw InputError("images", "need one mask per image (an empty one: every pixel present)");
+  }
+  for (size_t i = 0; i < present.size(); ++i) {
+    if (!present[i].empty() && present[i].size() != images[i].size()) {
+      throw InputError("images", "mask " + std::to_string(i) + " differs in size from its image");
+    }
+  }
+  if (options.method == MergeRadianceOptions::Method::kComparametricTable) {
+    throw InputError("merge options", "method",
+                     "the comparametric table merges every sample: no masks");
+  }
+  return MergeGeneral(images, exposures, response, options, &present, inconsistent);
 }
 
 ComparametricMergeTable::ComparametricMergeTable(double exposure_1, double exposure_2,

@@ -3,6 +3,7 @@
 // radiance image, each pixel the certainty-weighted mean of the per-exposure estimates
 // q_i = f^-1(p_i) / k_i (Mann & Picard; Robertson's maximum-likelihood weights).
 
+#include <cstddef>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
@@ -38,6 +39,13 @@ struct MergeRadianceOptions {
     kComparametricTable,  // two exposures only: one lookup per pixel and channel
   };
   Method method = Method::kAuto;
+  // MergeRadianceMasked, kNoiseOptimal only (0 = off): image 0 is the reference (the frame being
+  // merged into) and a sample of another image that contradicts its sample is dropped: when
+  // |q_i - q_0| > this many standard deviations of their difference (sqrt(var_i + var_0), each
+  // from its code's noise), or, where image 0 is clipped bright, when q_i lies this many of its
+  // own standard deviations below image 0's bound. A warped neighbour whose pose, depth or
+  // resampling put another surface or a blurred edge there (HDR deghosting's reference test).
+  double reference_consistency_sigmas = 0;
 };
 
 // images: same size and type, 8- or 16-bit, 1 or 3 channels (B G R), codes within the
@@ -56,6 +64,21 @@ struct MergeRadianceOptions {
 RadianceImage MergeRadiance(const std::vector<cv::Mat>& images,
                             const std::vector<double>& exposures, const Response& response,
                             const MergeRadianceOptions& options = {});
+
+// MergeRadiance with a mask per image (CV_8UC1 of the image's size; an empty mask: every pixel
+// present): a sample whose mask is 0 takes no part, as if that image did not exist at that pixel
+// (e.g. a neighbouring exposure warped into a moving camera's frame that did not see the
+// surface there, motion/warp.h). A pixel with no sample present has light 0 and certainty 0.
+// With every mask empty or all non-zero, the result is bit-identical to MergeRadiance's
+// (general method). With options.reference_consistency_sigmas > 0, samples that contradict
+// image 0's are dropped too; *inconsistent (when given) counts them (per pixel and channel).
+// Throws InputError as MergeRadiance, on masks of another size or count, and for
+// Method::kComparametricTable.
+RadianceImage MergeRadianceMasked(const std::vector<cv::Mat>& images,
+                                  const std::vector<cv::Mat1b>& present,
+                                  const std::vector<double>& exposures, const Response& response,
+                                  const MergeRadianceOptions& options = {},
+                                  size_t* inconsistent = nullptr);
 
 // True when MergeRadiance with Method::kAuto takes the comparametric table for these inputs.
 bool MergeRadianceUsesTable(const std::vector<cv::Mat>& images, const Response& response);
