@@ -293,6 +293,8 @@ static int ToolMain(int argc, char** argv) {
                                {"outside", st.outside},
                                {"no_depth", st.no_depth}});
       }
+      t.Time("warp", seconds(start));
+      start = std::chrono::steady_clock::now();
       t.Stage("merge");
     }
     try {

@@ -179,6 +179,8 @@ class Corpus {
     // Pose lists for merge-depth --poses: one pose per input, and one too many.
     std::ofstream(g / "poses.txt") << "0 0 0 0 0 0 0 1\n1 0.01 0 0 0 0 0 1\n";
     std::ofstream(g / "poses-3.txt") << "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1\n";
+    // Labelled with the times of cap's two frames (30 FPS).
+    std::ofstream(g / "poses-frames.txt") << "0 0 0 0 0 0 0 1\n0.033333 0.01 0 0 0 0 0 1\n";
     fs::copy_file(g / "cap/gt/kinect0.radiance.exr", g / "radiance.exr");
     fs::copy_file(g / "cap/gt/points.ply", g / "cloud.ply");
     test::WriteText((g / "cloud.pcd").string(),
@@ -649,6 +651,29 @@ TEST(BadInputs, MergeImage) {
   cases.push_back({two + " --exposures 1,2" + response + " -o {G}/cap/gt/response.yaml", 2,
                    "{G}/cap/gt/response.yaml", "overwrite an input"});
   AddOutputFailures(&cases, two + " --exposures 0.125,0.25" + response + " -o {OUT}", "r.exr");
+  // Motion compensation (--poses).
+  const std::string frames = " --frame " + kK0 + "/000000.yaml " + kK0 + "/000001.yaml" + response;
+  const std::string model = " --depth-model " + kCap + "/depth-model.yaml";
+  cases.push_back({frames + " --poses {G}/poses-frames.txt" + model + " -o {O}/r.exr", 2, "--rig",
+                   "go together"});
+  cases.push_back({two + " --exposures 1,2" + response +
+                       " --poses {G}/poses-frames.txt --rig {G}/rig.yaml -o {O}/r.exr",
+                   2, "--poses", "needs --frame"});
+  cases.push_back({frames + " --camera kinect0 -o {O}/r.exr", 2, "--camera", "needs --poses"});
+  cases.push_back({frames + " --poses {G}/poses-frames.txt --rig {G}/rig.yaml -o {O}/r.exr", 2,
+                   "--depth-model", "--preset"});
+  cases.push_back({frames + " --poses {G}/poses.txt --rig {G}/rig.yaml" + model + " -o {O}/r.exr",
+                   2, "{G}/poses.txt", "no pose labelled"});
+  AddBad(&cases, kBadRigs,
+         frames + " --poses {G}/poses-frames.txt --rig {BAD}" + model + " -o {O}/r.exr");
+  AddBad(
+      &cases, kBadRigs,
+      frames + " --poses {G}/poses-frames.txt --rig {G}/rig.yaml --depth-model {BAD} -o {O}/r.exr");
+  cases.push_back({frames + " --poses {B}/missing.txt --rig {G}/rig.yaml" + model + " -o {O}/r.exr",
+                   2, "{B}/missing.txt", "no such file"});
+  AddOutputFailures(
+      &cases, frames + " --poses {G}/poses-frames.txt --rig {G}/rig.yaml" + model + " -o {OUT}",
+      "r.exr");
   Check("hdr3d-merge-image", cases);
 }
 

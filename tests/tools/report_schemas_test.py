@@ -87,6 +87,9 @@ keep("hdr3d-merge-image", "--frame", os.path.join(k0, "000000.yaml"),
 keep("hdr3d-odometry", os.path.join(k0, "000000.yaml"), os.path.join(k0, "000001.yaml"),
      "--rig", os.path.join(cap, "rig.yaml"), "--depth-model", model, "--response", response,
      "-o", w("trajectory.txt"))
+keep("hdr3d-merge-image", "--frame", os.path.join(k0, "000000.yaml"),
+     os.path.join(k0, "000001.yaml"), "--response", response, "--poses", w("trajectory.txt"),
+     "--rig", os.path.join(cap, "rig.yaml"), "--depth-model", model, "-o", w("radiance-moving.exr"))
 keep("hdr3d-tonemap", w("radiance.exr"), "-o", w("tonemapped.png"))
 keep("hdr3d-colourmap", w("merged.exr"), "-o", w("depth-colour.png"))
 keep("hdr3d-comparagram", os.path.join(k0, "000000.colour.png"),

@@ -15,14 +15,14 @@
 
 namespace hdr3d {
 
-DepthMap WarpDepth(const DepthMap& source, const CameraModel& sensor,
-                   const Pose& target_from_source, const DepthModel& model, WarpStats* stats) {
-  return WarpDepth(source, sensor, sensor, target_from_source, model, stats);
-}
+namespace {
 
-DepthMap WarpDepth(const DepthMap& source, const CameraModel& source_sensor,
-                   const CameraModel& target_sensor, const Pose& target_from_source,
-                   const DepthModel& model, WarpStats* stats) {
+// WarpDepth with the sensors' rays computed once (the undistortion of every pixel is the
+// costliest part of a distorted sensor's warp).
+DepthMap WarpDepthRays(const DepthMap& source, const CameraModel& source_sensor,
+                       const PixelRays& rays, const CameraModel& target_sensor,
+                       const PixelRays& trays, const Pose& target_from_source,
+                       const DepthModel& model, WarpStats* stats) {
   const int w = source_sensor.width(), h = source_sensor.height();
   if (source.width() != w || source.height() != h) {
     throw InputError("warp", "depth map is " + std::to_string(source.width()) + "x" +
@@ -30,10 +30,6 @@ DepthMap WarpDepth(const DepthMap& source, const CameraModel& source_sensor,
                                  std::to_string(w) + "x" + std::to_string(h));
   }
   WarpStats s;
-  const PixelRays rays(source_sensor);
-  const bool same_grid = &source_sensor == &target_sensor;
-  const PixelRays target_rays = same_grid ? PixelRays() : PixelRays(target_sensor);
-  const PixelRays& trays = same_grid ? rays : target_rays;
   const int tw = target_sensor.width(), th = target_sensor.height();
   const FastProjector project(target_sensor, target_from_source);
   const Eigen::Matrix3f r = target_from_source.rotation.cast<float>();
@@ -150,6 +146,21 @@ DepthMap WarpDepth(const DepthMap& source, const CameraModel& source_sensor,
   return out;
 }
 
+}  // namespace
+
+DepthMap WarpDepth(const DepthMap& source, const CameraModel& sensor,
+                   const Pose& target_from_source, const DepthModel& model, WarpStats* stats) {
+  const PixelRays rays(sensor);
+  return WarpDepthRays(source, sensor, rays, sensor, rays, target_from_source, model, stats);
+}
+
+DepthMap WarpDepth(const DepthMap& source, const CameraModel& source_sensor,
+                   const CameraModel& target_sensor, const Pose& target_from_source,
+                   const DepthModel& model, WarpStats* stats) {
+  return WarpDepthRays(source, source_sensor, PixelRays(source_sensor), target_sensor,
+                       PixelRays(target_sensor), target_from_source, model, stats);
+}
+
 namespace {
 
 std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -179,12 +190,10 @@ void SampleChannels(const cv::Mat& image, int x0, int y0, float fx, float fy, in
   }
 }
 
-}  // namespace
-
-cv::Mat WarpColour(const cv::Mat& source_image, const cv::Mat1f& source_depth,
-                   const cv::Mat1f& target_depth, const CameraModel& colour,
-                   const Pose& target_from_source, int levels, cv::Mat1b* present,
-                   ColourWarpStats* stats) {
+cv::Mat WarpColourRays(const cv::Mat& source_image, const cv::Mat1f& source_depth,
+                       const cv::Mat1f& target_depth, const CameraModel& colour,
+                       const PixelRays& rays, const Pose& target_from_source, int levels,
+                       cv::Mat1b* present, ColourWarpStats* stats) {
   const int w = colour.width(), h = colour.height();
   const int channels = source_image.channels();
   if (source_image.cols != w || source_image.rows != h) {
@@ -202,7 +211,6 @@ cv::Mat WarpColour(const cv::Mat& source_image, const cv::Mat1f& source_depth,
   if (levels < 2) throw InputError("warp", "levels must be at least 2");
   const int top = levels - 1;
   ColourWarpStats s;
-  const PixelRays rays(colour);
   const FastProjector project(colour, target_from_source.Inverse());
   cv::Mat out(h, w, source_image.type(), cv::Scalar::all(0));
   cv::Mat1b mask(h, w, uint8_t{0});
@@ -253,6 +261,16 @@ cv::Mat WarpColour(const cv::Mat& source_image, const cv::Mat1f& source_depth,
   return out;
 }
 
+}  // namespace
+
+cv::Mat WarpColour(const cv::Mat& source_image, const cv::Mat1f& source_depth,
+                   const cv::Mat1f& target_depth, const CameraModel& colour,
+                   const Pose& target_from_source, int levels, cv::Mat1b* present,
+                   ColourWarpStats* stats) {
+  return WarpColourRays(source_image, source_depth, target_depth, colour, PixelRays(colour),
+                        target_from_source, levels, present, stats);
+}
+
 CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& frames,
                                           const RigCamera& camera, const DepthModel& model,
                                           int levels) {
@@ -262,6 +280,7 @@ CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& fram
   const Pose& colour_from_depth = camera.colour_from_depth;
   const Pose first_from_world = frames[0].world_from_depth.Inverse();
   CompensatedExposures out;
+  const PixelRays depth_rays(camera.depth), colour_rays(colour);
   // Each frame's depth in its own colour camera (occlusion), and in frame 0's (the target).
   std::vector<cv::Mat1f> own(frames.size());
   DepthMap target;
@@ -276,12 +295,14 @@ CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& fram
                                    " but the depth sensor is " +
                                    SizeText(camera.depth.width(), camera.depth.height()));
     }
-    own[i] = WarpDepth(depth, camera.depth, colour, colour_from_depth, model).depth_m;
+    own[i] = WarpDepthRays(depth, camera.depth, depth_rays, colour, colour_rays, colour_from_depth,
+                           model, nullptr)
+                 .depth_m;
     const DepthMap moved =
-        i == 0
-            ? DepthMap{own[0], cv::Mat1f(), cv::Mat1b(), ""}
-            : WarpDepth(depth, camera.depth, colour,
-                        colour_from_depth * first_from_world * frames[i].world_from_depth, model);
+        i == 0 ? DepthMap{own[0], cv::Mat1f(), cv::Mat1b(), ""}
+               : WarpDepthRays(depth, camera.depth, depth_rays, colour, colour_rays,
+                               colour_from_depth * first_from_world * frames[i].world_from_depth,
+                               model, nullptr);
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
         const float z = moved.depth_m(y, x);
@@ -347,8 +368,8 @@ CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& fram
                                   frames[i].world_from_depth * colour_from_depth.Inverse();
     cv::Mat1b present;
     ColourWarpStats st;
-    out.images.push_back(WarpColour(image, own[i], out.target_depth, colour, first_from_frame,
-                                    levels, &present, &st));
+    out.images.push_back(WarpColourRays(image, own[i], out.target_depth, colour, colour_rays,
+                                        first_from_frame, levels, &present, &st));
     out.present.push_back(present);
     out.stats.push_back(st);
   }
