@@ -31,6 +31,15 @@ if(HDR3D_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# In the sanitizer tree the code around the library (the tests, the tools' command lines, the
+# benchmarks) is compiled without optimisation: under ASan + UBSan, -O2 made such a file 3-4x
+# slower to compile (calib_test.cc 75 s against 28 s at -O0; the build was most of CI's time),
+# while what the tests drive runs in the library, which keeps -O2 (docs/robustness.md).
+set(HDR3D_GLUE_OPTIONS "")
+if(HDR3D_SANITIZE)
+  set(HDR3D_GLUE_OPTIONS -O0)
+endif()
+
 # Warnings as errors on our own targets only (dependency headers are included as SYSTEM).
 set(HDR3D_WARNINGS -Wall -Wextra -Werror)
 if(HDR3D_SANITIZE)

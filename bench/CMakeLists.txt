@@ -1,6 +1,6 @@
 add_executable(hdr3d_bench foundation_bench.cc synth_bench.cc response_bench.cc calib_bench.cc
                cloud_bench.cc pipeline_bench.cc render_bench.cc merge_bench.cc capture_bench.cc)
-target_compile_options(hdr3d_bench PRIVATE ${HDR3D_WARNINGS})
+target_compile_options(hdr3d_bench PRIVATE ${HDR3D_WARNINGS} ${HDR3D_GLUE_OPTIONS})
 target_compile_definitions(hdr3d_bench PRIVATE HDR3D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(hdr3d_bench PRIVATE hdr3d benchmark::benchmark opencv_photo opencv_imgcodecs)
 target_link_libraries(hdr3d_bench PRIVATE nanoflann::nanoflann)  # cloud_bench.cc reference search
@@ -15,7 +15,7 @@ endif()
 # RGB-D odometry (issue 24) against Open3D's C++ ComputeRGBDOdometry in the same process, when
 # Open3D's C++ library (libopen3d-dev) is found (not in the sanitizer tree); alone otherwise.
 add_executable(hdr3d_odometry_bench odometry_bench.cc)
-target_compile_options(hdr3d_odometry_bench PRIVATE ${HDR3D_WARNINGS})
+target_compile_options(hdr3d_odometry_bench PRIVATE ${HDR3D_WARNINGS} ${HDR3D_GLUE_OPTIONS})
 target_compile_definitions(hdr3d_odometry_bench PRIVATE HDR3D_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(hdr3d_odometry_bench PRIVATE hdr3d benchmark::benchmark_main)
 find_package(Open3D QUIET)
@@ -27,7 +27,7 @@ endif()
 
 # The in-process reference of bench/pipeline: the Makefile's chain over a capture in one process.
 add_executable(hdr3d_inprocess_chain inprocess_chain.cc)
-target_compile_options(hdr3d_inprocess_chain PRIVATE ${HDR3D_WARNINGS})
+target_compile_options(hdr3d_inprocess_chain PRIVATE ${HDR3D_WARNINGS} ${HDR3D_GLUE_OPTIONS})
 target_link_libraries(hdr3d_inprocess_chain PRIVATE hdr3d nlohmann_json::nlohmann_json)
 if(HDR3D_BUILD_TESTS)
   # bench/pipeline on 2 groups: every runner writes the in-process chain's final files byte for

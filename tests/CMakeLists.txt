@@ -6,7 +6,7 @@ set(HDR3D_DEV_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/dev" CACHE PATH
 function(hdr3d_add_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_compile_options(${name} PRIVATE ${HDR3D_WARNINGS})
+  target_compile_options(${name} PRIVATE ${HDR3D_WARNINGS} ${HDR3D_GLUE_OPTIONS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     HDR3D_DEV_DATA_DIR="${HDR3D_DEV_DATA_DIR}"
