@@ -280,50 +280,71 @@ std::pair<double, double> DepthScores(const ScratchDir& dir, const std::string& 
 // Motion-compensated HDR depth (issue 24): merge-depth --poses warps each group's second
 // exposure into the first with the poses hdr3d-odometry estimated. Against the same scene taken
 // by a camera that stands still for each pair (the truth's pose of the pair's first frame, both
-// exposures there: the static merge), coverage is within 1 point and the RMSE within 1.1x; the
-// merge without compensation mixes surfaces (the guard rejects thousands of estimates and the
-// RMSE is several times the static one).
-TEST(MotionCompensatedMerge, MatchesTheStaticMergeWithEstimatedPoses) {
-  ScratchDir dir;
-  const std::string rig = QvgaRig(dir);
-  constexpr int kFrames = 16;
-  Synth(dir, "walk", rig, "bulb-room", "1,0.25", kFrames);
+// exposures there: the static merge), coverage is within 1 point and the RMSE within 1.1x; it
+// beats each group's first frame alone (more coverage, no larger error); the merge without
+// compensation mixes surfaces (the guard rejects thousands of estimates and the RMSE is several
+// times the static one). Two set-ups: the bulb room through a registered QVGA pinhole camera
+// (16 frames), and the glare scene through the two-Kinect rig (VGA, distorted, the colour camera
+// apart from the depth sensor; 4 frames).
+void CheckCompensatedDepthMerge(const ScratchDir& dir, const std::string& scene,
+                                const std::string& rig, int frames, const std::string& levels) {
+  SCOPED_TRACE(scene);
+  const std::string walk = scene + "-walk", still = scene + "-still";
+  Synth(dir, walk, rig, scene, "1,0.25", frames);
   // The still pairs: frames 2i and 2i + 1 both at the true pose of frame 2i.
-  const auto truth = ParsePoseList(ReadFileBytes(dir / "walk/gt/kinect0.trajectory.txt"), "gt",
+  const auto truth = ParsePoseList(ReadFileBytes(dir / walk + "/gt/kinect0.trajectory.txt"), "gt",
                                    PoseListFormat::kTum);
-  ASSERT_EQ(truth.size(), static_cast<size_t>(kFrames));
-  std::vector<LabelledPose> still = truth;
-  for (size_t i = 1; i < still.size(); i += 2)
-    still[i].world_from_camera = truth[i - 1].world_from_camera;
-  WriteFileAtomically(dir / "still.txt", FormatPoseList(still, PoseListFormat::kTum));
-  Result r = RunTool(dir, "hdr3d-synth --scene " + kExamples + "/scenes/bulb-room.yaml --rig " +
-                              rig + " --frames " + std::to_string(kFrames) +
-                              " --exposures 1,0.25 --trajectory " + dir / "still.txt" + " -o " +
-                              dir / "still");
+  ASSERT_EQ(truth.size(), static_cast<size_t>(frames));
+  std::vector<LabelledPose> still_poses = truth;
+  for (size_t i = 1; i < still_poses.size(); i += 2)
+    still_poses[i].world_from_camera = truth[i - 1].world_from_camera;
+  WriteFileAtomically(dir / still + ".txt", FormatPoseList(still_poses, PoseListFormat::kTum));
+  Result r =
+      RunTool(dir, "hdr3d-synth --scene " + kExamples + "/scenes/" + scene + ".yaml --rig " + rig +
+                       " --frames " + std::to_string(frames) + " --exposures 1,0.25 --trajectory " +
+                       dir / still + ".txt -o " + dir / still);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  Ours(dir, "walk", "--iterations 10,10,8", dir / "est.txt");
-  const std::string common = " --depth-model " + dir / "walk/depth-model.yaml" + " --group 2";
+  const std::string est = dir / scene + ".est.txt";
+  Ours(dir, walk, levels, est);
+  const std::string model = " --depth-model " + dir / walk + "/depth-model.yaml";
+  const std::string raw = scene + "-raw", comp = scene + "-comp", fixed = scene + "-static",
+                    alone = scene + "-alone";
   for (const auto& [name, extra] : std::vector<std::pair<std::string, std::string>>{
-           {"raw", ""},
-           {"comp", " --poses " + dir / "est.txt" + " --rig " + dir / "walk/rig.yaml"}}) {
-    r = RunTool(dir, "hdr3d-merge-depth '" + dir / "walk/kinect0/*.depth.png'" + common + extra +
-                         " --out-dir " + dir / name + " --report " + dir / name + ".json");
+           {raw, ""}, {comp, " --poses " + est + " --rig " + dir / walk + "/rig.yaml"}}) {
+    r = RunTool(dir, "hdr3d-merge-depth '" + dir / walk + "/kinect0/*.depth.png'" + model +
+                         " --group 2" + extra + " --out-dir " + dir / name + " --report " +
+                         dir / name + ".json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
-  r = RunTool(dir, "hdr3d-merge-depth '" + dir / "still/kinect0/*.depth.png'" + common +
-                       " --out-dir " + dir / "static");
+  r = RunTool(dir, "hdr3d-merge-depth '" + dir / still + "/kinect0/*.depth.png'" + model +
+                       " --group 2 --out-dir " + dir / fixed);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto [raw_cov, raw_rmse] = DepthScores(dir, "raw", "walk", kFrames);
-  const auto [comp_cov, comp_rmse] = DepthScores(dir, "comp", "walk", kFrames);
-  const auto [static_cov, static_rmse] = DepthScores(dir, "static", "still", kFrames);
-  RecordProperty("coverage_static", std::to_string(static_cov));
-  RecordProperty("coverage_compensated", std::to_string(comp_cov));
-  RecordProperty("coverage_uncompensated", std::to_string(raw_cov));
-  RecordProperty("rmse_static_mm", std::to_string(1e3 * static_rmse));
-  RecordProperty("rmse_compensated_mm", std::to_string(1e3 * comp_rmse));
-  RecordProperty("rmse_uncompensated_mm", std::to_string(1e3 * raw_rmse));
+  // Not merging: each group's first frame decoded alone.
+  std::string firsts;
+  for (int i = 0; i < frames; i += 2) {
+    char stem[16];
+    std::snprintf(stem, sizeof stem, "%06d", i);
+    firsts += " " + dir / walk + "/kinect0/" + stem + ".depth.png";
+  }
+  r = RunTool(dir, "hdr3d-convert-depth" + firsts + model + " --out-dir " + dir / alone);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto [raw_cov, raw_rmse] = DepthScores(dir, raw, walk, frames);
+  const auto [comp_cov, comp_rmse] = DepthScores(dir, comp, walk, frames);
+  const auto [static_cov, static_rmse] = DepthScores(dir, fixed, still, frames);
+  const auto [alone_cov, alone_rmse] = DepthScores(dir, alone, walk, frames);
+  ::testing::Test::RecordProperty(
+      scene + "_coverage", "static " + std::to_string(static_cov) + " compensated " +
+                               std::to_string(comp_cov) + " uncompensated " +
+                               std::to_string(raw_cov) + " alone " + std::to_string(alone_cov));
+  ::testing::Test::RecordProperty(scene + "_rmse_mm",
+                                  "static " + std::to_string(1e3 * static_rmse) + " compensated " +
+                                      std::to_string(1e3 * comp_rmse) + " uncompensated " +
+                                      std::to_string(1e3 * raw_rmse) + " alone " +
+                                      std::to_string(1e3 * alone_rmse));
   EXPECT_GT(comp_cov, static_cov - 0.01);
   EXPECT_LT(comp_rmse, 1.1 * static_rmse);
+  EXPECT_GT(comp_cov, alone_cov + 0.02);  // fusing beats not fusing
+  EXPECT_LT(comp_rmse, 1.02 * alone_rmse);
   EXPECT_GT(raw_rmse, 2 * static_rmse);  // today's merge on a moving camera
   // The guard's rejections are counted; compensation leaves far fewer.
   auto rejected = [&](const std::string& name) {
@@ -332,9 +353,16 @@ TEST(MotionCompensatedMerge, MatchesTheStaticMergeWithEstimatedPoses) {
     for (const auto& o : rep["results"]["outputs"]) n += o["guard_rejected"].get<size_t>();
     return n;
   };
-  RecordProperty("guard_rejected_uncompensated", std::to_string(rejected("raw")));
-  RecordProperty("guard_rejected_compensated", std::to_string(rejected("comp")));
-  EXPECT_LT(2 * rejected("comp"), rejected("raw"));
+  ::testing::Test::RecordProperty(scene + "_guard_rejected",
+                                  "uncompensated " + std::to_string(rejected(raw)) +
+                                      " compensated " + std::to_string(rejected(comp)));
+  EXPECT_LT(2 * rejected(comp), rejected(raw));
+}
+
+TEST(MotionCompensatedMerge, MatchesTheStaticMergeWithEstimatedPoses) {
+  ScratchDir dir;
+  CheckCompensatedDepthMerge(dir, "bulb-room", QvgaRig(dir), 16, "--iterations 10,10,8");
+  CheckCompensatedDepthMerge(dir, "glare", kExamples + "/rig-two-kinects.yaml", 4, "");
 }
 
 // Motion-compensated HDR radiance (hdr3d-merge-image --poses, with the poses hdr3d-odometry
