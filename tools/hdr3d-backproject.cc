@@ -271,12 +271,8 @@ static int ToolMain(int argc, char** argv) {
       if (!camera_preset.empty()) {
         const RgbdPreset& p = FindRgbdPreset(camera_preset, "--camera-preset");
         const Intrinsics& di = p.registered ? p.intrinsics : p.depth_intrinsics;
-        if (di.width != depth.width() || di.height != depth.height()) {
-          throw InputError(depth_path, "is " + std::to_string(depth.width()) + "x" +
-                                           std::to_string(depth.height()) + " but the preset " +
-                                           camera_preset + " is " + std::to_string(di.width) + "x" +
-                                           std::to_string(di.height));
-        }
+        tool::CheckSensorSize(depth_path, depth.width(), depth.height(), di.width, di.height,
+                              "the preset " + camera_preset);
         in = p.intrinsics;
         d = p.distortion;
       } else {
@@ -295,13 +291,8 @@ static int ToolMain(int argc, char** argv) {
                 : PresetRig(camera, FindRgbdPreset(camera_preset, "--camera-preset"));
     }
     const RigCamera& cam = rig.cameras[cam_index];
-    if (depth.width() != cam.depth.width() || depth.height() != cam.depth.height()) {
-      throw InputError(depth_path, "is " + std::to_string(depth.width()) + "x" +
-                                       std::to_string(depth.height()) + " but " + camera +
-                                       "'s depth sensor in " + rig_name + " is " +
-                                       std::to_string(cam.depth.width()) + "x" +
-                                       std::to_string(cam.depth.height()));
-    }
+    tool::CheckSensorSize(depth_path, depth.width(), depth.height(), cam.depth.width(),
+                          cam.depth.height(), camera + "'s depth sensor in " + rig_name);
     Response response;
     if (need_response && !IsResponsePreset(response_path)) response = ReadResponse(response_path);
     PointCloud7 occluders;
@@ -346,15 +337,9 @@ static int ToolMain(int argc, char** argv) {
       } else {
         radiance[i] = ReadRadianceExr(s.file);
       }
-      if (radiance[i].light.cols != c.colour.width() ||
-          radiance[i].light.rows != c.colour.height()) {
-        throw InputError(s.kind == "radiance" ? s.file : s.image,
-                         "is " + std::to_string(radiance[i].light.cols) + "x" +
-                             std::to_string(radiance[i].light.rows) + " but " + s.camera +
-                             "'s colour sensor in " + rig_name + " is " +
-                             std::to_string(c.colour.width()) + "x" +
-                             std::to_string(c.colour.height()));
-      }
+      tool::CheckSensorSize(s.kind == "radiance" ? s.file : s.image, radiance[i].light.cols,
+                            radiance[i].light.rows, c.colour.width(), c.colour.height(),
+                            s.camera + "'s colour sensor in " + rig_name);
       colour_sources.push_back({&radiance[i], s.k, &c.colour, c.ref_from_colour().Inverse()});
     }
     lap("read_colour");

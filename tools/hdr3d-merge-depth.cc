@@ -207,13 +207,8 @@ static int ToolMain(int argc, char** argv) {
       }
       WarpStats warp_total;
       if (!poses.empty()) {
-        if (size != cv::Size(sensor.width(), sensor.height())) {
-          throw InputError(inputs[g * m], "is " + std::to_string(size.width) + "x" +
-                                              std::to_string(size.height) + " but the depth " +
-                                              "sensor in " + rig_path + " is " +
-                                              std::to_string(sensor.width()) + "x" +
-                                              std::to_string(sensor.height()));
-        }
+        tool::CheckSensorSize(inputs[g * m], size.width, size.height, sensor.width(),
+                              sensor.height(), "the depth sensor in " + rig_path);
         // Into the group's first input: first_from_i = world_from_first^-1 * world_from_i.
         const Pose first_from_world = poses[g * m].Inverse();
         for (size_t i = 1; i < m; ++i) {

@@ -266,21 +266,11 @@ static int ToolMain(int argc, char** argv) {
         frame.depth = DecodeDepth(
             ReadRawDepthImage(depth_file, ParseDepthImageFormat(info.depth_format, "depth.format")),
             model);
-        if (frame.depth.width() != cam.depth.width() ||
-            frame.depth.height() != cam.depth.height()) {
-          throw InputError(depth_file, "is " + std::to_string(frame.depth.width()) + "x" +
-                                           std::to_string(frame.depth.height()) + " but " + camera +
-                                           "'s depth sensor in " + rig_path + " is " +
-                                           std::to_string(cam.depth.width()) + "x" +
-                                           std::to_string(cam.depth.height()));
-        }
-        if (mats[i].cols != cam.colour.width() || mats[i].rows != cam.colour.height()) {
-          throw InputError(files[i], "is " + std::to_string(mats[i].cols) + "x" +
-                                         std::to_string(mats[i].rows) + " but " + camera +
-                                         "'s colour sensor in " + rig_path + " is " +
-                                         std::to_string(cam.colour.width()) + "x" +
-                                         std::to_string(cam.colour.height()));
-        }
+        tool::CheckSensorSize(depth_file, frame.depth.width(), frame.depth.height(),
+                              cam.depth.width(), cam.depth.height(),
+                              camera + "'s depth sensor in " + rig_path);
+        tool::CheckSensorSize(files[i], mats[i].cols, mats[i].rows, cam.colour.width(),
+                              cam.colour.height(), camera + "'s colour sensor in " + rig_path);
         frame.world_from_depth = found->world_from_camera;
         exposure_frames.push_back(std::move(frame));
       }

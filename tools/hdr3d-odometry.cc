@@ -252,13 +252,8 @@ static int ToolMain(int argc, char** argv) {
       const DepthMap depth = DecodeDepth(
           ReadRawDepthImage(depth_file, ParseDepthImageFormat(info.depth_format, "depth.format")),
           model);
-      if (depth.width() != cam.depth.width() || depth.height() != cam.depth.height()) {
-        throw InputError(depth_file, "is " + std::to_string(depth.width()) + "x" +
-                                         std::to_string(depth.height()) + " but " + camera +
-                                         "'s depth sensor in " + rig_name + " is " +
-                                         std::to_string(cam.depth.width()) + "x" +
-                                         std::to_string(cam.depth.height()));
-      }
+      tool::CheckSensorSize(depth_file, depth.width(), depth.height(), cam.depth.width(),
+                            cam.depth.height(), camera + "'s depth sensor in " + rig_name);
       RadianceImage radiance;
       if (odo.photometric) {
         const std::string colour_file = (dir / info.colour_file).string();
@@ -274,14 +269,9 @@ static int ToolMain(int argc, char** argv) {
           if (e.source() != "exposures") throw InputError(colour_file, e.reason());
           throw InputError(files[i], "colour.exposure_k", e.reason());
         }
-        if (radiance.light.cols != cam.colour.width() ||
-            radiance.light.rows != cam.colour.height()) {
-          throw InputError(colour_file, "is " + std::to_string(radiance.light.cols) + "x" +
-                                            std::to_string(radiance.light.rows) + " but " + camera +
-                                            "'s colour sensor in " + rig_name + " is " +
-                                            std::to_string(cam.colour.width()) + "x" +
-                                            std::to_string(cam.colour.height()));
-        }
+        tool::CheckSensorSize(colour_file, radiance.light.cols, radiance.light.rows,
+                              cam.colour.width(), cam.colour.height(),
+                              camera + "'s colour sensor in " + rig_name);
       }
       auto start = std::chrono::steady_clock::now();
       OdometryFrame frame(cam, depth, odo.photometric ? &radiance : nullptr, odo);

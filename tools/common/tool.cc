@@ -339,6 +339,14 @@ void AddExrCompressionOption(cli::App& app, std::string& value) {
       ->capture_default_str();
 }
 
+void CheckSensorSize(const std::string& path, int width, int height, int sensor_width,
+                     int sensor_height, const std::string& sensor) {
+  if (width == sensor_width && height == sensor_height) return;
+  throw InputError(path, "is " + std::to_string(width) + "x" + std::to_string(height) + " but " +
+                             sensor + " is " + std::to_string(sensor_width) + "x" +
+                             std::to_string(sensor_height));
+}
+
 void AddDepthPresetOption(cli::App& app, std::string& value, cli::Option* depth_model_option,
                           const std::string& default_text) {
   app.add_option("--preset", value,

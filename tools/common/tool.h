@@ -153,6 +153,11 @@ void AddDepthPresetOption(cli::App& app, std::string& value, cli::Option* depth_
 void AddDisplayColourOption(cli::App& app, std::string& value, const std::string& what,
                             const std::string& default_text);
 
+// Throws InputError(path, "is WxH but <sensor> is W'xH'") unless width x height is the sensor's
+// size; `sensor` names it, e.g. "kinect0's depth sensor in rig.yaml".
+void CheckSensorSize(const std::string& path, int width, int height, int sensor_width,
+                     int sensor_height, const std::string& sensor);
+
 // The extension of `path` with its dot, lower-cased ("A.EXR" -> ".exr"; "" when it has none).
 std::string Extension(const std::string& path);
 
