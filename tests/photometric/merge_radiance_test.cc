@@ -150,6 +150,21 @@ TEST(MergeRadiance, SingleExposureTableAgreesWithThePerPixelPathAndTheResponse) 
   EXPECT_THROW(MergeRadiance({wide}, {1.0}, synth::TrueResponse(scene.sensor)), InputError);
 }
 
+// Every code pair of every channel once: a 256 x 256 BGR pair with p1 = row, p2 = column
+// (channels shifted so that they do not see the same pair at the same pixel).
+void AllCodePairs(cv::Mat* a, cv::Mat* b) {
+  a->create(256, 256, CV_8UC3);
+  b->create(256, 256, CV_8UC3);
+  for (int y = 0; y < 256; ++y) {
+    for (int x = 0; x < 256; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        a->at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((y + 85 * c) % 256);
+        b->at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((x + 31 * c) % 256);
+      }
+    }
+  }
+}
+
 TEST(MergeRadiance, ComparametricTableIsBitIdenticalToTheGeneralMerge) {
   using Method = MergeRadianceOptions::Method;
   // Every code pair of every channel once: a 256 x 256 image pair with p1 = row, p2 = column
@@ -158,15 +173,8 @@ TEST(MergeRadiance, ComparametricTableIsBitIdenticalToTheGeneralMerge) {
   const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
   const synth::Scene scene = ReadSceneYaml(ex + "/scenes/bulb-room.yaml");
   const Response response = synth::TrueResponse(scene.sensor);
-  cv::Mat a(256, 256, CV_8UC3), b(256, 256, CV_8UC3);
-  for (int y = 0; y < 256; ++y) {
-    for (int x = 0; x < 256; ++x) {
-      for (int c = 0; c < 3; ++c) {
-        a.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((y + 85 * c) % 256);
-        b.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((x + 31 * c) % 256);
-      }
-    }
-  }
+  cv::Mat a, b;
+  AllCodePairs(&a, &b);
   for (const std::vector<double>& k :
        std::vector<std::vector<double>>{{1.0, 0.25}, {0.125, 1.0}, {1.0, 1.0}, {3.0, 1.0 / 7}}) {
     const std::string what =
@@ -232,15 +240,8 @@ TEST(MergeRadiance, MaskedMergeLeavesOutAbsentAndContradictingSamples) {
   const std::string ex = std::string(HDR3D_SOURCE_DIR) + "/examples";
   const Response response =
       synth::TrueResponse(ReadSceneYaml(ex + "/scenes/bulb-room.yaml").sensor);
-  cv::Mat a(256, 256, CV_8UC3), b(256, 256, CV_8UC3);
-  for (int y = 0; y < 256; ++y) {
-    for (int x = 0; x < 256; ++x) {
-      for (int c = 0; c < 3; ++c) {
-        a.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((y + 85 * c) % 256);
-        b.at<cv::Vec3b>(y, x)[c] = static_cast<uint8_t>((x + 31 * c) % 256);
-      }
-    }
-  }
+  cv::Mat a, b;
+  AllCodePairs(&a, &b);
   const std::vector<double> k = {1.0, 0.25};
   const RadianceImage both = MergeRadiance({a, b}, k, response, With(Method::kGeneral));
   const cv::Mat1b all(a.size(), uint8_t{255}), none(a.size(), uint8_t{0});
