@@ -32,12 +32,15 @@ if(HDR3D_SANITIZE)
 endif()
 
 # In the sanitizer tree the code around the library (the tests, the tools' command lines, the
-# benchmarks) is compiled without optimisation: under ASan + UBSan, -O2 made such a file 3-4x
-# slower to compile (calib_test.cc 75 s against 28 s at -O0; the build was most of CI's time),
-# while what the tests drive runs in the library, which keeps -O2 (docs/robustness.md).
+# benchmarks) is compiled at -O1: under ASan + UBSan, -O2 made such a file 1.5-2x slower to
+# compile (calib_test.cc 75 s against 48 s, own_data_test.cc 93 s against 49 s), and the library,
+# where the work runs, keeps -O2. Not -O0 (28 s and 21 s): the out-of-line copies of Eigen's and
+# the standard library's templates that a test file emits are shared with the library's at link
+# time, and -O0 copies made library code 7x slower (Synth.CheckerboardCornersAreUnbiased 90 s
+# against 13 s at -O1 and -O2; docs/robustness.md).
 set(HDR3D_GLUE_OPTIONS "")
 if(HDR3D_SANITIZE)
-  set(HDR3D_GLUE_OPTIONS -O0)
+  set(HDR3D_GLUE_OPTIONS -O1)
 endif()
 
 # Warnings as errors on our own targets only (dependency headers are included as SYSTEM).
