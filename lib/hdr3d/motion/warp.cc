@@ -17,6 +17,8 @@ namespace hdr3d {
 
 namespace {
 
+std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
 // WarpDepth with the sensors' rays computed once (the undistortion of every pixel is the
 // costliest part of a distorted sensor's warp).
 DepthMap WarpDepthRays(const DepthMap& source, const CameraModel& source_sensor,
@@ -25,9 +27,8 @@ DepthMap WarpDepthRays(const DepthMap& source, const CameraModel& source_sensor,
                        const DepthModel& model, WarpStats* stats) {
   const int w = source_sensor.width(), h = source_sensor.height();
   if (source.width() != w || source.height() != h) {
-    throw InputError("warp", "depth map is " + std::to_string(source.width()) + "x" +
-                                 std::to_string(source.height()) + " but the sensor is " +
-                                 std::to_string(w) + "x" + std::to_string(h));
+    throw InputError("warp", "depth map is " + SizeText(source.width(), source.height()) +
+                                 " but the sensor is " + SizeText(w, h));
   }
   WarpStats s;
   const int tw = target_sensor.width(), th = target_sensor.height();
@@ -163,8 +164,6 @@ DepthMap WarpDepth(const DepthMap& source, const CameraModel& source_sensor,
 
 namespace {
 
-std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
-
 // One target pixel's sample of channel c from the source's four codes around (u, v).
 template <typename T>
 void SampleChannels(const cv::Mat& image, int x0, int y0, float fx, float fy, int channels, int top,
@@ -281,55 +280,50 @@ CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& fram
   const Pose first_from_world = frames[0].world_from_depth.Inverse();
   CompensatedExposures out;
   const PixelRays depth_rays(camera.depth), colour_rays(colour);
-  // Each frame's depth in its own colour camera (occlusion), and in frame 0's (the target).
+  // Each frame's depth in its own colour camera (occlusion), and in frame 0's (the target):
+  // frame 0's own, its holes given the nearest of the other frames' depths moved there.
   std::vector<cv::Mat1f> own(frames.size());
   DepthMap target;
   target.depth_m = cv::Mat1f(h, w, 0.0f);
-  target.certainty = cv::Mat1f(h, w, 0.0f);
+  cv::Mat1b hole;
   for (size_t i = 0; i < frames.size(); ++i) {
     const DepthMap& depth = frames[i].depth;
-    if (depth.depth_m.empty()) continue;
-    if (depth.width() != camera.depth.width() || depth.height() != camera.depth.height()) {
-      throw InputError("warp", "frame " + std::to_string(i) + "'s depth is " +
-                                   SizeText(depth.width(), depth.height()) +
-                                   " but the depth sensor is " +
-                                   SizeText(camera.depth.width(), camera.depth.height()));
+    if (!depth.depth_m.empty()) {
+      if (depth.width() != camera.depth.width() || depth.height() != camera.depth.height()) {
+        throw InputError("warp", "frame " + std::to_string(i) + "'s depth is " +
+                                     SizeText(depth.width(), depth.height()) +
+                                     " but the depth sensor is " +
+                                     SizeText(camera.depth.width(), camera.depth.height()));
+      }
+      own[i] = WarpDepthRays(depth, camera.depth, depth_rays, colour, colour_rays,
+                             colour_from_depth, model, nullptr)
+                   .depth_m;
     }
-    own[i] = WarpDepthRays(depth, camera.depth, depth_rays, colour, colour_rays, colour_from_depth,
-                           model, nullptr)
-                 .depth_m;
-    const DepthMap moved =
-        i == 0 ? DepthMap{own[0], cv::Mat1f(), cv::Mat1b(), ""}
-               : WarpDepthRays(depth, camera.depth, depth_rays, colour, colour_rays,
-                               colour_from_depth * first_from_world * frames[i].world_from_depth,
-                               model, nullptr);
+    if (i == 0) {
+      if (!own[0].empty()) own[0].copyTo(target.depth_m);
+      hole = target.depth_m <= 0;
+      continue;
+    }
+    if (own[i].empty()) continue;
+    const cv::Mat1f moved =
+        WarpDepthRays(depth, camera.depth, depth_rays, colour, colour_rays,
+                      colour_from_depth * first_from_world * frames[i].world_from_depth, model,
+                      nullptr)
+            .depth_m;
     for (int y = 0; y < h; ++y) {
       for (int x = 0; x < w; ++x) {
-        const float z = moved.depth_m(y, x);
-        if (!(z > 0)) continue;
+        const float z = moved(y, x);
         float& t = target.depth_m(y, x);
-        float& c = target.certainty(y, x);
-        if (i == 0) {
-          t = z;
-          c = -1;  // frame 0's own depth is final: the others only fill its holes
-          continue;
-        }
-        if (c < 0) continue;
-        if (c == 0) {
-          ++out.depth_from_others;
-        } else if (!(z < t)) {
-          continue;  // of the other frames' depths, the nearest
-        }
-        t = z;
-        c = std::max(model.Certainty(z), 1e-6f);
+        if (hole(y, x) && z > 0 && (!(t > 0) || z < t)) t = z;
       }
     }
   }
+  out.depth_from_others = static_cast<size_t>(cv::countNonZero(hole & (target.depth_m > 0)));
+  target.certainty = cv::Mat1f(h, w, 0.0f);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      float& c = target.certainty(y, x);
-      if (c < 0) c = std::max(model.Certainty(target.depth_m(y, x)), 1e-6f);
-      if (!(target.depth_m(y, x) > 0)) c = 0;
+      const float z = target.depth_m(y, x);
+      if (z > 0) target.certainty(y, x) = std::max(model.Certainty(z), 1e-6f);
     }
   }
   FillHolesOptions fill;
