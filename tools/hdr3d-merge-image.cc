@@ -229,8 +229,7 @@ static int ToolMain(int argc, char** argv) {
       const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
       const std::vector<LabelledPose> trajectory =
           ParsePoseList(text, poses_path, SniffPoseListFormat(text, poses_path));
-      bool by_index = true;
-      for (const FrameInfo& info : infos) by_index &= info.timestamp_s == infos.front().timestamp_s;
+      const bool by_index = FramesWithoutTimes(infos);
       std::vector<ExposureFrame> exposure_frames;
       for (size_t i = 0; i < infos.size(); ++i) {
         const FrameInfo& info = infos[i];

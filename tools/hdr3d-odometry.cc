@@ -202,10 +202,8 @@ static int ToolMain(int argc, char** argv) {
     if (!camera_preset.empty()) {
       rig = PresetRig(camera, FindRgbdPreset(camera_preset, "--camera-preset"));
     }
-    // Frames without times (all equal, e.g. imported Redwood frames) are labelled by their
-    // index, as a Redwood .log numbers its poses (hdr3d-score matches either by that label).
-    bool by_index = true;
-    for (const FrameInfo& info : infos) by_index &= info.timestamp_s == infos.front().timestamp_s;
+    // Frames without times are labelled by their index (hdr3d-score matches either label).
+    const bool by_index = FramesWithoutTimes(infos);
     const int cam_index = rig.Find(camera);
     if (cam_index < 0) {
       throw InputError(rig_name, "has no camera '" + camera + "' (the frames' camera)");

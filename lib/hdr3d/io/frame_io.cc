@@ -104,6 +104,13 @@ FrameInfo ParseFrameYaml(const std::string& text, const std::string& source) {
   return f;
 }
 
+bool FramesWithoutTimes(const std::vector<FrameInfo>& frames) {
+  for (const FrameInfo& info : frames) {
+    if (info.timestamp_s != frames.front().timestamp_s) return false;
+  }
+  return true;
+}
+
 void CheckFrameCamera(const FrameInfo& frame, const std::string& path, const std::string& camera,
                       const std::string& why) {
   if (frame.camera != camera) {

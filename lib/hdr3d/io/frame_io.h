@@ -3,6 +3,7 @@
 // and hdr3d-capture write beside every frame, and what every later stage reads.
 
 #include <string>
+#include <vector>
 
 namespace hdr3d {
 
@@ -35,6 +36,10 @@ FrameInfo ReadFrameYaml(const std::string& path);
 // camera of the first of several frames (`why` says which, e.g. "the folder of camera 'kinect0'").
 void CheckFrameCamera(const FrameInfo& frame, const std::string& path, const std::string& camera,
                       const std::string& why);
+// True when the frames have no times: all share one timestamp_s (e.g. frames imported from
+// Redwood). Their poses are then labelled by index, as a Redwood .log numbers them
+// (hdr3d-odometry writes such labels; hdr3d-merge-image --poses reads them).
+bool FramesWithoutTimes(const std::vector<FrameInfo>& frames);
 FrameInfo ParseFrameYaml(const std::string& text, const std::string& source);
 void WriteFrameYaml(const std::string& path, const FrameInfo& frame);
 std::string FormatFrameYaml(const FrameInfo& frame);
