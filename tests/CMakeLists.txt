@@ -37,8 +37,8 @@ hdr3d_add_test(eval_test SOURCES eval/score_test.cc eval/trajectory_test.cc
 hdr3d_add_test(motion_test SOURCES motion/odometry_test.cc motion/warp_test.cc
                LIBS nlohmann_json::nlohmann_json)
 add_dependencies(motion_test hdr3d-odometry hdr3d-synth hdr3d-rig hdr3d-score hdr3d-convert-depth
-                 hdr3d-merge-depth hdr3d-merge-image
-                 hdr3d-import)
+                 hdr3d-merge-depth hdr3d-merge-image hdr3d-backproject hdr3d-merge-cloud
+                 hdr3d-convert-cloud hdr3d-render hdr3d-import)
 hdr3d_add_test(calib_test SOURCES calib/calib_test.cc calib/calib_tool_test.cc
                LIBS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
 add_dependencies(calib_test hdr3d-calibrate)

@@ -27,7 +27,7 @@ static int ToolMain(int argc, char** argv) {
   double voxel_m = 0;
   bool ascii = false, recolour = false;
   std::string display_colour, depth_model_path, depth_preset;
-  int normals = 0;
+  int normals = 0, pose_stride = 1;
   double normal_radius_m = 0;
   cli::App& app = t.app();
   app.add_option("inputs", ins, "Input clouds (.ply or .pcd), concatenated in order")->required();
@@ -35,10 +35,17 @@ static int ToolMain(int argc, char** argv) {
       "--pose", pose_text,
       "Move every input by this pose, target from cloud: tx,ty,tz,qx,qy,qz,qw (metres; a unit "
       "quaternion, scalar last, as in a TUM trajectory)");
-  app.add_option("--poses", poses_path,
-                 "Move input i by pose i of this list (TUM trajectory or Redwood/Open3D .log, "
-                 "world from camera): one pose per input")
-      ->excludes(pose_opt);
+  auto* poses_opt =
+      app.add_option("--poses", poses_path,
+                     "Move input i by pose i of this list (TUM trajectory or Redwood/Open3D .log, "
+                     "world from camera): one pose per input (see --pose-stride)")
+          ->excludes(pose_opt);
+  app.add_option("--pose-stride", pose_stride,
+                 "With --poses: input i takes pose i x N (clouds of hdr3d-merge-depth --group N "
+                 "outputs take their groups' first frames' poses)")
+      ->needs(poses_opt)
+      ->check(cli::Range(1, 1000000))
+      ->capture_default_str();
   app.add_option("--pose-format", pose_format,
                  "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
       ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
@@ -98,17 +105,7 @@ static int ToolMain(int argc, char** argv) {
                    ParsePoseList(line, "--pose", PoseListFormat::kTum).front().world_from_camera);
     }
     if (!poses_path.empty()) {
-      const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
-      const PoseListFormat format = pose_format == "auto"
-                                        ? SniffPoseListFormat(text, poses_path)
-                                        : ParsePoseListFormat(pose_format, "--pose-format");
-      for (const LabelledPose& p : ParsePoseList(text, poses_path, format)) {
-        poses.push_back(p.world_from_camera);
-      }
-      if (poses.size() != ins.size()) {
-        throw InputError(poses_path, "lists " + std::to_string(poses.size()) + " poses for " +
-                                         std::to_string(ins.size()) + " input cloud(s)");
-      }
+      poses = tool::PosesOfInputs(poses_path, pose_format, ins.size(), pose_stride);
     }
     if (normals > 0 && (!pose_text.empty() || !poses_path.empty())) {
       throw InputError("--normals",

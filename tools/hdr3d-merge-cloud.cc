@@ -7,6 +7,7 @@
 
 #include "common/merge_cloud_report.h"
 #include "common/tool.h"
+#include "hdr3d/cloud/cloud_ops.h"
 #include "hdr3d/cloud/merge_pipeline.h"
 #include "hdr3d/core/error.h"
 #include "hdr3d/io/ply_io.h"
@@ -143,6 +144,25 @@ static int ToolMain(int argc, char** argv) {
                  "ICP: weight of the geometric term (1 - it: the light term; 1 = point-to-plane "
                  "ICP), in (0, 1]")
       ->capture_default_str();
+  std::string poses_path, pose_format = "auto";
+  int pose_stride = 1;
+  auto* poses_opt = app.add_option(
+      "--poses", poses_path,
+      "Clouds of a moving rig (a sequence): input i was taken at pose i of this list (TUM "
+      "trajectory, e.g. hdr3d-odometry's, or Redwood/Open3D .log; world from camera, see "
+      "--pose-stride); each cloud and its sensors move there, and the merged cloud is in the "
+      "list's world frame (fuse only)");
+  app.add_option("--pose-format", pose_format,
+                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
+      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
+      ->needs(poses_opt)
+      ->capture_default_str();
+  app.add_option("--pose-stride", pose_stride,
+                 "With --poses: input i takes pose i x N (clouds of hdr3d-merge-depth --group N "
+                 "outputs take their groups' first frames' poses)")
+      ->needs(poses_opt)
+      ->check(cli::Range(1, 1000000))
+      ->capture_default_str();
   tool::AddDisplayColourOption(app, display_colour, "The merged PLY's red green blue", "camera");
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
 
@@ -170,7 +190,11 @@ static int ToolMain(int argc, char** argv) {
       }
       origins.emplace_back(x, y, z);
     }
+    if (!poses_path.empty() && method != "fuse") {
+      throw InputError("--poses", "a moving rig's clouds go with --method fuse");
+    }
     std::vector<std::string> declared = inputs;
+    if (!poses_path.empty()) declared.push_back(poses_path);
     if (!rig_path.empty()) declared.push_back(rig_path);
     if (!model_path.empty()) declared.push_back(model_path);
     t.DeclareIO(declared, {out});
@@ -178,6 +202,10 @@ static int ToolMain(int argc, char** argv) {
     if (!rig_path.empty()) rig = ReadRigYaml(rig_path);
     if (!model_path.empty()) o.depth_model = ReadDepthModelYaml(model_path);
     if (!depth_preset.empty()) o.depth_model = DepthModel::Preset(depth_preset, "--preset");
+    std::vector<Pose> poses;
+    if (!poses_path.empty()) {
+      poses = tool::PosesOfInputs(poses_path, pose_format, inputs.size(), pose_stride);
+    }
     const DisplayColours colours = ParseDisplayColours(display_colour, "--display-colour");
     o.association = association == "projective" ? MergeCloudOptions::Association::kProjective
                                                 : MergeCloudOptions::Association::kKdTree;
@@ -207,11 +235,15 @@ static int ToolMain(int argc, char** argv) {
     if (clouds.size() == 1) {
       t.Time("read", read_s);
       t.Stage("write", out);
+      if (!poses.empty()) TransformCloud(poses[0], &clouds[0]);  // into the world frame
       WritePly(out, clouds[0], ascii ? PlyEncoding::kAscii : PlyEncoding::kBinaryLittleEndian);
       MergePipelineResult r;  // the report of a merge that matched nothing
+      r.poses = poses;
       r.fuse_stats.points_in = r.fuse_stats.points_out = clouds[0].size();
       r.merge_stats.points_in = r.merge_stats.points_out = clouds[0].size();
       t.report()["parameters"] = tool::MergeParametersReport(options, r, inputs, origin_text);
+      t.report()["parameters"]["poses"] = poses_path;
+      t.report()["parameters"]["pose_stride"] = pose_stride;
       t.report()["results"] = tool::MergeResultsReport(options, r, inputs, sizes);
       t.report()["results"]["passed_through"] = true;
       return;
@@ -234,7 +266,7 @@ static int ToolMain(int argc, char** argv) {
     multiview.cloud_names = inputs;  // the warnings and errors of --register name the files
     t.Stage(refine_icp ? "register_merge" : "merge");
     MergePipelineResult r = RunMergePipeline(std::move(clouds), rig_path.empty() ? nullptr : &rig,
-                                             std::move(origins), options);
+                                             std::move(origins), options, std::move(poses));
     for (size_t i : r.certainty_was_flat) {
       t.Info(QuoteName(inputs[i]) +
              ": every certainty is 1 (not an hdr3d cloud?): recomputed from the "
@@ -253,6 +285,8 @@ static int ToolMain(int argc, char** argv) {
     t.Time("write",
            std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count());
     t.report()["parameters"] = tool::MergeParametersReport(options, r, inputs, origin_text);
+    t.report()["parameters"]["poses"] = poses_path;
+    t.report()["parameters"]["pose_stride"] = pose_stride;
     t.report()["results"] = tool::MergeResultsReport(options, r, inputs, sizes);
   });
 }

@@ -150,9 +150,7 @@ static int ToolMain(int argc, char** argv) {
     if (!poses_path.empty()) {
       declared.push_back(poses_path);
       declared.push_back(rig_path);
-      const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
-      for (const LabelledPose& p :
-           ParsePoseList(text, poses_path, SniffPoseListFormat(text, poses_path))) {
+      for (const LabelledPose& p : ReadPoseListFile(poses_path)) {
         poses.push_back(p.world_from_camera);
       }
       if (poses.size() != inputs.size()) {

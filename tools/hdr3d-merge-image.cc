@@ -226,9 +226,7 @@ static int ToolMain(int argc, char** argv) {
       const RigCamera& cam = rig.cameras[c];
       const DepthModel model = model_path.empty() ? DepthModel::Preset(depth_preset, "--preset")
                                                   : ReadDepthModelYaml(model_path);
-      const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
-      const std::vector<LabelledPose> trajectory =
-          ParsePoseList(text, poses_path, SniffPoseListFormat(text, poses_path));
+      const std::vector<LabelledPose> trajectory = ReadPoseListFile(poses_path);
       const bool by_index = FramesWithoutTimes(infos);
       std::vector<ExposureFrame> exposure_frames;
       for (size_t i = 0; i < infos.size(); ++i) {

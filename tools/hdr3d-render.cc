@@ -10,6 +10,7 @@
 
 #include "common/tool.h"
 #include "hdr3d/core/error.h"
+#include "hdr3d/io/camera_formats.h"
 #include "hdr3d/io/exr_io.h"
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/ply_io.h"
@@ -44,20 +45,23 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 
 static int ToolMain(int argc, char** argv) {
   using namespace hdr3d;
-  tool::Tool t("hdr3d-render",
-               "Render a 7-D point cloud (PLY, positions in the rig frame) from a virtual camera: "
-               "a deterministic CPU soft z-buffer of square splats sized from each point's "
-               "sampling footprint (its source depth sensor's pixel at its depth, with --rig) and "
-               "the virtual pixel, so near surfaces have no cracks and far ones do not bloat. "
-               "Writes a tonemapped 8-bit PNG, an HDR radiance EXR, a depth EXR (Z along the "
-               "virtual optical axis) and a coverage map, all from the same render. No GPU, no "
-               "display.");
+  tool::Tool t(
+      "hdr3d-render",
+      "Render a 7-D point cloud (PLY, positions in the rig frame, or the world frame of --poses) "
+      "from a virtual camera: "
+      "a deterministic CPU soft z-buffer of square splats sized from each point's "
+      "sampling footprint (its source depth sensor's pixel at its depth, with --rig) and "
+      "the virtual pixel, so near surfaces have no cracks and far ones do not bloat. "
+      "Writes a tonemapped 8-bit PNG, an HDR radiance EXR, a depth EXR (Z along the "
+      "virtual optical axis) and a coverage map, all from the same render. No GPU, no "
+      "display.");
   std::string cloud_path, camera_path, rig_path, from_camera, sensor_name = "colour";
   std::string png_path, radiance_path, depth_path, coverage_path;
   std::vector<double> offset_m, rotate_deg;
   RenderOptions options;
   double key = 0.18;
-  int orbit = 0;
+  int orbit = 0, pose_index = -1;
+  std::string poses_path, pose_format = "auto";
   std::string exr_compression;  // its default: tool::AddExrCompressionOption
   cli::App& app = t.app();
   app.add_option("--cloud", cloud_path, "7-D point cloud PLY (hdr3d-merge-cloud, hdr3d-synth)")
@@ -115,14 +119,33 @@ static int ToolMain(int argc, char** argv) {
                  "Without --rig: a point's footprint is its distance from the rig origin times "
                  "this angle, radians (Kinect v1 depth: 1/580)")
       ->capture_default_str();
-  app.add_option("--orbit", orbit,
-                 "A turntable: N views, the first the one given, each next turned by 360/N "
-                 "degrees round the vertical axis (the view's y) through the middle of what it "
-                 "sees (its optical axis at the median depth of the points); every output is "
-                 "written per view, numbered: view.png -> view-000.png, view-001.png, ... "
-                 "(0 = one view)")
-      ->capture_default_str()
-      ->check(cli::Range(0, 3600));
+  auto* orbit_opt =
+      app.add_option("--orbit", orbit,
+                     "A turntable: N views, the first the one given, each next turned by 360/N "
+                     "degrees round the vertical axis (the view's y) through the middle of what it "
+                     "sees (its optical axis at the median depth of the points); every output is "
+                     "written per view, numbered: view.png -> view-000.png, view-001.png, ... "
+                     "(0 = one view)")
+          ->capture_default_str()
+          ->check(cli::Range(0, 3600));
+  auto* poses_opt = app.add_option(
+      "--poses", poses_path,
+      "Views along a trajectory (the wearer's point of eye, frame by frame): the view given "
+      "(--camera or --view, in the rig frame) carried by each pose of this list (world from rig: "
+      "TUM, e.g. hdr3d-odometry's, or Redwood/Open3D .log), for a cloud in the list's world frame "
+      "(hdr3d-merge-cloud --poses); with --rig every point's footprint is taken at the view's "
+      "pose. One view per pose, every output numbered as with --orbit, or only --pose-index's");
+  poses_opt->excludes(orbit_opt);
+  app.add_option("--pose-format", pose_format,
+                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
+      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
+      ->needs(poses_opt)
+      ->capture_default_str();
+  app.add_option("--pose-index", pose_index,
+                 "With --poses: only the view at this pose (0 = the list's first line), its "
+                 "outputs named as given (default: every pose)")
+      ->needs(poses_opt)
+      ->check(cli::NonNegativeNumber);
   app.add_option("--fill-holes", options.fill_holes_px,
                  "Fill empty pixels from rendered ones within N pixels (certainty-weighted "
                  "normalised convolution that neither crosses depth edges nor grows "
@@ -162,10 +185,27 @@ static int ToolMain(int argc, char** argv) {
     std::vector<std::string> inputs = {cloud_path};
     if (!camera_path.empty()) inputs.push_back(camera_path);
     if (!rig_path.empty()) inputs.push_back(rig_path);
-    // With --orbit, each output once per view: NAME-000.EXT, NAME-001.EXT, ...
-    const int views = std::max(1, orbit);
+    // With --poses, the rig's poses in the world, one view each (or --pose-index's alone).
+    std::vector<Pose> world_from_rig;
+    if (!poses_path.empty()) {
+      inputs.push_back(poses_path);
+      for (const LabelledPose& p : ReadPoseListFile(poses_path, pose_format)) {
+        world_from_rig.push_back(p.world_from_camera);
+      }
+      if (pose_index >= 0) {
+        if (static_cast<size_t>(pose_index) >= world_from_rig.size()) {
+          throw InputError(poses_path, "has " + std::to_string(world_from_rig.size()) +
+                                           " poses: no --pose-index " + std::to_string(pose_index));
+        }
+        world_from_rig = {world_from_rig[pose_index]};
+      }
+    }
+    // With --orbit or every pose of --poses, each output once per view: NAME-000.EXT, ...
+    const bool per_view_files = orbit > 0 || (!poses_path.empty() && pose_index < 0);
+    const int views =
+        std::max<int>(1, poses_path.empty() ? orbit : static_cast<int>(world_from_rig.size()));
     const auto numbered = [&](const std::string& path, int view) {
-      if (orbit == 0 || path.empty()) return path;
+      if (!per_view_files || path.empty()) return path;
       const std::filesystem::path p(path);
       char suffix[16];
       std::snprintf(suffix, sizeof(suffix), "-%03d", view);
@@ -177,8 +217,9 @@ static int ToolMain(int argc, char** argv) {
         if (!o->empty()) outputs.push_back(numbered(*o, v));
       }
     }
-    if (orbit > 0 && (png_path == "-" || radiance_path == "-" || depth_path == "-")) {
-      throw InputError("--orbit", "writes one file per view: name files, not '-'");
+    if (per_view_files && (png_path == "-" || radiance_path == "-" || depth_path == "-")) {
+      throw InputError(orbit > 0 ? "--orbit" : "--poses",
+                       "writes one file per view: name files, not '-'");
     }
     t.DeclareIO(inputs, outputs);
     if (!png_path.empty()) CheckImageOutputName(png_path);
@@ -207,10 +248,19 @@ static int ToolMain(int argc, char** argv) {
     double render_s = 0, tonemap_s = 0, write_s = 0;
 
     std::vector<VirtualCamera> cameras = {camera};
+    std::vector<Rig> rigs;  // per view with --poses and --rig: the rig at the view's pose
     Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
     if (orbit > 0) {
       pivot = OrbitPivot(cloud, camera);
       cameras = OrbitViews(camera, pivot, orbit);
+    }
+    if (!world_from_rig.empty()) {
+      cameras.clear();
+      for (const Pose& p : world_from_rig) {
+        cameras.push_back(camera);
+        cameras.back().ref_from_camera = p * camera.ref_from_camera;
+        if (!rig_path.empty()) rigs.push_back(RigAtPose(rig, p));
+      }
     }
     t.report()["parameters"] = {{"camera", camera.name},
                                 {"width", camera.model.width()},
@@ -230,7 +280,8 @@ static int ToolMain(int argc, char** argv) {
       start = std::chrono::steady_clock::now();
       RenderResult r;
       try {
-        r = RenderCloud(cloud, cameras[v], rig_path.empty() ? nullptr : &rig, options);
+        r = RenderCloud(cloud, cameras[v],
+                        rig_path.empty() ? nullptr : (rigs.empty() ? &rig : &rigs[v]), options);
       } catch (const InputError& e) {
         const std::string source = e.source() == "cloud" ? cloud_path
                                    : e.source() == "virtual camera"
@@ -274,7 +325,7 @@ static int ToolMain(int argc, char** argv) {
           {"clipped_fraction", clipped},
           {"washed_out_fraction", washed_out}};
       if (v == 0) t.report()["results"] = view_results;
-      if (orbit > 0) {
+      if (per_view_files) {
         view_results["view"] = v;
         view_results["ref_from_camera_translation_m"] = {
             cameras[v].ref_from_camera.translation.x(), cameras[v].ref_from_camera.translation.y(),
@@ -285,6 +336,11 @@ static int ToolMain(int argc, char** argv) {
     t.Time("render", render_s);
     t.Time("tonemap", tonemap_s);
     t.Time("write", write_s);
+    if (!poses_path.empty()) {
+      t.report()["parameters"]["poses"] = poses_path;
+      t.report()["parameters"]["pose_index"] = pose_index;
+      if (pose_index < 0) t.report()["results"]["views"] = per_view;
+    }
     if (orbit > 0) {
       t.report()["parameters"]["orbit"] = orbit;
       t.report()["results"]["orbit"] = {{"pivot_m", {pivot.x(), pivot.y(), pivot.z()}},

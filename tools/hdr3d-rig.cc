@@ -263,11 +263,7 @@ static int ToolMain(int argc, char** argv) {
         rig.cameras[0].colour_from_depth = pair->colour_from_depth;
         rig.Validate(import_paths.empty() ? "--fx" : import_paths.front());
       } else {
-        const std::string text = ReadFileBytes(poses_path, size_t{256} << 20);
-        const PoseListFormat format = pose_format == "auto"
-                                          ? SniffPoseListFormat(text, poses_path)
-                                          : ParsePoseListFormat(pose_format, "--pose-format");
-        const std::vector<LabelledPose> poses = ParsePoseList(text, poses_path, format);
+        const std::vector<LabelledPose> poses = ReadPoseListFile(poses_path, pose_format);
         const Pose ref_from_world = poses.front().world_from_camera.Inverse();
         for (size_t i = 0; i < poses.size(); ++i) {
           RigCamera c;

@@ -261,9 +261,8 @@ static int ToolMain(int argc, char** argv) {
                             : rpe_unit == "f" ? RpeUnit::kFrames
                                               : RpeUnit::kMetres;
       auto read = [](const std::string& path) {
-        const std::string text = ReadFileBytes(path, size_t{256} << 20);
         std::vector<StampedPose> poses;
-        for (const LabelledPose& p : ParsePoseList(text, path, SniffPoseListFormat(text, path))) {
+        for (const LabelledPose& p : ReadPoseListFile(path)) {
           char* end = nullptr;
           const double time = std::strtod(p.label.c_str(), &end);
           if (p.label.empty() || *end != '\0' || !std::isfinite(time)) {

@@ -171,9 +171,7 @@ int main(int argc, char** argv) {
     if (motion == "handheld") {
       options.trajectory = synth::HandHeldTrajectory(n_frames, fps, speed_mps, turn_dps, seed);
     } else if (!trajectory_path.empty()) {
-      const std::string text = ReadFileBytes(trajectory_path, size_t{256} << 20);
-      const std::vector<LabelledPose> poses =
-          ParsePoseList(text, trajectory_path, SniffPoseListFormat(text, trajectory_path));
+      const std::vector<LabelledPose> poses = ReadPoseListFile(trajectory_path);
       if (poses.size() < static_cast<size_t>(n_frames)) {
         throw InputError(trajectory_path, "lists " + std::to_string(poses.size()) + " poses for " +
                                               std::to_string(n_frames) + " frames (--frames)");

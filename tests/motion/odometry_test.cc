@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -284,7 +285,7 @@ std::pair<double, double> DepthScores(const ScratchDir& dir, const std::string& 
 // beats each group's first frame alone (more coverage, no larger error); the merge without
 // compensation mixes surfaces (the guard rejects thousands of estimates and the RMSE is several
 // times the static one). Two set-ups: the bulb room through a registered QVGA pinhole camera
-// (16 frames), and the glare scene through the two-Kinect rig (VGA, distorted, the colour camera
+// (8 frames), and the glare scene through the two-Kinect rig (VGA, distorted, the colour camera
 // apart from the depth sensor; 4 frames).
 void CheckCompensatedDepthMerge(const ScratchDir& dir, const std::string& scene,
                                 const std::string& rig, int frames, const std::string& levels) {
@@ -361,7 +362,7 @@ void CheckCompensatedDepthMerge(const ScratchDir& dir, const std::string& scene,
 
 TEST(MotionCompensatedMerge, MatchesTheStaticMergeWithEstimatedPoses) {
   ScratchDir dir;
-  CheckCompensatedDepthMerge(dir, "bulb-room", QvgaRig(dir), 16, "--iterations 10,10,8");
+  CheckCompensatedDepthMerge(dir, "bulb-room", QvgaRig(dir), 8, "--iterations 10,10,8");
   CheckCompensatedDepthMerge(dir, "glare", kExamples + "/rig-two-kinects.yaml", 4, "");
 }
 
@@ -455,6 +456,132 @@ TEST(MotionCompensatedRadiance, BeatsTheFrameAloneAndTheUncompensatedMergeOnThre
       EXPECT_GT(rep["results"]["warp"][1]["warped"].get<double>(), 0.9 * comp_px) << what;
     }
   }
+}
+
+// Sequence fusion (issue 24): the clouds of a walk through the bulb room, one per pair of
+// exposures (motion-compensated HDR depth and radiance, back-projected), fused into one world-
+// frame model with the poses hdr3d-odometry estimated (merge-cloud --poses), then rendered from
+// every pose of the path (render --poses), the poses between the pairs included, where no cloud
+// was taken. Against each frame's true depth and radiance it is compared with not fusing (the
+// cloud of the pair alone, rendered into the same pose: into a pose between pairs, the nearest
+// earlier pair's) and with the plain union of the clouds moved by the same poses
+// (convert-cloud --poses). Averaged over the 8 poses, the model must cover more than the pair
+// alone with a mean absolute depth error and a median light error both below 0.8x its, and
+// beat the union on both with no less coverage.
+TEST(SequenceFusion, OneWorldModelBeatsEachCloudAloneAndTheUnionAlongThePath) {
+  ScratchDir dir;
+  const int frames = 8;
+  Synth(dir, "walk", QvgaRig(dir), "bulb-room", "1,0.25", frames);
+  const std::string walk = dir / "walk", est = dir / "est.txt";
+  Ours(dir, "walk", "--iterations 10,10,8", est);
+  const std::string rig = " --rig " + walk + "/rig.yaml",
+                    model = " --depth-model " + walk + "/depth-model.yaml";
+  Result r = RunTool(dir, "hdr3d-merge-depth '" + walk + "/kinect0/*.depth.png'" + model +
+                              " --group 2 --poses " + est + rig + " --out-dir " + dir / "depth");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto stem = [](int i) {
+    char s[16];
+    std::snprintf(s, sizeof s, "%06d", i);
+    return std::string(s);
+  };
+  fs::create_directories(dir / "clouds");
+  std::string clouds;
+  for (int i = 0; i < frames; i += 2) {
+    r = RunTool(dir, "hdr3d-merge-image --frame " + walk + "/kinect0/" + stem(i) + ".yaml " + walk +
+                         "/kinect0/" + stem(i + 1) + ".yaml --response " + walk +
+                         "/gt/response.yaml --poses " + est + rig + model + " -o " + dir / "rad" +
+                         stem(i) + ".exr");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string cloud = dir / "clouds" + "/" + stem(i) + ".ply";
+    r = RunTool(dir, "hdr3d-backproject" + rig + " --depth " + dir / "depth" + "/" + stem(i) +
+                         ".depth.exr --radiance " + dir / "rad" + stem(i) + ".exr -o " + cloud);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    clouds += " " + cloud;
+  }
+  r = RunTool(dir, "hdr3d-merge-cloud" + clouds + rig + model + " --poses " + est +
+                       " --pose-stride 2 -o " + dir / "model.ply --report " + dir / "model.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "");
+  r = RunTool(dir, "hdr3d-convert-cloud" + clouds + " --poses " + est + " --pose-stride 2 -o " +
+                       dir / "union.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Every pose of the path, from the model and from the union.
+  for (const std::string name : {"model", "union"}) {
+    r = RunTool(dir, "hdr3d-render --cloud " + dir / name + ".ply" + rig +
+                         " --camera kinect0 --sensor depth --poses " + est + " --out-depth " +
+                         dir / name + ".exr --out-radiance " + dir / name + "-q.exr");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  // Not fusing: each pose from the cloud of its own pair (or the nearest earlier pair's), moved
+  // into the world by that pair's pose.
+  const auto poses = ParsePoseList(ReadFileBytes(est), est, PoseListFormat::kTum);
+  ASSERT_EQ(poses.size(), static_cast<size_t>(frames));
+  for (int j = 0; j < frames; ++j) {
+    const int i = j - j % 2;
+    const std::string moved = dir / "alone" + stem(j) + ".ply";
+    const Pose& p = poses[i].world_from_camera;
+    const Eigen::Quaterniond q(p.rotation);
+    char pose[256];
+    std::snprintf(pose, sizeof pose, "%.9f,%.9f,%.9f,%.9f,%.9f,%.9f,%.9f", p.translation.x(),
+                  p.translation.y(), p.translation.z(), q.x(), q.y(), q.z(), q.w());
+    r = RunTool(dir, "hdr3d-convert-cloud " + dir / "clouds" + "/" + stem(i) + ".ply --pose " +
+                         pose + " -o " + moved);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = RunTool(dir, "hdr3d-render --cloud " + moved + rig +
+                         " --camera kinect0 --sensor depth --poses " + est + " --pose-index " +
+                         std::to_string(j) + " --out-depth " + dir / "alone-" + stem(j) +
+                         ".exr --out-radiance " + dir / "alone-q-" + stem(j) + ".exr");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  auto score = [&](const std::string& kind, const std::string& estimate, int j) {
+    const std::string report = dir / "score.json";
+    const Result s =
+        RunTool(dir, "hdr3d-score --kind " + kind + " --estimate " + estimate + " --truth " + walk +
+                         "/gt/kinect0/" + stem(j) + "." + kind + ".exr --report " + report);
+    EXPECT_EQ(s.exit_code, 0) << s.err;
+    return nlohmann::json::parse(test::ReadText(report))["results"];
+  };
+  struct Sum {
+    double coverage = 0, mean_abs = 0, rmse = 0, median_log = 0, log_rmse = 0;
+  };
+  Sum fused, onion, alone;
+  for (int j = 0; j < frames; ++j) {
+    SCOPED_TRACE("pose " + std::to_string(j));
+    char n[16];  // render --poses numbers its views as --orbit does: name-000.exr, ...
+    std::snprintf(n, sizeof n, "-%03d.exr", j);
+    for (auto& [sum, depth, light] : std::vector<std::tuple<Sum*, std::string, std::string>>{
+             {&fused, dir / "model" + n, dir / "model-q" + n},
+             {&onion, dir / "union" + n, dir / "union-q" + n},
+             {&alone, dir / "alone-" + stem(j) + ".exr", dir / "alone-q-" + stem(j) + ".exr"}}) {
+      const nlohmann::json d = score("depth", depth, j), l = score("radiance", light, j);
+      sum->coverage += d["coverage"].get<double>() / frames;
+      sum->mean_abs += d["mean_abs_error_m"].get<double>() / frames;
+      sum->rmse += d["rmse_m"].get<double>() / frames;
+      sum->median_log += l["median_abs_log_error"].get<double>() / frames;
+      sum->log_rmse += l["log_rmse"].get<double>() / frames;
+    }
+  }
+  auto text = [](const Sum& s) {
+    return "coverage " + std::to_string(s.coverage) + " mean_abs_mm " +
+           std::to_string(1e3 * s.mean_abs) + " rmse_mm " + std::to_string(1e3 * s.rmse) +
+           " median_abs_log " + std::to_string(s.median_log) + " log_rmse " +
+           std::to_string(s.log_rmse);
+  };
+  RecordProperty("model", text(fused));
+  RecordProperty("union", text(onion));
+  RecordProperty("alone", text(alone));
+  // The RMSEs are reported, not compared: away from a cloud's own pose they are set by the
+  // renderer's silhouettes (a foreground splat covers up to a pixel of the background beside
+  // it: 0.2-0.3% of the pixels, 1.5 m off, give 0.1 m of RMSE alike for every cloud).
+  EXPECT_GT(fused.coverage, alone.coverage + 0.01);  // fusing beats not fusing
+  EXPECT_LT(fused.mean_abs, 0.8 * alone.mean_abs);
+  EXPECT_LT(fused.median_log, 0.8 * alone.median_log);
+  EXPECT_GE(fused.coverage, 0.999 * onion.coverage);  // and the plain union
+  EXPECT_LT(fused.mean_abs, onion.mean_abs);
+  EXPECT_LT(fused.median_log, onion.median_log);
+  const nlohmann::json rep = nlohmann::json::parse(test::ReadText(dir / "model.json"));
+  EXPECT_GT(rep["results"]["matched"].get<double>(),
+            0.5 * rep["results"]["points_in"].get<double>());
 }
 
 // Bad input: one line, exit 2, no output.

@@ -816,6 +816,18 @@ TEST(BadInputs, MergeCloud) {
   cases.push_back(
       {"{G}/cloud.ply {G}/cloud.ply -o {G}/cloud.ply", 2, "{G}/cloud.ply", "overwrite an input"});
   AddOutputFailures(&cases, "{G}/cloud.ply {G}/cloud.ply -o {OUT}", "m.ply");
+  // A moving rig's clouds (--poses).
+  const std::string two = "{G}/cloud.ply {G}/cloud.ply";
+  cases.push_back({two + " --poses {G}/poses-3.txt -o {O}/m.ply", 2, "{G}/poses-3.txt",
+                   "lists 3 poses for 2 input(s) (expected 2)"});
+  cases.push_back({two + " --poses {G}/poses-3.txt --pose-stride 3 -o {O}/m.ply", 2,
+                   "{G}/poses-3.txt", "at --pose-stride 3 (expected 4 to 6)"});
+  cases.push_back({two + " --poses {G}/rig.yaml -o {O}/m.ply", 2, "{G}/rig.yaml", ""});
+  cases.push_back({two + " --poses {B}/missing.txt -o {O}/m.ply", 2, "{B}/missing.txt", ""});
+  cases.push_back(
+      {two + " --poses {G}/poses.txt --method paper -o {O}/m.ply", 2, "--poses", "--method fuse"});
+  cases.push_back({two + " --pose-stride 2 -o {O}/m.ply", 2, "--pose-stride", "--poses"});
+  AddOutputFailures(&cases, two + " --poses {G}/poses.txt -o {OUT}", "m.ply");
   Check("hdr3d-merge-cloud", cases);
 }
 
@@ -831,6 +843,23 @@ TEST(BadInputs, Render) {
                    "overwrite an input"});
   AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --png {OUT}", "v.png");
   AddOutputFailures(&cases, "--cloud {G}/cloud.ply" + view + " --out-radiance {OUT}", "v.exr");
+  // Views along a trajectory (--poses).
+  cases.push_back({"--cloud {G}/cloud.ply" + view + " --poses {G}/rig.yaml --png {O}/v.png", 2,
+                   "{G}/rig.yaml", ""});
+  cases.push_back({"--cloud {G}/cloud.ply" + view + " --poses {G}/poses.txt --pose-index 2 " +
+                       "--png {O}/v.png",
+                   2, "{G}/poses.txt", "no --pose-index 2"});
+  cases.push_back(
+      {"--cloud {G}/cloud.ply" + view + " --poses {G}/poses.txt --orbit 4 --png " + "{O}/v.png", 2,
+       "--poses", "--orbit"});
+  cases.push_back({"--cloud {G}/cloud.ply" + view + " --poses {G}/poses.txt --png -", 2, "--poses",
+                   "one file per view"});
+  cases.push_back({"--cloud {G}/cloud.ply" + view + " --pose-index 0 --png {O}/v.png", 2,
+                   "--pose-index", "--poses"});
+  AddOutputFailures(
+      &cases,
+      "--cloud {G}/cloud.ply" + view + " --poses {G}/poses.txt --pose-index 1 " + "--png {OUT}",
+      "v.png");
   Check("hdr3d-render", cases);
 }
 

@@ -796,7 +796,7 @@ TEST(ConvertCloud, MovesConcatenatesCropsAndVoxelsKeepingEveryField) {
   r = RunTool(dir, "hdr3d-convert-cloud " + dir / "a.ply" + " " + dir / "b.ply" + " --poses " +
                        dir / "one.txt" + " -o " + dir / "x.ply");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("1 poses for 2 input cloud(s)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("lists 1 poses for 2 input(s) (expected 2)"), std::string::npos) << r.err;
 }
 
 // Open3D's single frames of NYU Depth v2 (raw disparity), SUN RGB-D (bit-rotated mm) and TUM

@@ -116,6 +116,12 @@ keep("hdr3d-score", "--kind", "trajectory", "--estimate", moving_gt, "--truth", 
      "--rpe-unit", "f")
 keep("hdr3d-render", "--cloud", w("merged.ply"), "--rig", os.path.join(cap, "rig.yaml"),
      "--camera", "kinect0", "--png", w("view.png"))
+# A moving rig: two clouds at the poses of a trajectory, fused in its world frame and seen from
+# every pose of it.
+keep("hdr3d-merge-cloud", w("k0.ply"), w("k0-copy.ply"), "--rig", os.path.join(cap, "rig.yaml"),
+     "--depth-model", model, "--poses", w("trajectory.txt"), "-o", w("world.ply"))
+keep("hdr3d-render", "--cloud", w("world.ply"), "--rig", os.path.join(cap, "rig.yaml"),
+     "--camera", "kinect0", "--poses", w("trajectory.txt"), "--png", w("path.png"))
 keep("hdr3d-score", "--kind", "depth", "--estimate", w("merged.exr"), "--truth",
      os.path.join(cap, "gt", "kinect0.depth.exr"))
 keep("hdr3d-score", "--kind", "radiance", "--estimate", w("radiance.exr"), "--truth",

@@ -20,6 +20,7 @@
 #include "hdr3d/core/error.h"
 #include "hdr3d/core/version.h"
 #include "hdr3d/io/atomic_file.h"
+#include "hdr3d/io/camera_formats.h"
 
 namespace hdr3d::tool {
 namespace fs = std::filesystem;
@@ -345,6 +346,24 @@ void CheckSensorSize(const std::string& path, int width, int height, int sensor_
   throw InputError(path, "is " + std::to_string(width) + "x" + std::to_string(height) + " but " +
                              sensor + " is " + std::to_string(sensor_width) + "x" +
                              std::to_string(sensor_height));
+}
+
+std::vector<Pose> PosesOfInputs(const std::string& path, const std::string& format, size_t inputs,
+                                int stride) {
+  const std::vector<LabelledPose> list = ReadPoseListFile(path, format);
+  const size_t s = static_cast<size_t>(std::max(stride, 1));
+  const size_t least = inputs == 0 ? 0 : (inputs - 1) * s + 1, most = inputs * s;
+  if (list.size() < least || list.size() > most) {
+    const std::string want = least == most ? std::to_string(least)
+                                           : std::to_string(least) + " to " + std::to_string(most);
+    throw InputError(path, "lists " + std::to_string(list.size()) + " poses for " +
+                               std::to_string(inputs) + " input(s)" +
+                               (s > 1 ? " at --pose-stride " + std::to_string(s) : "") +
+                               " (expected " + want + ")");
+  }
+  std::vector<Pose> poses;
+  for (size_t i = 0; i < inputs; ++i) poses.push_back(list[i * s].world_from_camera);
+  return poses;
 }
 
 void AddDepthPresetOption(cli::App& app, std::string& value, cli::Option* depth_model_option,

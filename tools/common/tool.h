@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/cli.h"
+#include "hdr3d/camera/pose.h"
 
 namespace hdr3d::tool {
 
@@ -157,6 +158,14 @@ void AddDisplayColourOption(cli::App& app, std::string& value, const std::string
 // size; `sensor` names it, e.g. "kinect0's depth sensor in rig.yaml".
 void CheckSensorSize(const std::string& path, int width, int height, int sensor_width,
                      int sensor_height, const std::string& sensor);
+
+// The poses of `inputs` inputs from the pose list `path` (format as ReadPoseListFile's, named by
+// --pose-format): input i takes pose i * stride (world from camera), so that with stride N the
+// outputs of `hdr3d-merge-depth --group N` (one per group, named after its first frame) take their
+// first frames' poses. The list must hold (inputs - 1) * stride + 1 to inputs * stride poses
+// (InputError naming `path` otherwise).
+std::vector<Pose> PosesOfInputs(const std::string& path, const std::string& format, size_t inputs,
+                                int stride);
 
 // The extension of `path` with its dot, lower-cased ("A.EXR" -> ".exr"; "" when it has none).
 std::string Extension(const std::string& path);

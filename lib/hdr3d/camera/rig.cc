@@ -12,6 +12,12 @@ RigSensor ParseRigSensor(const std::string& name, const std::string& option) {
   throw InputError(option, "unknown sensor '" + name + "' (colour or depth)");
 }
 
+Rig RigAtPose(const Rig& rig, const Pose& world_from_ref) {
+  Rig moved = rig;
+  for (RigCamera& c : moved.cameras) c.ref_from_depth = world_from_ref * c.ref_from_depth;
+  return moved;
+}
+
 VirtualCamera VirtualCameraFromRig(const Rig& rig, int camera, RigSensor sensor,
                                    const Pose& sensor_from_virtual) {
   if (camera < 0 || camera >= static_cast<int>(rig.cameras.size())) {

@@ -47,6 +47,12 @@ enum class RigSensor { kColour, kDepth };
 // Parses "colour" / "depth" (as on command lines). Throws InputError naming `option` otherwise.
 RigSensor ParseRigSensor(const std::string& name, const std::string& option);
 
+// The rig standing at `world_from_ref` (a pose of a trajectory): every camera's ref_from_depth
+// becomes world_from_ref * ref_from_depth, so its sensors are where they were in the world
+// frame. (The reference camera is then no longer the identity: a rig for placing sensors, e.g.
+// the renderer's footprints of a world-frame cloud, not one Rig::Validate accepts.)
+Rig RigAtPose(const Rig& rig, const Pose& world_from_ref);
+
 // A virtual camera placed relative to a sensor of a rig camera: the sensor's intrinsics,
 // distortion and image size, at ref_from_sensor * sensor_from_virtual (so the identity gives the
 // sensor's own view; a translation moves it in the sensor's frame, metres, x right, y down,

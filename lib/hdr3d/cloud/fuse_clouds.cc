@@ -79,12 +79,11 @@ bool Before(const Ray& ra, const Point7& a, const Ray& rb, const Point7& b) {
 // Mixed pixels of one camera's points (indices `members` into all/rays), through its depth
 // sensor (see FuseCloudsOptions::drop_flying).
 void MarkFlying(const std::vector<Point7>& all, const std::vector<Ray>& rays,
-                const std::vector<size_t>& members, const RigCamera& cam, double jump_sigmas,
-                std::vector<char>* flying) {
+                const std::vector<size_t>& members, const RigCamera& cam,
+                const Pose& depth_from_ref, double jump_sigmas, std::vector<char>* flying) {
   const int w = cam.depth.width(), h = cam.depth.height();
   std::vector<int64_t> at(size_t(w) * h, -1);
   std::vector<double> inv(size_t(w) * h, 0.0);
-  const Pose depth_from_ref = cam.ref_from_depth.Inverse();
   std::vector<std::pair<int, int>> pixel(members.size(), {-1, -1});
   for (size_t m = 0; m < members.size(); ++m) {
     const Point7& p = all[members[m]];
@@ -160,9 +159,18 @@ void FuseCloudsOptions::Validate() const {
 PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const FuseCloudsOptions& o,
                        const Rig* rig, const std::vector<Eigen::Vector3d>& origins,
                        FuseCloudsStats* stats) {
+  return FuseClouds(clouds, o, rig, origins, {}, stats);
+}
+
+PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const FuseCloudsOptions& o,
+                       const Rig* rig, const std::vector<Eigen::Vector3d>& origins,
+                       const std::vector<Pose>& poses, FuseCloudsStats* stats) {
   o.Validate();
   if (!origins.empty() && origins.size() != clouds.size()) {
     throw InputError("fuse", "origins", "give one origin per cloud (or none)");
+  }
+  if (!poses.empty() && poses.size() != clouds.size()) {
+    throw InputError("fuse", "poses", "give one pose per cloud (or none)");
   }
   // Every point with its ray.
   std::vector<Point7> all;
@@ -185,6 +193,7 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
       } else {
         r.origin = origins.empty() ? Eigen::Vector3d::Zero() : origins[ci];
       }
+      if (!poses.empty()) r.origin = poses[ci] * r.origin;
       const Eigen::Vector3d x(p.x, p.y, p.z);
       const Eigen::Vector3d d = x - r.origin;
       r.range = d.norm();
@@ -214,12 +223,19 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
   // flying_weight, or it is dropped.
   std::vector<char> flying(n, 0);
   if (o.flying != FuseCloudsOptions::Flying::kKeep && rig != nullptr) {
-    std::vector<std::vector<size_t>> by_camera(rig->cameras.size());
-    for (size_t i = 0; i < n; ++i) by_camera[all[i].camera_id].push_back(i);
-    for (size_t c = 0; c < by_camera.size(); ++c) {
-      if (!by_camera[c].empty()) {
-        MarkFlying(all, rays, by_camera[c], rig->cameras[c], o.flying_jump_sigmas, &flying);
-      }
+    // One pixel grid per camera of the rig, and with poses per camera and cloud (the rig moved).
+    const size_t n_cams = rig->cameras.size(), grids = poses.empty() ? 1 : clouds.size();
+    std::vector<std::vector<size_t>> by_grid(n_cams * grids);
+    for (size_t i = 0; i < n; ++i) {
+      by_grid[(poses.empty() ? 0 : rays[i].cloud) * n_cams + all[i].camera_id].push_back(i);
+    }
+    for (size_t g = 0; g < by_grid.size(); ++g) {
+      if (by_grid[g].empty()) continue;
+      const RigCamera& cam = rig->cameras[g % n_cams];
+      const Pose depth_from_ref = poses.empty()
+                                      ? cam.ref_from_depth.Inverse()
+                                      : cam.ref_from_depth.Inverse() * poses[g / n_cams].Inverse();
+      MarkFlying(all, rays, by_grid[g], cam, depth_from_ref, o.flying_jump_sigmas, &flying);
     }
     for (size_t i = 0; i < n; ++i) {
       if (!flying[i]) continue;
@@ -245,8 +261,12 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
   cv::parallel_for_(cv::Range(0, packets), [&](const cv::Range& range) {
     std::vector<uint32_t> found_index(size_t(k) * kPacket);
     std::vector<float> found_d2(size_t(k) * kPacket);
-    std::vector<double> best_m2(n_clouds);
-    std::vector<int64_t> best_j(n_clouds);
+    // Per other cloud the best candidate so far; reset only where touched (the candidates come
+    // from at most k clouds, however many clouds a sequence has).
+    std::vector<double> best_m2(n_clouds, std::numeric_limits<double>::infinity());
+    std::vector<int64_t> best_j(n_clouds, -1);
+    std::vector<uint32_t> touched;
+    touched.reserve(size_t(k));
     float qx[kPacket], qy[kPacket], qz[kPacket], qr2[kPacket];
     int found[kPacket];
     for (int packet = range.start; packet < range.end; ++packet) {
@@ -268,8 +288,7 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
         const Ray& ri = rays[i];
         const int m = found[q];
         const uint32_t* candidates = found_index.data() + size_t(q) * k;
-        std::fill(best_m2.begin(), best_m2.end(), std::numeric_limits<double>::infinity());
-        std::fill(best_j.begin(), best_j.end(), -1);
+        touched.clear();
         const Eigen::Vector3d xi(all[i].x, all[i].y, all[i].z);
         for (int c = 0; c < m; ++c) {
           const uint32_t j = candidates[c];
@@ -279,14 +298,18 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds, const Fuse
           const double m2 = Mahalanobis2(ri, rj, d);
           if (!(m2 <= gate2)) continue;
           const int64_t prev = best_j[rj.cloud];
+          if (prev < 0) touched.push_back(rj.cloud);
           if (m2 < best_m2[rj.cloud] ||
               (m2 == best_m2[rj.cloud] && prev >= 0 && Before(rj, all[j], rays[prev], all[prev]))) {
             best_m2[rj.cloud] = m2;
             best_j[rj.cloud] = j;
           }
         }
-        for (size_t c = 0; c < n_clouds; ++c) {
-          if (best_j[c] >= 0) partners.Add(i, static_cast<uint32_t>(best_j[c]));
+        std::sort(touched.begin(), touched.end());  // partners in cloud order, as before
+        for (const uint32_t c : touched) {
+          partners.Add(i, static_cast<uint32_t>(best_j[c]));
+          best_m2[c] = std::numeric_limits<double>::infinity();
+          best_j[c] = -1;
         }
       }
     }

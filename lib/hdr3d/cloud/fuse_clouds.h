@@ -90,4 +90,17 @@ PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds,
                        const std::vector<Eigen::Vector3d>& origins = {},
                        FuseCloudsStats* stats = nullptr);
 
+// The same for clouds of a moving rig (a sequence, or clouds whose poses were registered): the
+// clouds are in one common (world) frame, and poses[i] is where the rig that took cloud i stood
+// (common from rig). A point's sensor origin is then poses[cloud] times its origin above (its
+// camera's depth sensor in `rig`, else origins[cloud], both in that rig's own frame), and the
+// mixed-pixel test looks through each camera's pixel grid at each cloud's pose. Empty poses:
+// the overload above. The partner search costs the same however many clouds there are (at most
+// max_candidates candidates, from at most as many clouds, per point). Throws InputError as
+// above, and for a wrong poses count.
+PointCloud7 FuseClouds(const std::vector<const PointCloud7*>& clouds,
+                       const FuseCloudsOptions& options, const Rig* rig,
+                       const std::vector<Eigen::Vector3d>& origins, const std::vector<Pose>& poses,
+                       FuseCloudsStats* stats = nullptr);
+
 }  // namespace hdr3d

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "hdr3d/cloud/icp.h"
+#include "hdr3d/core/error.h"
 
 namespace hdr3d {
 namespace {
@@ -21,9 +22,16 @@ std::vector<const PointCloud7*> Pointers(const std::vector<PointCloud7>& clouds)
 
 MergePipelineResult RunMergePipeline(std::vector<PointCloud7> clouds, const Rig* rig,
                                      std::vector<Eigen::Vector3d> origins,
-                                     const MergePipelineOptions& options) {
+                                     const MergePipelineOptions& options, std::vector<Pose> poses) {
   MergePipelineResult result;
   const MergeCloudOptions& o = options.merge;
+  if (!poses.empty() && poses.size() != clouds.size()) {
+    throw InputError("merge", "poses",
+                     "give one pose per cloud (" + std::to_string(clouds.size()) + ") or none");
+  }
+  if (!poses.empty() && options.method == MergePipelineOptions::Method::kPaper) {
+    throw InputError("merge", "poses", "poses of a moving rig go with the fusion, not eq. 10-11");
+  }
   auto start = std::chrono::steady_clock::now();
   for (size_t i = 0; i < clouds.size(); ++i) {
     bool flat = !clouds[i].points.empty();
@@ -40,6 +48,7 @@ MergePipelineResult RunMergePipeline(std::vector<PointCloud7> clouds, const Rig*
     if (!options.recompute_certainty) result.certainty_was_flat.push_back(i);
   }
   result.certainty_s = SecondsSince(start);
+  for (size_t i = 0; i < poses.size(); ++i) TransformCloud(poses[i], &clouds[i]);
 
   if (options.register_first) {
     start = std::chrono::steady_clock::now();
@@ -47,13 +56,16 @@ MergePipelineResult RunMergePipeline(std::vector<PointCloud7> clouds, const Rig*
     multiview.icp.depth_model = &o.depth_model;  // residuals weighted by the uncertainties
     multiview.icp.disparity_sigma_codes = o.disparity_sigma_codes;
     result.registration = RegisterMultiview(Pointers(clouds), multiview);
-    if (!rig && origins.empty()) origins.assign(clouds.size(), Eigen::Vector3d::Zero());
+    if (poses.empty()) poses.assign(clouds.size(), Pose::Identity());
     for (size_t i = 0; i < clouds.size(); ++i) {
       const Pose& correction = result.registration->corrections[i];
       TransformCloud(correction, &clouds[i]);
-      if (!rig) origins[i] = correction * origins[i];
+      poses[i] = correction * poses[i];  // the sensors move with their clouds
     }
     result.register_s = SecondsSince(start);
+  }
+  if (!rig && origins.empty() && !poses.empty()) {
+    origins.assign(clouds.size(), Eigen::Vector3d::Zero());
   }
 
   start = std::chrono::steady_clock::now();
@@ -64,12 +76,20 @@ MergePipelineResult RunMergePipeline(std::vector<PointCloud7> clouds, const Rig*
     f.sample_spacing_rad = o.sample_spacing_rad;
     f.gate_sigmas = o.gate_sigmas;
     f.max_radius_m = o.max_radius_m;
-    result.merged = FuseClouds(Pointers(clouds), f, rig, origins, &result.fuse_stats);
+    result.merged = FuseClouds(Pointers(clouds), f, rig, origins, poses, &result.fuse_stats);
   } else {
     result.merged = MergeClouds(clouds, o, &result.merge_stats, rig);
   }
   result.merge_s = SecondsSince(start);
+  if (!rig) {
+    for (size_t i = 0; i < poses.size(); ++i) origins[i] = poses[i] * origins[i];
+  } else {
+    for (size_t i = 0; i < poses.size(); ++i) {
+      origins.push_back(poses[i] * rig->cameras.front().ref_from_depth.translation);
+    }
+  }
   result.origins = std::move(origins);
+  result.poses = std::move(poses);
   return result;
 }
 

@@ -43,20 +43,29 @@ struct MergePipelineResult {
   // recompute_certainty): worth a note to the user.
   std::vector<size_t> certainty_was_flat;
   std::optional<MultiviewResult> registration;  // when register_first
-  // The sensor origins the fusion measured from, after the registration's corrections (a
-  // sensor moves with its cloud; without origins given, 0,0,0 for every cloud once registered).
+  // The sensor origins the fusion measured from, in the common frame, after the poses and the
+  // registration's corrections (a sensor moves with its cloud; without a rig and without origins
+  // given, 0,0,0 for every cloud once moved). Empty with a rig and no pose to move it.
   std::vector<Eigen::Vector3d> origins;
+  // Where each cloud's rig stood in the common frame (common from rig): the given poses after
+  // the registration's corrections; empty when there were neither.
+  std::vector<Pose> poses;
   MergeCloudStats merge_stats;                          // kPaper
   FuseCloudsStats fuse_stats;                           // kFuse
   double certainty_s = 0, register_s = 0, merge_s = 0;  // wall time of each stage
 };
 
-// Runs the stages on `clouds` (all in the rig's reference frame). `rig` (may be null) gives each
+// Runs the stages on `clouds` (each in its rig's reference frame). `rig` (may be null) gives each
 // point's sensor (its camera id must be one of the rig's) and the fusion's pixel grids;
-// without it, `origins` (one per cloud, or empty: 0,0,0) are the sensors. Throws InputError
-// for options the stages reject.
+// without it, `origins` (one per cloud, or empty: 0,0,0) are the sensors. `poses` (one per
+// cloud, or empty: every cloud in one frame) places each cloud's rig in the common frame
+// (world from rig, e.g. a trajectory's pose of the frame the cloud was taken at): the clouds
+// are moved by them first and fused as clouds of a moving rig (FuseClouds with poses); the
+// output is in the common frame. Throws InputError for options the stages reject, a wrong
+// poses count, or poses with Method::kPaper (eq. 10-11 knows one rig pose only).
 MergePipelineResult RunMergePipeline(std::vector<PointCloud7> clouds, const Rig* rig,
                                      std::vector<Eigen::Vector3d> origins,
-                                     const MergePipelineOptions& options);
+                                     const MergePipelineOptions& options,
+                                     std::vector<Pose> poses = {});
 
 }  // namespace hdr3d

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "hdr3d/core/text_fields.h"
+#include "hdr3d/io/atomic_file.h"
 #include "hdr3d/io/yaml_detail.h"
 #include "hdr3d/io/yaml_io.h"
 
@@ -490,6 +491,14 @@ std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::stri
   }
   if (poses.empty()) throw InputError(source, "lists no poses");
   return poses;
+}
+
+std::vector<LabelledPose> ReadPoseListFile(const std::string& path, const std::string& format,
+                                           const std::string& format_option) {
+  const std::string text = ReadFileBytes(path, size_t{256} << 20);
+  return ParsePoseList(text, path,
+                       format == "auto" ? SniffPoseListFormat(text, path)
+                                        : ParsePoseListFormat(format, format_option));
 }
 
 std::string FormatPoseList(const std::vector<LabelledPose>& poses, PoseListFormat format) {

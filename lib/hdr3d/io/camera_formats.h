@@ -69,5 +69,10 @@ PoseListFormat SniffPoseListFormat(const std::string& text, const std::string& s
 std::vector<LabelledPose> ParsePoseList(const std::string& text, const std::string& source,
                                         PoseListFormat format);
 std::string FormatPoseList(const std::vector<LabelledPose>& poses, PoseListFormat format);
+// The pose list in file `path` (at most 256 MiB): its format `format` ("auto": sniffed from the
+// text, else a ParsePoseListFormat name; a bad name is an InputError naming `format_option`).
+std::vector<LabelledPose> ReadPoseListFile(const std::string& path,
+                                           const std::string& format = "auto",
+                                           const std::string& format_option = "--pose-format");
 
 }  // namespace hdr3d
