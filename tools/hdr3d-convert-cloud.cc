@@ -40,16 +40,7 @@ static int ToolMain(int argc, char** argv) {
                      "Move input i by pose i of this list (TUM trajectory or Redwood/Open3D .log, "
                      "world from camera): one pose per input (see --pose-stride)")
           ->excludes(pose_opt);
-  app.add_option("--pose-stride", pose_stride,
-                 "With --poses: input i takes pose i x N (clouds of hdr3d-merge-depth --group N "
-                 "outputs take their groups' first frames' poses)")
-      ->needs(poses_opt)
-      ->check(cli::Range(1, 1000000))
-      ->capture_default_str();
-  app.add_option("--pose-format", pose_format,
-                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
-      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
-      ->capture_default_str();
+  tool::AddPoseListOptions(app, pose_format, poses_opt, &pose_stride);
   app.add_option("--crop-m", crop_text,
                  "Keep the points inside this box, metres, after the poses: "
                  "xmin,ymin,zmin,xmax,ymax,zmax");

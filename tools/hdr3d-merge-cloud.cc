@@ -152,17 +152,7 @@ static int ToolMain(int argc, char** argv) {
       "trajectory, e.g. hdr3d-odometry's, or Redwood/Open3D .log; world from camera, see "
       "--pose-stride); each cloud and its sensors move there, and the merged cloud is in the "
       "list's world frame (fuse only)");
-  app.add_option("--pose-format", pose_format,
-                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
-      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
-      ->needs(poses_opt)
-      ->capture_default_str();
-  app.add_option("--pose-stride", pose_stride,
-                 "With --poses: input i takes pose i x N (clouds of hdr3d-merge-depth --group N "
-                 "outputs take their groups' first frames' poses)")
-      ->needs(poses_opt)
-      ->check(cli::Range(1, 1000000))
-      ->capture_default_str();
+  tool::AddPoseListOptions(app, pose_format, poses_opt, &pose_stride);
   tool::AddDisplayColourOption(app, display_colour, "The merged PLY's red green blue", "camera");
   app.add_flag("--ascii", ascii, "Write ASCII PLY instead of binary little-endian");
 

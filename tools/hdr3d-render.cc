@@ -136,11 +136,7 @@ static int ToolMain(int argc, char** argv) {
       "(hdr3d-merge-cloud --poses); with --rig every point's footprint is taken at the view's "
       "pose. One view per pose, every output numbered as with --orbit, or only --pose-index's");
   poses_opt->excludes(orbit_opt);
-  app.add_option("--pose-format", pose_format,
-                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
-      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
-      ->needs(poses_opt)
-      ->capture_default_str();
+  tool::AddPoseListOptions(app, pose_format, poses_opt);
   app.add_option("--pose-index", pose_index,
                  "With --poses: only the view at this pose (0 = the list's first line), its "
                  "outputs named as given (default: every pose)")

@@ -112,10 +112,7 @@ static int ToolMain(int argc, char** argv) {
                  "images.txt (camera from world); one camera per pose, poses relative to the "
                  "first")
       ->excludes(rig_opt);
-  app.add_option("--pose-format", pose_format,
-                 "The --poses list's format: auto, tum, redwood, colmap (images.txt)")
-      ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
-      ->capture_default_str();
+  tool::AddPoseListOptions(app, pose_format, nullptr);
   app.add_option(
          "--export", export_format,
          "Write this format instead of a hdr3d rig: open3d, ros, opencv, colmap (one sensor: "

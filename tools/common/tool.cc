@@ -348,6 +348,23 @@ void CheckSensorSize(const std::string& path, int width, int height, int sensor_
                              std::to_string(sensor_height));
 }
 
+void AddPoseListOptions(cli::App& app, std::string& format, cli::Option* poses, int* stride) {
+  cli::Option* f = app.add_option("--pose-format", format,
+                                  "The --poses list's format: auto, tum, redwood, colmap "
+                                  "(images.txt)")
+                       ->check(cli::IsMember({"auto", "tum", "redwood", "colmap"}))
+                       ->capture_default_str();
+  if (poses != nullptr) f->needs(poses);
+  if (stride == nullptr) return;
+  cli::Option* s = app.add_option("--pose-stride", *stride,
+                                  "With --poses: input i takes pose i x N (clouds of "
+                                  "hdr3d-merge-depth --group N outputs take their groups' first "
+                                  "frames' poses)")
+                       ->check(cli::Range(1, 1000000))
+                       ->capture_default_str();
+  if (poses != nullptr) s->needs(poses);
+}
+
 std::vector<Pose> PosesOfInputs(const std::string& path, const std::string& format, size_t inputs,
                                 int stride) {
   const std::vector<LabelledPose> list = ReadPoseListFile(path, format);

@@ -159,6 +159,12 @@ void AddDisplayColourOption(cli::App& app, std::string& value, const std::string
 void CheckSensorSize(const std::string& path, int width, int height, int sensor_width,
                      int sensor_height, const std::string& sensor);
 
+// --pose-format auto|tum|redwood|colmap (the --poses list's format, ReadPoseListFile's `format`;
+// default auto) and, when `stride` is given, --pose-stride N (PosesOfInputs' stride, default 1),
+// both needing `poses` (the tool's --poses option) when it is given.
+void AddPoseListOptions(cli::App& app, std::string& format, cli::Option* poses,
+                        int* stride = nullptr);
+
 // The poses of `inputs` inputs from the pose list `path` (format as ReadPoseListFile's, named by
 // --pose-format): input i takes pose i * stride (world from camera), so that with stride N the
 // outputs of `hdr3d-merge-depth --group N` (one per group, named after its first frame) take their
