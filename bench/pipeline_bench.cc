@@ -5,6 +5,13 @@
 //    BackProjectColoured); merge the two clouds (projective association); render the point of eye.
 //  - Alternating: one camera, frames at k = 1 and 1/4: decode both, merge depth (eq. 8), merge
 //    radiance (two-exposure table), back-project + colour (fused), render.
+//  - Alternating, moving (issue 24): the same camera walking (the second frame 1.7 cm and 1 degree
+//    from the first, the pace of 0.5 m/s and 30 deg/s at 30 FPS): as Alternating, plus each
+//    frame's own radiance and odometry pyramids, two odometry estimates per pair (a live tracker
+//    aligns every frame to its predecessor: within the pair and to the next pair), the second
+//    frame's depth warped into the first (merge-depth --poses) and its colour warped with
+//    occlusion (merge-image --poses: WarpExposuresToFirst, MergeRadianceMasked). Goal: <= 2x
+//    Alternating in the same run.
 // Counters give the mean milliseconds of each stage per frame pair.
 
 #include <benchmark/benchmark.h>
@@ -19,6 +26,8 @@
 #include "hdr3d/io/image_io.h"
 #include "hdr3d/io/scene_io.h"
 #include "hdr3d/io/yaml_io.h"
+#include "hdr3d/motion/rgbd_odometry.h"
+#include "hdr3d/motion/warp.h"
 #include "hdr3d/photometric/merge_radiance.h"
 #include "hdr3d/render/render.h"
 #include "hdr3d/synth/simulate.h"
@@ -37,6 +46,8 @@ struct Frames {
   Response response = synth::TrueResponse(scene.sensor);
   synth::Frame nd[2];           // camera c at k = 1, 1/4
   synth::Frame alternating[2];  // camera 0 at k = 1, 1/4
+  synth::Frame walking[2];      // camera 0 at k = 1, then moved by `step` at k = 1/4
+  Pose step;                    // the second walking frame's depth sensor in the first's frame
   std::vector<PixelRays> rays;
 
   Frames() {
@@ -51,6 +62,13 @@ struct Frames {
       }
       rays.emplace_back(rig.cameras[c].depth);  // once per sensor, not per frame
     }
+    walking[0] = alternating[0];
+    step.rotation = Eigen::AngleAxisd(M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    step.translation = Eigen::Vector3d(0.017, 0.002, 0.003);
+    Rig moved = rig;
+    moved.cameras[0].ref_from_depth = step;
+    const synth::CameraTruth truth = synth::RenderTruth(scene, moved, synth::RigRays(moved), 0, 1);
+    walking[1] = synth::SimulateCapture(scene.sensor, truth, {0.25, 0.25, true}, 11);
   }
 };
 
@@ -144,5 +162,62 @@ void BM_ChainAlternatingVga(benchmark::State& state) {
   state.counters["points"] = double(cloud.size());
 }
 BENCHMARK(BM_ChainAlternatingVga)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ChainAlternatingMovingVga(benchmark::State& state) {
+  const Frames& f = Shared();
+  const DepthModel& model = f.scene.sensor.depth_model;
+  const RigCamera& cam = f.rig.cameras[0];
+  const double k[2] = {1, 0.25};
+  PointCloud7 cloud;
+  const Pose colour_from_ref = cam.ref_from_colour().Inverse();
+  CloudRenderer renderer(RenderOptions{});
+  RenderResult view;
+  OdometryOptions odometry;
+  odometry.depth_sigma_at_1m_m = model.SigmaAt1mM(0.5);
+  MergeRadianceOptions masked;  // merge-image --poses: noise weighting, the reference test
+  masked.reference_consistency_sigmas = 3;
+  StageTimer timer;
+  OdometryResult pose;
+  size_t warped = 0;
+  for (auto _ : state) {
+    timer.Start();
+    std::vector<DepthMap> depth(2);
+    for (int i = 0; i < 2; ++i) depth[i] = DecodeDepth(f.walking[i].depth_raw, model);
+    timer.Lap("decode");
+    RadianceImage own[2];
+    for (int i = 0; i < 2; ++i) own[i] = MergeRadiance({f.walking[i].colour}, {k[i]}, f.response);
+    const OdometryFrame first(cam, depth[0], &own[0], odometry),
+        second(cam, depth[1], &own[1], odometry);
+    timer.Lap("odometry_frames");
+    pose = EstimateOdometry(first, second, Pose{}, odometry);
+    // The tracker's other estimate per pair (the next pair's first frame to this second one),
+    // the same work: here the pair the other way round.
+    benchmark::DoNotOptimize(EstimateOdometry(second, first, Pose{}, odometry));
+    timer.Lap("odometry");
+    const std::vector<ExposureFrame> moving = {
+        {f.walking[0].colour, depth[0], Pose{}},
+        {f.walking[1].colour, depth[1], pose.target_from_source}};  // (shares depth[1]'s pixels)
+    depth[1] = WarpDepth(depth[1], cam.depth, pose.target_from_source, model);
+    const DepthMap merged = MergeDepth(depth, model, {});
+    timer.Lap("warp_merge_depth");
+    const CompensatedExposures c = WarpExposuresToFirst(moving, cam, model, f.response.levels());
+    warped = c.stats[1].warped;
+    const RadianceImage radiance =
+        MergeRadianceMasked(c.images, c.present, {1, 0.25}, f.response, masked);
+    timer.Lap("warp_merge_radiance");
+    BackProjectColoured(merged, f.rays[0], cam.ref_from_depth, 0, {},
+                        {{&radiance, 1, &cam.colour, colour_from_ref}}, {}, &cloud);
+    timer.Lap("backproject_colour");
+    renderer.Render(cloud, f.eye, &f.rig, &view);
+    timer.Lap("render");
+    benchmark::DoNotOptimize(view);
+  }
+  timer.Report(state);
+  state.counters["points"] = double(cloud.size());
+  state.counters["warped_px"] = double(warped);
+  const Pose e = f.step.Inverse() * pose.target_from_source;
+  state.counters["odometry_error_mm"] = 1e3 * e.translation.norm();
+}
+BENCHMARK(BM_ChainAlternatingMovingVga)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
