@@ -711,7 +711,7 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
     const std::string n = "0000" + std::to_string(i);
     const std::string ply = dir / (n + "u.ply");
     r = RunTool(dir, "hdr3d-backproject --rig " + dir / "one.yaml" + " --preset mm --depth " + d +
-                         "depth/" + n + ".png -o " + ply);
+                         "depth/" + n + ".png --colour " + d + "color/" + n + ".jpg -o " + ply);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     unposed += " " + ply;
   }
@@ -733,7 +733,7 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
       const Eigen::Vector3d want = world_from_0 * Eigen::Vector3d(p.x, p.y, p.z);
       const Point7& q = world.points[at++];
       worst = std::max(worst, (want - Eigen::Vector3d(q.x, q.y, q.z)).cwiseAbs().maxCoeff());
-      ASSERT_EQ(q.certainty, p.certainty);  // (the unposed clouds have no colour)
+      ASSERT_EQ(q.certainty, p.certainty);
     }
   }
   EXPECT_LT(worst, 2e-6);
@@ -745,9 +745,34 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
   EXPECT_GT(posed, 0.75);
   EXPECT_LT(unposed_share, 0.4);
   r = RunTool(dir, "hdr3d-render --cloud " + dir / "merged.ply" + " --rig " + dir / "rig.yaml" +
-                       " --camera frame00000 --png " + dir / "r.png");
+                       " --camera frame00002 --png " + dir / "r.png --out-depth " + dir / "r.exr");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir / "r.png"));
+  // The same frames as a sequence (issue 24): the one camera's clouds and the trajectory
+  // (merge-cloud --poses) fuse as the rig of one camera per pose does (the same partners and
+  // mixed pixels), in Redwood's world frame; seen from pose 2 (render --poses) the model is the
+  // rig's seen from its camera frame00002 (float rounding apart).
+  r = RunTool(dir, "hdr3d-merge-cloud" + unposed + " --rig " + dir / "one.yaml" +
+                       " --preset mm --poses " + d + "odometry.log --report " + dir / "w.json" +
+                       " -o " + dir / "sequence.ply");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json rig_way = nlohmann::json::parse(test::ReadText(dir / "m.json"))["results"];
+  const nlohmann::json pose_way = nlohmann::json::parse(test::ReadText(dir / "w.json"))["results"];
+  for (const char* field : {"points_in", "points_out", "matched", "flying"}) {
+    EXPECT_EQ(pose_way[field], rig_way[field]) << field;
+  }
+  EXPECT_GT(rig_way["flying"].get<int>(), 0);
+  r = RunTool(dir, "hdr3d-render --cloud " + dir / "sequence.ply" + " --rig " + dir / "one.yaml" +
+                       " --camera camera --poses " + d + "odometry.log --pose-index 2 --out-depth " +
+                       dir / "s.exr");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = RunTool(dir, "hdr3d-score --kind depth --estimate " + dir / "s.exr" + " --truth " +
+                       dir / "r.exr" + " --report " + dir / "s.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json same = nlohmann::json::parse(test::ReadText(dir / "s.json"))["results"];
+  EXPECT_GT(same["coverage"].get<double>(), 0.9999);
+  EXPECT_LT(same["mean_abs_error_m"].get<double>(), 2e-4);
+  EXPECT_LT(same["outlier_fraction"].get<double>(), 1e-4);
 }
 
 // hdr3d-convert-cloud's transforms keep every hdr3d field; the voxel merge is certainty-weighted.
