@@ -763,8 +763,8 @@ TEST(OwnData, RedwoodFramesWithPosesMergeIntoOneCloud) {
   }
   EXPECT_GT(rig_way["flying"].get<int>(), 0);
   r = RunTool(dir, "hdr3d-render --cloud " + dir / "sequence.ply" + " --rig " + dir / "one.yaml" +
-                       " --camera camera --poses " + d + "odometry.log --pose-index 2 --out-depth " +
-                       dir / "s.exr");
+                       " --camera camera --poses " + d +
+                       "odometry.log --pose-index 2 --out-depth " + dir / "s.exr");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunTool(dir, "hdr3d-score --kind depth --estimate " + dir / "s.exr" + " --truth " +
                        dir / "r.exr" + " --report " + dir / "s.json");
