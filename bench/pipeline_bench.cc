@@ -10,8 +10,8 @@
 //    frame's own radiance and odometry pyramids, two odometry estimates per pair (a live tracker
 //    aligns every frame to its predecessor: within the pair and to the next pair), the second
 //    frame's depth warped into the first (merge-depth --poses) and its colour warped with
-//    occlusion (merge-image --poses: WarpExposuresToFirst, MergeRadianceMasked). Goal: <= 2x
-//    Alternating in the same run.
+//    occlusion (merge-image --poses: WarpExposuresToFirst, MergeRadianceMasked), the sensors'
+//    rays made once (as for back-projection). Goal: <= 2x Alternating in the same run.
 // Counters give the mean milliseconds of each stage per frame pair.
 
 #include <benchmark/benchmark.h>
@@ -179,6 +179,7 @@ void BM_ChainAlternatingMovingVga(benchmark::State& state) {
   StageTimer timer;
   OdometryResult pose;
   size_t warped = 0;
+  const CameraRays camera_rays(cam);  // once per camera, as PixelRays for back-projection
   for (auto _ : state) {
     timer.Start();
     std::vector<DepthMap> depth(2);
@@ -197,10 +198,11 @@ void BM_ChainAlternatingMovingVga(benchmark::State& state) {
     const std::vector<ExposureFrame> moving = {
         {f.walking[0].colour, depth[0], Pose{}},
         {f.walking[1].colour, depth[1], pose.target_from_source}};  // (shares depth[1]'s pixels)
-    depth[1] = WarpDepth(depth[1], cam.depth, pose.target_from_source, model);
+    depth[1] = WarpDepth(depth[1], cam.depth, f.rays[0], pose.target_from_source, model);
     const DepthMap merged = MergeDepth(depth, model, {});
     timer.Lap("warp_merge_depth");
-    const CompensatedExposures c = WarpExposuresToFirst(moving, cam, model, f.response.levels());
+    const CompensatedExposures c =
+        WarpExposuresToFirst(moving, cam, camera_rays, model, f.response.levels());
     warped = c.stats[1].warped;
     const RadianceImage radiance =
         MergeRadianceMasked(c.images, c.present, {1, 0.25}, f.response, masked);

@@ -151,7 +151,11 @@ DepthMap WarpDepthRays(const DepthMap& source, const CameraModel& source_sensor,
 
 DepthMap WarpDepth(const DepthMap& source, const CameraModel& sensor,
                    const Pose& target_from_source, const DepthModel& model, WarpStats* stats) {
-  const PixelRays rays(sensor);
+  return WarpDepth(source, sensor, PixelRays(sensor), target_from_source, model, stats);
+}
+
+DepthMap WarpDepth(const DepthMap& source, const CameraModel& sensor, const PixelRays& rays,
+                   const Pose& target_from_source, const DepthModel& model, WarpStats* stats) {
   return WarpDepthRays(source, sensor, rays, sensor, rays, target_from_source, model, stats);
 }
 
@@ -273,13 +277,19 @@ cv::Mat WarpColour(const cv::Mat& source_image, const cv::Mat1f& source_depth,
 CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& frames,
                                           const RigCamera& camera, const DepthModel& model,
                                           int levels) {
+  return WarpExposuresToFirst(frames, camera, CameraRays(camera), model, levels);
+}
+
+CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& frames,
+                                          const RigCamera& camera, const CameraRays& rays,
+                                          const DepthModel& model, int levels) {
   if (frames.empty()) throw InputError("warp", "no frames");
   const CameraModel& colour = camera.colour;
   const int w = colour.width(), h = colour.height();
   const Pose& colour_from_depth = camera.colour_from_depth;
   const Pose first_from_world = frames[0].world_from_depth.Inverse();
   CompensatedExposures out;
-  const PixelRays depth_rays(camera.depth), colour_rays(colour);
+  const PixelRays &depth_rays = rays.depth, &colour_rays = rays.colour;
   // Each frame's depth in its own colour camera (occlusion), and in frame 0's (the target):
   // frame 0's own, its holes given the nearest of the other frames' depths moved there.
   std::vector<cv::Mat1f> own(frames.size());

@@ -10,6 +10,7 @@
 #include "hdr3d/camera/camera_model.h"
 #include "hdr3d/camera/pose.h"
 #include "hdr3d/camera/rig.h"
+#include "hdr3d/cloud/backproject.h"
 #include "hdr3d/depth/depth_map.h"
 #include "hdr3d/depth/depth_model.h"
 
@@ -35,6 +36,10 @@ struct WarpStats {
 // filled. `sensor` is the depth sensor of both frames. Deterministic. Throws InputError when
 // the map's size is not the sensor's.
 DepthMap WarpDepth(const DepthMap& source, const CameraModel& sensor,
+                   const Pose& target_from_source, const DepthModel& model,
+                   WarpStats* stats = nullptr);
+// The same with the sensor's rays made beforehand (PixelRays(sensor), once per sensor).
+DepthMap WarpDepth(const DepthMap& source, const CameraModel& sensor, const PixelRays& rays,
                    const Pose& target_from_source, const DepthModel& model,
                    WarpStats* stats = nullptr);
 
@@ -101,5 +106,17 @@ struct CompensatedExposures {
 CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& frames,
                                           const RigCamera& camera, const DepthModel& model,
                                           int levels);
+
+// The rays of a rig camera's depth and colour sensors (PixelRays: every pixel undistorted, the
+// costly part of a warp at VGA), made once per camera for repeated warps (a live loop, a
+// sequence).
+struct CameraRays {
+  explicit CameraRays(const RigCamera& camera) : depth(camera.depth), colour(camera.colour) {}
+  PixelRays depth, colour;
+};
+// The same with the camera's rays made beforehand (`rays` of `camera`); the same output.
+CompensatedExposures WarpExposuresToFirst(const std::vector<ExposureFrame>& frames,
+                                          const RigCamera& camera, const CameraRays& rays,
+                                          const DepthModel& model, int levels);
 
 }  // namespace hdr3d
