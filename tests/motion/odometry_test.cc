@@ -547,7 +547,7 @@ TEST(SequenceFusion, OneWorldModelBeatsEachCloudAloneAndTheUnionAlongThePath) {
   Sum fused, onion, alone;
   for (int j = 0; j < frames; ++j) {
     SCOPED_TRACE("pose " + std::to_string(j));
-    char n[16];  // render --poses numbers its views as --orbit does: name-000.exr, ...
+    char n[32];  // render --poses numbers its views as --orbit does: name-000.exr, ...
     std::snprintf(n, sizeof n, "-%03d.exr", j);
     for (auto& [sum, depth, light] : std::vector<std::tuple<Sum*, std::string, std::string>>{
              {&fused, dir / "model" + n, dir / "model-q" + n},
