@@ -133,11 +133,24 @@ void BM_ChainNdPairVga(benchmark::State& state) {
 }
 BENCHMARK(BM_ChainNdPairVga)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The end of both one-camera chains: camera 0's HDR depth back-projected and coloured by its HDR
+// radiance (one fused call), then rendered from the point of eye.
+void BackProjectAndRender(const Frames& f, const DepthMap& depth, const RadianceImage& radiance,
+                          StageTimer* timer, PointCloud7* cloud, CloudRenderer* renderer,
+                          RenderResult* view) {
+  const RigCamera& cam = f.rig.cameras[0];
+  BackProjectColoured(depth, f.rays[0], cam.ref_from_depth, 0, {},
+                      {{&radiance, 1, &cam.colour, cam.ref_from_colour().Inverse()}}, {}, cloud);
+  timer->Lap("backproject_colour");
+  renderer->Render(*cloud, f.eye, &f.rig, view);
+  timer->Lap("render");
+  benchmark::DoNotOptimize(*view);
+}
+
 void BM_ChainAlternatingVga(benchmark::State& state) {
   const Frames& f = Shared();
   const DepthModel& model = f.scene.sensor.depth_model;
   PointCloud7 cloud;
-  const Pose colour_from_ref = f.rig.cameras[0].ref_from_colour().Inverse();
   CloudRenderer renderer(RenderOptions{});
   RenderResult view;
   StageTimer timer;
@@ -151,12 +164,7 @@ void BM_ChainAlternatingVga(benchmark::State& state) {
     const RadianceImage radiance =
         MergeRadiance({f.alternating[0].colour, f.alternating[1].colour}, {1, 0.25}, f.response);
     timer.Lap("radiance");
-    BackProjectColoured(merged, f.rays[0], f.rig.cameras[0].ref_from_depth, 0, {},
-                        {{&radiance, 1, &f.rig.cameras[0].colour, colour_from_ref}}, {}, &cloud);
-    timer.Lap("backproject_colour");
-    renderer.Render(cloud, f.eye, &f.rig, &view);
-    timer.Lap("render");
-    benchmark::DoNotOptimize(view);
+    BackProjectAndRender(f, merged, radiance, &timer, &cloud, &renderer, &view);
   }
   timer.Report(state);
   state.counters["points"] = double(cloud.size());
@@ -169,7 +177,6 @@ void BM_ChainAlternatingMovingVga(benchmark::State& state) {
   const RigCamera& cam = f.rig.cameras[0];
   const double k[2] = {1, 0.25};
   PointCloud7 cloud;
-  const Pose colour_from_ref = cam.ref_from_colour().Inverse();
   CloudRenderer renderer(RenderOptions{});
   RenderResult view;
   OdometryOptions odometry;
@@ -207,12 +214,7 @@ void BM_ChainAlternatingMovingVga(benchmark::State& state) {
     const RadianceImage radiance =
         MergeRadianceMasked(c.images, c.present, {1, 0.25}, f.response, masked);
     timer.Lap("warp_merge_radiance");
-    BackProjectColoured(merged, f.rays[0], cam.ref_from_depth, 0, {},
-                        {{&radiance, 1, &cam.colour, colour_from_ref}}, {}, &cloud);
-    timer.Lap("backproject_colour");
-    renderer.Render(cloud, f.eye, &f.rig, &view);
-    timer.Lap("render");
-    benchmark::DoNotOptimize(view);
+    BackProjectAndRender(f, merged, radiance, &timer, &cloud, &renderer, &view);
   }
   timer.Report(state);
   state.counters["points"] = double(cloud.size());

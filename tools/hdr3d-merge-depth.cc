@@ -147,20 +147,16 @@ static int ToolMain(int argc, char** argv) {
       throw InputError("--camera", "needs --poses and --rig");
     std::vector<Pose> poses;
     CameraModel sensor;
+    PixelRays rays;  // the sensor's undistorted rays, made once for every group's warps
     if (!poses_path.empty()) {
       declared.push_back(poses_path);
       declared.push_back(rig_path);
-      for (const LabelledPose& p : ReadPoseListFile(poses_path)) {
-        poses.push_back(p.world_from_camera);
-      }
-      if (poses.size() != inputs.size()) {
-        throw InputError(poses_path, "lists " + std::to_string(poses.size()) + " poses for " +
-                                         std::to_string(inputs.size()) + " inputs");
-      }
+      poses = tool::PosesOfInputs(poses_path, "auto", inputs.size(), 1);
       const Rig rig = ReadRigYaml(rig_path);
       const int c = camera.empty() ? 0 : rig.Find(camera);
       if (c < 0) throw InputError(rig_path, "has no camera '" + camera + "' (--camera)");
       sensor = rig.cameras[c].depth;
+      rays = PixelRays(sensor);
     }
     t.DeclareIO(declared, outputs,
                 out_dir.empty() ? std::vector<std::string>{} : std::vector<std::string>{out_dir});
@@ -211,7 +207,8 @@ static int ToolMain(int argc, char** argv) {
         const Pose first_from_world = poses[g * m].Inverse();
         for (size_t i = 1; i < m; ++i) {
           WarpStats st;
-          maps[i] = WarpDepth(maps[i], sensor, first_from_world * poses[g * m + i], model, &st);
+          maps[i] =
+              WarpDepth(maps[i], sensor, rays, first_from_world * poses[g * m + i], model, &st);
           warp_total.hidden += st.hidden;
           warp_total.outside += st.outside;
         }

@@ -625,7 +625,7 @@ TEST(BadInputs, MergeDepth) {
       {a + " " + b + model + " --rig {G}/rig.yaml -o {O}/m.exr", 2, "--rig", "--poses"});
   AddBad(&cases, kBadRigs, a + " " + b + model + " --poses {G}/poses.txt --rig {BAD} -o {O}/m.exr");
   cases.push_back({a + " " + b + model + " --poses {G}/poses-3.txt --rig {G}/rig.yaml -o {O}/m.exr",
-                   2, "{G}/poses-3.txt", "3 poses for 2 inputs"});
+                   2, "{G}/poses-3.txt", "lists 3 poses for 2 input(s) (expected 2)"});
   AddOutputFailures(&cases, a + " " + b + model + " -o {OUT}", "m.exr");
   Check("hdr3d-merge-depth", cases);
 }
